@@ -1,0 +1,289 @@
+"""Planar curves: integration of a tangent angle, offsets and signed distances.
+
+This is the geometric bottom layer shared by the rod model and the anatomy. Lengths in
+mm, angles in rad, curvature in 1/mm; curvature is positive when the curve turns to the
+left (counter-clockwise) in the x-y plane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+__all__ = [
+    "PlanarCurve",
+    "WallDistance",
+    "integrate_tangent",
+    "point_to_polyline_distance",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def integrate_tangent(
+    s: ArrayLike, theta: ArrayLike, x0: float = 0.0, y0: float = 0.0
+) -> tuple[FloatArray, FloatArray]:
+    r"""Coordinates of a planar curve from its tangent angle (paper Eqs. 9-10).
+
+    .. math:: x(s) = x_0 + \int_0^s \cos\theta\,ds,\quad y(s) = y_0 + \int_0^s \sin\theta\,ds
+
+    On each interval the angle is taken as linear (the curve as a circular arc), which
+    integrates exactly:
+    :math:`\int \cos\theta = \Delta s\,\cos\bar\theta\,\mathrm{sinc}(\Delta\theta/2)`.
+    The rule is exact for arcs and second order in the step otherwise.
+
+    Parameters
+    ----------
+    s
+        Arc length (mm), increasing, shape ``(N,)``.
+    theta
+        Tangent angle (rad), shape ``(..., N)``; leading axes are batch axes.
+    x0, y0
+        Start point (mm).
+
+    Returns
+    -------
+    x, y
+        Coordinates (mm), shape of ``theta``.
+    """
+    s = np.asarray(s, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    ds = np.diff(s)
+    t0 = theta[..., :-1]
+    t1 = theta[..., 1:]
+    mean = 0.5 * (t0 + t1)
+    factor = ds * np.sinc((t1 - t0) / (2.0 * np.pi))
+    dx = np.cos(mean) * factor
+    dy = np.sin(mean) * factor
+    shape = (*theta.shape[:-1], 1)
+    x = np.concatenate([np.full(shape, x0), x0 + np.cumsum(dx, axis=-1)], axis=-1)
+    y = np.concatenate([np.full(shape, y0), y0 + np.cumsum(dy, axis=-1)], axis=-1)
+    return x, y
+
+
+@dataclass(frozen=True)
+class PlanarCurve:
+    """A planar curve sampled by arc length.
+
+    Attributes
+    ----------
+    s : ndarray
+        Arc length from the curve's start (mm).
+    x, y : ndarray
+        Coordinates (mm).
+    theta : ndarray
+        Tangent angle (rad), counter-clockwise from +x.
+    curvature : ndarray
+        Signed curvature (1/mm), positive turning left.
+    """
+
+    s: FloatArray
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    curvature: FloatArray
+
+    @classmethod
+    def from_angle(
+        cls,
+        s: ArrayLike,
+        theta: ArrayLike,
+        curvature: ArrayLike,
+        origin: tuple[float, float] = (0.0, 0.0),
+    ) -> PlanarCurve:
+        """Build a curve by integrating its tangent angle (rad) over arc length (mm)."""
+        s = np.asarray(s, dtype=float)
+        theta = np.asarray(theta, dtype=float)
+        x, y = integrate_tangent(s, theta, *origin)
+        return cls(s, x, y, theta, np.asarray(curvature, dtype=float))
+
+    @classmethod
+    def from_points(cls, x: ArrayLike, y: ArrayLike) -> PlanarCurve:
+        """A curve through points (mm); angle and curvature by finite differences."""
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        seg = np.hypot(np.diff(x), np.diff(y))
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        theta = np.unwrap(np.arctan2(np.gradient(y, s), np.gradient(x, s)))
+        curvature = np.gradient(theta, s)
+        return cls(s, x, y, theta, curvature)
+
+    @property
+    def length(self) -> float:
+        """Arc length of the curve (mm)."""
+        return float(self.s[-1] - self.s[0])
+
+    @property
+    def points(self) -> FloatArray:
+        """Coordinates as an ``(N, 2)`` array (mm)."""
+        return np.column_stack([self.x, self.y])
+
+    def normal(self) -> FloatArray:
+        """Unit left normal ``(N, 2)`` (points to the centre of a left turn)."""
+        return np.column_stack([-np.sin(self.theta), np.cos(self.theta)])
+
+    def offset(self, distance: ArrayLike) -> PlanarCurve:
+        r"""The parallel curve at signed distance ``distance`` (mm; > 0 to the left).
+
+        The offset keeps the tangent angle; its arc length is
+        :math:`ds' = (1 - d\,\kappa)\,ds` and its curvature
+        :math:`\kappa' = \kappa / (1 - d\,\kappa)` (paper Eq. 4 with :math:`d = -a`).
+        ``distance`` may vary along the curve (then the formula for the curvature is
+        that of the constant-offset case, applied pointwise, and the points are exact).
+        """
+        d = np.broadcast_to(np.asarray(distance, dtype=float), self.s.shape)
+        pts = self.points + d[:, None] * self.normal()
+        if np.any(1.0 - d * self.curvature <= 0.0):
+            from .errors import AnatomyError
+
+            raise AnatomyError(
+                "offset: the offset distance exceeds the radius of curvature; "
+                "the parallel curve has a cusp"
+            )
+        seg = np.hypot(np.diff(pts[:, 0]), np.diff(pts[:, 1]))
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        curvature = self.curvature / (1.0 - d * self.curvature)
+        return PlanarCurve(s, pts[:, 0].copy(), pts[:, 1].copy(), self.theta.copy(), curvature)
+
+    def transformed(self, rotation: float, translation: tuple[float, float]) -> PlanarCurve:
+        """The curve rotated by ``rotation`` (rad) about the origin, then translated (mm)."""
+        c, sn = np.cos(rotation), np.sin(rotation)
+        x = c * self.x - sn * self.y + translation[0]
+        y = sn * self.x + c * self.y + translation[1]
+        return PlanarCurve(self.s, x, y, self.theta + rotation, self.curvature)
+
+    def mirrored(self) -> PlanarCurve:
+        """The mirror image about the x axis (turns change sign)."""
+        return PlanarCurve(self.s, self.x, -self.y, -self.theta, -self.curvature)
+
+    def scaled(self, factor: float) -> PlanarCurve:
+        """All lengths times ``factor``; curvature divided by it (SPEC §3)."""
+        return PlanarCurve(
+            self.s * factor, self.x * factor, self.y * factor, self.theta, self.curvature / factor
+        )
+
+    def at(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Point (mm) and tangent angle (rad) at arc length ``s`` by interpolation."""
+        s = np.asarray(s, dtype=float)
+        return (
+            np.interp(s, self.s, self.x),
+            np.interp(s, self.s, self.y),
+            np.interp(s, self.s, self.theta),
+        )
+
+    def extended(self, before: float, after: float = 0.0, step: float | None = None) -> PlanarCurve:
+        """The curve with straight tangent extensions of ``before``/``after`` mm.
+
+        Arc length keeps its origin, so the extension before the start has ``s < 0``.
+        """
+        step = step or max(self.length / max(len(self.s) - 1, 1), 1e-3)
+        parts_s = [self.s]
+        parts_x = [self.x]
+        parts_y = [self.y]
+        parts_t = [self.theta]
+        parts_k = [self.curvature]
+        if before > 0:
+            n = max(int(np.ceil(before / step)), 1)
+            u = np.linspace(-before, 0.0, n + 1)[:-1]
+            t = self.theta[0]
+            parts_s.insert(0, self.s[0] + u)
+            parts_x.insert(0, self.x[0] + u * np.cos(t))
+            parts_y.insert(0, self.y[0] + u * np.sin(t))
+            parts_t.insert(0, np.full(n, t))
+            parts_k.insert(0, np.zeros(n))
+        if after > 0:
+            n = max(int(np.ceil(after / step)), 1)
+            u = np.linspace(0.0, after, n + 1)[1:]
+            t = self.theta[-1]
+            parts_s.append(self.s[-1] + u)
+            parts_x.append(self.x[-1] + u * np.cos(t))
+            parts_y.append(self.y[-1] + u * np.sin(t))
+            parts_t.append(np.full(n, t))
+            parts_k.append(np.zeros(n))
+        return PlanarCurve(*(np.concatenate(p) for p in (parts_s, parts_x, parts_y, parts_t, parts_k)))
+
+
+def point_to_polyline_distance(
+    points: ArrayLike, polyline: ArrayLike
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Exact distance from points to a polyline, brute force (for small inputs and tests).
+
+    Returns the distance (mm), the signed side (+1 left of the polyline's direction,
+    −1 right) and the arc length (mm) of the nearest point on the polyline.
+    """
+    p = np.asarray(points, dtype=float).reshape(-1, 2)
+    q = np.asarray(polyline, dtype=float)
+    a = q[:-1]
+    d = q[1:] - a
+    seg_len = np.hypot(d[:, 0], d[:, 1])
+    s0 = np.concatenate([[0.0], np.cumsum(seg_len)])[:-1]
+    rel = p[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("psk,sk->ps", rel, d) / seg_len**2, 0.0, 1.0)
+    foot = a[None] + t[..., None] * d[None]
+    dist = np.hypot(*(p[:, None, :] - foot).transpose(2, 0, 1))
+    k = np.argmin(dist, axis=1)
+    idx = np.arange(len(p))
+    cross = d[k, 0] * rel[idx, k, 1] - d[k, 1] * rel[idx, k, 0]
+    return dist[idx, k], np.where(cross >= 0, 1.0, -1.0), s0[k] + t[idx, k] * seg_len[k]
+
+
+class WallDistance:
+    """Signed distance from points to a wall polyline, fast and exact to the polyline.
+
+    A k-d tree finds the nearest vertex; the two segments at it are then projected on
+    exactly. For a smooth wall sampled finely enough (vertex spacing much smaller than
+    the radius of curvature and the distances of interest) this is the exact distance
+    to the polyline.
+
+    Parameters
+    ----------
+    curve
+        The wall (mm).
+    free_side
+        +1 if the free space (the lumen) is to the left of the wall's direction,
+        −1 if to the right. Points on the free side have positive distance; points
+        beyond the wall (penetration) have negative distance.
+    """
+
+    def __init__(self, curve: PlanarCurve, free_side: float) -> None:
+        self.curve = curve
+        self.free_side = float(free_side)
+        self._pts = curve.points
+        self._tree = cKDTree(self._pts)
+        d = np.diff(self._pts, axis=0)
+        self._seg = d
+        self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+
+    def __call__(self, points: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Signed distance (mm) and arc length (mm) of the nearest wall point.
+
+        ``points`` has shape ``(..., 2)``; results have shape ``points.shape[:-1]``.
+        """
+        p = np.asarray(points, dtype=float)
+        shape = p.shape[:-1]
+        p = p.reshape(-1, 2)
+        _, k = self._tree.query(p)
+        nseg = len(self._seg)
+        best = np.full(len(p), np.inf)
+        best_signed = np.zeros(len(p))
+        best_s = np.zeros(len(p))
+        for j in (k - 1, k):
+            j = np.clip(j, 0, nseg - 1)
+            a = self._pts[j]
+            d = self._seg[j]
+            rel = p - a
+            t = np.clip(np.einsum("ij,ij->i", rel, d) / self._seg_len2[j], 0.0, 1.0)
+            foot = a + t[:, None] * d
+            diff = p - foot
+            dist = np.hypot(diff[:, 0], diff[:, 1])
+            cross = d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]
+            side = np.where(cross >= 0.0, 1.0, -1.0)
+            better = dist < best
+            best = np.where(better, dist, best)
+            best_signed = np.where(better, side * dist * self.free_side, best_signed)
+            s_here = self.curve.s[j] + t * np.sqrt(self._seg_len2[j])
+            best_s = np.where(better, s_here, best_s)
+        return best_signed.reshape(shape), best_s.reshape(shape)

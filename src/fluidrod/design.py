@@ -1,0 +1,105 @@
+"""A carrier design: geometry, material and what it was designed for.
+
+Lengths in mm, pressures and moduli in MPa.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+from .errors import DesignError
+from .geometry import CarrierGeometry
+from .material import ConstantModulus, Material
+
+__all__ = ["Design"]
+
+
+@dataclass(frozen=True)
+class Design:
+    """A named carrier design.
+
+    Attributes
+    ----------
+    name : str
+    geometry : CarrierGeometry
+    material : Material
+    scale : float
+        Model scale relative to the patient (1.0 is 1:1, 9.5 the paper's demonstrator).
+    design_pressure : float or None
+        Pressure the carrier was designed for (MPa); also the default upper bound of
+        insertion pressures (the pressure source and seals, SPEC §7).
+    target_offset : float or None
+        ``a``: distance of the fibre from the inner wall at the stylet tip (mm).
+    anatomy : str or None
+        Name or path of the anatomy it was designed for.
+    description : str
+    """
+
+    name: str
+    geometry: CarrierGeometry
+    material: Material
+    scale: float = 1.0
+    design_pressure: float | None = None
+    target_offset: float | None = None
+    anatomy: str | None = None
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not (self.scale > 0 and math.isfinite(self.scale)):
+            raise DesignError(f"scale: {self.scale!r}; expected a positive number")
+        if self.design_pressure is not None and not self.design_pressure > 0:
+            raise DesignError(
+                f"design_pressure: {self.design_pressure * 10:g} bar; expected > 0"
+            )
+        if self.target_offset is not None and not self.target_offset >= 0:
+            raise DesignError(f"target_offset: {self.target_offset:g} mm; expected >= 0")
+
+    @property
+    def kind(self) -> str:
+        return self.geometry.kind
+
+    @property
+    def length(self) -> float:
+        return self.geometry.length
+
+    def scaled(self, factor: float, name: str | None = None) -> Design:
+        """The geometrically similar design (all lengths times ``factor``, SPEC §3).
+
+        The material and the pressures do not change; nor do the shapes' angles.
+        """
+        return replace(
+            self,
+            name=name or self.name,
+            geometry=self.geometry.scaled(factor),
+            scale=self.scale * factor,
+            target_offset=None if self.target_offset is None else self.target_offset * factor,
+        )
+
+    def summary(self) -> dict:
+        """Key numbers of the design, JSON-ready."""
+        g = self.geometry
+        r = g.radius([0.0, g.length])
+        out = {
+            "name": self.name,
+            "kind": g.kind,
+            "scale": self.scale,
+            "length_mm": g.length,
+            "cavity_radius_mm": g.cavity_radius,
+            "fibre_offset_mm": g.fibre_offset,
+            "base_radius_mm": float(r[0]),
+            "tip_radius_mm": float(r[1]),
+            "profile": g.outer_radius.to_dict()["shape"],
+            "intrinsic_curvature": g.intrinsic_curvature.to_dict()["shape"],
+            "design_pressure_bar": None
+            if self.design_pressure is None
+            else self.design_pressure * 10.0,
+            "target_offset_mm": self.target_offset,
+            "anatomy": self.anatomy,
+            "description": self.description,
+        }
+        if isinstance(self.material, ConstantModulus):
+            out["modulus_MPa"] = self.material.youngs_modulus
+        else:
+            out["modulus"] = "E(p) table"
+        return out

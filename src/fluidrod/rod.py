@@ -1,0 +1,328 @@
+r"""The rod model: large-deflection shape of a pressurised carrier (SPEC §2, §7).
+
+With no load on the free part but the pressure on the cavity's end cap, the bending
+moment about the fibre is constant (paper Eqs. 1, 7), so the curvature is explicit:
+
+.. math:: \kappa(S, p) = \kappa_0(S) + \sigma\,\frac{p}{E(p)}\,
+          \frac{4 h r_i^2}{r(S)^4 - r_i^4 + 4 h^2 (r(S)^2 - r_i^2)}
+          \qquad\text{(paper Eqs. 2, 11)}
+
+with :math:`\sigma = \pm 1` the fibre side (see :mod:`fluidrod.geometry`). The angle is
+its integral (closed form for a cone, Simpson quadrature otherwise) and the coordinates
+are a quadrature of the angle (paper Eqs. 9-10): no ODE, no iteration.
+
+The **free length** ``Lf`` (SPEC §7) is the distal part of the carrier that has left the
+stylet; it is clamped at its proximal end. The free coordinate ``s`` runs from the clamp
+(``s = 0``) to the tip (``s = Lf``) and meets the material coordinate at
+``S = L - Lf + s``. Units: mm, MPa, rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .curves import integrate_tangent
+from .errors import InputError
+from .geometry import CarrierGeometry, ConicalProfile, pressure_curvature_coefficient
+from .material import Material
+
+__all__ = [
+    "Shape",
+    "conical_pressure_angle",
+    "pressure_angle",
+    "resolution",
+    "shape",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def conical_pressure_angle(
+    s: ArrayLike, profile: ConicalProfile, cavity_radius: float, fibre_offset: float
+) -> FloatArray:
+    r"""Closed-form :math:`G(S) = \int_0^S c(r(S'))\,dS'` for a conical rod (1, per p/E).
+
+    With :math:`r` linear in :math:`S`, the denominator of the curvature factors as
+    :math:`r^4 - r_i^4 + 4h^2(r^2 - r_i^2) = (r^2 - r_i^2)(r^2 + b^2)` with
+    :math:`b^2 = r_i^2 + 4h^2`, and partial fractions give
+
+    .. math:: G(S) = \frac{F(r(S)) - F(r(0))}{dr/dS},\qquad
+        F(r) = \frac{4 h r_i^2}{2 r_i^2 + 4 h^2}\left[\frac{1}{2 r_i}
+        \ln\frac{r - r_i}{r + r_i} - \frac{1}{b}\arctan\frac{r}{b}\right]
+
+    (the paper's Eq. 11 integrated; ``tests/test_rod.py`` checks it against quadrature).
+    The pressure part of the angle is :math:`\sigma\,(p/E)\,G`.
+    """
+    s = np.asarray(s, dtype=float)
+    ri, h = cavity_radius, fibre_offset
+    b = math.sqrt(ri**2 + 4.0 * h**2)
+    pre = 4.0 * h * ri**2 / (2.0 * ri**2 + 4.0 * h**2)
+
+    def antiderivative(r: FloatArray) -> FloatArray:
+        return pre * (np.log((r - ri) / (r + ri)) / (2.0 * ri) - np.arctan(r / b) / b)
+
+    slope = profile.slope
+    r0 = profile.base_radius
+    r = profile.radius(s)
+    if abs(slope) * profile.length < 1e-6 * r0:
+        # A (nearly) uniform rod: the divided difference would cancel; use Simpson,
+        # which for c(r) smooth over a tiny radius change is exact to rounding.
+        mid = profile.radius(0.5 * s)
+        return s / 6.0 * (
+            pressure_curvature_coefficient(r0, ri, h)
+            + 4.0 * pressure_curvature_coefficient(mid, ri, h)
+            + pressure_curvature_coefficient(r, ri, h)
+        )
+    return (antiderivative(r) - antiderivative(np.asarray(r0))) / slope
+
+
+def pressure_angle(geometry: CarrierGeometry, s: ArrayLike) -> FloatArray:
+    r"""``G(S)``: integral of the pressure curvature per unit ``p/E`` from the base (rad·MPa/MPa).
+
+    Closed form for a conical profile, composite Simpson on the given points otherwise
+    (then ``s`` must be increasing and start at 0). Rigid segments contribute nothing.
+    """
+    s = np.asarray(s, dtype=float)
+    ri, h = geometry.cavity_radius, geometry.fibre_offset
+    profile = geometry.outer_radius
+    if isinstance(profile, ConicalProfile):
+
+        def integral(u: FloatArray) -> FloatArray:
+            return conical_pressure_angle(u, profile, ri, h)
+    else:
+
+        def integral(u: FloatArray) -> FloatArray:
+            grid = np.unique(np.concatenate([[0.0], geometry.sample_points(2049), u.ravel()]))
+            mid = 0.5 * (grid[1:] + grid[:-1])
+            c = pressure_curvature_coefficient(geometry.radius(grid), ri, h)
+            cm = pressure_curvature_coefficient(geometry.radius(mid), ri, h)
+            steps = np.diff(grid) / 6.0 * (c[:-1] + 4.0 * cm + c[1:])
+            cumulative = np.concatenate([[0.0], np.cumsum(steps)])
+            return np.interp(u, grid, cumulative)
+
+    total = integral(s)
+    for a, b in geometry.rigid_segments:
+        inside = integral(np.clip(s, a, b)) - integral(np.array(a))
+        total = total - inside
+    return total
+
+
+def resolution(
+    geometry: CarrierGeometry,
+    material: Material,
+    pressures: ArrayLike,
+    free_length: float,
+    tolerance: float,
+) -> int:
+    r"""Number of intervals for the shape quadrature to meet ``tolerance``.
+
+    The tangent-angle rule of :func:`fluidrod.curves.integrate_tangent` is exact for
+    arcs; its error per unit length is about :math:`\Delta s^2 |\kappa'|/12`. Sampling
+    the contour for clearances adds a chord error :math:`\Delta s^2 |\kappa|/8`. The step
+    is chosen so that both stay below ``tolerance`` (relative to ``free_length``).
+    """
+    p = np.atleast_1d(np.asarray(pressures, dtype=float))
+    pilot = np.linspace(geometry.length - free_length, geometry.length, 257)
+    c = pressure_curvature_coefficient(
+        geometry.radius(pilot), geometry.cavity_radius, geometry.fibre_offset
+    )
+    ratio = np.max(np.abs(p / material.modulus(p))) if p.size else 0.0
+    k0 = geometry.intrinsic_curvature.curvature(pilot)
+    kappa_max = float(np.max(np.abs(k0)) + ratio * np.max(c))
+    dc = np.max(np.abs(np.gradient(c, pilot))) if len(pilot) > 1 else 0.0
+    dkappa_max = geometry.intrinsic_curvature.derivative_bound(geometry.length) + ratio * dc
+    steps = [free_length / 16.0]
+    if dkappa_max > 0:
+        steps.append(math.sqrt(12.0 * tolerance / dkappa_max))
+    if kappa_max > 0:
+        steps.append(math.sqrt(8.0 * tolerance * free_length / kappa_max))
+    step = min(steps)
+    return int(min(max(math.ceil(free_length / step), 16), 400_000))
+
+
+@dataclass(frozen=True)
+class Shape:
+    """Shapes of a carrier's free part at one or more pressures.
+
+    Arrays with a leading axis of length ``P`` hold one row per pressure.
+
+    Attributes
+    ----------
+    pressures : ndarray (P,)
+        Pressures (MPa).
+    free_length : float
+        Free length ``Lf`` (mm).
+    s : ndarray (N,)
+        Free coordinate from the clamp (mm).
+    material_s : ndarray (N,)
+        Material coordinate from the carrier's base (mm).
+    x, y : ndarray (P, N)
+        Fibre coordinates (mm).
+    theta : ndarray (P, N)
+        Tangent angle of the fibre (rad).
+    curvature : ndarray (P, N)
+        Curvature of the fibre (1/mm).
+    radius : ndarray (N,)
+        Outer radius (mm).
+    fibre_offset : float
+        ``h`` (mm).
+    fibre_side : float
+        +1 (straight carrier) or −1 (curved carrier).
+    """
+
+    pressures: FloatArray
+    free_length: float
+    s: FloatArray
+    material_s: FloatArray
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    curvature: FloatArray
+    radius: FloatArray
+    fibre_offset: float
+    fibre_side: float
+
+    @property
+    def tip(self) -> FloatArray:
+        """Tip position of the fibre, ``(P, 2)`` (mm)."""
+        return np.stack([self.x[:, -1], self.y[:, -1]], axis=-1)
+
+    @property
+    def tip_angle(self) -> FloatArray:
+        """Tangent angle at the tip (rad), ``(P,)``."""
+        return self.theta[:, -1]
+
+    def fibre(self, index: int = 0) -> FloatArray:
+        """Fibre points ``(N, 2)`` (mm) at pressure number ``index``."""
+        return np.column_stack([self.x[index], self.y[index]])
+
+    def sides(self) -> tuple[FloatArray, FloatArray]:
+        """Outer contour of the rod in the plane, left and right side, each ``(P, N, 2)`` (mm).
+
+        The axis lies at ``h`` from the fibre, away from the fibre side; the surface at
+        ``r`` from the axis: left = fibre + (r − σh) n, right = fibre − (r + σh) n, with
+        n the fibre's left normal.
+        """
+        nx, ny = -np.sin(self.theta), np.cos(self.theta)
+        h, sigma = self.fibre_offset, self.fibre_side
+        dl = self.radius - sigma * h
+        dr = self.radius + sigma * h
+        left = np.stack([self.x + dl * nx, self.y + dl * ny], axis=-1)
+        right = np.stack([self.x - dr * nx, self.y - dr * ny], axis=-1)
+        return left, right
+
+    def outline(self, tip_points: int = 5) -> FloatArray:
+        """Closed outline ``(P, M, 2)`` (mm): left side base→tip, the tip face, right side back."""
+        left, right = self.sides()
+        u = np.linspace(0.0, 1.0, tip_points + 2)[1:-1]
+        face = left[:, -1:, :] + u[None, :, None] * (right[:, -1:, :] - left[:, -1:, :])
+        return np.concatenate([left, face, right[:, ::-1, :]], axis=1)
+
+    def to_dict(self, index: int = 0) -> dict:
+        """JSON-ready description of the shape at pressure number ``index``."""
+        left, right = self.sides()
+        return {
+            "pressure_bar": float(self.pressures[index] * 10.0),
+            "free_length_mm": float(self.free_length),
+            "s_mm": self.s.tolist(),
+            "material_s_mm": self.material_s.tolist(),
+            "x_mm": self.x[index].tolist(),
+            "y_mm": self.y[index].tolist(),
+            "theta_rad": self.theta[index].tolist(),
+            "curvature_per_mm": self.curvature[index].tolist(),
+            "radius_mm": self.radius.tolist(),
+            "left_contour_mm": left[index].tolist(),
+            "right_contour_mm": right[index].tolist(),
+            "tip_mm": self.tip[index].tolist(),
+            "tip_angle_rad": float(self.tip_angle[index]),
+        }
+
+
+def shape(
+    geometry: CarrierGeometry,
+    material: Material,
+    pressures: ArrayLike,
+    free_length: float | None = None,
+    *,
+    tolerance: float = 1e-6,
+    origin: tuple[float, float] = (0.0, 0.0),
+    direction: float = 0.0,
+    intervals: int | None = None,
+) -> Shape:
+    """Shape of the free part of a carrier at one or many pressures (SPEC §2, §7).
+
+    Parameters
+    ----------
+    geometry
+        The carrier.
+    material
+        Gives ``E(p)`` (MPa).
+    pressures
+        A pressure or an array of pressures (MPa); evaluated in one vectorised pass.
+    free_length
+        Free length ``Lf`` (mm), ``0 < Lf <= L``; default the whole carrier.
+    tolerance
+        Target position accuracy relative to ``Lf``; sets the resolution.
+    origin, direction
+        Clamp position (mm) and clamp tangent angle (rad).
+    intervals
+        Force the number of quadrature intervals (for convergence studies).
+
+    Returns
+    -------
+    Shape
+    """
+    p = np.atleast_1d(np.asarray(pressures, dtype=float))
+    if p.ndim != 1 or not np.all(np.isfinite(p)):
+        raise InputError("pressures: expected finite numbers (MPa)")
+    if np.any(p < 0):
+        raise InputError(f"pressure: {p.min() * 10:g} bar; expected >= 0")
+    length = geometry.length
+    lf = length if free_length is None else float(free_length)
+    if not (0.0 < lf <= length * (1 + 1e-12)):
+        raise InputError(
+            f"free_length: {lf:g} mm; expected 0 < free length <= carrier length {length:g} mm"
+        )
+    lf = min(lf, length)
+    if not tolerance > 0:
+        raise InputError(f"tolerance: {tolerance!r}; expected > 0")
+    n = intervals or resolution(geometry, material, p, lf, tolerance)
+    start = length - lf
+    s = np.linspace(0.0, lf, n + 1)
+    material_s = start + s
+    inner = [b - start for b in geometry.outer_radius.breakpoints() if start < b < length]
+    for a, b in geometry.rigid_segments:
+        inner += [v - start for v in (a, b) if start < v < length]
+    if inner and intervals is None:
+        s = np.unique(np.concatenate([s, inner]))
+        material_s = start + s
+    k0 = geometry.intrinsic_curvature.curvature(material_s)
+    a0 = geometry.intrinsic_curvature.angle(material_s)
+    a0 = a0 - a0[0]
+    g = pressure_angle(geometry, material_s)
+    g = g - g[0]
+    c = pressure_curvature_coefficient(
+        geometry.radius(material_s), geometry.cavity_radius, geometry.fibre_offset
+    )
+    c = np.where(geometry.rigid_mask(material_s), 0.0, c)
+    ratio = geometry.fibre_side * p / material.modulus(p)
+    theta = direction + a0[None, :] + ratio[:, None] * g[None, :]
+    curvature = k0[None, :] + ratio[:, None] * c[None, :]
+    x, y = integrate_tangent(s, theta, *origin)
+    return Shape(
+        pressures=p,
+        free_length=lf,
+        s=s,
+        material_s=material_s,
+        x=x,
+        y=y,
+        theta=theta,
+        curvature=curvature,
+        radius=geometry.radius(material_s),
+        fibre_offset=geometry.fibre_offset,
+        fibre_side=geometry.fibre_side,
+    )

@@ -1,0 +1,424 @@
+r"""Synthesis: the outer-radius profile that makes a carrier take a target shape (SPEC §5).
+
+Solving the curvature equation of SPEC §2 for the outer radius at every point gives
+(paper Eq. 6)
+
+.. math:: r(S) = \sqrt{\sqrt{\frac{4 h p r_i^2}{|\kappa_{0D}(S)|\,E}
+          + (r_i^2 + 2h^2)^2} - 2h^2}
+
+* straight carrier (``kappa0 = 0``): at ``p`` it takes the target shape;
+* curved carrier (``kappa0 = kappa0D``): unpressurised it rests in the target, at ``p``
+  it is straight.
+
+The exact profile is approximated for moulding by a cone fitted to the radius (the
+paper's least squares), by a cone that minimises the **shape** error instead, and
+optionally by a piecewise-linear (piecewise-conical) profile. Lengths in mm, pressure
+and modulus in MPa, curvature in 1/mm.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq, least_squares
+
+from .cochlea import Anatomy
+from .curves import PlanarCurve, WallDistance
+from .design import Design
+from .errors import InputError, UnreachableTargetError
+from .geometry import (
+    CarrierGeometry,
+    ConicalProfile,
+    TabulatedCurvature,
+    TabulatedProfile,
+    ZeroCurvature,
+)
+from .material import Material
+from .rod import shape
+
+__all__ = [
+    "Approximation",
+    "SynthesisResult",
+    "exact_radius",
+    "max_reachable_curvature",
+    "straight_offset_for_gap",
+    "synthesize",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def exact_radius(
+    target_curvature: ArrayLike,
+    cavity_radius: float,
+    fibre_offset: float,
+    pressure: float,
+    modulus: float,
+) -> FloatArray:
+    """Outer radius (mm) that gives ``|target_curvature|`` (1/mm) at ``pressure`` (paper Eq. 6)."""
+    k = np.abs(np.asarray(target_curvature, dtype=float))
+    ri, h = cavity_radius, fibre_offset
+    with np.errstate(divide="ignore"):
+        inner = 4.0 * h * pressure * ri**2 / (k * modulus) + (ri**2 + 2.0 * h**2) ** 2
+    return np.sqrt(np.sqrt(inner) - 2.0 * h**2)
+
+
+def max_reachable_curvature(
+    cavity_radius: float, fibre_offset: float, pressure: float, modulus: float,
+    min_radius: float | None = None,
+) -> float:
+    """Largest curvature (1/mm) reachable with an outer radius above ``min_radius`` (default ``h``).
+
+    From Eq. 6, ``r > r_min`` iff ``|kappa| < 4 h p ri^2 / (E ((r_min^2 + 2h^2)^2 - (ri^2 + 2h^2)^2))``.
+    """
+    ri, h = cavity_radius, fibre_offset
+    rmin = h if min_radius is None else max(min_radius, h)
+    denom = (rmin**2 + 2 * h**2) ** 2 - (ri**2 + 2 * h**2) ** 2
+    return 4.0 * h * pressure * ri**2 / (modulus * denom)
+
+
+@dataclass(frozen=True)
+class Approximation:
+    """A design with its shape error against the target.
+
+    Attributes
+    ----------
+    label : str
+        ``"exact"``, ``"cone-least-squares"``, ``"cone-shape-optimal"``, ``"piecewise-N"``.
+    design : Design
+    deviation_design_mm : float
+        Largest distance (mm) of the fibre at the design pressure from where it should
+        be (the target for a straight carrier, the straight line for a curved one).
+    deviation_rest_mm : float
+        Largest distance (mm) of the unpressurised fibre from the target (curved carrier;
+        0 for a straight carrier, which should be straight then and is).
+    parameters : dict
+    """
+
+    label: str
+    design: Design
+    deviation_design_mm: float
+    deviation_rest_mm: float
+    parameters: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        length = self.design.length
+        return {
+            "label": self.label,
+            "parameters": self.parameters,
+            "deviation_at_design_pressure_mm": self.deviation_design_mm,
+            "deviation_at_design_pressure_percent_of_L": 100 * self.deviation_design_mm / length,
+            "deviation_unpressurised_mm": self.deviation_rest_mm,
+            "deviation_unpressurised_percent_of_L": 100 * self.deviation_rest_mm / length,
+        }
+
+
+@dataclass(frozen=True)
+class SynthesisResult:
+    """Result of :func:`synthesize`.
+
+    Attributes
+    ----------
+    kind : str
+    target : PlanarCurve
+        The fibre's target curve (mm), from the clamp.
+    arc_length, exact_radius, target_curvature : ndarray
+        The exact profile ``r(S)`` (mm) on its grid (mm from the base) with ``kappa0D``.
+    approximations : tuple of Approximation
+        ``exact`` first, then the mouldable ones.
+    warnings : tuple of str
+        Realisability flags (e.g. radii outside the manufacturable range), with where.
+    pressure, cavity_radius, fibre_offset, offset : float
+    """
+
+    kind: str
+    target: PlanarCurve
+    arc_length: FloatArray
+    exact_radius: FloatArray
+    target_curvature: FloatArray
+    approximations: tuple[Approximation, ...]
+    warnings: tuple[str, ...]
+    pressure: float
+    cavity_radius: float
+    fibre_offset: float
+    offset: float
+
+    def get(self, label: str) -> Approximation:
+        for a in self.approximations:
+            if a.label == label:
+                return a
+        raise KeyError(label)
+
+    @property
+    def exact(self) -> Design:
+        return self.get("exact").design
+
+    @property
+    def cone(self) -> Design:
+        return self.get("cone-least-squares").design
+
+    @property
+    def best_cone(self) -> Design:
+        return self.get("cone-shape-optimal").design
+
+    def to_dict(self) -> dict:
+        return {
+            "kind": self.kind,
+            "design_pressure_bar": self.pressure * 10,
+            "cavity_radius_mm": self.cavity_radius,
+            "fibre_offset_mm": self.fibre_offset,
+            "target_offset_mm": self.offset,
+            "exact_profile": {
+                "arc_length_mm": self.arc_length.tolist(),
+                "radius_mm": self.exact_radius.tolist(),
+                "target_curvature_per_mm": self.target_curvature.tolist(),
+            },
+            "approximations": [a.to_dict() for a in self.approximations],
+            "warnings": list(self.warnings),
+        }
+
+
+def _deviation(design: Design, target: PlanarCurve, pressure: float) -> tuple[float, float]:
+    """(at design pressure, unpressurised) largest fibre deviations (mm)."""
+    g = design.geometry
+    sh = shape(g, design.material, [0.0, pressure], tolerance=1e-6)
+    if g.kind == "straight":
+        dist = WallDistance(target.extended(0.0, after=g.length), free_side=1.0)
+        d_p = float(np.max(np.abs(dist(np.stack([sh.x[1], sh.y[1]], axis=-1))[0])))
+        d_0 = float(np.max(np.abs(sh.y[0])))
+    else:
+        dist = WallDistance(target.extended(0.0, after=g.length), free_side=1.0)
+        d_p = float(np.max(np.abs(sh.y[1])))
+        d_0 = float(np.max(np.abs(dist(np.stack([sh.x[0], sh.y[0]], axis=-1))[0])))
+    return d_p, d_0
+
+
+def _shape_residuals(
+    geometry_of, params: FloatArray, material: Material, target: PlanarCurve, pressure: float,
+    kind: str, dist: WallDistance,
+) -> FloatArray:
+    try:
+        g = geometry_of(params)
+    except Exception:
+        return np.full(200, 1e3)
+    sh = shape(g, material, [pressure], tolerance=1e-5, intervals=199)
+    if kind == "straight":
+        return dist(np.stack([sh.x[0], sh.y[0]], axis=-1))[0]
+    return sh.y[0]
+
+
+def synthesize(
+    anatomy: Anatomy,
+    *,
+    kind: str,
+    pressure: float,
+    cavity_radius: float,
+    fibre_offset: float,
+    offset: float,
+    material: Material,
+    length: float,
+    scale: float | None = None,
+    min_wall_thickness: float = 0.0,
+    radius_range: tuple[float, float] | None = None,
+    segments: int = 0,
+    name: str = "synthesized",
+    points: int = 401,
+) -> SynthesisResult:
+    """Synthesise a carrier for a target (SPEC §5).
+
+    Parameters
+    ----------
+    anatomy
+        Gives the target (its inner wall, brought to ``scale``).
+    kind
+        ``"straight"`` or ``"curved"``.
+    pressure
+        Design pressure (MPa).
+    cavity_radius, fibre_offset
+        ``ri`` and ``h`` (mm).
+    offset
+        ``a``: fibre to inner wall (mm).
+    material
+        ``E`` or ``E(p)`` (evaluated at the design pressure).
+    length
+        Carrier length ``L`` (mm).
+    scale
+        Model scale of the carrier (the anatomy is brought to it); default the anatomy's.
+    min_wall_thickness
+        Smallest ``r - ri`` allowed (mm).
+    radius_range
+        Manufacturable ``(min, max)`` outer radius (mm); radii outside are flagged.
+    segments
+        If > 1, also a piecewise-conical approximation with this many segments.
+
+    Raises
+    ------
+    UnreachableTargetError
+        The target needs ``r <= h`` (or a wall thinner than the minimum) somewhere; the
+        message says where and by how much.
+    """
+    if kind not in ("straight", "curved"):
+        raise InputError(f"kind: {kind!r}; expected 'straight' or 'curved'")
+    for label, value in (("pressure", pressure), ("cavity_radius", cavity_radius),
+                         ("fibre_offset", fibre_offset), ("length", length)):
+        if not (value > 0 and math.isfinite(value)):
+            raise InputError(f"{label}: {value!r}; expected a positive number")
+    if not fibre_offset > cavity_radius:
+        raise InputError(
+            f"fibre_offset: {fibre_offset:g} mm must exceed cavity_radius {cavity_radius:g} mm"
+        )
+    scale = anatomy.scale if scale is None else scale
+    anatomy = anatomy.at_scale(scale)
+    target = _clamp_frame(anatomy.fibre_target(offset))
+    if target.length < length * (1 - 1e-9):
+        raise InputError(
+            f"length: the target curve is {target.length:.4g} mm long at this scale, "
+            f"shorter than the carrier ({length:g} mm)"
+        )
+    s = np.linspace(0.0, length, points)
+    kappa = np.interp(s, target.s, target.curvature)
+    modulus = float(material.modulus(np.array([pressure]))[0])
+    r = exact_radius(kappa, cavity_radius, fibre_offset, pressure, modulus)
+    _check_reachable(s, r, kappa, cavity_radius, fibre_offset, pressure, modulus,
+                     min_wall_thickness)
+    warnings: list[str] = []
+    if radius_range is not None:
+        lo, hi = radius_range
+        for test, what, bound in ((r < lo, "below", lo), (r > hi, "above", hi)):
+            if np.any(test):
+                i = int(np.argmax(np.abs(r - bound) * test))
+                warnings.append(
+                    f"outer radius {r[i]:.4g} mm at s = {s[i]:.4g} mm from the base is {what} "
+                    f"the manufacturable range by {abs(r[i] - bound):.3g} mm"
+                )
+    kappa0 = TabulatedCurvature(target.s, target.curvature) if kind == "curved" else ZeroCurvature()
+
+    def make(profile, label: str) -> Design:
+        geometry = CarrierGeometry(
+            length=length, cavity_radius=cavity_radius, fibre_offset=fibre_offset,
+            outer_radius=profile, intrinsic_curvature=kappa0, kind=kind,  # type: ignore[arg-type]
+            min_wall_thickness=min_wall_thickness,
+        )
+        return Design(
+            name=name if label == "exact" else f"{name}-{label}", geometry=geometry,
+            material=material, scale=scale, design_pressure=pressure, target_offset=offset,
+            anatomy=anatomy.name,
+            description=f"{kind} carrier synthesised for {anatomy.name} at "
+            f"{pressure * 10:g} bar ({label})",
+        )
+
+    approximations = []
+    exact = make(TabulatedProfile(s, r), "exact")
+    approximations.append(Approximation("exact", exact, *_deviation(exact, target, pressure),
+                                        {"points": points}))
+    # the paper's cone: least squares on the radius, r(S) = r2 + (r1 - r2) S / L
+    slope, intercept = np.polyfit(s, r, 1)
+    r2, r1 = intercept, intercept + slope * length
+    cone = make(ConicalProfile(r1, r2, length), "cone-least-squares")
+    approximations.append(Approximation(
+        "cone-least-squares", cone, *_deviation(cone, target, pressure),
+        {"tip_radius_mm": r1, "base_radius_mm": r2}))
+    # the cone that minimises the shape error at the design pressure
+    dist = WallDistance(target.extended(0.0, after=length), free_side=1.0)
+
+    def cone_of(params: FloatArray) -> CarrierGeometry:
+        return replace(cone.geometry, outer_radius=ConicalProfile(params[0], params[1], length))
+
+    best = least_squares(
+        lambda q: _shape_residuals(cone_of, q, material, target, pressure, kind, dist),
+        np.array([r1, r2]), x_scale=np.array([r1, r2]) * 0.1,
+        bounds=([fibre_offset * (1 + 1e-6), fibre_offset * (1 + 1e-6)], [np.inf, np.inf]),
+    )
+    optimal = make(ConicalProfile(*best.x, length), "cone-shape-optimal")
+    approximations.append(Approximation(
+        "cone-shape-optimal", optimal, *_deviation(optimal, target, pressure),
+        {"tip_radius_mm": float(best.x[0]), "base_radius_mm": float(best.x[1])}))
+    if segments > 1:
+        knots = np.linspace(0.0, length, segments + 1)
+        basis = np.stack([np.interp(s, knots, np.eye(segments + 1)[j])
+                          for j in range(segments + 1)], axis=1)
+        radii, *_ = np.linalg.lstsq(basis, r, rcond=None)
+
+        def piece_of(params: FloatArray) -> CarrierGeometry:
+            return replace(cone.geometry, outer_radius=TabulatedProfile(knots, params))
+
+        fit = least_squares(
+            lambda q: _shape_residuals(piece_of, q, material, target, pressure, kind, dist),
+            radii, x_scale=radii * 0.1,
+            bounds=(np.full(segments + 1, fibre_offset * (1 + 1e-6)), np.inf),
+        )
+        piece = make(TabulatedProfile(knots, fit.x), f"piecewise-{segments}")
+        approximations.append(Approximation(
+            f"piecewise-{segments}", piece, *_deviation(piece, target, pressure),
+            {"knots_mm": knots.tolist(), "radius_mm": fit.x.tolist()}))
+    return SynthesisResult(
+        kind=kind, target=target, arc_length=s, exact_radius=r, target_curvature=kappa,
+        approximations=tuple(approximations), warnings=tuple(warnings), pressure=pressure,
+        cavity_radius=cavity_radius, fibre_offset=fibre_offset, offset=offset,
+    )
+
+
+def _clamp_frame(target: PlanarCurve) -> PlanarCurve:
+    """The target moved so that it starts at the origin (the clamp) along +x."""
+    rotation = -float(target.theta[0])
+    moved = target.transformed(rotation, (0.0, 0.0))
+    return moved.transformed(0.0, (-float(moved.x[0]), -float(moved.y[0])))
+
+
+def _check_reachable(
+    s: FloatArray, r: FloatArray, kappa: FloatArray, ri: float, h: float, p: float, e: float,
+    min_wall: float,
+) -> None:
+    bad = r <= h
+    if np.any(bad):
+        i = int(np.argmin(r - h))
+        kmax = max_reachable_curvature(ri, h, p, e)
+        raise UnreachableTargetError(
+            f"target unreachable: at s = {s[i]:.4g} mm from the base the target curvature "
+            f"{abs(kappa[i]):.4g} 1/mm needs an outer radius of {r[i]:.4g} mm, "
+            f"{h - r[i]:.3g} mm inside the fibre offset h = {h:g} mm (fibre outside the "
+            f"wall); with ri = {ri:g} mm and {p * 10:g} bar the largest reachable curvature is "
+            f"{kmax:.4g} 1/mm ({int(bad.sum())} of {len(s)} points fail). Raise the pressure, "
+            "lower h or enlarge the cavity"
+        )
+    thin = r - ri < min_wall
+    if np.any(thin):
+        i = int(np.argmin(r - ri))
+        raise UnreachableTargetError(
+            f"target unreachable: at s = {s[i]:.4g} mm from the base the wall would be "
+            f"{r[i] - ri:.4g} mm thick, {min_wall - (r[i] - ri):.3g} mm below the minimum "
+            f"{min_wall:g} mm"
+        )
+
+
+def straight_offset_for_gap(
+    anatomy: Anatomy, gap: float, *, pressure: float, cavity_radius: float, fibre_offset: float,
+    material: Material, length: float, scale: float | None = None,
+) -> float:
+    """Offset ``a`` (mm) of a straight carrier whose base gap to the inner wall is ``gap`` (mm).
+
+    For a straight carrier the fibre faces the inner wall, so the gap at the base is
+    ``a - (r2 - h)``, with ``r2`` the base radius of the least-squares cone synthesised for
+    that very ``a``. The equation ``a - r2(a) + h = gap`` is solved by Brent's method;
+    each evaluation synthesises the exact profile and fits the cone (SPEC §5).
+    """
+    scale = anatomy.scale if scale is None else scale
+    anat = anatomy.at_scale(scale)
+    modulus = float(material.modulus(np.array([pressure]))[0])
+    s = np.linspace(0.0, length, 401)
+
+    def residual(a: float) -> float:
+        target = anat.fibre_target(a)
+        kappa = np.interp(s, target.s, target.curvature)
+        r = exact_radius(kappa, cavity_radius, fibre_offset, pressure, modulus)
+        slope, r2 = np.polyfit(s, r, 1)
+        return a - r2 + fibre_offset - gap
+
+    lo = max(gap, 0.0) + 1e-9
+    hi = lo + 10.0 * length
+    if residual(lo) > 0:
+        raise InputError(f"gap: {gap:g} mm is too small for any offset")
+    return float(brentq(residual, lo, hi, xtol=1e-10))

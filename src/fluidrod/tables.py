@@ -1,0 +1,121 @@
+"""Reading and writing tabular files (CSV) with units in the header, atomically.
+
+A column header is a name with an optional unit: ``x``, ``x_mm``, ``x [mm]``,
+``x (um)``. A column without a unit takes the default unit the caller gives.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import re
+import tempfile
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["atomic_write_text", "read_columns", "write_csv", "write_json"]
+
+_HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_ ]*?)\s*(?:[\[(]\s*([^\])]+?)\s*[\])])?\s*$")
+_LENGTH_UNITS = {"mm": 1.0, "um": 1e-3, "µm": 1e-3, "micron": 1e-3, "cm": 10.0, "m": 1000.0}
+
+
+def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as handle:
+            handle.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_json(path: str | os.PathLike, data: object) -> Path:
+    """Write JSON atomically (indent 2)."""
+    return atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+def write_csv(
+    path: str | os.PathLike, header: Sequence[str], rows: Iterable[Sequence[object]]
+) -> Path:
+    """Write a CSV atomically."""
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(header)
+    for row in rows:
+        writer.writerow(["" if v is None else (f"{v:.10g}" if isinstance(v, float) else v) for v in row])
+    return atomic_write_text(path, buffer.getvalue())
+
+
+def _split_header(name: str) -> tuple[str, str | None]:
+    text = name.strip().lstrip("\ufeff")
+    m = _HEADER.match(text)
+    if not m:
+        return text.lower(), None
+    base, unit = m.group(1).strip().lower(), m.group(2)
+    if unit is None:
+        for suffix in sorted(_LENGTH_UNITS, key=len, reverse=True):
+            if base.endswith("_" + suffix):
+                return base[: -len(suffix) - 1], suffix
+    return base, unit.strip() if unit else None
+
+
+def read_columns(
+    path: str | os.PathLike, wanted: Sequence[str], length_columns: Sequence[str] = ()
+) -> dict[str, np.ndarray]:
+    """Read numeric columns by name from a CSV.
+
+    Length columns are converted to mm from the header's unit (default mm).
+    Errors name the file, the column or the line.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
+    lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
+    if not lines:
+        raise InputError(f"{path}: empty file")
+    reader = list(csv.reader(lines))
+    header = [_split_header(h) for h in reader[0]]
+    names = [h[0] for h in header]
+    missing = [w for w in wanted if w not in names]
+    if missing:
+        raise InputError(
+            f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(names) or 'none'}; "
+            f"expected a header with {', '.join(wanted)}"
+        )
+    out: dict[str, np.ndarray] = {}
+    for w in wanted:
+        j = names.index(w)
+        unit = header[j][1]
+        values = []
+        for i, row in enumerate(reader[1:], start=2):
+            if j >= len(row):
+                raise InputError(f"{path}: line {i} has too few columns")
+            cell = row[j].strip()
+            try:
+                values.append(float(cell))
+            except ValueError:
+                raise InputError(f"{path}: line {i}, column {w}: {cell!r} is not a number") from None
+        array = np.asarray(values, dtype=float)
+        if w in length_columns:
+            factor = _LENGTH_UNITS.get((unit or "mm").lower())
+            if factor is None:
+                raise InputError(f"{path}: column {w}: unknown length unit {unit!r}")
+            array = array * factor
+        out[w] = array
+    return out
