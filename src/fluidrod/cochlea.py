@@ -91,7 +91,7 @@ def polynomial_wall(
     if not length > 0:
         raise AnatomyError(f"length: {length!r} mm; expected > 0")
     spacing = spacing or length / 2000.0
-    s = np.linspace(0.0, length, max(int(math.ceil(length / spacing)), 16) + 1)
+    s = np.linspace(0.0, length, max(math.ceil(length / spacing), 16) + 1)
     P = np.polynomial.polynomial
     theta = P.polyval(s, P.polyint(c))
     return PlanarCurve.from_angle(s, theta, P.polyval(s, c))
@@ -165,13 +165,21 @@ class Anatomy:
 
     def inner_distance(self, extension: float) -> WallDistance:
         """Signed distance to the inner wall (positive on the lumen side), extended straight back."""
-        return WallDistance(self.inner.extended(extension), free_side=-1.0)
+        return WallDistance(
+            self.inner.extended(extension, step=self._extension_step()), free_side=-1.0
+        )
 
     def outer_distance(self, extension: float) -> WallDistance:
         """Signed distance to the outer wall (positive on the lumen side), extended straight back."""
         if self.outer is None:
             raise AnatomyError(f"anatomy {self.name!r} has no outer wall")
-        return WallDistance(self.outer.extended(extension), free_side=1.0)
+        return WallDistance(
+            self.outer.extended(extension, step=self._extension_step()), free_side=1.0
+        )
+
+    def _extension_step(self) -> float:
+        # the straight extension needs no fine sampling; 1/100 of the inner wall is plenty
+        return self.inner.length / 100.0
 
     def to_dict(self) -> dict:
         """JSON-ready summary with the wall points."""
@@ -282,7 +290,7 @@ def get_anatomy(name_or_path: str) -> Anatomy:
         return paper_basal_turn()
     if name_or_path.startswith("escude-A"):
         try:
-            a_value = float(name_or_path[len("escude-A"):])
+            a_value = float(name_or_path[len("escude-A") :])
         except ValueError:
             raise InputError(f"anatomy: {name_or_path!r}; expected e.g. 'escude-A9.23'") from None
         return escude_anatomy(a_value)
@@ -319,21 +327,25 @@ def _check_points(points: ArrayLike, what: str, min_points: int) -> FloatArray:
         raise AnatomyError(
             f"{what}: {len(p)} distinct points; at least {min_points} are needed for a fit"
         )
-    chords = np.diff(p, axis=0)
-    lengths = np.hypot(chords[:, 0], chords[:, 1])
-    cos = np.einsum("ij,ij->i", chords[:-1], chords[1:]) / (lengths[:-1] * lengths[1:])
+    # back-tracking is judged on chords spanning several points, so that segmentation
+    # noise between close points is not mistaken for a wall that turns back
+    w = max(1, len(p) // 25)
+    chords = p[w:] - p[:-w]
+    lengths = np.maximum(np.hypot(chords[:, 0], chords[:, 1]), 1e-300)
+    cos = np.einsum("ij,ij->i", chords[:-w], chords[w:]) / (lengths[:-w] * lengths[w:])
     if np.any(cos < 0.0):
-        i = int(np.argmax(cos < 0.0)) + 1
+        i = int(np.argmax(cos < 0.0)) + w
         raise AnatomyError(
-            f"{what}: the wall back-tracks at point {i + 1} (x = {p[i, 0]:.4g}, y = {p[i, 1]:.4g} "
-            "mm); points must be ordered from base to apex"
+            f"{what}: the wall back-tracks near point {i + 1} (x = {p[i, 0]:.4g}, "
+            f"y = {p[i, 1]:.4g} mm); points must be ordered from base to apex"
         )
     _check_self_intersection(p, what)
     return p
 
 
 def _check_self_intersection(p: FloatArray, what: str) -> None:
-    step = max(1, len(p) // 1500)
+    # judged on a decimated polyline (as back-tracking), so noise is not a crossing
+    step = max(1, len(p) // 25)
     q = p[::step]
     if len(p) - 1 - (len(q) - 1) * step:
         q = np.vstack([q, p[-1]])
@@ -404,8 +416,9 @@ class WallFit:
 
     def to_canonical(self, points: ArrayLike) -> FloatArray:
         """Move other points (e.g. the outer wall) into this fit's canonical frame (mm)."""
-        return _apply_pose(np.asarray(points, dtype=float), self.rotation, self.translation,
-                           self.mirrored)
+        return _apply_pose(
+            np.asarray(points, dtype=float), self.rotation, self.translation, self.mirrored
+        )
 
     def to_dict(self) -> dict:
         return {
@@ -424,8 +437,9 @@ class WallFit:
         }
 
 
-def _apply_pose(p: FloatArray, rotation: float, translation: tuple[float, float],
-                mirrored: bool) -> FloatArray:
+def _apply_pose(
+    p: FloatArray, rotation: float, translation: tuple[float, float], mirrored: bool
+) -> FloatArray:
     c, s = math.cos(rotation), math.sin(rotation)
     q = np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]]) + translation
     if mirrored:
@@ -436,11 +450,11 @@ def _apply_pose(p: FloatArray, rotation: float, translation: tuple[float, float]
 def _smooth(p: FloatArray, spacing: float) -> tuple[PlanarCurve, FloatArray]:
     seg = np.hypot(*np.diff(p, axis=0).T)
     s_raw = np.concatenate([[0.0], np.cumsum(seg)])
-    n = max(int(math.ceil(s_raw[-1] / spacing)), 16) + 1
+    n = max(math.ceil(s_raw[-1] / spacing), 16) + 1
     s = np.linspace(0.0, s_raw[-1], n)
     x = np.interp(s, s_raw, p[:, 0])
     y = np.interp(s, s_raw, p[:, 1])
-    window = min(max(int(round(n / 15)) | 1, 7), n - (1 - n % 2))
+    window = min(max(round(n / 15) | 1, 7), n - (1 - n % 2))
     x = savgol_filter(x, window, 3, mode="interp")
     y = savgol_filter(y, window, 3, mode="interp")
     smoothed = PlanarCurve.from_points(x, y)
@@ -468,7 +482,7 @@ def fit_wall(
     if not tolerance > 0:
         raise InputError(f"tolerance: {tolerance!r} mm; expected > 0")
     p = _check_points(points, what, min_points=max(8, 3))
-    smoothed, s_raw = _smooth(p, spacing=max(np.hypot(*np.diff(p, axis=0).T).mean() / 2, 1e-6))
+    smoothed, _s_raw = _smooth(p, spacing=max(np.hypot(*np.diff(p, axis=0).T).mean() / 2, 1e-6))
     # canonical pose from the smoothed start
     rotation = -float(smoothed.theta[0])
     c, s = math.cos(rotation), math.sin(rotation)
@@ -492,7 +506,9 @@ def fit_wall(
         guess_c = np.polynomial.polynomial.polyfit(smooth_q.s, smooth_q.curvature, degree)
         scale_s = np.array([length ** -(k + 1) for k in range(degree + 1)])
 
-        def curve_of(params: FloatArray, n: int = grid_n) -> tuple[FloatArray, FloatArray]:
+        def curve_of(
+            params: FloatArray, n: int = grid_n, scale_s: FloatArray = scale_s
+        ) -> tuple[FloatArray, FloatArray]:
             px, py, pt, stretch = params[:4]
             coeffs = params[4:] * scale_s
             sg = np.linspace(0.0, length * (1 + stretch) * 1.02, n)
@@ -501,7 +517,7 @@ def fit_wall(
             x, y = integrate_tangent(sg, theta, px, py)
             return sg, np.column_stack([x, y])
 
-        def residual(params: FloatArray) -> FloatArray:
+        def residual(params: FloatArray, curve_of=curve_of) -> FloatArray:
             sg, xy = curve_of(params)
             si = s_points * (1 + params[3])
             return np.concatenate(
@@ -518,17 +534,21 @@ def fit_wall(
             coeffs = params[4:] * scale_s
             # express in the canonical frame: arc length from the fitted curve's start point
             fitted = PlanarCurve.from_angle(
-                sg, params[2] + np.polynomial.polynomial.polyval(
-                    sg, np.polynomial.polynomial.polyint(coeffs)),
-                np.polynomial.polynomial.polyval(sg, coeffs), origin=(params[0], params[1]))
+                sg,
+                params[2]
+                + np.polynomial.polynomial.polyval(sg, np.polynomial.polynomial.polyint(coeffs)),
+                np.polynomial.polynomial.polyval(sg, coeffs),
+                origin=(params[0], params[1]),
+            )
             # re-pose so the fitted curve starts at the origin along +x
             rot2 = -float(fitted.theta[0])
             c2, s2 = math.cos(rot2), math.sin(rot2)
             t2 = (-(c2 * fitted.x[0] - s2 * fitted.y[0]), -(s2 * fitted.x[0] + c2 * fitted.y[0]))
             fitted = fitted.transformed(rot2, t2)
             keep = fitted.s <= length * (1 + params[3])
-            fitted = PlanarCurve(*(getattr(fitted, a)[keep] for a in ("s", "x", "y", "theta",
-                                                                     "curvature")))
+            fitted = PlanarCurve(
+                *(getattr(fitted, a)[keep] for a in ("s", "x", "y", "theta", "curvature"))
+            )
             q2 = _apply_pose(q, rot2, t2, False)
             total_rot = rotation + rot2 if not mirrored else rotation
             # compose poses: canonical = R2 (M (R1 p + t1)) + t2
@@ -543,8 +563,7 @@ def fit_wall(
                 rotation=total_rot,
                 translation=(0.0, 0.0),
                 mirrored=mirrored,
-                smoothed=PlanarCurve.from_points(
-                    *_apply_pose(smooth_q.points, rot2, t2, False).T),
+                smoothed=PlanarCurve.from_points(*_apply_pose(smooth_q.points, rot2, t2, False).T),
                 deviations_by_degree=deviations,
             )
             best = _with_pose(best, p)
@@ -569,8 +588,10 @@ def _with_pose(fit: WallFit, original: FloatArray) -> WallFit:
     # Procrustes without scaling: rotation angle and translation
     cs, cd = src.mean(axis=0), dst.mean(axis=0)
     a, b = src - cs, dst - cd
-    angle = math.atan2(float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])),
-                       float(np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1])))
+    angle = math.atan2(
+        float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])),
+        float(np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1])),
+    )
     c, s = math.cos(angle), math.sin(angle)
     t = cd - np.array([c * cs[0] - s * cs[1], s * cs[0] + c * cs[1]])
     if fit.mirrored:
@@ -605,7 +626,7 @@ def anatomy_from_points(
         keep = q[:, 0] >= 0.0
         if keep.sum() < 8:
             raise AnatomyError("outer wall: fewer than 8 points beyond the inner wall's start")
-        q = q[np.argmax(keep):]
+        q = q[np.argmax(keep) :]
         outer = PlanarCurve.from_points(q[:, 0], q[:, 1])
     return Anatomy(
         name=name,

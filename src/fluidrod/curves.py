@@ -203,7 +203,9 @@ class PlanarCurve:
             parts_y.append(self.y[-1] + u * np.sin(t))
             parts_t.append(np.full(n, t))
             parts_k.append(np.zeros(n))
-        return PlanarCurve(*(np.concatenate(p) for p in (parts_s, parts_x, parts_y, parts_t, parts_k)))
+        return PlanarCurve(
+            *(np.concatenate(p) for p in (parts_s, parts_x, parts_y, parts_t, parts_k))
+        )
 
 
 def point_to_polyline_distance(
@@ -248,6 +250,9 @@ class WallDistance:
         beyond the wall (penetration) have negative distance.
     """
 
+    #: threads for the k-d tree query (1: one core; -1: all)
+    workers = 1
+
     def __init__(self, curve: PlanarCurve, free_side: float) -> None:
         self.curve = curve
         self.free_side = float(free_side)
@@ -265,7 +270,7 @@ class WallDistance:
         p = np.asarray(points, dtype=float)
         shape = p.shape[:-1]
         p = p.reshape(-1, 2)
-        _, k = self._tree.query(p)
+        _, k = self._tree.query(p, workers=self.workers)
         nseg = len(self._seg)
         best = np.full(len(p), np.inf)
         best_signed = np.zeros(len(p))

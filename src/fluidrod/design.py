@@ -49,9 +49,7 @@ class Design:
         if not (self.scale > 0 and math.isfinite(self.scale)):
             raise DesignError(f"scale: {self.scale!r}; expected a positive number")
         if self.design_pressure is not None and not self.design_pressure > 0:
-            raise DesignError(
-                f"design_pressure: {self.design_pressure * 10:g} bar; expected > 0"
-            )
+            raise DesignError(f"design_pressure: {self.design_pressure * 10:g} bar; expected > 0")
         if self.target_offset is not None and not self.target_offset >= 0:
             raise DesignError(f"target_offset: {self.target_offset:g} mm; expected >= 0")
 

@@ -81,7 +81,8 @@ def pressure_curvature_coefficient(
 class RadiusProfile(Protocol):
     """Outer radius ``r(S)`` (mm) as a function of the material coordinate ``S`` (mm)."""
 
-    length: float
+    @property
+    def length(self) -> float: ...
 
     def radius(self, s: ArrayLike) -> FloatArray: ...
 
@@ -147,9 +148,7 @@ class TabulatedProfile:
         if not (np.all(np.isfinite(s)) and np.all(np.isfinite(r))):
             raise DesignError("outer_radius: the table has non-finite numbers")
         if s[0] != 0.0 or np.any(np.diff(s) <= 0):
-            raise DesignError(
-                "outer_radius: arc_length_mm must start at 0 and increase strictly"
-            )
+            raise DesignError("outer_radius: arc_length_mm must start at 0 and increase strictly")
 
     @property
     def length(self) -> float:
@@ -203,7 +202,11 @@ class PolynomialCurvature:
         return np.polynomial.polynomial.polyval(np.asarray(s, dtype=float), integral)
 
     def derivative_bound(self, length: float) -> float:
-        d = np.polynomial.polynomial.polyder(self.coefficients) if len(self.coefficients) > 1 else [0.0]
+        d = (
+            np.polynomial.polynomial.polyder(self.coefficients)
+            if len(self.coefficients) > 1
+            else [0.0]
+        )
         s = np.linspace(0.0, length, 257)
         return float(np.max(np.abs(np.polynomial.polynomial.polyval(s, d))))
 
@@ -358,9 +361,7 @@ class CarrierGeometry:
             if getattr(self, name) <= 0:
                 raise DesignError(f"{name}: {getattr(self, name):g} mm; expected a positive length")
         if self.min_wall_thickness < 0:
-            raise DesignError(
-                f"min_wall_thickness: {self.min_wall_thickness:g} mm; expected >= 0"
-            )
+            raise DesignError(f"min_wall_thickness: {self.min_wall_thickness:g} mm; expected >= 0")
         if self.kind not in ("straight", "curved"):
             raise DesignError(f"kind: {self.kind!r}; expected 'straight' or 'curved'")
         if abs(self.outer_radius.length - self.length) > 1e-9 * self.length:
@@ -381,8 +382,10 @@ class CarrierGeometry:
         for test, what in (
             (r <= 0, "is not positive"),
             (r <= h, f"is not larger than fibre_offset = {h:g} mm (fibre outside the wall)"),
-            (r - ri < self.min_wall_thickness - 1e-12,
-             f"leaves a wall thinner than min_wall_thickness = {self.min_wall_thickness:g} mm"),
+            (
+                r - ri < self.min_wall_thickness - 1e-12,
+                f"leaves a wall thinner than min_wall_thickness = {self.min_wall_thickness:g} mm",
+            ),
         ):
             if np.any(test):
                 i = int(np.argmax(test))

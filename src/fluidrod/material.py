@@ -19,7 +19,8 @@ __all__ = ["ConstantModulus", "Material", "TabulatedModulus"]
 class Material(Protocol):
     """A material gives the effective modulus ``E(p)`` (MPa) at pressure ``p`` (MPa)."""
 
-    name: str
+    @property
+    def name(self) -> str: ...
 
     def modulus(self, pressure: ArrayLike) -> NDArray[np.float64]: ...
 
@@ -81,8 +82,10 @@ class TabulatedModulus:
         p = np.asarray(pressure, dtype=float)
         lo, hi = self.pressures[0], self.pressures[-1]
         tol = 1e-9 * max(abs(hi), 1e-12)
-        if np.any(p > hi + tol) or np.any(p < min(lo, 0.0) - tol) or (
-            lo > 0 and np.any(p < lo - tol)
+        if (
+            np.any(p > hi + tol)
+            or np.any(p < min(lo, 0.0) - tol)
+            or (lo > 0 and np.any(p < lo - tol))
         ):
             bad = p[(p > hi + tol) | (p < lo - tol)]
             raise InputError(

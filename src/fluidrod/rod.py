@@ -72,10 +72,14 @@ def conical_pressure_angle(
         # A (nearly) uniform rod: the divided difference would cancel; use Simpson,
         # which for c(r) smooth over a tiny radius change is exact to rounding.
         mid = profile.radius(0.5 * s)
-        return s / 6.0 * (
-            pressure_curvature_coefficient(r0, ri, h)
-            + 4.0 * pressure_curvature_coefficient(mid, ri, h)
-            + pressure_curvature_coefficient(r, ri, h)
+        return (
+            s
+            / 6.0
+            * (
+                pressure_curvature_coefficient(r0, ri, h)
+                + 4.0 * pressure_curvature_coefficient(mid, ri, h)
+                + pressure_curvature_coefficient(r, ri, h)
+            )
         )
     return (antiderivative(r) - antiderivative(np.asarray(r0))) / slope
 

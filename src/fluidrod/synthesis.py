@@ -67,7 +67,10 @@ def exact_radius(
 
 
 def max_reachable_curvature(
-    cavity_radius: float, fibre_offset: float, pressure: float, modulus: float,
+    cavity_radius: float,
+    fibre_offset: float,
+    pressure: float,
+    modulus: float,
     min_radius: float | None = None,
 ) -> float:
     """Largest curvature (1/mm) reachable with an outer radius above ``min_radius`` (default ``h``).
@@ -197,8 +200,13 @@ def _deviation(design: Design, target: PlanarCurve, pressure: float) -> tuple[fl
 
 
 def _shape_residuals(
-    geometry_of, params: FloatArray, material: Material, target: PlanarCurve, pressure: float,
-    kind: str, dist: WallDistance,
+    geometry_of,
+    params: FloatArray,
+    material: Material,
+    target: PlanarCurve,
+    pressure: float,
+    kind: str,
+    dist: WallDistance,
 ) -> FloatArray:
     try:
         g = geometry_of(params)
@@ -262,8 +270,12 @@ def synthesize(
     """
     if kind not in ("straight", "curved"):
         raise InputError(f"kind: {kind!r}; expected 'straight' or 'curved'")
-    for label, value in (("pressure", pressure), ("cavity_radius", cavity_radius),
-                         ("fibre_offset", fibre_offset), ("length", length)):
+    for label, value in (
+        ("pressure", pressure),
+        ("cavity_radius", cavity_radius),
+        ("fibre_offset", fibre_offset),
+        ("length", length),
+    ):
         if not (value > 0 and math.isfinite(value)):
             raise InputError(f"{label}: {value!r}; expected a positive number")
     if not fibre_offset > cavity_radius:
@@ -282,8 +294,9 @@ def synthesize(
     kappa = np.interp(s, target.s, target.curvature)
     modulus = float(material.modulus(np.array([pressure]))[0])
     r = exact_radius(kappa, cavity_radius, fibre_offset, pressure, modulus)
-    _check_reachable(s, r, kappa, cavity_radius, fibre_offset, pressure, modulus,
-                     min_wall_thickness)
+    _check_reachable(
+        s, r, kappa, cavity_radius, fibre_offset, pressure, modulus, min_wall_thickness
+    )
     warnings: list[str] = []
     if radius_range is not None:
         lo, hi = radius_range
@@ -298,13 +311,21 @@ def synthesize(
 
     def make(profile, label: str) -> Design:
         geometry = CarrierGeometry(
-            length=length, cavity_radius=cavity_radius, fibre_offset=fibre_offset,
-            outer_radius=profile, intrinsic_curvature=kappa0, kind=kind,  # type: ignore[arg-type]
+            length=length,
+            cavity_radius=cavity_radius,
+            fibre_offset=fibre_offset,
+            outer_radius=profile,
+            intrinsic_curvature=kappa0,
+            kind=kind,  # type: ignore[arg-type]
             min_wall_thickness=min_wall_thickness,
         )
         return Design(
-            name=name if label == "exact" else f"{name}-{label}", geometry=geometry,
-            material=material, scale=scale, design_pressure=pressure, target_offset=offset,
+            name=name if label == "exact" else f"{name}-{label}",
+            geometry=geometry,
+            material=material,
+            scale=scale,
+            design_pressure=pressure,
+            target_offset=offset,
             anatomy=anatomy.name,
             description=f"{kind} carrier synthesised for {anatomy.name} at "
             f"{pressure * 10:g} bar ({label})",
@@ -312,15 +333,21 @@ def synthesize(
 
     approximations = []
     exact = make(TabulatedProfile(s, r), "exact")
-    approximations.append(Approximation("exact", exact, *_deviation(exact, target, pressure),
-                                        {"points": points}))
+    approximations.append(
+        Approximation("exact", exact, *_deviation(exact, target, pressure), {"points": points})
+    )
     # the paper's cone: least squares on the radius, r(S) = r2 + (r1 - r2) S / L
     slope, intercept = np.polyfit(s, r, 1)
     r2, r1 = intercept, intercept + slope * length
     cone = make(ConicalProfile(r1, r2, length), "cone-least-squares")
-    approximations.append(Approximation(
-        "cone-least-squares", cone, *_deviation(cone, target, pressure),
-        {"tip_radius_mm": r1, "base_radius_mm": r2}))
+    approximations.append(
+        Approximation(
+            "cone-least-squares",
+            cone,
+            *_deviation(cone, target, pressure),
+            {"tip_radius_mm": r1, "base_radius_mm": r2},
+        )
+    )
     # the cone that minimises the shape error at the design pressure
     dist = WallDistance(target.extended(0.0, after=length), free_side=1.0)
 
@@ -329,17 +356,24 @@ def synthesize(
 
     best = least_squares(
         lambda q: _shape_residuals(cone_of, q, material, target, pressure, kind, dist),
-        np.array([r1, r2]), x_scale=np.array([r1, r2]) * 0.1,
+        np.array([r1, r2]),
+        x_scale=np.array([r1, r2]) * 0.1,
         bounds=([fibre_offset * (1 + 1e-6), fibre_offset * (1 + 1e-6)], [np.inf, np.inf]),
     )
-    optimal = make(ConicalProfile(*best.x, length), "cone-shape-optimal")
-    approximations.append(Approximation(
-        "cone-shape-optimal", optimal, *_deviation(optimal, target, pressure),
-        {"tip_radius_mm": float(best.x[0]), "base_radius_mm": float(best.x[1])}))
+    optimal = make(ConicalProfile(float(best.x[0]), float(best.x[1]), length), "cone-shape-optimal")
+    approximations.append(
+        Approximation(
+            "cone-shape-optimal",
+            optimal,
+            *_deviation(optimal, target, pressure),
+            {"tip_radius_mm": float(best.x[0]), "base_radius_mm": float(best.x[1])},
+        )
+    )
     if segments > 1:
         knots = np.linspace(0.0, length, segments + 1)
-        basis = np.stack([np.interp(s, knots, np.eye(segments + 1)[j])
-                          for j in range(segments + 1)], axis=1)
+        basis = np.stack(
+            [np.interp(s, knots, np.eye(segments + 1)[j]) for j in range(segments + 1)], axis=1
+        )
         radii, *_ = np.linalg.lstsq(basis, r, rcond=None)
 
         def piece_of(params: FloatArray) -> CarrierGeometry:
@@ -347,17 +381,31 @@ def synthesize(
 
         fit = least_squares(
             lambda q: _shape_residuals(piece_of, q, material, target, pressure, kind, dist),
-            radii, x_scale=radii * 0.1,
+            radii,
+            x_scale=radii * 0.1,
             bounds=(np.full(segments + 1, fibre_offset * (1 + 1e-6)), np.inf),
         )
         piece = make(TabulatedProfile(knots, fit.x), f"piecewise-{segments}")
-        approximations.append(Approximation(
-            f"piecewise-{segments}", piece, *_deviation(piece, target, pressure),
-            {"knots_mm": knots.tolist(), "radius_mm": fit.x.tolist()}))
+        approximations.append(
+            Approximation(
+                f"piecewise-{segments}",
+                piece,
+                *_deviation(piece, target, pressure),
+                {"knots_mm": knots.tolist(), "radius_mm": fit.x.tolist()},
+            )
+        )
     return SynthesisResult(
-        kind=kind, target=target, arc_length=s, exact_radius=r, target_curvature=kappa,
-        approximations=tuple(approximations), warnings=tuple(warnings), pressure=pressure,
-        cavity_radius=cavity_radius, fibre_offset=fibre_offset, offset=offset,
+        kind=kind,
+        target=target,
+        arc_length=s,
+        exact_radius=r,
+        target_curvature=kappa,
+        approximations=tuple(approximations),
+        warnings=tuple(warnings),
+        pressure=pressure,
+        cavity_radius=cavity_radius,
+        fibre_offset=fibre_offset,
+        offset=offset,
     )
 
 
@@ -369,7 +417,13 @@ def _clamp_frame(target: PlanarCurve) -> PlanarCurve:
 
 
 def _check_reachable(
-    s: FloatArray, r: FloatArray, kappa: FloatArray, ri: float, h: float, p: float, e: float,
+    s: FloatArray,
+    r: FloatArray,
+    kappa: FloatArray,
+    ri: float,
+    h: float,
+    p: float,
+    e: float,
     min_wall: float,
 ) -> None:
     bad = r <= h
@@ -395,8 +449,15 @@ def _check_reachable(
 
 
 def straight_offset_for_gap(
-    anatomy: Anatomy, gap: float, *, pressure: float, cavity_radius: float, fibre_offset: float,
-    material: Material, length: float, scale: float | None = None,
+    anatomy: Anatomy,
+    gap: float,
+    *,
+    pressure: float,
+    cavity_radius: float,
+    fibre_offset: float,
+    material: Material,
+    length: float,
+    scale: float | None = None,
 ) -> float:
     """Offset ``a`` (mm) of a straight carrier whose base gap to the inner wall is ``gap`` (mm).
 
@@ -414,7 +475,7 @@ def straight_offset_for_gap(
         target = anat.fibre_target(a)
         kappa = np.interp(s, target.s, target.curvature)
         r = exact_radius(kappa, cavity_radius, fibre_offset, pressure, modulus)
-        slope, r2 = np.polyfit(s, r, 1)
+        _slope, r2 = np.polyfit(s, r, 1)
         return a - r2 + fibre_offset - gap
 
     lo = max(gap, 0.0) + 1e-9

@@ -54,7 +54,9 @@ def write_csv(
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(header)
     for row in rows:
-        writer.writerow(["" if v is None else (f"{v:.10g}" if isinstance(v, float) else v) for v in row])
+        writer.writerow(
+            ["" if v is None else (f"{v:.10g}" if isinstance(v, float) else v) for v in row]
+        )
     return atomic_write_text(path, buffer.getvalue())
 
 
@@ -110,7 +112,9 @@ def read_columns(
             try:
                 values.append(float(cell))
             except ValueError:
-                raise InputError(f"{path}: line {i}, column {w}: {cell!r} is not a number") from None
+                raise InputError(
+                    f"{path}: line {i}, column {w}: {cell!r} is not a number"
+                ) from None
         array = np.asarray(values, dtype=float)
         if w in length_columns:
             factor = _LENGTH_UNITS.get((unit or "mm").lower())

@@ -135,7 +135,7 @@ def parse_pressure_list(value: str, field: str) -> list[float]:
             raise InputError(f"{field}: cannot read {value!r} as start:stop:step") from None
         if not step > 0 or stop < start:
             raise InputError(f"{field}: {value!r} needs step > 0 and stop >= start")
-        count = int(round((stop - start) / step)) + 1
+        count = round((stop - start) / step) + 1
         factor = parse_quantity(f"1 {unit}", "pressure", field)
         return [(start + i * step) * factor for i in range(count)]
     items = [p.strip() for p in text.split(",") if p.strip()]

@@ -1,0 +1,534 @@
+"""The ``fluidrod`` command line.
+
+Exit codes: 0 success, 2 a user error (bad input, invalid design, unreachable target:
+one line on stderr, no traceback), 1 an unexpected failure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import math
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from ._version import __version__
+from .errors import FluidrodError, InputError
+from .units import BAR, parse_fraction_or_length, parse_pressure_list, parse_quantity
+
+__all__ = ["main"]
+
+
+def _print_json(data: object) -> None:
+    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False, default=_json_default) + "\n")
+
+
+def _json_default(value: object) -> object:
+    import numpy as np
+
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, (np.floating, np.integer)):
+        return value.item()
+    raise TypeError(type(value))
+
+
+def _factor(text: str) -> float:
+    try:
+        if "/" in text:
+            num, den = text.split("/", 1)
+            value = float(num) / float(den)
+        elif ":" in text:
+            num, den = text.split(":", 1)
+            value = float(num) / float(den)
+        else:
+            value = float(text)
+    except (ValueError, ZeroDivisionError):
+        raise InputError(
+            f"--factor: {text!r}; expected a number like 9.5, 1/9.5 or 3:9.5"
+        ) from None
+    if not (value > 0 and math.isfinite(value)):
+        raise InputError(f"--factor: {text!r}; expected a positive number")
+    return value
+
+
+def _progress(args: argparse.Namespace):
+    if getattr(args, "quiet", False):
+        return None
+
+    def report(done: int, total: int) -> None:
+        sys.stderr.write(f"\r  step {done}/{total}")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return report
+
+
+# --------------------------------------------------------------------------- commands
+def cmd_designs(args: argparse.Namespace) -> int:
+    from .designfile import builtin_designs
+
+    designs = builtin_designs()
+    if args.json:
+        _print_json(designs)
+    else:
+        width = max(map(len, designs))
+        for name, text in designs.items():
+            print(f"{name:<{width}}  {text}")
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    from .designfile import load_design
+
+    design = load_design(args.design)
+    summary = design.summary()
+    if args.json:
+        _print_json(summary)
+    else:
+        for key, value in summary.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def cmd_shape(args: argparse.Namespace) -> int:
+    from .designfile import load_design
+    from .rod import shape
+    from .tables import write_csv
+
+    design = load_design(args.design)
+    pressures = parse_pressure_list(args.pressure, "--pressure")
+    lf = None
+    if args.free_length is not None:
+        lf = parse_fraction_or_length(args.free_length, "--free-length", design.length)
+    sh = shape(design.geometry, design.material, pressures, lf, tolerance=args.tolerance)
+    if args.csv:
+        header = [
+            "pressure_bar",
+            "s_mm",
+            "x_mm",
+            "y_mm",
+            "theta_rad",
+            "curvature_per_mm",
+            "radius_mm",
+        ]
+        rows = [
+            [p / BAR, s, x, y, t, k, r]
+            for i, p in enumerate(sh.pressures)
+            for s, x, y, t, k, r in zip(
+                sh.s, sh.x[i], sh.y[i], sh.theta[i], sh.curvature[i], sh.radius, strict=False
+            )
+        ]
+        write_csv(args.csv, header, rows)
+    if args.plot:
+        from .plots import plot_shape
+
+        plot_shape(sh, args.plot, title=f"{design.name}: free length {sh.free_length:.4g} mm")
+    if args.json:
+        data = (
+            sh.to_dict(0)
+            if len(pressures) == 1
+            else {"design": design.name, "shapes": [sh.to_dict(i) for i in range(len(pressures))]}
+        )
+        if len(pressures) == 1:
+            data["design"] = design.name
+        _print_json(data)
+    elif not args.csv:
+        for i, p in enumerate(sh.pressures):
+            tip = sh.tip[i]
+            print(
+                f"{design.name}: {p / BAR:g} bar, free length {sh.free_length:.4g} mm: tip at "
+                f"({tip[0]:.4f}, {tip[1]:.4f}) mm, tip angle "
+                f"{math.degrees(sh.tip_angle[i]):.3f} deg ({len(sh.s)} points)"
+            )
+    return 0
+
+
+def cmd_scale(args: argparse.Namespace) -> int:
+    from .designfile import load_design, save_design
+
+    design = load_design(args.design)
+    factor = _factor(args.factor)
+    scaled = design.scaled(factor, name=args.name or f"{design.name}-x{factor:.6g}")
+    save_design(scaled, args.out)
+    print(
+        f"wrote {args.out}: {scaled.name}, scale {scaled.scale:.6g}:1, length {scaled.length:.6g} mm",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def cmd_cochlea_list(args: argparse.Namespace) -> int:
+    from .cochlea import builtin_anatomies
+
+    for name, text in builtin_anatomies().items():
+        print(f"{name:<18} {text}")
+    return 0
+
+
+def cmd_cochlea_show(args: argparse.Namespace) -> int:
+    from .cochlea import get_anatomy
+
+    anatomy = get_anatomy(args.anatomy)
+    if args.scale is not None:
+        anatomy = anatomy.at_scale(_factor(args.scale))
+    offset = None if args.offset is None else parse_quantity(args.offset, "length", "--offset")
+    if args.plot:
+        from .plots import plot_cochlea
+
+        plot_cochlea(anatomy, args.plot, offset=offset)
+    info = {
+        "name": anatomy.name,
+        "scale": anatomy.scale,
+        "description": anatomy.description,
+        "source": anatomy.source,
+        "inner_length_mm": anatomy.inner.length,
+        "inner_turn_deg": math.degrees(anatomy.inner.theta[-1] - anatomy.inner.theta[0]),
+        "outer_length_mm": None if anatomy.outer is None else anatomy.outer.length,
+        "valid_length_mm": None if math.isinf(anatomy.valid_length) else anatomy.valid_length,
+        "inner_polynomial_per_mm": anatomy.inner_polynomial,
+    }
+    if args.json:
+        _print_json(anatomy.to_dict() if args.points else info)
+    else:
+        for key, value in info.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def cmd_cochlea_fit(args: argparse.Namespace) -> int:
+    from .cochlea import anatomy_from_points, fit_wall, read_wall_points
+
+    tol = parse_quantity(args.tolerance, "length", "--tolerance")
+    inner = read_wall_points(args.inner)
+    fit = fit_wall(inner, tol, max_degree=args.max_degree, what=str(args.inner))
+    result = fit.to_dict()
+    if args.outer:
+        anatomy = anatomy_from_points(
+            inner,
+            read_wall_points(args.outer),
+            tolerance=tol,
+            max_degree=args.max_degree,
+            name=Path(args.inner).stem,
+        )
+        assert anatomy.outer is not None
+        result["outer_length_mm"] = anatomy.outer.length
+    if args.plot:
+        from .plots import plot_fit
+
+        plot_fit(fit, args.plot)
+    if args.json:
+        _print_json(result)
+    else:
+        print(
+            f"degree {fit.degree}: max deviation {fit.max_deviation:.4g} mm "
+            f"(tolerance {tol:g} mm), rms {fit.rms_deviation:.3g} mm, length "
+            f"{fit.curve.length:.4g} mm"
+        )
+        print("coefficients (1/mm^(k+1)): " + ", ".join(f"{c:.6g}" for c in fit.coefficients))
+    return 0
+
+
+def cmd_synthesize(args: argparse.Namespace) -> int:
+    from .cochlea import get_anatomy
+    from .designfile import save_design
+    from .material import ConstantModulus
+    from .synthesis import synthesize
+
+    anatomy = get_anatomy(args.anatomy)
+    radius_range = None
+    if args.radius_range:
+        parts = args.radius_range.split(",")
+        if len(parts) != 2:
+            raise InputError("--radius-range: expected MIN,MAX with units, e.g. '1mm,5mm'")
+        radius_range = (
+            parse_quantity(parts[0], "length", "--radius-range"),
+            parse_quantity(parts[1], "length", "--radius-range"),
+        )
+    result = synthesize(
+        anatomy,
+        kind=args.kind,
+        pressure=parse_quantity(args.pressure, "pressure", "--pressure"),
+        cavity_radius=parse_quantity(args.cavity_radius, "length", "--cavity-radius"),
+        fibre_offset=parse_quantity(args.fibre_offset, "length", "--fibre-offset"),
+        offset=parse_quantity(args.offset, "length", "--offset"),
+        material=ConstantModulus(parse_quantity(args.modulus, "modulus", "--modulus")),
+        length=parse_quantity(args.length, "length", "--length"),
+        scale=None if args.scale is None else _factor(args.scale),
+        min_wall_thickness=parse_quantity(args.min_wall, "length", "--min-wall"),
+        radius_range=radius_range,
+        segments=args.segments,
+        name=args.name,
+    )
+    for w in result.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    labels = [a.label for a in result.approximations]
+    if args.approximation not in labels:
+        raise InputError(
+            f"--approximation: {args.approximation!r}; expected one of {', '.join(labels)}"
+        )
+    chosen = result.get(args.approximation).design
+    if args.out:
+        save_design(chosen, args.out)
+    if args.plot:
+        from .plots import plot_synthesis_profile, plot_synthesis_shapes
+
+        plot_synthesis_profile(result, args.plot)
+        p = Path(args.plot)
+        plot_synthesis_shapes(result, p.with_name(p.stem + "-shapes" + p.suffix))
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        print(
+            f"{args.kind} carrier at {result.pressure / BAR:g} bar: exact r from "
+            f"{result.exact_radius[0]:.4g} mm (base) to {result.exact_radius[-1]:.4g} mm (tip)"
+        )
+        for a in result.approximations:
+            d = a.to_dict()
+            print(
+                f"  {a.label:<20} deviation at design pressure "
+                f"{d['deviation_at_design_pressure_percent_of_L']:.3f} % of L "
+                f"({a.deviation_design_mm:.4g} mm); unpressurised "
+                f"{d['deviation_unpressurised_percent_of_L']:.3f} % of L"
+            )
+        if args.out:
+            print(f"wrote {args.out} ({args.approximation})")
+    return 0
+
+
+def cmd_insert(args: argparse.Namespace) -> int:
+    from .cochlea import get_anatomy
+    from .designfile import load_design
+    from .insertion import plan_insertion
+    from .tables import write_csv
+
+    design = load_design(args.design)
+    anatomy_name = args.anatomy or design.anatomy or "paper-basal-turn"
+    anatomy = get_anatomy(anatomy_name)
+    clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
+    plan = plan_insertion(
+        design,
+        anatomy,
+        steps=args.steps,
+        pressure_step=parse_quantity(args.pressure_step, "pressure", "--pressure-step"),
+        clearance=clearance,
+        max_pressure=None
+        if args.max_pressure is None
+        else parse_quantity(args.max_pressure, "pressure", "--max-pressure"),
+        stylet=args.stylet,
+        stylet_position=parse_quantity(args.stylet_position, "length", "--stylet-position"),
+        offset=None if args.offset is None else parse_quantity(args.offset, "length", "--offset"),
+        progress=_progress(args),
+    )
+    if args.csv:
+        header, rows = plan.csv_rows()
+        write_csv(args.csv, header, rows)
+    if args.plot:
+        from .plots import plot_insertion
+
+        plot_insertion(plan, anatomy, args.plot)
+    if args.animate:
+        from .plots import animate_insertion
+
+        animate_insertion(plan, anatomy, args.animate)
+    for w in plan.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if args.json:
+        _print_json(plan.to_dict(with_contour=args.contours))
+    else:
+        print(
+            f"{design.name} ({design.kind}) in {plan.anatomy}: clearance "
+            f"{plan.required_clearance:.4g} mm, step {plan.pressure_step / BAR:g} bar, "
+            f"limit {plan.max_pressure / BAR:g} bar"
+        )
+        print(" step  Lf (mm)  Lf/L   p paper  p exact  window (bar)      c_in (mm)  c_out (mm)")
+        for s in plan.steps:
+            d = s.to_dict()
+            w = "—" if s.window is None else f"[{s.window[0] / BAR:.3f}, {s.window[1] / BAR:.3f}]"
+            pg = "—" if d["pressure_bar"] is None else f"{d['pressure_bar']:.2f}"
+            pe = "—" if d["pressure_exact_bar"] is None else f"{d['pressure_exact_bar']:.3f}"
+            co = "—" if s.outer is None else f"{s.outer.clearance:.3f}"
+            print(
+                f" {s.index:4d} {s.free_length:8.3f} {s.free_length_fraction:5.2f} {pg:>8} "
+                f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10}"
+            )
+            if s.window is None:
+                print(f"       {s.window_reason}")
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from .report import reproduce
+
+    out = Path(args.out)
+    say = (lambda m: None) if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    summary = reproduce(out, steps=args.steps, progress=say)
+    stats = summary["insertion_stats"]
+    if args.json:
+        _print_json(stats)
+    else:
+        print(f"report written to {out / 'report.md'}")
+        for name, st in stats.items():
+            print(
+                f"  {name:<15} feasible steps {st['steps_with_admissible_pressure']}/{st['steps']}, "
+                f"max pressure {st['max_pressure_bar']} bar, final {st['final_pressure_bar']} bar"
+            )
+    return 0
+
+
+# --------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="fluidrod",
+        description="Fluid-mechanical compliant bending actuators: shape, synthesis, scaling "
+        "and insertion planning of cochlear-implant electrode carriers "
+        "(Zentner, Griebel, Hügl, Mech. Mach. Theory 142 (2019) 103590).",
+        epilog="Quantities take units: '6bar', '0.826 MPa', '126 mm'. DESIGN is a built-in "
+        "name (see 'fluidrod designs') or a TOML design file.",
+    )
+    parser.add_argument("--version", action="version", version=f"fluidrod {__version__}")
+    parser.add_argument("-v", "--verbose", action="store_true", help="log details to stderr")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser("designs", help="list the built-in designs")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_designs)
+
+    p = sub.add_parser("show", help="key numbers of a design")
+    p.add_argument("design")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_show)
+
+    p = sub.add_parser("shape", help="shape of a carrier at one or more pressures")
+    p.add_argument("design")
+    p.add_argument("--pressure", required=True, help="e.g. '6bar', '0,3,6bar' or '0:6:1bar'")
+    p.add_argument("--free-length", help="fraction of L (0.5, 50%%) or a length (63mm)")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=1e-6,
+        help="position accuracy relative to the free length (default 1e-6)",
+    )
+    out = p.add_mutually_exclusive_group()
+    out.add_argument("--json", action="store_true", help="print the shape as JSON")
+    out.add_argument("--csv", metavar="FILE", help="write the shape as CSV")
+    p.add_argument("--plot", metavar="FILE", help="figure (.png, .svg, .pdf)")
+    p.set_defaults(func=cmd_shape)
+
+    p = sub.add_parser("scale", help="scale a design by a factor")
+    p.add_argument("design")
+    p.add_argument("--factor", required=True, help="e.g. 1/9.5, 3/9.5 or 2")
+    p.add_argument("--out", required=True, metavar="FILE", help="design file to write (.toml)")
+    p.add_argument("--name", help="name of the scaled design")
+    p.set_defaults(func=cmd_scale)
+
+    p = sub.add_parser("cochlea", help="anatomy: show built-ins, fit segmented walls")
+    csub = p.add_subparsers(dest="cochlea_command", metavar="ACTION")
+    csub.required = True
+    q = csub.add_parser("list", help="list the built-in anatomies")
+    q.set_defaults(func=cmd_cochlea_list)
+    q = csub.add_parser("show", help="describe and plot an anatomy")
+    q.add_argument("anatomy", help="built-in name, .toml anatomy file or .csv wall points")
+    q.add_argument("--scale", help="bring to this model scale, e.g. 9.5")
+    q.add_argument("--offset", help="also draw the fibre target at this offset, e.g. '0.6mm'")
+    q.add_argument("--plot", metavar="FILE")
+    q.add_argument("--json", action="store_true")
+    q.add_argument("--points", action="store_true", help="with --json: include wall points")
+    q.set_defaults(func=cmd_cochlea_show)
+    q = csub.add_parser("fit", help="fit a curvature polynomial to segmented wall points")
+    q.add_argument("inner", help="CSV with columns x, y (mm, or unit in the header)")
+    q.add_argument("--outer", help="CSV of the outer wall")
+    q.add_argument("--tolerance", default="0.1mm", help="largest deviation (default 0.1mm)")
+    q.add_argument("--max-degree", type=int, default=8)
+    q.add_argument("--json", action="store_true")
+    q.add_argument("--plot", metavar="FILE")
+    q.set_defaults(func=cmd_cochlea_fit)
+
+    p = sub.add_parser(
+        "synthesize",
+        aliases=["synthesise"],
+        help="outer-radius profile for a target shape (paper Eq. 6)",
+    )
+    p.add_argument("anatomy")
+    p.add_argument("--kind", choices=["curved", "straight"], required=True)
+    p.add_argument("--pressure", required=True, help="design pressure, e.g. 6bar")
+    p.add_argument("--cavity-radius", required=True)
+    p.add_argument("--fibre-offset", required=True)
+    p.add_argument("--offset", required=True, help="fibre to inner wall, a")
+    p.add_argument("--modulus", required=True, help="e.g. '0.826 MPa'")
+    p.add_argument("--length", required=True, help="carrier length, e.g. '126 mm'")
+    p.add_argument("--scale", help="model scale of the carrier (the anatomy is brought to it)")
+    p.add_argument("--min-wall", default="0mm", help="smallest wall thickness r - ri")
+    p.add_argument("--radius-range", help="manufacturable MIN,MAX outer radius")
+    p.add_argument("--segments", type=int, default=0, help="also a piecewise cone")
+    p.add_argument(
+        "--approximation",
+        default="cone-least-squares",
+        help="which design --out writes (exact, cone-least-squares, "
+        "cone-shape-optimal, piecewise-N)",
+    )
+    p.add_argument("--name", default="synthesized")
+    p.add_argument("--out", metavar="FILE", help="design file to write (.toml)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--plot", metavar="FILE")
+    p.set_defaults(func=cmd_synthesize)
+
+    p = sub.add_parser("insert", help="plan a stylet-assisted insertion")
+    p.add_argument("design")
+    p.add_argument("--anatomy", help="default: the design's, else paper-basal-turn")
+    p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--pressure-step", default="0.05bar")
+    p.add_argument("--clearance", default="1%", help="'1%%' of L or a length ('1.2mm')")
+    p.add_argument("--max-pressure", help="pressure limit (default: design pressure)")
+    p.add_argument("--stylet", choices=["inner", "outer"], default="inner")
+    p.add_argument("--stylet-position", default="0mm", help="along the inner wall")
+    p.add_argument("--offset", help="fibre to inner wall at the stylet tip (default: design's)")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--contours", action="store_true", help="with --json: include outlines")
+    p.add_argument("--csv", metavar="FILE")
+    p.add_argument("--plot", metavar="FILE")
+    p.add_argument("--animate", metavar="FILE.gif")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=cmd_insert)
+
+    p = sub.add_parser("reproduce", help="the paper's method end to end; writes a report")
+    p.add_argument("--out", default="fluidrod-report", help="report folder")
+    p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--json", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_reproduce)
+
+    for extra in _EXTRA_COMMANDS:
+        extra(sub)
+    return parser
+
+
+_EXTRA_COMMANDS: list = []
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse: 2 on usage errors, 0 on --help
+        return int(exc.code or 0)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(levelname)s %(name)s: %(message)s",
+    )
+    try:
+        return int(args.func(args) or 0)
+    except FluidrodError as exc:
+        print(f"fluidrod: error: {exc}", file=sys.stderr)
+        return 2
+    except BrokenPipeError:
+        return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,469 @@
+"""Design files (TOML) and the built-in reference designs.
+
+A design file (all quantities with units; table keys carry their unit in the name)::
+
+    name = "paper-curved"
+    kind = "curved"                  # straight | curved
+    length = "126 mm"
+    cavity_radius = "0.95 mm"
+    fibre_offset = "1.65 mm"
+    scale = 9.5                      # model scale relative to the patient (a pure number)
+    design_pressure = "6 bar"
+    target_offset = "5.7 mm"         # a: fibre to inner wall at the stylet tip
+    anatomy = "paper-basal-turn"
+
+    [outer_radius]
+    shape = "conical"                # or "table" with arc_length_mm = [...], radius_mm = [...]
+    tip = "2.0 mm"
+    base = "2.7 mm"
+
+    [intrinsic_curvature]
+    shape = "target"                 # zero | constant (value) | polynomial
+                                     # (coefficients_per_mm) | table | target
+    [material]
+    modulus = "0.826 MPa"            # or [material.table] pressure_bar, modulus_MPa
+
+    [[rigid_segments]]               # optional, electrode contacts
+    start = "100 mm"
+    end = "104 mm"
+
+Arc lengths run from the carrier's base. ``target`` takes the fibre target of
+``anatomy`` at ``target_offset``, brought to ``scale``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .cochlea import get_anatomy
+from .design import Design
+from .errors import DesignError, FluidrodError, InputError
+from .geometry import (
+    CarrierGeometry,
+    ConicalProfile,
+    ConstantCurvature,
+    PolynomialCurvature,
+    TabulatedCurvature,
+    TabulatedProfile,
+    ZeroCurvature,
+)
+from .material import ConstantModulus, TabulatedModulus
+from .tables import atomic_write_text, read_columns
+from .units import BAR, parse_quantity
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "builtin_designs",
+    "design_from_dict",
+    "design_to_toml",
+    "load_design",
+    "save_design",
+]
+
+PAPER_MODULUS = 0.826  # MPa, Elastosil M4644 (paper, its ref. [43])
+PAPER_PRESSURE = 6 * BAR
+PAPER_SCALE = 9.5
+PAPER_OFFSET = 5.7  # mm at 9.5:1
+PAPER_LENGTH = 126.0
+PAPER_RI = 0.95
+PAPER_H = 1.65
+
+_TOP_KEYS = {
+    "name",
+    "kind",
+    "length",
+    "cavity_radius",
+    "fibre_offset",
+    "min_wall_thickness",
+    "scale",
+    "design_pressure",
+    "target_offset",
+    "anatomy",
+    "description",
+    "outer_radius",
+    "intrinsic_curvature",
+    "material",
+    "rigid_segments",
+}
+
+
+def _need(d: dict, key: str, where: str) -> Any:
+    if key not in d:
+        raise DesignError(f"{where}{key}: missing")
+    return d[key]
+
+
+def _number_list(value: Any, field: str) -> np.ndarray:
+    if not isinstance(value, list) or not value:
+        raise DesignError(f"{field}: expected a non-empty list of numbers")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise DesignError(f"{field}: expected a list of numbers, got {value!r}") from None
+    if arr.ndim != 1 or not np.all(np.isfinite(arr)):
+        raise DesignError(f"{field}: expected a flat list of finite numbers")
+    return arr
+
+
+def design_from_dict(data: dict, source: str = "design", base_dir: Path | None = None) -> Design:
+    """Build a :class:`Design` from the parsed contents of a design file.
+
+    Errors name the key, the value and what was expected.
+    """
+    where = f"{source}: "
+    try:
+        return _design_from_dict(data, where, base_dir or Path.cwd())
+    except FluidrodError as exc:
+        msg = str(exc)
+        raise type(exc)(msg if msg.startswith(where) else where + msg) from None
+
+
+def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
+    unknown = sorted(set(d) - _TOP_KEYS)
+    if unknown:
+        raise DesignError(
+            f"unknown key(s) {', '.join(unknown)}; expected some of {', '.join(sorted(_TOP_KEYS))}"
+        )
+    name = str(d.get("name", "design"))
+    kind = d.get("kind", "straight")
+    if kind not in ("straight", "curved"):
+        raise DesignError(f"kind: {kind!r}; expected 'straight' or 'curved'")
+    length = parse_quantity(_need(d, "length", ""), "length", "length")
+    ri = parse_quantity(_need(d, "cavity_radius", ""), "length", "cavity_radius")
+    h = parse_quantity(_need(d, "fibre_offset", ""), "length", "fibre_offset")
+    min_wall = parse_quantity(d.get("min_wall_thickness", "0 mm"), "length", "min_wall_thickness")
+    scale = d.get("scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
+        raise DesignError(f"scale: {scale!r}; expected a positive number (e.g. 9.5 for 9.5:1)")
+    pressure = (
+        parse_quantity(d["design_pressure"], "pressure", "design_pressure")
+        if "design_pressure" in d
+        else None
+    )
+    offset = (
+        parse_quantity(d["target_offset"], "length", "target_offset")
+        if "target_offset" in d
+        else None
+    )
+    anatomy = d.get("anatomy")
+    # outer radius
+    outer = _need(d, "outer_radius", "")
+    if not isinstance(outer, dict):
+        raise DesignError("outer_radius: expected a table ([outer_radius])")
+    shape = outer.get("shape", "conical")
+    profile: ConicalProfile | TabulatedProfile
+    if shape == "conical":
+        profile = ConicalProfile(
+            parse_quantity(_need(outer, "tip", "outer_radius."), "length", "outer_radius.tip"),
+            parse_quantity(_need(outer, "base", "outer_radius."), "length", "outer_radius.base"),
+            length,
+        )
+    elif shape == "table":
+        s = _number_list(
+            _need(outer, "arc_length_mm", "outer_radius."), "outer_radius.arc_length_mm"
+        )
+        r = _number_list(_need(outer, "radius_mm", "outer_radius."), "outer_radius.radius_mm")
+        profile = TabulatedProfile(s, r)
+    else:
+        raise DesignError(f"outer_radius.shape: {shape!r}; expected 'conical' or 'table'")
+    # intrinsic curvature
+    ic = d.get("intrinsic_curvature", {"shape": "zero"})
+    if not isinstance(ic, dict):
+        raise DesignError("intrinsic_curvature: expected a table ([intrinsic_curvature])")
+    ishape = ic.get("shape", "zero")
+    law: Any
+    if ishape == "zero":
+        law = ZeroCurvature()
+    elif ishape == "constant":
+        law = ConstantCurvature(
+            parse_quantity(
+                _need(ic, "value", "intrinsic_curvature."), "curvature", "intrinsic_curvature.value"
+            )
+        )
+    elif ishape == "polynomial":
+        law = PolynomialCurvature(
+            tuple(
+                _number_list(
+                    _need(ic, "coefficients_per_mm", "intrinsic_curvature."),
+                    "intrinsic_curvature.coefficients_per_mm",
+                )
+            )
+        )
+    elif ishape == "table":
+        law = TabulatedCurvature(
+            _number_list(
+                _need(ic, "arc_length_mm", "intrinsic_curvature."),
+                "intrinsic_curvature.arc_length_mm",
+            ),
+            _number_list(
+                _need(ic, "curvature_per_mm", "intrinsic_curvature."),
+                "intrinsic_curvature.curvature_per_mm",
+            ),
+        )
+    elif ishape == "target":
+        if anatomy is None or offset is None:
+            raise DesignError(
+                "intrinsic_curvature.shape: 'target' needs the keys anatomy and target_offset"
+            )
+        law = get_anatomy(str(anatomy)).at_scale(float(scale)).target_curvature(offset)
+    else:
+        raise DesignError(
+            f"intrinsic_curvature.shape: {ishape!r}; expected zero, constant, polynomial, "
+            "table or target"
+        )
+    # material
+    mat = _need(d, "material", "")
+    if not isinstance(mat, dict):
+        raise DesignError("material: expected a table ([material])")
+    material: ConstantModulus | TabulatedModulus
+    mname = str(mat.get("name", ""))
+    if "modulus" in mat:
+        material = ConstantModulus(
+            parse_quantity(mat["modulus"], "modulus", "material.modulus"), mname
+        )
+    elif "table" in mat:
+        t = mat["table"]
+        if not isinstance(t, dict):
+            raise DesignError("material.table: expected pressure_bar and modulus_MPa lists")
+        material = TabulatedModulus(
+            _number_list(_need(t, "pressure_bar", "material.table."), "material.table.pressure_bar")
+            * BAR,
+            _number_list(_need(t, "modulus_MPa", "material.table."), "material.table.modulus_MPa"),
+            mname,
+        )
+    elif "table_file" in mat:
+        path = base_dir / str(mat["table_file"])
+        cols = read_columns(path, ["pressure", "modulus"])
+        material = TabulatedModulus(cols["pressure"] * BAR, cols["modulus"], mname or path.stem)
+    else:
+        raise DesignError(
+            "material: expected modulus = '0.826 MPa', a [material.table] or table_file"
+        )
+    rigid = []
+    for i, seg in enumerate(d.get("rigid_segments", [])):
+        if not isinstance(seg, dict):
+            raise DesignError(f"rigid_segments[{i}]: expected start and end")
+        rigid.append(
+            (
+                parse_quantity(
+                    _need(seg, "start", f"rigid_segments[{i}]."),
+                    "length",
+                    f"rigid_segments[{i}].start",
+                ),
+                parse_quantity(
+                    _need(seg, "end", f"rigid_segments[{i}]."), "length", f"rigid_segments[{i}].end"
+                ),
+            )
+        )
+    geometry = CarrierGeometry(
+        length=length,
+        cavity_radius=ri,
+        fibre_offset=h,
+        outer_radius=profile,
+        intrinsic_curvature=law,
+        kind=kind,
+        rigid_segments=tuple(rigid),
+        min_wall_thickness=min_wall,
+    )
+    return Design(
+        name=name,
+        geometry=geometry,
+        material=material,
+        scale=float(scale),
+        design_pressure=pressure,
+        target_offset=offset,
+        anatomy=None if anatomy is None else str(anatomy),
+        description=str(d.get("description", "")),
+    )
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(type(v))
+
+
+def design_to_toml(design: Design) -> str:
+    """The design as a self-contained TOML design file (tables written out)."""
+    g = design.geometry
+    lines = [
+        "# fluidrod design file",
+        f"name = {_toml_value(design.name)}",
+        f"kind = {_toml_value(g.kind)}",
+        f"length = {_toml_value(f'{g.length:.12g} mm')}",
+        f"cavity_radius = {_toml_value(f'{g.cavity_radius:.12g} mm')}",
+        f"fibre_offset = {_toml_value(f'{g.fibre_offset:.12g} mm')}",
+        f"min_wall_thickness = {_toml_value(f'{g.min_wall_thickness:.12g} mm')}",
+        f"scale = {_toml_value(float(design.scale))}",
+    ]
+    if design.design_pressure is not None:
+        lines.append(f"design_pressure = {_toml_value(f'{design.design_pressure / BAR:.12g} bar')}")
+    if design.target_offset is not None:
+        lines.append(f"target_offset = {_toml_value(f'{design.target_offset:.12g} mm')}")
+    if design.anatomy is not None:
+        lines.append(f"anatomy = {_toml_value(design.anatomy)}")
+    if design.description:
+        lines.append(f"description = {_toml_value(design.description)}")
+
+    def table(name: str, content: dict) -> None:
+        lines.append("")
+        lines.append(f"[{name}]")
+        for k, v in content.items():
+            if isinstance(v, dict):
+                continue
+            lines.append(f"{k} = {_toml_value(v)}")
+        for k, v in content.items():
+            if isinstance(v, dict):
+                lines.append("")
+                lines.append(f"[{name}.{k}]")
+                for k2, v2 in v.items():
+                    lines.append(f"{k2} = {_toml_value(v2)}")
+
+    table("outer_radius", g.outer_radius.to_dict())
+    table("intrinsic_curvature", g.intrinsic_curvature.to_dict())
+    table("material", design.material.to_dict())
+    for a, b in g.rigid_segments:
+        lines += ["", "[[rigid_segments]]", f'start = "{a:.12g} mm"', f'end = "{b:.12g} mm"']
+    return "\n".join(lines) + "\n"
+
+
+def save_design(design: Design, path: str | Path) -> Path:
+    """Write a design file atomically."""
+    return atomic_write_text(path, design_to_toml(design))
+
+
+# --------------------------------------------------------------------------- built-ins
+def _paper_curved() -> Design:
+    anatomy = get_anatomy("paper-basal-turn").at_scale(PAPER_SCALE)
+    geometry = CarrierGeometry(
+        length=PAPER_LENGTH,
+        cavity_radius=PAPER_RI,
+        fibre_offset=PAPER_H,
+        outer_radius=ConicalProfile(2.0, 2.7, PAPER_LENGTH),
+        intrinsic_curvature=anatomy.target_curvature(PAPER_OFFSET),
+        kind="curved",
+    )
+    return Design(
+        name="paper-curved",
+        geometry=geometry,
+        material=ConstantModulus(PAPER_MODULUS, "Elastosil M4644 (paper)"),
+        scale=PAPER_SCALE,
+        design_pressure=PAPER_PRESSURE,
+        target_offset=PAPER_OFFSET,
+        anatomy="paper-basal-turn",
+        description="The paper's 9.5:1 curved carrier as stated (cone r1 = 2.0 mm, r2 = 2.7 mm), "
+        "pre-curved to the fibre target of paper-basal-turn at a = 5.7 mm",
+    )
+
+
+def _synth(kind: str):
+    from .synthesis import straight_offset_for_gap, synthesize
+
+    anatomy = get_anatomy("paper-basal-turn")
+    material = ConstantModulus(PAPER_MODULUS, "Elastosil M4644 (paper)")
+    offset = PAPER_OFFSET
+    if kind == "straight":
+        # SPEC §5: the gap at the base equals the curved design's a - h - r2; we take the
+        # paper's stated curved carrier (r2 = 2.7 mm): 1.35 mm = 1.07 % of L.
+        gap = PAPER_OFFSET - PAPER_H - 2.7
+        offset = straight_offset_for_gap(
+            anatomy,
+            gap,
+            pressure=PAPER_PRESSURE,
+            cavity_radius=PAPER_RI,
+            fibre_offset=PAPER_H,
+            material=material,
+            length=PAPER_LENGTH,
+            scale=PAPER_SCALE,
+        )
+    return synthesize(
+        anatomy,
+        kind=kind,
+        pressure=PAPER_PRESSURE,
+        cavity_radius=PAPER_RI,
+        fibre_offset=PAPER_H,
+        offset=offset,
+        material=material,
+        length=PAPER_LENGTH,
+        scale=PAPER_SCALE,
+        name=f"synth-{kind}",
+        points=1601,
+    )
+
+
+@cache
+def builtin_synthesis(kind: str):
+    """The synthesis behind ``synth-curved``/``synth-straight`` (cached)."""
+    return _synth(kind)
+
+
+_BUILTIN_HELP = {
+    "paper-curved": "the paper's 9.5:1 curved carrier as stated (cone 2.0/2.7 mm), E = 0.826 MPa",
+    "synth-curved": "our synthesis (paper Eq. 6) for the paper's curved inputs; "
+    "least-squares cone (the paper's method)",
+    "synth-curved-exact": "synth-curved with the exact, non-conical profile r(s)",
+    "synth-curved-optimal": "synth-curved with the shape-optimal cone",
+    "synth-straight": "stand-in for the paper's straight carrier (SPEC §5), least-squares cone",
+    "synth-straight-exact": "synth-straight with the exact profile r(s)",
+    "synth-straight-optimal": "synth-straight with the shape-optimal cone",
+}
+
+
+def builtin_designs() -> dict[str, str]:
+    """Names of the built-in designs with a one-line description."""
+    return dict(_BUILTIN_HELP)
+
+
+@cache
+def _builtin(name: str) -> Design:
+    if name == "paper-curved":
+        return _paper_curved()
+    kind = "curved" if name.startswith("synth-curved") else "straight"
+    result = builtin_synthesis(kind)
+    label = {"": "cone-least-squares", "-exact": "exact", "-optimal": "cone-shape-optimal"}[
+        name[len(f"synth-{kind}") :]
+    ]
+    from dataclasses import replace
+
+    return replace(result.get(label).design, name=name)
+
+
+def load_design(name_or_path: str | Path) -> Design:
+    """A built-in design by name, or a design read from a TOML file."""
+    text = str(name_or_path)
+    if text in _BUILTIN_HELP:
+        return _builtin(text)
+    path = Path(text)
+    if not path.is_file():
+        raise InputError(
+            f"design: {text!r} is neither a built-in design ({', '.join(_BUILTIN_HELP)}) "
+            "nor an existing file"
+        )
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a valid TOML file ({exc})") from None
+    return design_from_dict(data, str(path), path.parent)
+
+
+def _check_finite(value: float, field: str) -> float:
+    if not math.isfinite(value):
+        raise InputError(f"{field}: not finite")
+    return value

@@ -1,0 +1,316 @@
+"""Figures (matplotlib, headless): PNG, SVG or PDF by the file's extension.
+
+Every function takes the result object(s) and a path and returns the path. Lengths are
+drawn in mm, pressures in bar.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .errors import InputError
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from .cochlea import Anatomy, WallFit
+    from .insertion import InsertionPlan
+    from .rod import Shape
+    from .synthesis import SynthesisResult
+
+__all__ = [
+    "animate_insertion",
+    "plot_cochlea",
+    "plot_fit",
+    "plot_insertion",
+    "plot_pressures",
+    "plot_shape",
+    "plot_synthesis_profile",
+    "plot_synthesis_shapes",
+    "save_figure",
+]
+
+_FORMATS = {".png", ".svg", ".pdf"}
+
+
+def _figure(width: float = 7.0, height: float = 5.0) -> Figure:
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
+    """Save ``fig`` atomically; the format follows the extension (.png, .svg, .pdf)."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in _FORMATS:
+        raise InputError(f"plot: {path.name}: unknown format {ext!r}; use .png, .svg or .pdf")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=ext, dir=path.parent)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=150, format=ext[1:])
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def _walls(ax: Axes, anatomy: Anatomy | None, label: bool = True) -> None:
+    if anatomy is None:
+        return
+    ax.plot(
+        anatomy.inner.x, anatomy.inner.y, color="0.2", lw=1.5, label="inner wall" if label else None
+    )
+    if anatomy.outer is not None:
+        ax.plot(
+            anatomy.outer.x,
+            anatomy.outer.y,
+            color="0.5",
+            lw=1.5,
+            label="outer wall" if label else None,
+        )
+
+
+def _outline(ax: Axes, outline: np.ndarray, color, alpha: float = 1.0, label=None) -> None:
+    closed = np.vstack([outline, outline[:1]])
+    ax.fill(closed[:, 0], closed[:, 1], color=color, alpha=0.15 * alpha, lw=0)
+    ax.plot(closed[:, 0], closed[:, 1], color=color, lw=0.8, alpha=alpha, label=label)
+
+
+def plot_shape(
+    shape: Shape, path: str | os.PathLike, *, anatomy: Anatomy | None = None, title: str = ""
+) -> Path:
+    """Fibre and outline of a carrier at each pressure of ``shape``."""
+    import matplotlib as mpl
+
+    fig = _figure()
+    ax = fig.add_subplot()
+    _walls(ax, anatomy)
+    cmap = mpl.colormaps["viridis"]
+    outline = shape.outline()
+    count = len(shape.pressures)
+    for i, p in enumerate(shape.pressures):
+        color = cmap(i / max(count - 1, 1))
+        _outline(ax, outline[i], color, alpha=0.7)
+        ax.plot(shape.x[i], shape.y[i], color=color, lw=1.2, label=f"{p * 10:.3g} bar")
+    ax.plot([0], [0], "k+", ms=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(title or f"free length {shape.free_length:.4g} mm")
+    if count <= 12:
+        ax.legend(fontsize=7, loc="best")
+    return save_figure(fig, path)
+
+
+def plot_cochlea(anatomy: Anatomy, path: str | os.PathLike, *, offset: float | None = None) -> Path:
+    """The walls (and the fibre target at ``offset``) and the inner wall's curvature."""
+    fig = _figure(10, 4.5)
+    ax, bx = fig.subplots(1, 2)
+    _walls(ax, anatomy)
+    if offset is not None:
+        t = anatomy.fibre_target(offset)
+        ax.plot(t.x, t.y, "C1--", lw=1, label=f"fibre target (a = {offset:g} mm)")
+    ax.plot([0], [0], "k+", ms=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(fontsize=8)
+    ax.set_title(f"{anatomy.name} (scale {anatomy.scale:g}:1)")
+    bx.plot(anatomy.inner.s, anatomy.inner.curvature, label="inner wall")
+    if anatomy.outer is not None:
+        bx.plot(anatomy.outer.s, anatomy.outer.curvature, label="outer wall")
+    if np.isfinite(anatomy.valid_length):
+        bx.axvline(anatomy.valid_length, color="0.6", ls=":", label="valid length")
+    bx.set_xlabel("arc length s (mm)")
+    bx.set_ylabel("curvature (1/mm)")
+    bx.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_fit(fit: WallFit, path: str | os.PathLike) -> Path:
+    """Fitted wall over the points, with the deviation and the curvature."""
+    fig = _figure(11, 4.2)
+    ax, bx, cx = fig.subplots(1, 3)
+    ax.plot(fit.points[:, 0], fit.points[:, 1], ".", ms=2, color="0.5", label="points")
+    ax.plot(fit.curve.x, fit.curve.y, "C0", lw=1.2, label=f"degree {fit.degree} fit")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(fontsize=8)
+    from .curves import point_to_polyline_distance
+
+    dist, _, s = point_to_polyline_distance(fit.points, fit.curve.points)
+    bx.plot(s, dist, ".", ms=2)
+    bx.axhline(fit.tolerance, color="C3", ls="--", label="tolerance")
+    bx.set_xlabel("arc length (mm)")
+    bx.set_ylabel("distance to fit (mm)")
+    bx.legend(fontsize=8)
+    cx.plot(fit.smoothed.s, fit.smoothed.curvature, color="0.6", lw=0.8, label="smoothed points")
+    cx.plot(fit.curve.s, fit.curve.curvature, "C0", label="fitted polynomial")
+    cx.set_xlabel("arc length (mm)")
+    cx.set_ylabel("curvature (1/mm)")
+    cx.legend(fontsize=8)
+    return save_figure(fig, path)
+
+
+def plot_synthesis_profile(
+    result: SynthesisResult, path: str | os.PathLike, extra: Sequence[tuple[str, object]] = ()
+) -> Path:
+    """Outer radius along the carrier: exact and approximations (like the paper's Fig. 7).
+
+    ``extra`` adds ``(label, design)`` pairs, e.g. the paper's stated cone.
+    """
+    fig = _figure()
+    ax = fig.add_subplot()
+    s = result.arc_length
+    ax.plot(s, result.exact_radius, "k", lw=2, label="exact r(s) (Eq. 6)")
+    for a in result.approximations[1:]:
+        ax.plot(s, a.design.geometry.radius(s), lw=1.2, label=a.label)
+    for label, design in extra:
+        ax.plot(s, design.geometry.radius(s), "--", lw=1.2, label=label)  # type: ignore[attr-defined]
+    ax.axhline(result.fibre_offset, color="0.6", ls=":", label="fibre offset h")
+    ax.axhline(result.cavity_radius, color="0.8", ls=":", label="cavity radius ri")
+    ax.set_xlabel("s from the base (mm)")
+    ax.set_ylabel("outer radius (mm)")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{result.kind} carrier, design pressure {result.pressure * 10:g} bar")
+    return save_figure(fig, path)
+
+
+def plot_synthesis_shapes(
+    result: SynthesisResult, path: str | os.PathLike, extra: Sequence[tuple[str, object]] = ()
+) -> Path:
+    """Fibre shapes at zero and design pressure over the target (like the paper's Fig. 8)."""
+    from .rod import shape
+
+    fig = _figure()
+    ax = fig.add_subplot()
+    ax.plot(result.target.x, result.target.y, "k", lw=3, alpha=0.3, label="target")
+    designs = [(a.label, a.design) for a in result.approximations] + list(extra)
+    for i, (label, design) in enumerate(designs):
+        sh = shape(design.geometry, design.material, [0.0, result.pressure])  # type: ignore[attr-defined]
+        ax.plot(sh.x[0], sh.y[0], color=f"C{i}", lw=1, ls=":")
+        ax.plot(
+            sh.x[1],
+            sh.y[1],
+            color=f"C{i}",
+            lw=1.2,
+            label=f"{label}: 0 (dotted) / {result.pressure * 10:g} bar",
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(fontsize=7)
+    return save_figure(fig, path)
+
+
+def plot_insertion(plan: InsertionPlan, anatomy: Anatomy, path: str | os.PathLike) -> Path:
+    """The carrier at every step inside the walls (like the paper's Figs. 10-11)."""
+    import matplotlib as mpl
+
+    fig = _figure(7, 6)
+    ax = fig.add_subplot()
+    anat = anatomy.at_scale(plan.scale)
+    _walls(ax, anat)
+    cmap = mpl.colormaps["plasma"]
+    n = len(plan.steps)
+    for i, step in enumerate(plan.steps):
+        color = cmap(i / max(n - 1, 1))
+        p = step.pressure_exact
+        label = f"{step.free_length_fraction:.0%}: " + ("—" if p is None else f"{p * 10:.2f} bar")
+        _outline(ax, step.outline, color, label=label)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(f"{plan.design}: insertion in {plan.anatomy}")
+    ax.legend(fontsize=7, loc="best")
+    return save_figure(fig, path)
+
+
+def plot_pressures(plans: Sequence[InsertionPlan], path: str | os.PathLike) -> Path:
+    """Pressure against free length for several plans, windows shaded (Figs. 12-13 style)."""
+    fig = _figure()
+    ax = fig.add_subplot()
+    for i, plan in enumerate(plans):
+        color = f"C{i}"
+        frac = np.array([s.free_length_fraction for s in plan.steps])
+        lo = np.array([np.nan if s.window is None else s.window[0] * 10 for s in plan.steps])
+        hi = np.array([np.nan if s.window is None else s.window[1] * 10 for s in plan.steps])
+        ax.fill_between(
+            frac,
+            lo,
+            hi,
+            color=color,
+            alpha=0.15,
+            step=None,
+            label=f"{plan.design}: admissible window",
+        )
+        ax.plot(frac, plan.pressures_exact * 10, "-", color=color, label=f"{plan.design}: exact")
+        ax.plot(
+            frac,
+            plan.pressures_grid * 10,
+            "o",
+            color=color,
+            ms=4,
+            label=f"{plan.design}: paper procedure",
+        )
+        empty = [s.free_length_fraction for s in plan.steps if s.window is None]
+        if empty:
+            ax.plot(
+                empty,
+                [0] * len(empty),
+                "x",
+                color=color,
+                ms=8,
+                label=f"{plan.design}: no admissible pressure",
+            )
+    ax.set_xlabel("free length Lf / L")
+    ax.set_ylabel("pressure (bar)")
+    ax.set_xlim(0, 1.02)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7)
+    return save_figure(fig, path)
+
+
+def animate_insertion(
+    plan: InsertionPlan, anatomy: Anatomy, path: str | os.PathLike, fps: int = 3
+) -> Path:
+    """A GIF of the insertion, one frame per step."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    path = Path(path)
+    if path.suffix.lower() != ".gif":
+        raise InputError(f"animate: {path.name}: expected a .gif file")
+    fig = _figure(6, 5)
+    ax = fig.add_subplot()
+    anatomy = anatomy.at_scale(plan.scale)
+
+    def draw(k: int) -> None:
+        ax.clear()
+        _walls(ax, anatomy, label=False)
+        step = plan.steps[k]
+        _outline(ax, step.outline, "C3")
+        p = step.pressure_exact
+        ax.set_title(
+            f"{plan.design}: Lf = {step.free_length:.3g} mm, "
+            + ("no admissible pressure" if p is None else f"p = {p * 10:.2f} bar")
+        )
+        ax.set_aspect("equal")
+
+    anim = FuncAnimation(fig, draw, frames=len(plan.steps))
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp.gif")
+    anim.save(tmp, writer=PillowWriter(fps=fps))
+    os.replace(tmp, path)
+    return path
