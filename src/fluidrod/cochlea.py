@@ -499,6 +499,8 @@ def fit_wall(
     _, _, s_points = point_to_polyline_distance(q, smooth_q.points)
     length = float(s_points[-1])
     grid_n = 600
+    order = np.argsort(s_points, kind="stable")
+    s_sorted, q_sorted = s_points[order], q[order]
     deviations: dict[int, float] = {}
     best: WallFit | None = None
     start_coeffs = np.polynomial.polynomial.polyfit(smooth_q.s, smooth_q.curvature, max_degree)
@@ -517,15 +519,20 @@ def fit_wall(
             x, y = integrate_tangent(sg, theta, px, py)
             return sg, np.column_stack([x, y])
 
-        def residual(params: FloatArray, curve_of=curve_of) -> FloatArray:
-            sg, xy = curve_of(params)
-            si = s_points * (1 + params[3])
-            return np.concatenate(
-                [np.interp(si, sg, xy[:, 0]) - q[:, 0], np.interp(si, sg, xy[:, 1]) - q[:, 1]]
-            )
+        def residual(params: FloatArray, scale_s: FloatArray = scale_s) -> FloatArray:
+            # the model is integrated on the points' own arc lengths (no interpolation),
+            # so the residual is smooth in the parameters
+            px, py, pt, stretch = params[:4]
+            coeffs = params[4:] * scale_s
+            nodes = np.concatenate([[0.0], s_sorted * (1 + stretch)])
+            P = np.polynomial.polynomial
+            x, y = integrate_tangent(nodes, pt + P.polyval(nodes, P.polyint(coeffs)), px, py)
+            return np.concatenate([x[1:] - q_sorted[:, 0], y[1:] - q_sorted[:, 1]])
 
         x_start = np.concatenate([[0.0, 0.0, 0.0, 0.0], guess_c / scale_s])
-        result = least_squares(residual, x_start, method="lm", x_scale="jac")
+        result = least_squares(
+            residual, x_start, method="lm", x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12
+        )
         params = result.x
         sg, xy = curve_of(params, 2000)
         dist, _, _ = point_to_polyline_distance(q, xy)
