@@ -8,7 +8,10 @@ matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
 
 settings.register_profile(
-    "fluidrod", derandomize=True, deadline=None, max_examples=40,
+    "fluidrod",
+    derandomize=True,
+    deadline=None,
+    max_examples=40,
     suppress_health_check=[HealthCheck.too_slow],
 )
 settings.load_profile("fluidrod")

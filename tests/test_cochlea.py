@@ -64,7 +64,9 @@ def test_rigid_motion_changes_only_the_pose(angle, dx, dy):
     pts = sample(true, 200, 0.01, seed=3)
     base = fr.fit_wall(pts, 0.1)
     c, s = math.cos(angle), math.sin(angle)
-    moved = np.column_stack([c * pts[:, 0] - s * pts[:, 1] + dx, s * pts[:, 0] + c * pts[:, 1] + dy])
+    moved = np.column_stack(
+        [c * pts[:, 0] - s * pts[:, 1] + dx, s * pts[:, 0] + c * pts[:, 1] + dy]
+    )
     fit = fr.fit_wall(moved, 0.1)
     assert fit.degree == base.degree
     # the fit is iterative: invariance holds to the optimiser's convergence (~1e-5 relative)
@@ -156,8 +158,10 @@ def test_escude_model_and_range():
 
 def test_anatomy_file(tmp_path):
     path = tmp_path / "a.toml"
-    path.write_text('name = "p"\n[inner]\npolynomial_per_mm = [0.116, 0.0109]\nlength = "12 mm"\n'
-                    '[outer]\nwidth = "1.5 mm"\n')
+    path.write_text(
+        'name = "p"\n[inner]\npolynomial_per_mm = [0.116, 0.0109]\nlength = "12 mm"\n'
+        '[outer]\nwidth = "1.5 mm"\n'
+    )
     a = fr.get_anatomy(str(path))
     d, _, _ = point_to_polyline_distance(a.outer.points[::50], a.inner.points)
     assert np.allclose(d, 1.5, atol=1e-3)

@@ -6,8 +6,12 @@ from fluidrod.designfile import design_from_dict, load_design, save_design
 from fluidrod.units import parse_fraction_or_length, parse_pressure_list, parse_quantity
 
 BASE = {
-    "name": "t", "kind": "straight", "length": "100 mm", "cavity_radius": "0.5 mm",
-    "fibre_offset": "1 mm", "outer_radius": {"shape": "conical", "tip": "2 mm", "base": "3 mm"},
+    "name": "t",
+    "kind": "straight",
+    "length": "100 mm",
+    "cavity_radius": "0.5 mm",
+    "fibre_offset": "1 mm",
+    "outer_radius": {"shape": "conical", "tip": "2 mm", "base": "3 mm"},
     "material": {"modulus": "0.826 MPa"},
 }
 
@@ -45,7 +49,8 @@ def test_units():
 
 def test_section_properties():
     assert fr.second_moment_of_area(2.0, 1.0, 1.5) == pytest.approx(
-        np.pi / 4 * 15 + np.pi * 3 * 2.25)
+        np.pi / 4 * 15 + np.pi * 3 * 2.25
+    )
     assert fr.pressure_moment(0.6, 0.95, 1.65) == pytest.approx(1.65 * 0.6 * np.pi * 0.95**2)
 
 
@@ -81,7 +86,9 @@ def test_design_file_round_trip(tmp_path, name):
     path = save_design(design, tmp_path / f"{name}.toml")
     again = load_design(path)
     assert again.name == design.name and again.kind == design.kind
-    assert again.scale == design.scale and again.target_offset == pytest.approx(design.target_offset)
+    assert again.scale == design.scale and again.target_offset == pytest.approx(
+        design.target_offset
+    )
     a = fr.shape(design.geometry, design.material, [0.0, 0.45])
     b = fr.shape(again.geometry, again.material, [0.0, 0.45])
     assert np.allclose(a.tip, b.tip, atol=1e-9)

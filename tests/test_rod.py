@@ -22,7 +22,9 @@ def test_uniform_rod_is_a_circular_arc():
     kappa = 4 * 1.65 * 0.95**2 * p / (0.826 * (2.5**4 - 0.95**4 + 4 * 1.65**2 * (2.5**2 - 0.95**2)))
     # the same curvature from M / (E I3) with the paper's Eq. 8 and Eq. 1
     m = fr.pressure_moment(p, 0.95, 1.65)
-    assert kappa == pytest.approx(m / (0.826 * fr.second_moment_of_area(2.5, 0.95, 1.65)), rel=1e-14)
+    assert kappa == pytest.approx(
+        m / (0.826 * fr.second_moment_of_area(2.5, 0.95, 1.65)), rel=1e-14
+    )
     sh = fr.shape(geo, mat, [p])
     length = geo.length
     expected = np.array([math.sin(kappa * length) / kappa, (1 - math.cos(kappa * length)) / kappa])
@@ -33,34 +35,55 @@ def test_uniform_rod_is_a_circular_arc():
 
 def test_curved_carrier_pressure_straightens():
     geo = uniform_rod(kind="curved")
-    geo = fr.CarrierGeometry(geo.length, 0.95, 1.65, geo.outer_radius,
-                             fr.ConstantCurvature(0.01), kind="curved")
+    geo = fr.CarrierGeometry(
+        geo.length, 0.95, 1.65, geo.outer_radius, fr.ConstantCurvature(0.01), kind="curved"
+    )
     sh = fr.shape(geo, fr.ConstantModulus(0.826), [0.0, 0.1])
     assert sh.tip_angle[0] == pytest.approx(0.01 * geo.length)
     assert sh.tip_angle[1] < sh.tip_angle[0]
 
 
 @given(
-    r_tip=st.floats(1.8, 3.0), r_base=st.floats(1.8, 4.0), ri=st.floats(0.3, 0.9),
-    h_frac=st.floats(0.1, 0.9), length=st.floats(10.0, 200.0), s_frac=st.floats(0.05, 1.0),
+    r_tip=st.floats(1.8, 3.0),
+    r_base=st.floats(1.8, 4.0),
+    ri=st.floats(0.3, 0.9),
+    h_frac=st.floats(0.1, 0.9),
+    length=st.floats(10.0, 200.0),
+    s_frac=st.floats(0.05, 1.0),
 )
 def test_closed_form_angle_equals_quadrature(r_tip, r_base, ri, h_frac, length, s_frac):
     h = ri + h_frac * (min(r_tip, r_base) - ri) * 0.99
     profile = fr.ConicalProfile(r_tip, r_base, length)
     s = s_frac * length
     closed = fr.conical_pressure_angle(np.array([s]), profile, ri, h)[0]
-    numeric, _ = quad(lambda u: pressure_curvature_coefficient(profile.radius(u), ri, h), 0, s,
-                      epsabs=0, epsrel=1e-13, limit=200)
+    numeric, _ = quad(
+        lambda u: pressure_curvature_coefficient(profile.radius(u), ri, h),
+        0,
+        s,
+        epsabs=0,
+        epsrel=1e-13,
+        limit=200,
+    )
     assert closed == pytest.approx(numeric, rel=1e-9)
 
 
 @given(
-    factor=st.floats(0.05, 20.0), pressure=st.floats(0.0, 0.6), r_tip=st.floats(2.0, 3.0),
-    r_base=st.floats(2.0, 4.0), kappa0=st.floats(-0.02, 0.02), lf=st.floats(0.2, 1.0),
+    factor=st.floats(0.05, 20.0),
+    pressure=st.floats(0.0, 0.6),
+    r_tip=st.floats(2.0, 3.0),
+    r_base=st.floats(2.0, 4.0),
+    kappa0=st.floats(-0.02, 0.02),
+    lf=st.floats(0.2, 1.0),
 )
 def test_scaling_invariance(factor, pressure, r_tip, r_base, kappa0, lf):
-    geo = fr.CarrierGeometry(126.0, 0.95, 1.65, fr.ConicalProfile(r_tip, r_base, 126.0),
-                             fr.PolynomialCurvature((kappa0, 1e-4)), kind="curved")
+    geo = fr.CarrierGeometry(
+        126.0,
+        0.95,
+        1.65,
+        fr.ConicalProfile(r_tip, r_base, 126.0),
+        fr.PolynomialCurvature((kappa0, 1e-4)),
+        kind="curved",
+    )
     mat = fr.ConstantModulus(0.826)
     a = fr.shape(geo, mat, [pressure], lf * geo.length, tolerance=1e-9)
     b = fr.shape(geo.scaled(factor), mat, [pressure], lf * geo.length * factor, tolerance=1e-9)
@@ -80,8 +103,14 @@ def test_vectorised_equals_loop():
 
 
 def test_second_order_convergence_and_tolerance():
-    geo = fr.CarrierGeometry(126.0, 0.95, 1.65, fr.ConicalProfile(2.0, 3.5, 126.0),
-                             fr.PolynomialCurvature((0.01, 2e-4)), kind="straight")
+    geo = fr.CarrierGeometry(
+        126.0,
+        0.95,
+        1.65,
+        fr.ConicalProfile(2.0, 3.5, 126.0),
+        fr.PolynomialCurvature((0.01, 2e-4)),
+        kind="straight",
+    )
     mat = fr.ConstantModulus(0.826)
     ref = fr.shape(geo, mat, [0.4], intervals=200_000).tip[0]
     counts = np.array([50, 100, 200, 400, 800])
@@ -94,8 +123,14 @@ def test_second_order_convergence_and_tolerance():
 
 
 def test_free_length_maps_material_points():
-    geo = fr.CarrierGeometry(100.0, 0.5, 1.0, fr.ConicalProfile(1.5, 3.0, 100.0),
-                             fr.PolynomialCurvature((0.0, 1e-4)), kind="curved")
+    geo = fr.CarrierGeometry(
+        100.0,
+        0.5,
+        1.0,
+        fr.ConicalProfile(1.5, 3.0, 100.0),
+        fr.PolynomialCurvature((0.0, 1e-4)),
+        kind="curved",
+    )
     sh = fr.shape(geo, fr.ConstantModulus(1.0), [0.0], free_length=40.0)
     assert sh.material_s[0] == pytest.approx(60.0)
     assert sh.radius[0] == pytest.approx(1.5 + 1.5 * 40 / 100)  # SPEC §7 r(s)
@@ -104,11 +139,17 @@ def test_free_length_maps_material_points():
 
 
 def test_rigid_segments_do_not_bend():
-    geo = fr.CarrierGeometry(100.0, 0.5, 1.0, fr.ConicalProfile(2.0, 2.0, 100.0),
-                             rigid_segments=((20.0, 30.0), (50.0, 55.0)))
+    geo = fr.CarrierGeometry(
+        100.0,
+        0.5,
+        1.0,
+        fr.ConicalProfile(2.0, 2.0, 100.0),
+        rigid_segments=((20.0, 30.0), (50.0, 55.0)),
+    )
     sh = fr.shape(geo, fr.ConstantModulus(1.0), [0.2])
     inside = ((sh.material_s > 20) & (sh.material_s < 30)) | (
-        (sh.material_s > 50) & (sh.material_s < 55))
+        (sh.material_s > 50) & (sh.material_s < 55)
+    )
     assert np.all(sh.curvature[0, inside] == 0)
     kappa = sh.curvature[0, ~inside].max()
     assert sh.tip_angle[0] == pytest.approx(kappa * 85.0, rel=1e-12)
@@ -138,8 +179,11 @@ def test_tabulated_profile_matches_cone():
     mat = fr.ConstantModulus(0.826)
     a = fr.shape(fr.CarrierGeometry(126.0, 0.95, 1.65, cone), mat, [0.5])
     b = fr.shape(fr.CarrierGeometry(126.0, 0.95, 1.65, table), mat, [0.5])
-    assert np.allclose(pressure_angle(b and fr.CarrierGeometry(126.0, 0.95, 1.65, table), a.s),
-                       fr.conical_pressure_angle(a.s, cone, 0.95, 1.65), rtol=1e-9)
+    assert np.allclose(
+        pressure_angle(b and fr.CarrierGeometry(126.0, 0.95, 1.65, table), a.s),
+        fr.conical_pressure_angle(a.s, cone, 0.95, 1.65),
+        rtol=1e-9,
+    )
     assert np.allclose(a.tip, b.tip, atol=1e-6)
 
 

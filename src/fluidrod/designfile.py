@@ -392,6 +392,7 @@ def _synth(kind: str):
             material=material,
             length=PAPER_LENGTH,
             scale=PAPER_SCALE,
+            points=1601,
         )
     return synthesize(
         anatomy,

@@ -458,18 +458,20 @@ def straight_offset_for_gap(
     material: Material,
     length: float,
     scale: float | None = None,
+    points: int = 401,
 ) -> float:
     """Offset ``a`` (mm) of a straight carrier whose base gap to the inner wall is ``gap`` (mm).
 
     For a straight carrier the fibre faces the inner wall, so the gap at the base is
     ``a - (r2 - h)``, with ``r2`` the base radius of the least-squares cone synthesised for
     that very ``a``. The equation ``a - r2(a) + h = gap`` is solved by Brent's method;
-    each evaluation synthesises the exact profile and fits the cone (SPEC §5).
+    each evaluation synthesises the exact profile on ``points`` points and fits the cone
+    (SPEC §5); use the same ``points`` as the synthesis that follows.
     """
     scale = anatomy.scale if scale is None else scale
     anat = anatomy.at_scale(scale)
     modulus = float(material.modulus(np.array([pressure]))[0])
-    s = np.linspace(0.0, length, 401)
+    s = np.linspace(0.0, length, points)
 
     def residual(a: float) -> float:
         target = anat.fibre_target(a)

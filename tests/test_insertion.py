@@ -1,0 +1,100 @@
+import dataclasses
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import fluidrod as fr
+from fluidrod.units import BAR
+
+
+@pytest.fixture(scope="module")
+def plans(paper_anatomy):
+    return {
+        n: fr.plan_insertion(fr.load_design(n), paper_anatomy)
+        for n in ("paper-curved", "synth-straight")
+    }
+
+
+def test_procedures_agree_within_one_step(plans):
+    for plan in plans.values():
+        for s in plan.steps:
+            assert (s.pressure_grid is None) == (s.pressure_exact is None)
+            if s.pressure_exact is not None:
+                assert abs(s.pressure_grid - s.pressure_exact) <= plan.pressure_step + 1e-12
+                # the paper's grid value is admissible, so it lies in the exact window
+                lo, hi = s.window
+                assert lo - 1e-9 <= s.pressure_grid <= hi + 1e-9
+
+
+def test_exact_pressure_sits_on_the_boundary(plans, paper_anatomy):
+    for plan in plans.values():
+        for s in plan.steps:
+            p = s.pressure_exact
+            if p is None or p in (0.0, plan.max_pressure):
+                continue
+            wall = min(s.inner.clearance, s.outer.clearance)
+            assert wall == pytest.approx(plan.required_clearance, abs=1e-4 * plan.length)
+
+
+def test_curved_carrier_fits_at_full_insertion_without_pressure(plans):
+    last = plans["paper-curved"].steps[-1]
+    assert last.pressure_exact == 0.0 and last.pressure_grid == 0.0
+    # straight: pressure rises towards the end, to the limit
+    assert plans["synth-straight"].steps[-1].pressure_exact == pytest.approx(0.6)
+
+
+def test_clearance_is_signed(paper_anatomy):
+    design = fr.load_design("paper-curved")
+    plan = fr.plan_insertion(design, paper_anatomy, steps=1, offset=1.0)
+    # the carrier body (h + r = 4.35 mm thick on the modiolar side) penetrates the inner wall
+    assert plan.steps[0].inner.clearance == pytest.approx(1.0 - 1.65 - 2.7, abs=1e-6)
+    assert plan.steps[0].window is None
+    assert "inner wall admits no pressure" in plan.steps[0].window_reason
+
+
+def test_wall_moved_into_the_path_empties_the_window(paper_anatomy):
+    design = fr.load_design("paper-curved")
+    narrow = dataclasses.replace(paper_anatomy, outer=paper_anatomy.inner.offset(-0.75))
+    plan = fr.plan_insertion(design, narrow, steps=4)
+    assert all(s.window is None for s in plan.steps)
+    assert all("outer wall" in s.window_reason for s in plan.steps)
+
+
+@settings(max_examples=4)
+@given(factor=st.floats(0.1, 2.0))
+def test_scaling_design_and_anatomy_leaves_pressures_unchanged(paper_anatomy, factor):
+    design = fr.load_design("paper-curved")
+    a = fr.plan_insertion(design, paper_anatomy, steps=3)
+    b = fr.plan_insertion(design.scaled(factor), paper_anatomy.scaled(factor), steps=3)
+    assert np.allclose(a.pressures_exact, b.pressures_exact, atol=1e-4 * BAR, equal_nan=True)
+    assert np.allclose(a.pressures_grid, b.pressures_grid, atol=1e-12, equal_nan=True)
+
+
+def test_plan_results_and_files(plans, tmp_path):
+    plan = plans["paper-curved"]
+    d = plan.to_dict(with_contour=True)
+    keys = {
+        "free_length_mm",
+        "free_length_fraction",
+        "pressure_bar",
+        "pressure_exact_bar",
+        "window_bar",
+        "clearance_inner_mm",
+        "clearance_outer_mm",
+    }
+    assert keys <= set(d["steps"][0])
+    assert len(d["steps"][0]["outline_mm"]) > 10
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        plan.steps[0].index = 5  # type: ignore[misc]
+
+
+def test_continuous_sweep_and_bad_inputs(paper_anatomy):
+    design = fr.load_design("paper-curved")
+    plan = fr.plan_insertion(design, paper_anatomy, free_lengths=np.linspace(20, 126, 5))
+    assert [s.free_length for s in plan.steps] == pytest.approx(np.linspace(20, 126, 5))
+    with pytest.raises(fr.InputError, match="stylet"):
+        fr.plan_insertion(design, paper_anatomy, stylet="sideways")
+    with pytest.raises(fr.InputError, match="free_lengths"):
+        fr.plan_insertion(design, paper_anatomy, free_lengths=[200.0])
