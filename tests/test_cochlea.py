@@ -85,7 +85,7 @@ def test_mirrored_wall_is_brought_to_a_left_turn():
 @pytest.mark.parametrize(
     ("points", "message"),
     [
-        (np.zeros((3, 2)) + [[0, 0], [1, 0], [2, 0]], "at least"),
+        (np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]]), "at least"),
         (np.array([[0, 0], [1, 0], [np.nan, 1]] + [[i, 1] for i in range(2, 12)]), "not finite"),
         (np.array([[i, 0.0] for i in range(10)] + [[5, 0.1]]), "back-tracks"),
     ],
@@ -98,7 +98,7 @@ def test_bad_points_are_rejected(points, message):
 def test_self_intersection_is_rejected():
     t = np.linspace(0, 3 * math.pi, 300)
     pts = np.column_stack([np.sin(t) * 5, np.sin(2 * t) * 3 + t * 0.1])
-    with pytest.raises(fr.AnatomyError, match="crosses itself|back-tracks"):
+    with pytest.raises(fr.AnatomyError, match=r"crosses itself|back-tracks"):
         fr.fit_wall(pts)
 
 
