@@ -31,6 +31,7 @@ from .geometry import CarrierGeometry, ConicalProfile, pressure_curvature_coeffi
 from .material import Material
 
 __all__ = [
+    "FreePart",
     "Shape",
     "conical_pressure_angle",
     "pressure_angle",
@@ -295,38 +296,82 @@ def shape(
     if not tolerance > 0:
         raise InputError(f"tolerance: {tolerance!r}; expected > 0")
     n = intervals or resolution(geometry, material, p, lf, tolerance)
-    start = length - lf
-    s = np.linspace(0.0, lf, n + 1)
-    material_s = start + s
-    inner = [b - start for b in geometry.outer_radius.breakpoints() if start < b < length]
-    for a, b in geometry.rigid_segments:
-        inner += [v - start for v in (a, b) if start < v < length]
-    if inner and intervals is None:
-        s = np.unique(np.concatenate([s, inner]))
+    return FreePart(geometry, material, lf, n, origin, direction, refine=intervals is None)(p)
+
+
+class FreePart:
+    """The free part of a carrier with its pressure-independent arrays precomputed.
+
+    Evaluating it at pressures costs one multiply-add and one quadrature per pressure;
+    the insertion planner evaluates each step's free part at many pressures.
+
+    Parameters
+    ----------
+    geometry, material
+        The carrier.
+    free_length
+        ``Lf`` (mm).
+    intervals
+        Number of quadrature intervals (breakpoints of the profile and rigid segments
+        are added when ``refine``).
+    origin, direction
+        Clamp position (mm) and tangent angle (rad).
+    """
+
+    def __init__(
+        self,
+        geometry: CarrierGeometry,
+        material: Material,
+        free_length: float,
+        intervals: int,
+        origin: tuple[float, float] = (0.0, 0.0),
+        direction: float = 0.0,
+        refine: bool = True,
+    ) -> None:
+        length = geometry.length
+        lf = free_length
+        start = length - lf
+        s = np.linspace(0.0, lf, intervals + 1)
+        inner = [b - start for b in geometry.outer_radius.breakpoints() if start < b < length]
+        for a, b in geometry.rigid_segments:
+            inner += [v - start for v in (a, b) if start < v < length]
+        if inner and refine:
+            s = np.unique(np.concatenate([s, inner]))
         material_s = start + s
-    k0 = geometry.intrinsic_curvature.curvature(material_s)
-    a0 = geometry.intrinsic_curvature.angle(material_s)
-    a0 = a0 - a0[0]
-    g = pressure_angle(geometry, material_s)
-    g = g - g[0]
-    c = pressure_curvature_coefficient(
-        geometry.radius(material_s), geometry.cavity_radius, geometry.fibre_offset
-    )
-    c = np.where(geometry.rigid_mask(material_s), 0.0, c)
-    ratio = geometry.fibre_side * p / material.modulus(p)
-    theta = direction + a0[None, :] + ratio[:, None] * g[None, :]
-    curvature = k0[None, :] + ratio[:, None] * c[None, :]
-    x, y = integrate_tangent(s, theta, *origin)
-    return Shape(
-        pressures=p,
-        free_length=lf,
-        s=s,
-        material_s=material_s,
-        x=x,
-        y=y,
-        theta=theta,
-        curvature=curvature,
-        radius=geometry.radius(material_s),
-        fibre_offset=geometry.fibre_offset,
-        fibre_side=geometry.fibre_side,
-    )
+        a0 = geometry.intrinsic_curvature.angle(material_s)
+        g = pressure_angle(geometry, material_s)
+        c = pressure_curvature_coefficient(
+            geometry.radius(material_s), geometry.cavity_radius, geometry.fibre_offset
+        )
+        self.geometry = geometry
+        self.material = material
+        self.free_length = lf
+        self.origin = origin
+        self.s = s
+        self.material_s = material_s
+        self.angle0 = direction + a0 - a0[0]
+        self.angle_per_load = g - g[0]
+        self.curvature0 = geometry.intrinsic_curvature.curvature(material_s)
+        self.curvature_per_load = np.where(geometry.rigid_mask(material_s), 0.0, c)
+        self.radius = geometry.radius(material_s)
+
+    def __call__(self, pressures: ArrayLike) -> Shape:
+        """The shapes at ``pressures`` (MPa)."""
+        p = np.atleast_1d(np.asarray(pressures, dtype=float))
+        ratio = self.geometry.fibre_side * p / self.material.modulus(p)
+        theta = self.angle0[None, :] + ratio[:, None] * self.angle_per_load[None, :]
+        curvature = self.curvature0[None, :] + ratio[:, None] * self.curvature_per_load[None, :]
+        x, y = integrate_tangent(self.s, theta, *self.origin)
+        return Shape(
+            pressures=p,
+            free_length=self.free_length,
+            s=self.s,
+            material_s=self.material_s,
+            x=x,
+            y=y,
+            theta=theta,
+            curvature=curvature,
+            radius=self.radius,
+            fibre_offset=self.geometry.fibre_offset,
+            fibre_side=self.geometry.fibre_side,
+        )
