@@ -1,0 +1,284 @@
+"""fluidrod benchmarks: medians of repeated runs, each against a peer measured in the same run.
+
+Run:  python benchmarks/run.py --out benchmarks/results.md      (make bench)
+      python benchmarks/run.py --quick                           (a smoke run, as the tests do)
+
+Workloads
+1. one static shape at one pressure: fluidrod's quadrature vs an adaptive ODE solve
+   (scipy solve_ivp, RK45) of the same equations at the same accuracy;
+2. a 10-step insertion plan (both procedures) for paper-curved: fluidrod vs a direct
+   implementation (one pressure at a time, exact polyline distances);
+3. a synthesis (exact profile + least-squares and shape-optimal cones): vs the exact
+   profile alone;
+4. a pressure sweep of 121 pressures x 10 free lengths: vectorised vs one call per pressure.
+Plus the resolution study of the insertion planner (clearance error against tolerance).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import fluidrod as fr
+from fluidrod.curves import WallDistance
+from fluidrod.synthesis import exact_radius
+from fluidrod.units import BAR
+
+
+def median_time(func: Callable[[], object], repeat: int) -> float:
+    func()  # warm up (caches, imports)
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        func()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
+
+
+def ode_shape(design: fr.Design, pressure: float, rtol: float) -> np.ndarray:
+    g = design.geometry
+    e = float(design.material.modulus(np.array([pressure]))[0])
+
+    def rhs(s, y):
+        r = g.radius(s)
+        k = g.intrinsic_curvature.curvature(s) + g.fibre_side * pressure / e * (
+            4
+            * g.fibre_offset
+            * g.cavity_radius**2
+            / (r**4 - g.cavity_radius**4 + 4 * g.fibre_offset**2 * (r**2 - g.cavity_radius**2))
+        )
+        return [k, np.cos(y[0]), np.sin(y[0])]
+
+    sol = solve_ivp(rhs, (0.0, g.length), [0.0, 0.0, 0.0], rtol=rtol, atol=rtol * g.length)
+    return sol.y[1:, -1]
+
+
+def direct_plan(design: fr.Design, anatomy: fr.Anatomy) -> list[float | None]:
+    """The insertion plan's paper procedure, written plainly: one pressure at a time."""
+    anat = anatomy.at_scale(design.scale)
+    a = design.target_offset
+    inner = WallDistance(anat.inner.extended(design.length), -1.0)
+    outer = WallDistance(anat.outer.extended(design.length), 1.0)
+    req = 0.01 * design.length
+    grid = np.arange(121) * 0.05 * BAR
+    out: list[float | None] = []
+    for i in range(10):
+        lf = design.length * (i + 1) / 10
+        chosen = None
+        for p in grid:
+            sh = fr.shape(
+                design.geometry, design.material, [p], lf, tolerance=1e-4, origin=(0.0, -a)
+            )
+            outline = sh.outline()[0]
+            ok = inner(outline)[0].min() >= req and outer(outline)[0].min() >= req
+            if ok and design.kind == "curved":
+                chosen = p
+                break
+            if ok:
+                chosen = p
+            elif chosen is not None:
+                break
+        out.append(chosen)
+    return out
+
+
+def run(quick: bool, repeat: int) -> list[dict]:
+    rows = []
+    paper = fr.load_design("paper-curved")
+    anatomy = fr.get_anatomy("paper-basal-turn")
+    p6 = 6 * BAR
+    ref_tip = fr.shape(paper.geometry, paper.material, [p6], tolerance=1e-10).tip[0]
+
+    # 1. one static shape
+    tip_fr = fr.shape(paper.geometry, paper.material, [p6], tolerance=1e-6).tip[0]
+    err_fr = float(np.linalg.norm(tip_fr - ref_tip))
+    rtol = 1e-6
+    while True:
+        tip_ode = ode_shape(paper, p6, rtol)
+        if np.linalg.norm(tip_ode - ref_tip) <= err_fr or rtol < 1e-12:
+            break
+        rtol /= 10
+    t_fr = median_time(
+        lambda: fr.shape(paper.geometry, paper.material, [p6], tolerance=1e-6), repeat
+    )
+    t_ode = median_time(lambda: ode_shape(paper, p6, rtol), max(1, repeat // 4))
+    rows.append(
+        dict(
+            workload="1. one shape at 6 bar (paper-curved)",
+            fluidrod=t_fr,
+            peer=t_ode,
+            peer_name=f"solve_ivp RK45 rtol={rtol:g}",
+            note=f"tip error {err_fr:.1e} mm vs {np.linalg.norm(tip_ode - ref_tip):.1e} mm",
+        )
+    )
+    # 2. the insertion plan
+    t_plan = median_time(lambda: fr.plan_insertion(paper, anatomy), repeat)
+    t_direct = median_time(lambda: direct_plan(paper, anatomy), 1) if not quick else float("nan")
+    rows.append(
+        dict(
+            workload="2. 10-step insertion plan, both procedures (paper-curved)",
+            fluidrod=t_plan,
+            peer=t_direct,
+            peer_name="paper procedure only, one pressure at a time, exact distances",
+            note="warm: the wall distance field is built once per anatomy and scale",
+        )
+    )
+    # 3. synthesis
+    inputs = dict(
+        kind="curved",
+        pressure=p6,
+        cavity_radius=0.95,
+        fibre_offset=1.65,
+        offset=5.7,
+        material=fr.ConstantModulus(0.826),
+        length=126.0,
+        scale=9.5,
+    )
+    t_syn = median_time(lambda: fr.synthesize(anatomy, **inputs), max(1, repeat // 2))
+    target = anatomy.at_scale(9.5).target_curvature(5.7)
+    s = np.linspace(0, 126, 401)
+    t_exact = median_time(lambda: exact_radius(target.curvature(s), 0.95, 1.65, p6, 0.826), repeat)
+    rows.append(
+        dict(
+            workload="3. synthesis: exact profile + both cones",
+            fluidrod=t_syn,
+            peer=t_exact,
+            peer_name="exact profile (Eq. 6) alone",
+            note="",
+        )
+    )
+    # 4. sweep
+    pressures = np.linspace(0, p6, 121)
+    lfs = np.linspace(12.6, 126, 10)
+
+    def sweep():
+        return [
+            fr.shape(paper.geometry, paper.material, pressures, lf, tolerance=1e-6) for lf in lfs
+        ]
+
+    def sweep_loop():
+        return [
+            fr.shape(paper.geometry, paper.material, [p], lf, tolerance=1e-6)
+            for lf in lfs
+            for p in pressures
+        ]
+
+    rows.append(
+        dict(
+            workload="4. sweep 121 pressures x 10 free lengths",
+            fluidrod=median_time(sweep, max(1, repeat // 2)),
+            peer=median_time(sweep_loop, 1),
+            peer_name="one call per pressure",
+            note="tolerance 1e-6 of Lf",
+        )
+    )
+    return rows
+
+
+def resolution_study(quick: bool) -> list[tuple[float, int, float, float]]:
+    """Clearance error against the quadrature tolerance, at fixed pressures and free lengths.
+
+    For each tolerance: the exact clearances (to the wall polylines) of paper-curved at
+    0, 1, 3 and 6 bar and 10 free lengths, against tolerance 1e-9; and the largest error of
+    the tabulated distance field the planner scans with, at the same points.
+    """
+    from fluidrod.insertion import _wall_distances
+
+    paper = fr.load_design("paper-curved")
+    anat = fr.get_anatomy("paper-basal-turn").at_scale(paper.scale)
+    origin = (0.0, -paper.target_offset)
+    inner_f, outer_f = _wall_distances(anat, paper.length, origin, paper.length + 4 * 2.7)
+    walls = [
+        (inner_f, WallDistance(anat.inner.extended(paper.length), -1.0)),
+        (outer_f, WallDistance(anat.outer.extended(paper.length), 1.0)),
+    ]
+    pressures = np.array([0.0, 1.0, 3.0, 6.0]) * BAR
+    lfs = paper.length * np.arange(1, 11) / 10
+
+    def clearances(tol: float) -> tuple[np.ndarray, float]:
+        values, field_err = [], 0.0
+        for lf in lfs:
+            outline = fr.shape(
+                paper.geometry, paper.material, pressures, lf, tolerance=tol, origin=origin
+            ).outline()
+            for field, exact in walls:
+                d = exact(outline)[0]
+                near = np.abs(d.min(axis=1)) < 0.05 * paper.length  # where decisions are made
+                diff = np.abs(field.signed(outline).min(axis=1) - d.min(axis=1))[near]
+                field_err = max(field_err, float(diff.max()) if diff.size else 0.0)
+                values.append(d.min(axis=1))
+        return np.array(values), field_err
+
+    ref, _ = clearances(1e-9)
+    out = []
+    for tol in (1e-3, 1e-4) if quick else (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-5):
+        values, field_err = clearances(tol)
+        n = fr.rod.resolution(paper.geometry, paper.material, [0, 6 * BAR], paper.length, tol)
+        out.append(
+            (
+                tol,
+                n,
+                100 * float(np.max(np.abs(values - ref))) / paper.length,
+                100 * field_err / paper.length,
+            )
+        )
+    return out
+
+
+def markdown(rows: list[dict], study, quick: bool) -> str:
+    lines = [
+        "# fluidrod benchmarks",
+        "",
+        f"`python benchmarks/run.py{' --quick' if quick else ''}` on {platform.processor() or platform.machine()}, "
+        f"Python {platform.python_version()}, numpy {np.__version__}; one core; medians.",
+        "",
+        "| workload | fluidrod (ms) | peer | peer (ms) | peer / fluidrod | note |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        ratio = r["peer"] / r["fluidrod"] if np.isfinite(r["peer"]) else float("nan")
+        lines.append(
+            f"| {r['workload']} | {1e3 * r['fluidrod']:.3g} | {r['peer_name']} | "
+            f"{1e3 * r['peer']:.3g} | {ratio:.3g} | {r['note']} |"
+        )
+    lines += [
+        "",
+        "Resolution study of the insertion planner: exact clearances of paper-curved at "
+        "0, 1, 3, 6 bar and 10 free lengths against tolerance 1e-9; and the largest "
+        "error of the smallest clearance taken from the tabulated distance field (spacing L/500), which the planner scans with, where that clearance is within 5 % of L (the band in which its decisions are made; farther out the field is coarser). "
+        "The planner's default tolerance is 1e-4.",
+        "",
+        "| tolerance | intervals (full length) | max clearance error (% of L) | "
+        "max field error of the smallest clearance (% of L) |",
+        "|---|---|---|---|",
+    ]
+    for tol, n, cerr, ferr in study:
+        lines.append(f"| {tol:g} | {n} | {cerr:.2e} | {ferr:.2e} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="few repeats, no slow peers")
+    parser.add_argument("--repeat", type=int, default=None)
+    parser.add_argument("--out", type=Path, help="write the Markdown table here")
+    args = parser.parse_args(argv)
+    repeat = args.repeat or (2 if args.quick else 21)
+    rows = run(args.quick, repeat)
+    text = markdown(rows, resolution_study(args.quick), args.quick)
+    if args.out:
+        args.out.write_text(text)
+    sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
