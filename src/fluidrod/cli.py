@@ -379,6 +379,93 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_template(args: argparse.Namespace) -> int:
+    from .designfile import load_design
+    from .experiment import evenly_spaced_pressures, make_template
+
+    design = load_design(args.design)
+    lf = None
+    if args.free_length is not None:
+        lf = parse_fraction_or_length(args.free_length, "--free-length", design.length)
+    if (args.pressures is None) == (args.count is None):
+        raise InputError("template: give either --pressures or --count")
+    if args.pressures is not None:
+        pressures = parse_pressure_list(args.pressures, "--pressures")
+    else:
+        if args.range:
+            bounds = parse_pressure_list(args.range, "--range")
+            if len(bounds) != 2:
+                raise InputError("--range: expected LOW,HIGH with a unit, e.g. '0,6bar'")
+            low, high = bounds
+        else:
+            low, high = 0.0, design.design_pressure or 6 * BAR
+        pressures = list(evenly_spaced_pressures(design, args.count, low, high, lf))
+    template = make_template(design, pressures, free_length=lf, page=args.page)
+    files = template.write(args.out)
+    info = {
+        "files": [str(f) for f in files],
+        "page_mm": list(template.page),
+        "pages": len(template.tiles),
+        "pressures_bar": [p / BAR for p in pressures],
+    }
+    if args.json:
+        _print_json(info)
+    else:
+        print(
+            f"wrote {', '.join(str(f) for f in files)} ({len(template.tiles)} page(s) of "
+            f"{template.page[0]:g} x {template.page[1]:g} mm); pressures "
+            + ", ".join(f"{p / BAR:.3g}" for p in pressures)
+            + " bar"
+        )
+    return 0
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .designfile import load_design
+    from .experiment import compare_measurements, read_measurements, read_points, shape_deviation
+    from .tables import write_csv, write_json
+
+    design = load_design(args.design)
+    template = (
+        None if args.pressures is None else parse_pressure_list(args.pressures, "--pressures")
+    )
+    _, model, measured = read_measurements(args.measurements, template)
+    result = compare_measurements(design, model, measured)
+    deviations = {}
+    for item in args.points or []:
+        if "=" not in item:
+            raise InputError(f"--points: {item!r}; expected PRESSURE=FILE, e.g. 4.6bar=line3.csv")
+        p_text, file = item.split("=", 1)
+        p = parse_quantity(p_text, "pressure", "--points")
+        deviations[f"{p / BAR:g} bar"] = shape_deviation(design, p, read_points(file))
+    if deviations:
+        from dataclasses import replace
+
+        result = replace(result, shape_deviations=deviations)
+    if args.out:
+        out = Path(args.out)
+        header, rows = result.csv_rows()
+        write_csv(out / "comparison.csv", header, rows)
+        write_json(out / "comparison.json", result.to_dict())
+        result.plot(out / "comparison.png")
+    if args.json:
+        _print_json(result.to_dict())
+    else:
+        print(" model (bar)  mean (bar)  SD (bar)   n  diff (bar)  rel. diff")
+        for ln in result.lines:
+            rel = (
+                "—" if ln.relative_difference is None else f"{100 * ln.relative_difference:+.1f} %"
+            )
+            print(
+                f" {ln.model_pressure / BAR:11.3f} {ln.mean / BAR:11.3f} {ln.std / BAR:9.3f} "
+                f"{ln.count:3d} {ln.difference / BAR:+11.3f}  {rel}"
+            )
+        print(f"largest difference: {result.largest_difference / BAR:.3f} bar")
+        for k, v in deviations.items():
+            print(f"shape deviation at {k}: {v:.2f} % of L")
+    return 0
+
+
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -501,6 +588,35 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_reproduce)
+
+    p = sub.add_parser("template", help="true-scale template of the fibre lines (PDF/SVG/DXF)")
+    p.add_argument("design")
+    p.add_argument("--pressures", help="e.g. '0,3,4,4.6,5.1,5.6,6bar'")
+    p.add_argument("--count", type=int, help="choose this many evenly spaced pressures")
+    p.add_argument(
+        "--range", help="with --count: 'LOW,HIGH' with a unit (default 0 to the design pressure)"
+    )
+    p.add_argument("--free-length", help="fraction of L or a length")
+    p.add_argument("--page", default="a4", help="a4, a3, a2, letter or WxHmm")
+    p.add_argument("--out", required=True, metavar="FILE", help=".pdf, .svg or .dxf")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_template)
+
+    p = sub.add_parser("compare", help="measured against model pressures")
+    p.add_argument("design")
+    p.add_argument(
+        "measurements", help="CSV: demonstrator, line or model_pressure [unit], measured [unit]"
+    )
+    p.add_argument("--pressures", help="the template's pressures, for a 'line' column")
+    p.add_argument(
+        "--points",
+        action="append",
+        metavar="PRESSURE=FILE",
+        help="digitised fibre points (x, y in template mm) at a pressure",
+    )
+    p.add_argument("--out", metavar="DIR", help="write comparison.csv, .json and .png")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_compare)
 
     for extra in _EXTRA_COMMANDS:
         extra(sub)
