@@ -1,0 +1,497 @@
+r"""Calibration: FEM of a test cylinder and the effective modulus ``E(p)`` (SPEC §6).
+
+A straight cylinder with a cylindrical cavity, closed at the distal end by a cap,
+clamped at the proximal end, with the fibre embedded at ``h`` from the axis, under an
+internal pressure that follows the deformed cavity walls and cap. The silicone is a
+nearly incompressible Neo-Hooke solid (felupe ``NeoHooke`` with the mean-dilatation
+``SolidBodyNearlyIncompressible``, hexahedra); the fibre is a line of stiff truss
+elements (felupe ``TrussBody``) sharing the solid's nodes, so it is inextensible up to
+its stiffness, which the result is shown not to depend on. The pressure is applied in
+increments with Newton iterations (felupe ``Job``). From the deformed fibre the
+curvature is fitted (a circle, away from the clamp and the cap, with its residual), and
+SPEC §2 is inverted for the effective modulus:
+
+.. math:: E(p) = \frac{h\,p\,\pi r_i^2}{I_3\,\kappa(p)}
+
+As ``p → 0``, ``E(p)`` must approach the small-strain Young's modulus ``3μ``.
+
+felupe is an optional dependency (``pip install 'fluidrod[fem]'``), imported lazily.
+Lengths in mm, pressures and moduli in MPa.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import math
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import InputError
+from .geometry import pressure_moment, second_moment_of_area
+from .material import TabulatedModulus
+
+__all__ = [
+    "MESHES",
+    "CalibrationResult",
+    "TestCylinder",
+    "calibrate",
+    "cylinder_mesh",
+    "effective_modulus",
+    "fit_circle",
+]
+
+log = logging.getLogger(__name__)
+FloatArray = NDArray[np.float64]
+
+#: Mesh densities: nodes around, element layers through the wall, along the axis.
+MESHES = {
+    "tiny": {"around": 16, "wall": 3, "axial": 16, "core": 2},
+    "coarse": {"around": 24, "wall": 4, "axial": 32, "core": 2},
+    "medium": {"around": 32, "wall": 6, "axial": 48, "core": 3},
+    "fine": {"around": 48, "wall": 8, "axial": 72, "core": 4},
+}
+
+
+@dataclass(frozen=True)
+class TestCylinder:
+    """Geometry of the test cylinder (mm)."""
+
+    length: float = 40.0
+    outer_radius: float = 2.7
+    cavity_radius: float = 0.95
+    fibre_offset: float = 1.65
+    cap_thickness: float = 2.0
+
+    def __post_init__(self) -> None:
+        if not (0 < self.cavity_radius < self.fibre_offset < self.outer_radius):
+            raise InputError(
+                "test cylinder: expected 0 < cavity_radius < fibre_offset < outer_radius"
+            )
+        if not (0 < self.cap_thickness < self.length / 2):
+            raise InputError("test cylinder: expected 0 < cap_thickness < length/2")
+
+    @property
+    def second_moment(self) -> float:
+        return float(
+            second_moment_of_area(self.outer_radius, self.cavity_radius, self.fibre_offset)
+        )
+
+
+def fit_circle(points: ArrayLike) -> tuple[float, float]:
+    """Curvature (1/mm) of the least-squares circle through planar points, and the RMS
+    distance (mm) of the points from it. Algebraic (Kåsa) start, then geometric fit."""
+    from scipy.optimize import least_squares
+
+    p = np.asarray(points, dtype=float)
+    a = np.column_stack([2 * p[:, 0], 2 * p[:, 1], np.ones(len(p))])
+    b = np.sum(p**2, axis=1)
+    (cx, cy, c), *_ = np.linalg.lstsq(a, b, rcond=None)
+    r0 = math.sqrt(max(c + cx**2 + cy**2, 1e-300))
+
+    def res(q: FloatArray) -> FloatArray:
+        return np.hypot(p[:, 0] - q[0], p[:, 1] - q[1]) - q[2]
+
+    sol = least_squares(res, [cx, cy, r0], xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    return 1.0 / abs(sol.x[2]), float(np.sqrt(np.mean(sol.fun**2)))
+
+
+def _ogrid_section(cyl: TestCylinder, around: int, wall: int, core: int):
+    """Quad mesh of the cross-section: annulus ri..ro (with a node ring at h) and the
+    core disc of the cavity (an O-grid), as (points, annulus cells, core cells)."""
+    if around % 8:
+        raise InputError("mesh: nodes around must be a multiple of 8")
+    ri, h, ro = cyl.cavity_radius, cyl.fibre_offset, cyl.outer_radius
+    n_in = max(1, round(wall * (h - ri) / (ro - ri)))
+    n_out = max(1, wall - n_in)
+    radii = np.concatenate([np.linspace(ri, h, n_in + 1), np.linspace(h, ro, n_out + 1)[1:]])
+    phi = 2 * np.pi * np.arange(around) / around
+    points = [np.column_stack([r * np.cos(phi), r * np.sin(phi)]) for r in radii]
+    # core: a square of half-width a with (q+1)^2 nodes whose perimeter nodes, walked
+    # counter-clockwise from (a, 0), are ring 0 (as many as the rings have: 4q = around)
+    q = around // 4
+    a = 0.5 * ri / math.sqrt(2)
+    step = 2 * a / q
+    walk = [(a, 0.0)]
+    for dx, dy, count in ((0, 1, q // 2), (-1, 0, q), (0, -1, q), (1, 0, q), (0, 1, q // 2 - 1)):
+        for _ in range(count):
+            x, y = walk[-1]
+            walk.append((x + dx * step, y + dy * step))
+    sq = np.array(walk)
+    rings = [sq]
+    for j in range(1, core):
+        w = j / core
+        rings.append((1 - w) * sq + w * points[0])
+    ring_points = rings + points  # ring 0: square boundary ... last: outer surface
+    all_pts = [np.vstack(ring_points)]
+    nr = len(ring_points)
+
+    def node(ring: int, i: int) -> int:
+        return ring * around + (i % around)
+
+    annulus: list[list[int]] = []
+    transition: list[list[int]] = []
+    for ring in range(nr - 1):
+        for i in range(around):
+            cell = [node(ring, i), node(ring + 1, i), node(ring + 1, i + 1), node(ring, i + 1)]
+            (annulus if ring >= core else transition).append(cell)
+    # square interior grid: nodes (q+1)^2, boundary ones mapped onto ring 0
+    g = np.linspace(-a, a, q + 1)
+    gx, gy = np.meshgrid(g, g, indexing="ij")
+    offset = nr * around
+    index = -np.ones((q + 1, q + 1), dtype=int)
+    extra: list[tuple[float, float]] = []
+    for ii in range(q + 1):
+        for jj in range(q + 1):
+            on_edge = ii in (0, q) or jj in (0, q)
+            if on_edge:
+                d = np.hypot(sq[:, 0] - gx[ii, jj], sq[:, 1] - gy[ii, jj])
+                index[ii, jj] = int(np.argmin(d))
+                if d.min() > 1e-9 * a:  # the perimeter walk must hit every edge node
+                    raise RuntimeError("cylinder_mesh: core grid and ring 0 do not match")
+            else:
+                index[ii, jj] = offset + len(extra)
+                extra.append((gx[ii, jj], gy[ii, jj]))
+    if extra:
+        all_pts.append(np.array(extra))
+    square = []
+    for ii in range(q):
+        for jj in range(q):
+            square.append(
+                [index[ii, jj], index[ii + 1, jj], index[ii + 1, jj + 1], index[ii, jj + 1]]
+            )
+    pts2 = np.vstack(all_pts)
+    return pts2, np.array(annulus), np.array(transition + square), radii
+
+
+def cylinder_mesh(cyl: TestCylinder, density: str = "coarse", quadratic: bool = True):
+    """Hexahedral mesh of the test cylinder (felupe ``Mesh``).
+
+    Returns ``(mesh, fibre_nodes, cavity_mask)``: the fibre's node indices from base to
+    tip along ``(h, 0, z)``, and a point mask of the cavity surface (walls and cap).
+    """
+    import felupe as fem
+
+    if density not in MESHES:
+        raise InputError(f"mesh: {density!r}; expected one of {', '.join(MESHES)}")
+    m = MESHES[density]
+    pts2, annulus, core, _ = _ogrid_section(cyl, m["around"], m["wall"], m["core"])
+    hollow = cyl.length - cyl.cap_thickness
+    n_hollow = m["axial"]
+    n_cap = max(2, round(n_hollow * cyl.cap_thickness / hollow))
+    ring = fem.Mesh(pts2, annulus, "quad")
+    disc = fem.Mesh(pts2, np.vstack([annulus, core]), "quad")
+    body = fem.mesh.expand(ring, n=n_hollow + 1, z=hollow)
+    cap = fem.mesh.expand(disc, n=n_cap + 1, z=cyl.cap_thickness)
+    cap = fem.mesh.translate(cap, move=hollow, axis=2)
+    mesh = fem.mesh.concatenate([body, cap])
+    mesh = fem.mesh.merge_duplicate_points(mesh, decimals=9)
+    used = np.unique(mesh.cells)
+    remap = -np.ones(len(mesh.points), dtype=int)
+    remap[used] = np.arange(len(used))
+    mesh = fem.Mesh(mesh.points[used], remap[mesh.cells], "hexahedron")
+    if quadratic:
+        # 20-node hexahedra: linear ones lock in bending at these aspect ratios
+        mesh = fem.mesh.add_midpoints_edges(mesh)
+    x, y, z = mesh.points.T
+    r = np.hypot(x, y)
+    tol = 1e-6 * cyl.outer_radius
+    on_fibre = (np.abs(x - cyl.fibre_offset) < tol) & (np.abs(y) < tol)
+    fibre = np.nonzero(on_fibre)[0]
+    fibre = fibre[np.argsort(z[fibre])]
+    cavity = ((np.abs(r - cyl.cavity_radius) < tol) & (z <= hollow + tol)) | (
+        (np.abs(z - hollow) < tol) & (r <= cyl.cavity_radius + tol)
+    )
+    return mesh, fibre, cavity
+
+
+@dataclass(frozen=True)
+class CalibrationResult:
+    """FEM curvature and effective modulus against pressure (MPa, 1/mm, mm)."""
+
+    pressures: FloatArray
+    curvature: FloatArray
+    fit_residual: FloatArray
+    effective_modulus: FloatArray
+    analytical_curvature: FloatArray
+    cavity_radius_change: FloatArray
+    newton_iterations: tuple[int, ...]
+    dofs: int
+    wall_time: float
+    mesh: str
+    shear_modulus: float
+    cylinder: TestCylinder
+    fibre_stiffness: float
+
+    @property
+    def youngs_modulus(self) -> float:
+        return 3.0 * self.shear_modulus
+
+    def material(self) -> TabulatedModulus:
+        """``E(p)`` as a material for the rod model; ``E(0)`` is the small-strain modulus."""
+        p = np.concatenate([[0.0], self.pressures[self.pressures > 0]])
+        e = np.concatenate([[self.youngs_modulus], self.effective_modulus[self.pressures > 0]])
+        return TabulatedModulus(p, e, name=f"FEM E(p), {self.mesh} mesh")
+
+    def to_dict(self) -> dict:
+        return {
+            "pressure_bar": (self.pressures * 10).tolist(),
+            "curvature_per_mm": self.curvature.tolist(),
+            "curvature_fit_rms_mm": self.fit_residual.tolist(),
+            "effective_modulus_MPa": self.effective_modulus.tolist(),
+            "analytical_curvature_per_mm": self.analytical_curvature.tolist(),
+            "model_error_percent": (
+                100 * (self.analytical_curvature / self.curvature - 1)
+            ).tolist(),
+            "cavity_radius_change_mm": self.cavity_radius_change.tolist(),
+            "newton_iterations": list(self.newton_iterations),
+            "dofs": self.dofs,
+            "wall_time_s": self.wall_time,
+            "mesh": self.mesh,
+            "shear_modulus_MPa": self.shear_modulus,
+            "small_strain_youngs_modulus_MPa": self.youngs_modulus,
+            "cylinder_mm": asdict(self.cylinder),
+            "fibre_axial_stiffness_N": self.fibre_stiffness,
+        }
+
+    def write(self, folder: str | Path) -> list[Path]:
+        """``calibration.json``, ``modulus.csv`` (a table design files can reference) and a plot."""
+        from .plots import _figure, save_figure
+        from .tables import write_csv, write_json
+
+        folder = Path(folder)
+        files = [write_json(folder / "calibration.json", self.to_dict())]
+        mat = self.material()
+        files.append(
+            write_csv(
+                folder / "modulus.csv",
+                ["pressure [bar]", "modulus [MPa]"],
+                [[p * 10, e] for p, e in zip(mat.pressures, mat.moduli, strict=True)],
+            )
+        )
+        fig = _figure(10, 4)
+        ax, bx = fig.subplots(1, 2)
+        ax.plot(self.pressures * 10, self.curvature, "o-", label="FEM")
+        ax.plot(
+            self.pressures * 10,
+            self.analytical_curvature,
+            "s--",
+            label=f"rod model, E = 3μ = {self.youngs_modulus:.3g} MPa",
+        )
+        ax.set_xlabel("pressure (bar)")
+        ax.set_ylabel("fibre curvature (1/mm)")
+        ax.legend()
+        bx.plot(self.pressures * 10, self.effective_modulus, "o-", label="E(p) from FEM")
+        bx.axhline(self.youngs_modulus, color="0.5", ls=":", label="3μ")
+        bx.set_xlabel("pressure (bar)")
+        bx.set_ylabel("effective modulus (MPa)")
+        bx.legend()
+        files.append(save_figure(fig, folder / "calibration.png"))
+        return files
+
+
+def effective_modulus(cyl: TestCylinder, pressures: ArrayLike, curvature: ArrayLike) -> FloatArray:
+    """Invert SPEC §2 for a straight test cylinder: ``E = h p π ri² / (I3 κ)`` (MPa)."""
+    p = np.asarray(pressures, dtype=float)
+    k = np.asarray(curvature, dtype=float)
+    return pressure_moment(p, cyl.cavity_radius, cyl.fibre_offset) / (cyl.second_moment * k)
+
+
+def _cache_key(payload: dict) -> str:
+    return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
+
+
+def calibrate(
+    pressures: Sequence[float],
+    *,
+    shear_modulus: float = 0.826 / 3,
+    bulk_ratio: float = 1000.0,
+    cylinder: TestCylinder | None = None,
+    mesh: str = "coarse",
+    fibre_stiffness: float | None = None,
+    cache_dir: str | Path | None = None,
+    progress: Callable[[str], None] | None = None,
+    max_step: float = 0.05,
+    verbose: int = 0,
+) -> CalibrationResult:
+    """Run the test-cylinder FEM at ``pressures`` (MPa) and derive ``E(p)``.
+
+    Parameters
+    ----------
+    shear_modulus
+        Neo-Hooke ``μ`` (MPa); default the paper's ``E = 0.826 MPa`` over 3.
+    bulk_ratio
+        Bulk over shear modulus (nearly incompressible: 1000 gives ν = 0.4995).
+    fibre_stiffness
+        Axial stiffness ``E_f A_f`` of the fibre (N); default 10³ times the silicone's
+        ``3μ`` times the cross-section area (effectively inextensible).
+    cache_dir
+        If given, results are cached there by a hash of all inputs.
+    progress
+        Called with a line per requested pressure.
+    max_step
+        Largest pressure increment (MPa); more increments are inserted as needed.
+    """
+    cyl = cylinder or TestCylinder()
+    p = np.asarray(pressures, dtype=float)
+    if p.ndim != 1 or p.size == 0 or np.any(p <= 0) or np.any(np.diff(p) <= 0):
+        raise InputError("pressures: expected increasing positive pressures")
+    if not shear_modulus > 0:
+        raise InputError("shear_modulus: expected > 0")
+    area = math.pi * (cyl.outer_radius**2 - cyl.cavity_radius**2)
+    ef_af = fibre_stiffness or 1e3 * 3 * shear_modulus * area
+    key = _cache_key(
+        {
+            "p": p.tolist(),
+            "mu": shear_modulus,
+            "k": bulk_ratio,
+            "cyl": asdict(cyl),
+            "mesh": mesh,
+            "fibre": ef_af,
+            "v": 1,
+        }
+    )
+    if cache_dir is not None:
+        cached = Path(cache_dir) / f"calibration-{key}.json"
+        if cached.is_file():
+            d = json.loads(cached.read_text())
+            return CalibrationResult(
+                pressures=np.array(d["pressures"]),
+                curvature=np.array(d["curvature"]),
+                fit_residual=np.array(d["fit_residual"]),
+                effective_modulus=np.array(d["effective_modulus"]),
+                analytical_curvature=np.array(d["analytical_curvature"]),
+                cavity_radius_change=np.array(d["cavity_radius_change"]),
+                newton_iterations=tuple(d["newton_iterations"]),
+                dofs=d["dofs"],
+                wall_time=d["wall_time"],
+                mesh=mesh,
+                shear_modulus=shear_modulus,
+                cylinder=cyl,
+                fibre_stiffness=ef_af,
+            )
+    try:
+        import felupe as fem
+    except ImportError:
+        raise InputError("calibration needs felupe: pip install 'fluidrod[fem]'") from None
+    t0 = time.perf_counter()
+    mesh_, fibre, cavity = cylinder_mesh(cyl, mesh)
+    region = fem.RegionQuadraticHexahedron(mesh_)
+    field = fem.FieldContainer([fem.Field(region, dim=3)])
+    umat = fem.NeoHooke(mu=shear_modulus)
+    solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
+    line = fem.Mesh(mesh_.points, np.column_stack([fibre[:-1], fibre[1:]]), "line")
+    truss_region = fem.RegionTruss(line)
+    truss_field = fem.FieldContainer([fem.Field(truss_region, dim=3)])
+    truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
+    boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=cavity)
+    boundary_field = fem.FieldContainer([fem.Field(boundary_region, dim=3)])
+    load = fem.SolidBodyPressure(boundary_field)
+    z = mesh_.points[:, 2]
+    boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
+    iterations: list[int] = []
+    curv, resid, dr = [], [], []
+    hollow = cyl.length - cyl.cap_thickness
+    x0 = mesh_.points
+    inner_ring = np.nonzero(
+        cavity
+        & (z > 0.4 * hollow)
+        & (z < 0.6 * hollow)
+        & (np.abs(np.hypot(x0[:, 0], x0[:, 1]) - cyl.cavity_radius) < 1e-9)
+    )[0]
+
+    # increments: the requested pressures, with extra ones so no increment exceeds max_step
+    ramp = [0.0]
+    for target in p:
+        n = max(1, math.ceil((target - ramp[-1]) / max_step))
+        ramp += list(np.linspace(ramp[-1], target, n + 1)[1:])
+    ramp_arr = np.array(ramp[1:])
+    wanted = {int(np.argmin(np.abs(ramp_arr - target))) for target in p}
+    pending = [0]
+
+    def record(stepnumber: int, substepnumber: int, substep: object) -> None:
+        pending[0] += int(getattr(substep, "niterations", getattr(substep, "iterations", 0)))
+        if substepnumber not in wanted:
+            return
+        iterations.append(pending[0])
+        pending[0] = 0
+        u = field[0].values
+        deformed = x0 + u
+        f = deformed[fibre]
+        zf = x0[fibre, 2]
+        keep = (zf > 0.2 * hollow) & (zf < 0.8 * hollow)
+        k, r = fit_circle(f[keep][:, [2, 0]])
+        curv.append(k)
+        resid.append(r)
+        ring = deformed[inner_ring]
+        centre = ring.mean(axis=0)
+        dr.append(float(np.mean(np.hypot(*(ring[:, :2] - centre[:2]).T)) - cyl.cavity_radius))
+        if progress is not None:
+            progress(
+                f"  p = {p[len(curv) - 1] * 10:.3g} bar: {iterations[-1]} Newton iterations, "
+                f"curvature {k:.5g} 1/mm"
+            )
+
+    step = fem.Step(items=[solid, truss, load], ramp={load: ramp_arr}, boundaries=boundaries)
+    job = fem.Job(
+        steps=[step],
+        plugins=[
+            lambda context, state: record(state.stepnumber, state.substepnumber, context.substep)
+        ],
+    )
+    from felupe.tools._newton import check as felupe_check
+
+    def converged(dx, x, f, xtol, ftol, dof1=None, dof0=None, items=None, eps=1e-3):
+        # felupe's test on the residual relative to the reactions; the stiff fibre puts a
+        # round-off floor under the residual, so a displacement update below 1e-10 of the
+        # length also counts as converged
+        xnorm, fnorm, ok = felupe_check(dx, x, f, xtol, ftol, dof1, dof0, items, eps)
+        return xnorm, fnorm, ok or xnorm < 1e-10 * cyl.length
+
+    job.evaluate(tol=1e-8, parallel=False, check=converged, verbose=verbose)
+    wall = time.perf_counter() - t0
+    kappa = np.array(curv)
+    e = effective_modulus(cyl, p, kappa)
+    analytical = pressure_moment(p, cyl.cavity_radius, cyl.fibre_offset) / (
+        3 * shear_modulus * cyl.second_moment
+    )
+    result = CalibrationResult(
+        pressures=p,
+        curvature=kappa,
+        fit_residual=np.array(resid),
+        effective_modulus=e,
+        analytical_curvature=analytical,
+        cavity_radius_change=np.array(dr),
+        newton_iterations=tuple(iterations),
+        dofs=int(field[0].values.size),
+        wall_time=wall,
+        mesh=mesh,
+        shear_modulus=shear_modulus,
+        cylinder=cyl,
+        fibre_stiffness=ef_af,
+    )
+    if cache_dir is not None:
+        Path(cache_dir).mkdir(parents=True, exist_ok=True)
+        from .tables import write_json
+
+        write_json(
+            Path(cache_dir) / f"calibration-{key}.json",
+            {
+                "pressures": p.tolist(),
+                "curvature": kappa.tolist(),
+                "fit_residual": resid,
+                "effective_modulus": e.tolist(),
+                "analytical_curvature": analytical.tolist(),
+                "cavity_radius_change": dr,
+                "newton_iterations": iterations,
+                "dofs": result.dofs,
+                "wall_time": wall,
+            },
+        )
+    return result

@@ -1,0 +1,98 @@
+import math
+
+import numpy as np
+import pytest
+
+import fluidrod as fr
+from fluidrod.calibration import TestCylinder as Cylinder
+from fluidrod.calibration import (
+    calibrate,
+    cylinder_mesh,
+    effective_modulus,
+    fit_circle,
+)
+from fluidrod.hyperelastic import MODELS, drucker_unstable, fit_material, nominal_stress
+
+LAM = np.linspace(1.0, 2.5, 25)
+
+
+def test_neo_hooke_closed_forms():
+    mu = 0.3
+    assert nominal_stress("neo-hooke", [mu], "uniaxial", LAM) == pytest.approx(mu * (LAM - LAM**-2))
+    assert nominal_stress("neo-hooke", [mu], "biaxial", LAM) == pytest.approx(mu * (LAM - LAM**-5))
+    assert nominal_stress("neo-hooke", [mu], "shear", LAM) == pytest.approx(mu * (LAM - LAM**-3))
+
+
+def test_small_strain_slope_is_youngs_modulus():
+    for name, model in MODELS.items():
+        p = np.array(model.initial)
+        if name == "ogden":
+            p = np.array([0.4, 2.0, 0.05, -2.0])
+        eps = 1e-6
+        slope = nominal_stress(name, p, "uniaxial", [1 + eps])[0] / eps
+        assert slope == pytest.approx(3 * model.shear_modulus(p), rel=1e-4), name
+
+
+@pytest.mark.parametrize(
+    ("model", "params"),
+    [("neo-hooke", [0.28]), ("mooney-rivlin", [0.12, 0.03]), ("yeoh", [0.14, -0.004, 0.0005])],
+)
+def test_fit_recovers_known_parameters(model, params):
+    rng = np.random.default_rng(7)
+    data = {
+        t: (LAM, nominal_stress(model, params, t, LAM) + rng.normal(0, 2e-4, LAM.size))
+        for t in ("uniaxial", "biaxial", "shear")
+    }
+    fit = fit_material(model, data)
+    got = np.array(list(fit.parameters.values()))
+    errs = np.array(list(fit.standard_errors.values()))
+    assert np.all(np.abs(got - params) < 5 * errs + 1e-9)
+    assert fit.youngs_modulus == pytest.approx(
+        3 * MODELS[model].shear_modulus(np.array(params)), rel=0.02
+    )
+
+
+def test_drucker_warning():
+    assert drucker_unstable("neo-hooke", [0.3]) == []
+    assert drucker_unstable("yeoh", [0.1, -0.05, 0.0])  # softening second term: unstable
+
+
+def test_fit_circle_recovers_an_arc():
+    phi = np.linspace(0.2, 1.1, 40)
+    pts = np.column_stack([3 + 25 * np.cos(phi), -1 + 25 * np.sin(phi)])
+    k, rms = fit_circle(pts)
+    assert k == pytest.approx(1 / 25, rel=1e-10) and rms < 1e-10
+
+
+def test_effective_modulus_inverts_the_rod_model():
+    cyl = Cylinder()
+    p = np.array([0.1, 0.3])
+    kappa = fr.pressure_moment(p, 0.95, 1.65) / (0.826 * cyl.second_moment)
+    assert effective_modulus(cyl, p, kappa) == pytest.approx([0.826, 0.826])
+
+
+def test_mesh_has_fibre_and_cavity():
+    cyl = Cylinder()
+    mesh, fibre, cavity = cylinder_mesh(cyl, "tiny")
+    x = mesh.points[fibre]
+    assert np.allclose(x[:, 0], 1.65) and np.allclose(x[:, 1], 0)
+    assert x[0, 2] == 0 and x[-1, 2] == pytest.approx(cyl.length)
+    import felupe as fem
+
+    region = fem.RegionQuadraticHexahedron(mesh)
+    volume = math.pi * (2.7**2 - 0.95**2) * 38 + math.pi * 2.7**2 * 2
+    assert region.dV.sum() == pytest.approx(volume, rel=0.03)  # polygonal section
+    assert np.all(region.dV > 0)
+    cavity_faces = fem.RegionQuadraticHexahedronBoundary(mesh, mask=cavity)
+    area = 2 * math.pi * 0.95 * 38 + math.pi * 0.95**2  # walls and cap
+    assert cavity_faces.dV.sum() == pytest.approx(area, rel=0.02)
+
+
+def test_fem_small_pressure_gives_small_strain_modulus(tmp_path):
+    """FEM of the test cylinder at 0.1 bar: E(p -> 0) close to 3 mu (tiny mesh)."""
+    mu = 0.826 / 3
+    res = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path)
+    assert res.effective_modulus[0] == pytest.approx(3 * mu, rel=0.10)
+    assert res.fit_residual[0] < 1e-3
+    again = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path)
+    assert again.curvature[0] == res.curvature[0]  # from the cache
