@@ -88,11 +88,21 @@ def test_mesh_has_fibre_and_cavity():
     assert cavity_faces.dV.sum() == pytest.approx(area, rel=0.02)
 
 
-def test_fem_small_pressure_gives_small_strain_modulus(tmp_path):
-    """FEM of the test cylinder at 0.1 bar: E(p -> 0) close to 3 mu (tiny mesh)."""
+def test_fem_small_pressure_cap_load_gives_small_strain_modulus(tmp_path):
+    """Pressure on the cap only (the rod model's load): E(p -> 0) close to 3 mu."""
     mu = 0.826 / 3
-    res = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path)
+    res = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path, load="cap")
     assert res.effective_modulus[0] == pytest.approx(3 * mu, rel=0.10)
     assert res.fit_residual[0] < 1e-3
-    again = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path)
+    again = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path, load="cap")
     assert again.curvature[0] == res.curvature[0]  # from the cache
+
+
+def test_fem_walls_and_cap_hardly_bend_at_small_pressure():
+    """With the pressure on the walls too, a nearly incompressible closed tube does not
+    lengthen to first order (Lamé: axial strain (1 - 2 nu) p ri^2 / (E (ro^2 - ri^2))),
+    so the inextensible fibre has little to act against: the curvature is a small
+    fraction of the rod model's. This is a model-error finding, see docs/calibration.md."""
+    mu = 0.826 / 3
+    res = calibrate([0.01], shear_modulus=mu, mesh="tiny")
+    assert res.curvature[0] < 0.1 * res.analytical_curvature[0]

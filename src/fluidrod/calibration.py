@@ -205,9 +205,10 @@ def cylinder_mesh(cyl: TestCylinder, density: str = "coarse", quadratic: bool = 
     on_fibre = (np.abs(x - cyl.fibre_offset) < tol) & (np.abs(y) < tol)
     fibre = np.nonzero(on_fibre)[0]
     fibre = fibre[np.argsort(z[fibre])]
-    cavity = ((np.abs(r - cyl.cavity_radius) < tol) & (z <= hollow + tol)) | (
-        (np.abs(z - hollow) < tol) & (r <= cyl.cavity_radius + tol)
-    )
+    # edge midpoints of the polygonal cavity lie on chords, inside ri by the sagitta
+    chord = cyl.cavity_radius * math.cos(math.pi / m["around"]) - tol
+    on_wall = (r >= chord) & (r <= cyl.cavity_radius + tol) & (z <= hollow + tol)
+    cavity = on_wall | ((np.abs(z - hollow) < tol) & (r <= cyl.cavity_radius + tol))
     return mesh, fibre, cavity
 
 
@@ -319,6 +320,7 @@ def calibrate(
     progress: Callable[[str], None] | None = None,
     max_step: float = 0.05,
     verbose: int = 0,
+    load: str = "walls-and-cap",
 ) -> CalibrationResult:
     """Run the test-cylinder FEM at ``pressures`` (MPa) and derive ``E(p)``.
 
@@ -337,6 +339,9 @@ def calibrate(
         Called with a line per requested pressure.
     max_step
         Largest pressure increment (MPa); more increments are inserted as needed.
+    load
+        ``"walls-and-cap"`` (SPEC §6: the follower pressure on the whole cavity) or
+        ``"cap"`` (only on the end cap: the load the rod model of SPEC §2 assumes).
     """
     cyl = cylinder or TestCylinder()
     p = np.asarray(pressures, dtype=float)
@@ -390,6 +395,11 @@ def calibrate(
     truss_region = fem.RegionTruss(line)
     truss_field = fem.FieldContainer([fem.Field(truss_region, dim=3)])
     truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
+    if load not in ("walls-and-cap", "cap"):
+        raise InputError(f"load: {load!r}; expected 'walls-and-cap' or 'cap'")
+    if load == "cap":
+        zc = mesh_.points[:, 2]
+        cavity = cavity & np.isclose(zc, cyl.length - cyl.cap_thickness)
     boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=cavity)
     boundary_field = fem.FieldContainer([fem.Field(boundary_region, dim=3)])
     load = fem.SolidBodyPressure(boundary_field)
