@@ -466,6 +466,32 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from .designfile import load_design
+    from .export import MouldOptions, export
+
+    design = load_design(args.design)
+    options = MouldOptions(
+        wall=parse_quantity(args.mould_wall, "length", "--mould-wall"),
+        shrinkage=args.shrinkage,
+    )
+    manifest = export(
+        design,
+        args.what,
+        args.out,
+        tolerance=parse_quantity(args.tolerance, "length", "--tolerance"),
+        slot_width=parse_quantity(args.film_thickness, "length", "--film-thickness"),
+        options=options,
+    )
+    if args.json:
+        _print_json(manifest)
+    else:
+        print(f"wrote {len(manifest['files'])} files and manifest.json to {args.out}")
+        for name, what in manifest["files"].items():
+            print(f"  {name:<18} {what}")
+    return 0
+
+
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -617,6 +643,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, .json and .png")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser("export", help="manufacturing geometry: carrier, mould, core form, film")
+    p.add_argument("design")
+    p.add_argument("--what", choices=["carrier", "mould", "core", "film", "all"], default="all")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--tolerance", default="0.05mm", help="chordal tolerance of the meshes")
+    p.add_argument("--film-thickness", default="0.125mm", help="slot film (= slot width)")
+    p.add_argument("--mould-wall", default="8mm", help="mould wall around the carrier")
+    p.add_argument("--shrinkage", type=float, default=0.0, help="allowance, e.g. 0.01 for 1 %%")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_export)
 
     for extra in _EXTRA_COMMANDS:
         extra(sub)

@@ -1,0 +1,117 @@
+import ezdxf
+import numpy as np
+import pytest
+import trimesh
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import fluidrod as fr
+from fluidrod.cli import main
+from fluidrod.export import (
+    MouldOptions,
+    carrier_mesh,
+    core_form,
+    expected_volume,
+    film_outline,
+    mould_halves,
+)
+
+
+@pytest.fixture(scope="module", params=["paper-curved", "synth-straight"])
+def design(request):
+    return fr.load_design(request.param)
+
+
+def check_solid(mesh):
+    assert mesh.is_watertight and mesh.is_winding_consistent and mesh.is_volume
+    assert mesh.volume > 0
+
+
+def test_carrier_volume_matches_the_annulus_integral(design):
+    tol = 0.02
+    mesh = carrier_mesh(design, tolerance=tol, slot_width=0.0)
+    check_solid(mesh)
+    g = design.geometry
+    exact = expected_volume(design)
+    # inscribed polygons lose at most perimeter x sagitta of area along the axis
+    bound = 2 * np.pi * (float(g.radius(0.0)) + g.cavity_radius) * tol * g.length * 1.1
+    assert abs(mesh.volume - exact) <= bound
+    assert mesh.volume < exact  # inscribed
+
+
+def test_carrier_with_slot_is_watertight(design):
+    mesh = carrier_mesh(design, tolerance=0.05, slot_width=0.125)
+    check_solid(mesh)
+    assert mesh.volume < carrier_mesh(design, tolerance=0.05, slot_width=0.0).volume
+
+
+def test_mould_halves_reproduce_the_outer_surface(design):
+    upper, lower, outer, box = mould_halves(design, MouldOptions(features=False))
+    for half in (upper, lower):
+        check_solid(half)
+    assert box.volume - upper.volume - lower.volume == pytest.approx(outer.volume, rel=1e-6)
+    overlap = trimesh.boolean.intersection([upper, lower], engine="manifold")
+    assert overlap.is_empty or abs(overlap.volume) < 1e-6 * outer.volume
+    assert upper.bounds[0][2] >= -1e-9 and lower.bounds[1][2] <= 1e-9  # split on z = 0
+
+
+def test_mould_with_features(design):
+    upper, lower, outer, box = mould_halves(design, MouldOptions(shrinkage=0.01))
+    for half in (upper, lower):
+        check_solid(half)
+    removed = box.volume - upper.volume - lower.volume
+    assert removed > outer.volume  # sprue, vents, prints and dowel holes
+
+
+def test_drawings_round_trip_through_ezdxf(tmp_path):
+    design = fr.load_design("paper-curved")
+    fr_manifest = __import__("fluidrod.export", fromlist=["export"]).export(design, "all", tmp_path)
+    assert fr_manifest["core"]["wire_diameter_mm"] == pytest.approx(1.9)
+    pts, length, _ = core_form(design)
+    doc = ezdxf.readfile(tmp_path / "core-form.dxf")
+    assert doc.units == ezdxf.units.MM
+    (axis,) = doc.modelspace().query('LWPOLYLINE[layer=="AXIS"]')
+    got = np.array([(p[0], p[1]) for p in axis.get_points()])
+    assert np.allclose(got, pts, atol=1e-9)
+    assert np.sum(np.hypot(*np.diff(got, axis=0).T)) == pytest.approx(length)
+    (film,) = ezdxf.readfile(tmp_path / "slot-film.dxf").modelspace().query("LWPOLYLINE")
+    outline = film_outline(design)
+    assert np.allclose(np.array([(p[0], p[1]) for p in film.get_points()]), outline, atol=1e-9)
+    # the film's inner edge is the fibre line: at h from the cavity axis
+    d, _, _ = fr.curves.point_to_polyline_distance(outline[:50], pts)
+    assert np.allclose(d[5:45], design.geometry.fibre_offset, atol=1e-3)
+    for name in (
+        "carrier.stl",
+        "carrier.ply",
+        "carrier.obj",
+        "mould-upper.stl",
+        "mould-lower.stl",
+        "core-form.svg",
+        "slot-film.svg",
+        "manifest.json",
+    ):
+        assert (tmp_path / name).stat().st_size > 0
+    check_solid(trimesh.load(tmp_path / "carrier.stl"))
+
+
+@settings(max_examples=3)
+@given(factor=st.floats(0.1, 1.0))
+def test_scaling_scales_every_geometry(factor):
+    design = fr.load_design("paper-curved")
+    small = design.scaled(factor)
+    a = carrier_mesh(design, tolerance=0.05, slot_width=0.125)
+    b = carrier_mesh(small, tolerance=0.05 * factor, slot_width=0.125 * factor)
+    assert b.volume == pytest.approx(a.volume * factor**3, rel=1e-6)
+    assert np.allclose(b.bounds, a.bounds * factor, atol=1e-6)
+    _, la, wa = core_form(design)
+    _, lb, wb = core_form(small)
+    assert lb == pytest.approx(la * factor, rel=1e-6) and wb == pytest.approx(wa * factor)
+    assert np.allclose(film_outline(small), film_outline(design) * factor, atol=1e-6)
+
+
+def test_cli_export(tmp_path, capsys):
+    assert (
+        main(["export", "paper-curved", "--what", "carrier", "--out", str(tmp_path), "--json"]) == 0
+    )
+    assert (tmp_path / "manifest.json").exists()
+    assert main(["export", "paper-curved", "--what", "nozzle", "--out", str(tmp_path)]) == 2
