@@ -287,7 +287,7 @@ def mould_halves(design: Design, options: MouldOptions | None = None, *, toleran
 
 def core_form(design: Design) -> tuple[FloatArray, float, float]:
     """The cavity axis (N, 2) mm in the plane of the curve, its length and the groove width."""
-    axis = _axis(design, 0.01)
+    axis = _axis(design, 1e-4 * design.length)
     g = design.geometry
     keep = axis.s <= g.length - g.cavity_radius
     pts = axis.centre[keep]
@@ -298,7 +298,7 @@ def core_form(design: Design) -> tuple[FloatArray, float, float]:
 def film_outline(design: Design, margin: float = 5.0) -> FloatArray:
     """Closed outline (M, 2) mm of the slot film: from the fibre line out to ``margin``
     beyond the outer surface, in the plane of the curve."""
-    axis = _axis(design, 0.01)
+    axis = _axis(design, 1e-4 * design.length)
     g = design.geometry
     outer = axis.centre + g.fibre_side * (axis.radius + margin)[:, None] * axis.normal
     return np.vstack([axis.fibre, outer[::-1], axis.fibre[:1]])
