@@ -295,11 +295,13 @@ def core_form(design: Design) -> tuple[FloatArray, float, float]:
     return pts, length, 2 * g.cavity_radius
 
 
-def film_outline(design: Design, margin: float = 5.0) -> FloatArray:
+def film_outline(design: Design, margin: float | None = None) -> FloatArray:
     """Closed outline (M, 2) mm of the slot film: from the fibre line out to ``margin``
-    beyond the outer surface, in the plane of the curve."""
+    (default the base radius) beyond the outer surface, in the plane of the curve; the
+    margin is clamped between the mould halves."""
     axis = _axis(design, 1e-4 * design.length)
     g = design.geometry
+    margin = float(g.radius(0.0)) if margin is None else margin
     outer = axis.centre + g.fibre_side * (axis.radius + margin)[:, None] * axis.normal
     return np.vstack([axis.fibre, outer[::-1], axis.fibre[:1]])
 
