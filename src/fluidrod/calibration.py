@@ -397,10 +397,10 @@ def calibrate(
     truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
     if load not in ("walls-and-cap", "cap"):
         raise InputError(f"load: {load!r}; expected 'walls-and-cap' or 'cap'")
+    loaded = cavity
     if load == "cap":
-        zc = mesh_.points[:, 2]
-        cavity = cavity & np.isclose(zc, cyl.length - cyl.cap_thickness)
-    boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=cavity)
+        loaded = cavity & np.isclose(mesh_.points[:, 2], cyl.length - cyl.cap_thickness)
+    boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=loaded)
     boundary_field = fem.FieldContainer([fem.Field(boundary_region, dim=3)])
     load = fem.SolidBodyPressure(boundary_field)
     z = mesh_.points[:, 2]
