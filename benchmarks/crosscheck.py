@@ -28,22 +28,32 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     elements = [int(v) for v in args.elements.split(",")]
     pressures = [float(v) * fr.BAR for v in args.pressures.split(",")]
-    lines = ["# fluidrod against PyElastica", "",
-             "Largest distance between PyElastica's equilibrium centreline and fluidrod's "
-             "fibre, % of L (shear and stretch stiffness x100, damped to rest).", "",
-             "| design | pressure (bar) | " + " | ".join(f"n = {n}" for n in elements)
-             + " | observed order | PyElastica wall time at largest n (s) |",
-             "|---" * (3 + len(elements)) + "|"]
+    lines = [
+        "# fluidrod against PyElastica",
+        "",
+        "Largest distance between PyElastica's equilibrium centreline and fluidrod's "
+        "fibre, % of L (shear and stretch stiffness x100, damped to rest).",
+        "",
+        "| design | pressure (bar) | "
+        + " | ".join(f"n = {n}" for n in elements)
+        + " | observed order | PyElastica wall time at largest n (s) |",
+        "|---" * (3 + len(elements)) + "|",
+    ]
     for name in args.designs.split(","):
         design = fr.load_design(name)
         for p in pressures:
             results = [elastica_shape(design, p, elements=n) for n in elements]
             errs = np.array([r.max_distance_percent for r in results])
-            order = (np.polyfit(np.log(elements), np.log(np.maximum(errs, 1e-12)), 1)[0]
-                     if np.all(errs > 1e-9) else float("nan"))
-            lines.append(f"| {name} | {p / fr.BAR:g} | "
-                         + " | ".join(f"{e:.3g}" for e in errs)
-                         + f" | {-order:.2f} | {results[-1].wall_time:.1f} |")
+            order = (
+                np.polyfit(np.log(elements), np.log(np.maximum(errs, 1e-12)), 1)[0]
+                if np.all(errs > 1e-9)
+                else float("nan")
+            )
+            lines.append(
+                f"| {name} | {p / fr.BAR:g} | "
+                + " | ".join(f"{e:.3g}" for e in errs)
+                + f" | {-order:.2f} | {results[-1].wall_time:.1f} |"
+            )
             print(lines[-1], flush=True)
     text = "\n".join(lines) + "\n"
     if args.out:

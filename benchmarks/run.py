@@ -90,6 +90,60 @@ def direct_plan(design: fr.Design, anatomy: fr.Anatomy) -> list[float | None]:
     return out
 
 
+def one_patient(seed: int) -> tuple[float, int]:
+    """Synthesis and insertion plan for one virtual patient; returns (seconds, feasible steps)."""
+    from fluidrod.cochlea import ESCUDE_A_MEAN_SD, ESCUDE_A_RANGE
+
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    mean, sd = ESCUDE_A_MEAN_SD
+    a_value = float(np.clip(rng.normal(mean, sd), *ESCUDE_A_RANGE))
+    anatomy = fr.escude_anatomy(a_value, turn=np.radians(300.0))
+    scale = 9.5
+    length = min(126.0, 0.9 * anatomy.inner.length * scale)
+    result = fr.synthesize(
+        anatomy,
+        kind="curved",
+        pressure=6 * BAR,
+        cavity_radius=0.95,
+        fibre_offset=1.65,
+        offset=5.7,
+        material=fr.ConstantModulus(0.826),
+        length=length,
+        scale=scale,
+    )
+    plan = fr.plan_insertion(result.cone, anatomy, steps=10)
+    feasible = sum(s.window is not None for s in plan.steps)
+    return time.perf_counter() - t0, feasible
+
+
+def population(count: int, workers: int) -> dict:
+    """A population run over ``workers`` processes (Escudé's A-value distribution)."""
+    import multiprocessing as mp
+    import resource
+
+    t0 = time.perf_counter()
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with mp.get_context(method).Pool(workers) as pool:
+        out = pool.map(one_patient, range(count), chunksize=max(1, count // (4 * workers)))
+    wall = time.perf_counter() - t0
+    per = [o[0] for o in out]
+    peak_mb = (
+        resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    ) / 1024
+    return {
+        "count": count,
+        "workers": workers,
+        "wall": wall,
+        "median_patient": statistics.median(per),
+        "throughput": count / wall,
+        "projected_10000": 10_000 * wall / count,
+        "peak_mb": peak_mb,
+        "feasible_steps_mean": float(np.mean([o[1] for o in out])),
+    }
+
+
 def run(quick: bool, repeat: int) -> list[dict]:
     rows = []
     paper = fr.load_design("paper-curved")
@@ -233,7 +287,7 @@ def resolution_study(quick: bool) -> list[tuple[float, int, float, float]]:
     return out
 
 
-def markdown(rows: list[dict], study, quick: bool) -> str:
+def markdown(rows: list[dict], study, quick: bool, pop: dict | None = None) -> str:
     lines = [
         "# fluidrod benchmarks",
         "",
@@ -270,10 +324,18 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="few repeats, no slow peers")
     parser.add_argument("--repeat", type=int, default=None)
     parser.add_argument("--out", type=Path, help="write the Markdown table here")
+    parser.add_argument(
+        "--population",
+        type=int,
+        default=None,
+        help="virtual patients in the population run (default 200; quick 4)",
+    )
     args = parser.parse_args(argv)
     repeat = args.repeat or (2 if args.quick else 21)
     rows = run(args.quick, repeat)
-    text = markdown(rows, resolution_study(args.quick), args.quick)
+    count = args.population or (4 if args.quick else 200)
+    pop = population(count, workers=2)
+    text = markdown(rows, resolution_study(args.quick), args.quick, pop)
     if args.out:
         args.out.write_text(text)
     sys.stdout.write(text)

@@ -1,6 +1,7 @@
 """The benchmark script must not rot: its quick mode runs (nothing is asserted about time)."""
 
 import importlib.util
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -9,6 +10,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_benchmarks_quick(tmp_path):
     spec = importlib.util.spec_from_file_location("bench", ROOT / "benchmarks" / "run.py")
     bench = importlib.util.module_from_spec(spec)
+    sys.modules["bench"] = bench  # the population run's worker processes import it by name
     spec.loader.exec_module(bench)
     out = tmp_path / "results.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0

@@ -55,7 +55,9 @@ def _elastica():
     try:
         import elastica
     except ImportError:
-        raise InputError("the cross-check needs PyElastica: pip install 'fluidrod[validation]'") from None
+        raise InputError(
+            "the cross-check needs PyElastica: pip install 'fluidrod[validation]'"
+        ) from None
     return elastica
 
 
@@ -85,13 +87,20 @@ def elastica_shape(
     rest = shape(g, design.material, [0.0], intervals=n)
     radius_equiv = np.sqrt(area / np.pi)
 
-    class Sim(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):
+    class Sim(ea.BaseSystemCollection, ea.Constraints, ea.Forcing, ea.Damping):  # type: ignore[name-defined]
         pass
 
     sim = Sim()
     rod = ea.CosseratRod.straight_rod(
-        n, np.zeros(3), np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0]), length,
-        radius_equiv, SILICONE_DENSITY, youngs_modulus=e_mod, shear_modulus=e_mod / 3.0,
+        n,
+        np.zeros(3),
+        np.array([1.0, 0.0, 0.0]),
+        np.array([0.0, 1.0, 0.0]),
+        length,
+        radius_equiv,
+        SILICONE_DENSITY,
+        youngs_modulus=e_mod,
+        shear_modulus=e_mod / 3.0,
     )
     # start from the unpressurised (rest) shape
     rod.position_collection[0] = rest.x[0]
@@ -101,8 +110,10 @@ def elastica_shape(
         tangent = np.array([math.cos(t), math.sin(t), 0.0])
         normal = np.array([-math.sin(t), math.cos(t), 0.0])
         rod.director_collection[:, :, k] = np.array([normal, np.cross(tangent, normal), tangent])
-    i3 = (np.pi / 4 * (g.radius(s_vor) ** 4 - g.cavity_radius**4)
-          + np.pi * (g.radius(s_vor) ** 2 - g.cavity_radius**2) * g.fibre_offset**2)
+    i3 = (
+        np.pi / 4 * (g.radius(s_vor) ** 4 - g.cavity_radius**4)
+        + np.pi * (g.radius(s_vor) ** 2 - g.cavity_radius**2) * g.fibre_offset**2
+    )
     rod.bend_matrix[0, 0, :] = e_mod * i3
     rod.bend_matrix[1, 1, :] = e_mod * i3
     rod.shear_matrix[0, 0, :] *= stiffening
@@ -111,11 +122,12 @@ def elastica_shape(
     kappa0 = g.intrinsic_curvature.curvature(s_vor)
     rod.rest_kappa[1, :] = kappa0  # d2 = +z in the frame set above: a left turn is +kappa_2
     sim.append(rod)
-    sim.constrain(rod).using(ea.OneEndFixedBC, constrained_position_idx=(0,),
-                             constrained_director_idx=(0,))
+    sim.constrain(rod).using(
+        ea.OneEndFixedBC, constrained_position_idx=(0,), constrained_director_idx=(0,)
+    )
     moment = g.fibre_side * g.fibre_offset * pressure * math.pi * g.cavity_radius**2
 
-    class EndMoment(ea.NoForces):
+    class EndMoment(ea.NoForces):  # type: ignore[name-defined]
         def __init__(self, torque: float) -> None:
             super().__init__()
             self.torque = np.array([0.0, 0.0, torque])
@@ -131,8 +143,7 @@ def elastica_shape(
     dt = 0.3 * dx / c_axial
     ei = e_mod * float(i3.min())
     omega = (1.875 / length) ** 2 * math.sqrt(ei / mass_per_length)
-    sim.dampen(rod).using(ea.AnalyticalLinearDamper, damping_constant=2.0 * omega,
-                          time_step=dt)
+    sim.dampen(rod).using(ea.AnalyticalLinearDamper, damping_constant=2.0 * omega, time_step=dt)
     sim.finalize()
     # the instance method: PyElastica 1.0's deprecated do_step imports a module that
     # does not exist ('warning')
@@ -158,7 +169,13 @@ def elastica_shape(
 
     dist, _, _ = point_to_polyline_distance(centre, ref.fibre(0))
     return ElasticaResult(
-        pressure=pressure, elements=n, centreline=centre, max_distance=float(dist.max()),
-        max_distance_percent=100 * float(dist.max()) / length, steps=steps,
-        simulated_time=t, wall_time=wall, kinetic_energy=ke,
+        pressure=pressure,
+        elements=n,
+        centreline=centre,
+        max_distance=float(dist.max()),
+        max_distance_percent=100 * float(dist.max()) / length,
+        steps=steps,
+        simulated_time=t,
+        wall_time=wall,
+        kinetic_energy=ke,
     )

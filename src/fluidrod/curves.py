@@ -232,6 +232,36 @@ def point_to_polyline_distance(
     return dist[idx, k], np.where(cross >= 0, 1.0, -1.0), s0[k] + t[idx, k] * seg_len[k]
 
 
+class _Grid:
+    """A regular grid of values (mm spacing) with bilinear interpolation."""
+
+    def __init__(self, lower: FloatArray, upper: FloatArray, spacing: float) -> None:
+        self.origin = np.asarray(lower, dtype=float)
+        self.spacing = spacing
+        self.shape = np.ceil((np.asarray(upper) - self.origin) / spacing).astype(int) + 1
+        self.values: FloatArray = np.zeros(tuple(self.shape))
+
+    def nodes(self) -> FloatArray:
+        gx = self.origin[0] + self.spacing * np.arange(self.shape[0])
+        gy = self.origin[1] + self.spacing * np.arange(self.shape[1])
+        return np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
+
+    def contains(self, points: FloatArray) -> NDArray[np.bool_]:
+        idx = (points - self.origin) / self.spacing
+        return np.all((idx >= 0) & (idx < self.shape - 1), axis=1)
+
+    def interpolate(self, points: FloatArray) -> FloatArray:
+        idx = (points - self.origin) / self.spacing
+        cell = np.clip(np.floor(idx).astype(np.intp), 0, self.shape - 2)
+        u = idx - cell
+        i, j = cell[:, 0], cell[:, 1]
+        f = self.values
+        ux, uy = u[:, 0], u[:, 1]
+        bottom = f[i, j] * (1 - ux) + f[i + 1, j] * ux
+        top = f[i, j + 1] * (1 - ux) + f[i + 1, j + 1] * ux
+        return bottom * (1 - uy) + top * uy
+
+
 class WallDistance:
     """Signed distance from points to a wall polyline, fast and exact to the polyline.
 
@@ -263,68 +293,51 @@ class WallDistance:
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
 
     def build_field(self, lower: ArrayLike, upper: ArrayLike, spacing: float, band: float) -> None:
-        """Tabulate the signed distance on a grid over ``[lower, upper]`` for :meth:`signed`.
+        """Tabulate the signed distance for :meth:`signed` (all lengths in mm).
 
-        Two levels: exact distances on a coarse grid (10 × ``spacing``) everywhere, and on
-        the fine grid (``spacing``) exact distances within ``band`` of the wall, coarse
-        interpolation outside it (mm throughout). Bilinear interpolation of the smooth
-        distance function errs by about ``spacing² / (8 R)``, with ``R`` the distance to
-        the wall's centre of curvature; beyond the band the coarse error is 100 times
-        that, and only affects points far from the wall.
+        Two grids: a coarse one (10 × ``spacing``) of exact distances over
+        ``[lower, upper]`` and the wall, and a fine one (``spacing``) over the wall's
+        bounding box grown by ``band``, exact within ``band`` of the wall and
+        interpolated from the coarse one beyond. Bilinear interpolation of the (smooth) distance function
+        errs by about ``spacing² / (8 R)``, with ``R`` the distance to the wall's centre
+        of curvature; beyond the band the error is 100 times that, far from the wall.
         """
-        from scipy.ndimage import map_coordinates
-
-        lo = np.minimum(np.asarray(lower, dtype=float), self._pts.min(axis=0)) - 2 * band
-        hi = np.maximum(np.asarray(upper, dtype=float), self._pts.max(axis=0)) + 2 * band
-
-        def nodes(step: float) -> tuple[FloatArray, FloatArray]:
-            n = (np.ceil((hi - lo) / step).astype(int) + 1).tolist()
-            gx = lo[0] + step * np.arange(n[0])
-            gy = lo[1] + step * np.arange(n[1])
-            return gx, gy
-
         coarse_step = 10.0 * spacing
-        cx, cy = nodes(coarse_step)
-        coarse = self(np.stack(np.meshgrid(cx, cy, indexing="ij"), axis=-1))[0]
-        fx, fy = nodes(spacing)
-        grid = np.stack(np.meshgrid(fx, fy, indexing="ij"), axis=-1)
-        idx = (grid - lo) / coarse_step
-        fine = map_coordinates(coarse, idx.reshape(-1, 2).T, order=1, mode="nearest")
-        fine = fine.reshape(grid.shape[:-1])
-        near = np.abs(fine) < band + coarse_step
-        fine[near] = self(grid[near])[0]
-        self._field = fine
-        self._field_origin = lo
-        self._field_spacing = spacing
-        self._field_shape = np.array(fine.shape)
+        wall_lo = self._pts.min(axis=0) - band - coarse_step
+        wall_hi = self._pts.max(axis=0) + band + coarse_step
+        lo = np.minimum(np.asarray(lower, dtype=float), wall_lo)
+        hi = np.maximum(np.asarray(upper, dtype=float), wall_hi)
+        coarse = _Grid(lo, hi, coarse_step)
+        coarse.values = self(coarse.nodes())[0]
+        fine = _Grid(wall_lo, wall_hi, spacing)
+        nodes = fine.nodes()
+        values = coarse.interpolate(nodes.reshape(-1, 2)).reshape(nodes.shape[:-1])
+        near = np.abs(values) < band + coarse_step
+        values[near] = self(nodes[near])[0]
+        fine.values = values
+        self._grids = (fine, coarse)
 
     def signed(self, points: ArrayLike) -> FloatArray:
-        """Signed distance (mm), from the tabulated field where built, else exact."""
+        """Signed distance (mm): from the tabulated grids where built, else exact."""
         p = np.asarray(points, dtype=float)
-        field = getattr(self, "_field", None)
-        if field is None:
+        grids = getattr(self, "_grids", None)
+        if grids is None:
             return self(p)[0]
         shape = p.shape[:-1]
         flat = p.reshape(-1, 2)
-        idx = (flat - self._field_origin) / self._field_spacing
-        cell = np.floor(idx).astype(np.intp)
-        inside = np.all((cell >= 0) & (cell < self._field_shape - 1), axis=1)
         out = np.empty(len(flat))
-        if np.all(inside):
-            out[:] = self._bilinear(idx, cell)
-        else:
-            out[inside] = self._bilinear(idx[inside], cell[inside])
-            out[~inside] = self(flat[~inside])[0]
+        fine, coarse = grids
+        in_fine = fine.contains(flat)
+        if np.all(in_fine):
+            return fine.interpolate(flat).reshape(shape)
+        out[in_fine] = fine.interpolate(flat[in_fine])
+        todo = ~in_fine
+        in_coarse = todo & coarse.contains(flat)
+        out[in_coarse] = coarse.interpolate(flat[in_coarse])
+        todo &= ~in_coarse
+        if np.any(todo):
+            out[todo] = self(flat[todo])[0]
         return out.reshape(shape)
-
-    def _bilinear(self, idx: FloatArray, cell: FloatArray) -> FloatArray:
-        f = self._field
-        u = idx - cell
-        i, j = cell[:, 0], cell[:, 1]
-        ux, uy = u[:, 0], u[:, 1]
-        bottom = f[i, j] * (1 - ux) + f[i + 1, j] * ux
-        top = f[i, j + 1] * (1 - ux) + f[i + 1, j + 1] * ux
-        return bottom * (1 - uy) + top * uy
 
     def __call__(self, points: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Signed distance (mm) and arc length (mm) of the nearest wall point.

@@ -332,7 +332,7 @@ def _wall_distances(
     """Distance to both walls, tabulated once per anatomy, scale, carrier and stylet tip.
 
     The grid covers every place the carrier can reach (``reach`` mm around the stylet
-    tip) at a spacing of L/500; its interpolation error (about spacing²/(8R), below
+    tip) at a spacing of L/400 within 3 % of L of the walls; its interpolation error (about spacing²/(8R), below
     1e-3 mm for the paper's cases) is far below the 0.1 % of L the clearances are needed
     to. Every reported clearance is recomputed exactly.
     """
@@ -356,7 +356,7 @@ def _wall_distances(
                 distances.append(None)
                 continue
             wall = make(extension=length)
-            wall.build_field(lower, upper, spacing=length / 500.0, band=0.05 * length)
+            wall.build_field(lower, upper, spacing=length / 400.0, band=0.03 * length)
             distances.append(wall)
         assert distances[0] is not None
         _FIELD_CACHE[key] = (distances[0], distances[1])
