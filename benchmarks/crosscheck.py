@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> int:
         "| design | pressure (bar) | "
         + " | ".join(f"n = {n}" for n in elements)
         + " | observed order | PyElastica wall time at largest n (s) |",
-        "|---" * (3 + len(elements)) + "|",
+        "|---" * (4 + len(elements)) + "|",
     ]
     for name in args.designs.split(","):
         design = fr.load_design(name)

@@ -106,3 +106,45 @@ def test_fem_walls_and_cap_hardly_bend_at_small_pressure():
     mu = 0.826 / 3
     res = calibrate([0.01], shear_modulus=mu, mesh="tiny")
     assert res.curvature[0] < 0.1 * res.analytical_curvature[0]
+
+
+def test_cli_calibrate_fit_and_fem(tmp_path, capsys):
+    import json
+
+    from fluidrod.cli import main
+
+    lam = np.linspace(1.0, 2.0, 12)
+    ux = tmp_path / "ux.csv"
+    ux.write_text(
+        "stretch,stress [kPa]\n"
+        + "".join(
+            f"{v},{1000 * s}\n"
+            for v, s in zip(
+                lam, nominal_stress("neo-hooke", [0.2753], "uniaxial", lam), strict=True
+            )
+        )
+    )
+    code = main(
+        [
+            "calibrate",
+            "--fit",
+            f"uniaxial={ux}",
+            "--pressures",
+            "0.1bar",
+            "--load",
+            "cap",
+            "--cache",
+            str(tmp_path / "cache"),
+            "--out",
+            str(tmp_path / "out"),
+            "--json",
+            "-q",
+        ]
+    )
+    assert code == 0
+    data = json.loads(capsys.readouterr().out)
+    assert data["material_fit"]["shear_modulus_MPa"] == pytest.approx(0.2753, rel=1e-6)
+    assert (tmp_path / "out" / "modulus.csv").read_text().startswith("pressure [bar],modulus [MPa]")
+    bad = tmp_path / "bad.csv"
+    bad.write_text("stretch,stress\n1,0\n1.1,0.1\n")
+    assert main(["calibrate", "--fit", f"uniaxial={bad}"]) == 2

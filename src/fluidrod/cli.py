@@ -492,6 +492,75 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from .calibration import TestCylinder, calibrate
+    from .hyperelastic import fit_material, read_test_data
+
+    out: dict = {}
+    mu = parse_quantity(args.shear_modulus, "modulus", "--shear-modulus")
+    if args.fit:
+        data: dict = {}
+        for item in args.fit:
+            if "=" not in item:
+                raise InputError(f"--fit: {item!r}; expected TEST=FILE, e.g. uniaxial=ux.csv")
+            test, file = item.split("=", 1)
+            data[test] = read_test_data(file, test)
+        fit = fit_material(args.model, data)
+        out["material_fit"] = fit.to_dict()
+        for w in fit.warnings:
+            print(f"warning: {w}", file=sys.stderr)
+        mu = fit.shear_modulus
+    cyl = TestCylinder(
+        length=parse_quantity(args.length, "length", "--length"),
+        outer_radius=parse_quantity(args.outer_radius, "length", "--outer-radius"),
+        cavity_radius=parse_quantity(args.cavity_radius, "length", "--cavity-radius"),
+        fibre_offset=parse_quantity(args.fibre_offset, "length", "--fibre-offset"),
+    )
+    pressures = [p for p in parse_pressure_list(args.pressures, "--pressures") if p > 0]
+    say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
+    if say:
+        say(f"FEM of the test cylinder ({args.mesh} mesh, {args.load}), mu = {mu:.4g} MPa")
+    try:
+        result = calibrate(
+            pressures,
+            shear_modulus=mu,
+            cylinder=cyl,
+            mesh=args.mesh,
+            load=args.load,
+            cache_dir=args.cache,
+            progress=say,
+        )
+    except FluidrodError:
+        raise
+    except Exception as exc:  # felupe's NewtonConvergenceError and solver failures
+        limit = mu * math.log(cyl.outer_radius / cyl.cavity_radius)
+        raise InputError(
+            f"calibrate: the FEM did not converge ({type(exc).__name__}: {exc}). A Neo-Hooke "
+            f"tube cannot hold more than about mu ln(ro/ri) = {limit * 10:.3g} bar (plane-"
+            "strain inflation limit); try lower pressures or smaller increments"
+        ) from None
+    out["fem"] = result.to_dict()
+    if args.out:
+        files = result.write(args.out)
+        out["files"] = [str(f) for f in files]
+    if args.json:
+        _print_json(out)
+    else:
+        print(f"{result.dofs} degrees of freedom, {result.wall_time:.1f} s")
+        print(" p (bar)  curvature (1/mm)  fit rms (mm)  E(p) (MPa)  model error")
+        for p, k, r, e, ka in zip(
+            result.pressures,
+            result.curvature,
+            result.fit_residual,
+            result.effective_modulus,
+            result.analytical_curvature,
+            strict=True,
+        ):
+            print(f" {p * 10:7.3g} {k:17.5g} {r:13.2e} {e:11.4g}  {100 * (ka / k - 1):+.1f} %")
+        print(f"small-strain Young's modulus 3 mu = {3 * mu:.4g} MPa")
+    return 0
+
+
 # --------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
@@ -654,6 +723,34 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--shrinkage", type=float, default=0.0, help="allowance, e.g. 0.01 for 1 %%")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("calibrate", help="fit a hyperelastic law; FEM of the test cylinder; E(p)")
+    p.add_argument(
+        "--shear-modulus",
+        default="0.27533MPa",
+        help="Neo-Hooke mu (default E/3 with the paper's E = 0.826 MPa)",
+    )
+    p.add_argument(
+        "--fit",
+        action="append",
+        metavar="TEST=FILE",
+        help="test data (uniaxial, biaxial, shear): CSV stretch, stress [unit]",
+    )
+    p.add_argument(
+        "--model", default="neo-hooke", choices=["neo-hooke", "mooney-rivlin", "yeoh", "ogden"]
+    )
+    p.add_argument("--pressures", default="0.1,0.5bar")
+    p.add_argument("--mesh", default="tiny", choices=["tiny", "coarse", "medium", "fine"])
+    p.add_argument("--load", default="walls-and-cap", choices=["walls-and-cap", "cap"])
+    p.add_argument("--length", default="40mm")
+    p.add_argument("--outer-radius", default="2.7mm")
+    p.add_argument("--cavity-radius", default="0.95mm")
+    p.add_argument("--fibre-offset", default="1.65mm")
+    p.add_argument("--cache", metavar="DIR", default=None, help="cache results by input hash")
+    p.add_argument("--out", metavar="DIR")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_calibrate)
 
     for extra in _EXTRA_COMMANDS:
         extra(sub)
