@@ -265,7 +265,7 @@ def resolution_study(quick: bool) -> list[tuple[float, int, float, float]]:
             ).outline()
             for field, exact in walls:
                 d = exact(outline)[0]
-                near = np.abs(d.min(axis=1)) < 0.05 * paper.length  # where decisions are made
+                near = np.abs(d.min(axis=1)) < 0.03 * paper.length  # where decisions are made
                 diff = np.abs(field.signed(outline).min(axis=1) - d.min(axis=1))[near]
                 field_err = max(field_err, float(diff.max()) if diff.size else 0.0)
                 values.append(d.min(axis=1))
@@ -307,8 +307,8 @@ def markdown(rows: list[dict], study, quick: bool, pop: dict | None = None) -> s
         "",
         "Resolution study of the insertion planner: exact clearances of paper-curved at "
         "0, 1, 3, 6 bar and 10 free lengths against tolerance 1e-9; and the largest "
-        "error of the smallest clearance taken from the tabulated distance field (spacing L/500), which the planner scans with, where that clearance is within 5 % of L (the band in which its decisions are made; farther out the field is coarser). "
-        "The planner's default tolerance is 1e-4.",
+        "error of the smallest clearance taken from the tabulated distance field (spacing L/400), which the planner scans with, where that clearance is within 3 % of L (the band in which its decisions are made; farther out the field is coarser). "
+        "The planner's default tolerance is 3e-4.",
         "",
         "| tolerance | intervals (full length) | max clearance error (% of L) | "
         "max field error of the smallest clearance (% of L) |",

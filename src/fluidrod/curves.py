@@ -247,19 +247,30 @@ class _Grid:
         return np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
 
     def contains(self, points: FloatArray) -> NDArray[np.bool_]:
-        idx = (points - self.origin) / self.spacing
-        return np.all((idx >= 0) & (idx < self.shape - 1), axis=1)
+        return self.lookup(points)[1]
 
     def interpolate(self, points: FloatArray) -> FloatArray:
-        idx = (points - self.origin) / self.spacing
-        cell = np.clip(np.floor(idx).astype(np.intp), 0, self.shape - 2)
-        u = idx - cell
-        i, j = cell[:, 0], cell[:, 1]
+        return self.lookup(points)[0]
+
+    def lookup(self, points: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
+        """Bilinear values at ``points`` (N, 2) and whether each lies inside the grid
+        (values outside are those of the nearest border cell)."""
+        fx = (points[:, 0] - self.origin[0]) / self.spacing
+        fy = (points[:, 1] - self.origin[1]) / self.spacing
+        i = fx.astype(np.intp)
+        j = fy.astype(np.intp)
+        nx, ny = self.shape[0] - 2, self.shape[1] - 2
+        inside = (fx >= 0) & (fy >= 0) & (i <= nx) & (j <= ny)
+        if not inside.all():
+            np.clip(i, 0, nx, out=i)
+            np.clip(j, 0, ny, out=j)
+        ux = fx - i
+        uy = fy - j
         f = self.values
-        ux, uy = u[:, 0], u[:, 1]
-        bottom = f[i, j] * (1 - ux) + f[i + 1, j] * ux
-        top = f[i, j + 1] * (1 - ux) + f[i + 1, j + 1] * ux
-        return bottom * (1 - uy) + top * uy
+        f00, f10, f01, f11 = f[i, j], f[i + 1, j], f[i, j + 1], f[i + 1, j + 1]
+        bottom = f00 + (f10 - f00) * ux
+        top = f01 + (f11 - f01) * ux
+        return bottom + (top - bottom) * uy, inside
 
 
 class WallDistance:
@@ -327,14 +338,15 @@ class WallDistance:
         flat = p.reshape(-1, 2)
         out = np.empty(len(flat))
         fine, coarse = grids
-        in_fine = fine.contains(flat)
-        if np.all(in_fine):
-            return fine.interpolate(flat).reshape(shape)
-        out[in_fine] = fine.interpolate(flat[in_fine])
+        values, in_fine = fine.lookup(flat)
+        if in_fine.all():
+            return values.reshape(shape)
+        out[in_fine] = values[in_fine]
         todo = ~in_fine
-        in_coarse = todo & coarse.contains(flat)
-        out[in_coarse] = coarse.interpolate(flat[in_coarse])
-        todo &= ~in_coarse
+        values, in_coarse = coarse.lookup(flat[todo])
+        idx = np.nonzero(todo)[0]
+        out[idx[in_coarse]] = values[in_coarse]
+        todo[idx[in_coarse]] = False
         if np.any(todo):
             out[todo] = self(flat[todo])[0]
         return out.reshape(shape)

@@ -293,7 +293,7 @@ def _feasible_intervals(
     start = 0.0 if ok[0] else None
     for k in range(1, len(grid)):
         if ok[k] != ok[k - 1]:
-            root = brentq(func, grid[k - 1], grid[k], xtol=1e-9 * max(top, 1e-12))
+            root = brentq(func, grid[k - 1], grid[k], xtol=1e-7 * max(top, 1e-12))
             if ok[k]:
                 start = root
             else:
@@ -375,7 +375,7 @@ def plan_insertion(
     stylet: str = "inner",
     stylet_position: float = 0.0,
     offset: float | None = None,
-    tolerance: float = 1e-4,
+    tolerance: float = 3e-4,
     progress: Callable[[int, int], None] | None = None,
 ) -> InsertionPlan:
     """Plan a stylet-assisted insertion (SPEC §7).
@@ -401,7 +401,8 @@ def plan_insertion(
     offset
         Fibre-to-inner-wall distance at the stylet tip (mm); default the design's.
     tolerance
-        Position accuracy of the rod quadrature, relative to the free length.
+        Position accuracy of the rod quadrature, relative to the free length (the
+        default 3e-4 keeps clearances within 0.01 % of L: benchmarks/results.md).
     progress
         Called as ``progress(done, total)`` after each step.
     """
