@@ -57,6 +57,19 @@ def test_drucker_warning():
     assert drucker_unstable("yeoh", [0.1, -0.05, 0.0])  # softening second term: unstable
 
 
+def test_neo_hooke_tube_inflation_limit():
+    """The plane-strain thick tube: small-strain stiffness, then the limit mu ln(B/A)."""
+    from fluidrod.calibration import neo_hooke_tube_pressure
+
+    mu, a, b = 0.826 / 3, 0.95, 2.7
+    p = neo_hooke_tube_pressure([1.0, 1.0001, 2.0, 50.0, 500.0], mu, a, b)
+    assert p[0] == 0.0
+    # linearised thick-walled cylinder, incompressible: dp/d(strain) = 2 mu (1 - a²/b²)
+    assert p[1] / 1e-4 == pytest.approx(2 * mu * (1 - a**2 / b**2), rel=1e-3)
+    assert np.all(np.diff(p) > 0)
+    assert p[-1] == pytest.approx(mu * math.log(b / a), rel=1e-5)
+
+
 def test_fit_circle_recovers_an_arc():
     phi = np.linspace(0.2, 1.1, 40)
     pts = np.column_stack([3 + 25 * np.cos(phi), -1 + 25 * np.sin(phi)])

@@ -45,6 +45,7 @@ __all__ = [
     "cylinder_mesh",
     "effective_modulus",
     "fit_circle",
+    "neo_hooke_tube_pressure",
 ]
 
 log = logging.getLogger(__name__)
@@ -295,6 +296,35 @@ class CalibrationResult:
         bx.legend()
         files.append(save_figure(fig, folder / "calibration.png"))
         return files
+
+
+def neo_hooke_tube_pressure(
+    inner_stretch: ArrayLike, shear_modulus: float, cavity_radius: float, outer_radius: float
+) -> FloatArray:
+    r"""Pressure (MPa) that inflates a thick incompressible Neo-Hooke tube (plane strain) to
+    the hoop stretch ``inner_stretch`` of its cavity.
+
+    With :math:`r^2 - a^2 = R^2 - A^2` (incompressibility) and
+    :math:`\sigma_\theta - \sigma_r = \mu(\lambda^2 - \lambda^{-2})`,
+    :math:`p = \int_a^b (\sigma_\theta - \sigma_r)\,dr/r`. It rises monotonically to
+    the limit :math:`\mu \ln(B/A)` as the stretch grows without bound: beyond it the
+    tube balloons (2.88 bar for the paper's section with :math:`\mu = E/3`).
+    """
+    from scipy.integrate import quad
+
+    lam = np.atleast_1d(np.asarray(inner_stretch, dtype=float))
+    a0, b0, mu = cavity_radius, outer_radius, shear_modulus
+    out = []
+    for la in lam:
+        a = la * a0
+        b = math.sqrt(a * a - a0 * a0 + b0 * b0)
+
+        def integrand(r: float, a: float = a) -> float:
+            big = r * r - a * a + a0 * a0
+            return mu * (r * r / big - big / (r * r)) / r
+
+        out.append(quad(integrand, a, b, epsabs=0, epsrel=1e-12)[0])
+    return np.array(out)
 
 
 def effective_modulus(cyl: TestCylinder, pressures: ArrayLike, curvature: ArrayLike) -> FloatArray:
