@@ -173,6 +173,33 @@ def run(quick: bool, repeat: int) -> list[dict]:
             note=f"tip error {err_fr:.1e} mm vs {np.linalg.norm(tip_ode - ref_tip):.1e} mm",
         )
     )
+    if not quick:
+        try:
+            from fluidrod.crosscheck import elastica_shape
+        except ImportError:  # pragma: no cover
+            elastica_shape = None
+        if elastica_shape is not None:
+            el = elastica_shape(paper, p6, elements=40)
+            el = elastica_shape(paper, p6, elements=40)  # after numba's compilation
+            tol = 1e-2  # fluidrod's coarsest setting is still far more accurate
+            t_fr2 = median_time(
+                lambda: fr.shape(paper.geometry, paper.material, [p6], tolerance=tol), repeat
+            )
+            err2 = float(
+                np.linalg.norm(
+                    fr.shape(paper.geometry, paper.material, [p6], tolerance=tol).tip[0] - ref_tip
+                )
+            )
+            rows.append(
+                dict(
+                    workload="1b. one shape at 6 bar vs PyElastica (40 elements)",
+                    fluidrod=t_fr2,
+                    peer=el.wall_time,
+                    peer_name="PyElastica, damped to rest",
+                    note=f"fluidrod tip error {err2:.1e} mm; PyElastica max distance "
+                    f"{el.max_distance:.2f} mm ({el.max_distance_percent:.2f} % of L)",
+                )
+            )
     # 2. the insertion plan
     t_plan = median_time(lambda: fr.plan_insertion(paper, anatomy), repeat)
     t_direct = median_time(lambda: direct_plan(paper, anatomy), 1) if not quick else float("nan")
@@ -303,6 +330,18 @@ def markdown(rows: list[dict], study, quick: bool, pop: dict | None = None) -> s
             f"| {r['workload']} | {1e3 * r['fluidrod']:.3g} | {r['peer_name']} | "
             f"{1e3 * r['peer']:.3g} | {ratio:.3g} | {r['note']} |"
         )
+    if pop is not None:
+        lines += [
+            "",
+            f"5. Population run: {pop['count']} virtual patients (Escudé A-value N(9.23, 0.53) mm "
+            "truncated to 7.9-10.8 mm; a curved carrier synthesised at 9.5:1 with the paper's "
+            f"inputs and a 10-step insertion plan each) on {pop['workers']} processes: "
+            f"{pop['wall']:.1f} s, {pop['throughput']:.2f} patients/s, median "
+            f"{1e3 * pop['median_patient']:.0f} ms per patient; projected for 10,000: "
+            f"{pop['projected_10000']:.0f} s (target 60 s); peak resident memory "
+            f"{pop['peak_mb']:.0f} MB (sum of the processes' maxima); mean feasible steps "
+            f"{pop['feasible_steps_mean']:.1f}/10.",
+        ]
     lines += [
         "",
         "Resolution study of the insertion planner: exact clearances of paper-curved at "
