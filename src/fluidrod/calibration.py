@@ -494,7 +494,11 @@ def calibrate(
         xnorm, fnorm, ok = felupe_check(dx, x, f, xtol, ftol, dof1, dof0, items, eps)
         return xnorm, fnorm, ok or xnorm < 1e-10 * cyl.length
 
-    job.evaluate(tol=1e-8, parallel=False, check=converged, verbose=verbose)
+    try:  # a faster sparse solver when the optional extra is installed
+        from pypardiso import spsolve as solver
+    except ImportError:
+        from scipy.sparse.linalg import spsolve as solver
+    job.evaluate(tol=1e-8, parallel=False, check=converged, verbose=verbose, solver=solver)
     wall = time.perf_counter() - t0
     kappa = np.array(curv)
     e = effective_modulus(cyl, p, kappa)
