@@ -553,13 +553,9 @@ def _write_pdf(t: Template, path: Path) -> Path:
 
 
 def _write_dxf(t: Template, path: Path) -> Path:
-    try:
-        import ezdxf
-    except ImportError:
-        raise InputError("DXF output needs ezdxf: pip install 'fluidrod[cad]'") from None
-    doc = ezdxf.new("R2010")
-    doc.units = ezdxf.units.MM
-    msp = doc.modelspace()
+    from .dxf import new_drawing, save_drawing
+
+    doc, msp = new_drawing()
     for kind, data, style in _primitives(t):
         layer = style.get("layer", "0")
         if layer not in doc.layers:
@@ -572,11 +568,7 @@ def _write_dxf(t: Template, path: Path) -> Path:
             msp.add_text(s, height=style["size"], dxfattribs={"layer": layer}).set_placement(
                 (x - t.offset[0], y - t.offset[1])
             )
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.dxf")
-    doc.saveas(tmp)
-    tmp.replace(path)
-    return path
+    return save_drawing(doc, path)
 
 
 # --------------------------------------------------------------------------- comparison

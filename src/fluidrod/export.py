@@ -309,13 +309,9 @@ def film_outline(design: Design, margin: float | None = None) -> FloatArray:
 def _drawing(path: Path, polylines: dict[str, list[FloatArray]], note: str) -> Path:
     ext = path.suffix.lower()
     if ext == ".dxf":
-        try:
-            import ezdxf
-        except ImportError:
-            raise InputError("DXF output needs ezdxf: pip install 'fluidrod[cad]'") from None
-        doc = ezdxf.new("R2010")
-        doc.units = ezdxf.units.MM
-        msp = doc.modelspace()
+        from .dxf import new_drawing, save_drawing
+
+        doc, msp = new_drawing()
         for layer, lines in polylines.items():
             doc.layers.add(layer)
             for pts in lines:
@@ -325,10 +321,7 @@ def _drawing(path: Path, polylines: dict[str, list[FloatArray]], note: str) -> P
         msp.add_text(note, height=3.0, dxfattribs={"layer": "NOTE"}).set_placement(
             (float(allpts[:, 0].min()), float(allpts[:, 1].min()) - 8)
         )
-        tmp = path.with_name(f".{path.stem}.tmp.dxf")
-        doc.saveas(tmp)
-        tmp.replace(path)
-        return path
+        return save_drawing(doc, path)
     if ext == ".svg":
         allpts = np.vstack([p for lines in polylines.values() for p in lines])
         lo = allpts.min(axis=0) - 10
