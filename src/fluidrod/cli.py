@@ -214,8 +214,7 @@ def cmd_cochlea_fit(args: argparse.Namespace) -> int:
             max_degree=args.max_degree,
             name=Path(args.inner).stem,
         )
-        assert anatomy.outer is not None
-        result["outer_length_mm"] = anatomy.outer.length
+        result["outer_length_mm"] = None if anatomy.outer is None else anatomy.outer.length
     if args.plot:
         from .plots import plot_fit
 

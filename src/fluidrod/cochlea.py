@@ -497,13 +497,12 @@ def fit_wall(
         *_apply_pose(smoothed.points, rotation, translation, mirrored).T
     )
     _, _, s_points = point_to_polyline_distance(q, smooth_q.points)
-    length = float(s_points[-1])
+    length = float(s_points.max())
     grid_n = 600
     order = np.argsort(s_points, kind="stable")
     s_sorted, q_sorted = s_points[order], q[order]
     deviations: dict[int, float] = {}
     best: WallFit | None = None
-    start_coeffs = np.polynomial.polynomial.polyfit(smooth_q.s, smooth_q.curvature, max_degree)
     for degree in range(0, max_degree + 1):
         guess_c = np.polynomial.polynomial.polyfit(smooth_q.s, smooth_q.curvature, degree)
         scale_s = np.array([length ** -(k + 1) for k in range(degree + 1)])
@@ -575,7 +574,6 @@ def fit_wall(
             )
             best = _with_pose(best, p)
             break
-    del start_coeffs
     if best is None:
         reached = ", ".join(f"degree {k}: {v:.3g} mm" for k, v in deviations.items())
         raise AnatomyError(

@@ -267,7 +267,8 @@ def make_template(
         tiles = _tiles(sheet_w, sheet_h, w, h)
         if best is None or len(tiles) < len(best[1]):
             best = ((w, h), tiles)
-    assert best is not None
+    if best is None:  # pragma: no cover - the loop always runs twice
+        raise RuntimeError("no page orientation")
     (pw, ph), tiles = best
     if len(tiles) == 1:  # centre on the single page
         tiles = [(-(pw - sheet_w) / 2, -(ph - sheet_h) / 2)]

@@ -358,8 +358,10 @@ def _wall_distances(
             wall = make(extension=length)
             wall.build_field(lower, upper, spacing=length / 400.0, band=0.03 * length)
             distances.append(wall)
-        assert distances[0] is not None
-        _FIELD_CACHE[key] = (distances[0], distances[1])
+        inner = distances[0]
+        if inner is None:  # pragma: no cover - the inner wall always exists
+            raise RuntimeError("no inner wall")
+        _FIELD_CACHE[key] = (inner, distances[1])
     return _FIELD_CACHE[key]
 
 
