@@ -181,3 +181,16 @@ def test_cli_template_and_compare(tmp_path, capsys):
     assert data["lines"][0]["demonstrators"] == 2
     assert data["shape_deviation_percent_of_L"]["3 bar"] < 0.01
     assert (tmp_path / "cmp" / "comparison.png").stat().st_size > 1000
+
+
+def test_cli_template_of_an_insertion_sequence(tmp_path, capsys):
+    out = tmp_path / "ins.dxf"
+    assert (
+        main(
+            ["template", "paper-curved", "--insertion", "--steps", "3", "--out", str(out), "--json"]
+        )
+        == 0
+    )
+    assert json.loads(capsys.readouterr().out)["steps"] == 3
+    layers = {e.dxf.layer for e in ezdxf.readfile(out).modelspace().query("LWPOLYLINE")}
+    assert {"LINE_1", "LINE_2", "LINE_3", "LINE_4", "LINE_5"} <= layers  # 3 steps + 2 walls

@@ -378,16 +378,56 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _template_insertion(args: argparse.Namespace, design) -> int:
+    """A template of an insertion sequence: each step's fibre at its exact pressure, with
+    the walls, in the stylet's frame (clamp at the origin along +x)."""
+    from .cochlea import get_anatomy
+    from .experiment import make_template
+    from .insertion import plan_insertion
+
+    anatomy = get_anatomy(args.anatomy or design.anatomy or "paper-basal-turn")
+    plan = plan_insertion(design, anatomy, steps=args.steps)
+    shift = plan.steps[0].fibre[0]
+    lines = []
+    for s in plan.steps:
+        label = f"{s.free_length:.0f} mm: " + (
+            "—" if s.pressure_exact is None else f"{s.pressure_exact / BAR:.2f} bar"
+        )
+        lines.append((label, s.pressure_exact, s.fibre - shift))
+    walls = anatomy.at_scale(design.scale)
+    lines.append(("inner wall", None, walls.inner.points - shift))
+    if walls.outer is not None:
+        lines.append(("outer wall", None, walls.outer.points - shift))
+    template = make_template(design, lines=lines, page=args.page)
+    files = template.write(args.out)
+    info = {
+        "files": [str(f) for f in files],
+        "page_mm": list(template.page),
+        "pages": len(template.tiles),
+        "steps": len(plan.steps),
+    }
+    if args.json:
+        _print_json(info)
+    else:
+        print(
+            f"wrote {', '.join(str(f) for f in files)} ({len(template.tiles)} page(s)): "
+            f"{len(plan.steps)} insertion steps and the walls"
+        )
+    return 0
+
+
 def cmd_template(args: argparse.Namespace) -> int:
     from .designfile import load_design
     from .experiment import evenly_spaced_pressures, make_template
 
     design = load_design(args.design)
+    if args.insertion:
+        return _template_insertion(args, design)
     lf = None
     if args.free_length is not None:
         lf = parse_fraction_or_length(args.free_length, "--free-length", design.length)
     if (args.pressures is None) == (args.count is None):
-        raise InputError("template: give either --pressures or --count")
+        raise InputError("template: give either --pressures, --count or --insertion")
     if args.pressures is not None:
         pressures = parse_pressure_list(args.pressures, "--pressures")
     else:
@@ -691,6 +731,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--range", help="with --count: 'LOW,HIGH' with a unit (default 0 to the design pressure)"
     )
     p.add_argument("--free-length", help="fraction of L or a length")
+    p.add_argument(
+        "--insertion",
+        action="store_true",
+        help="draw an insertion sequence (each step at its exact pressure)",
+    )
+    p.add_argument("--anatomy", help="with --insertion (default: the design's)")
+    p.add_argument("--steps", type=int, default=10, help="with --insertion")
     p.add_argument("--page", default="a4", help="a4, a3, a2, letter or WxHmm")
     p.add_argument("--out", required=True, metavar="FILE", help=".pdf, .svg or .dxf")
     p.add_argument("--json", action="store_true")
