@@ -371,9 +371,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     else:
         print(f"report written to {out / 'report.md'}")
         for name, st in stats.items():
+            top = "—" if st["max_pressure_bar"] is None else f"{st['max_pressure_bar']:.2f} bar"
+            end = "—" if st["final_pressure_bar"] is None else f"{st['final_pressure_bar']:.2f} bar"
             print(
-                f"  {name:<15} feasible steps {st['steps_with_admissible_pressure']}/{st['steps']}, "
-                f"max pressure {st['max_pressure_bar']} bar, final {st['final_pressure_bar']} bar"
+                f"  {name:<15} feasible steps {st['steps_with_admissible_pressure']}/"
+                f"{st['steps']}, highest pressure {top}, at full insertion {end}"
             )
     return 0
 

@@ -265,7 +265,7 @@ def _report(summary: dict) -> str:
         "![curved](fig11_insertion_paper-curved.png) "
         "![curved](fig11_insertion_synth-curved.png)",
         "",
-        "## The paper's claims and ours",
+        "## The questions of SPEC §7, answered in our numbers",
         "",
     ]
     pc, sc, ss = stats["paper-curved"], stats["synth-curved"], stats["synth-straight"]
