@@ -168,3 +168,19 @@ def test_anatomy_file(tmp_path):
     path.write_text('name = "p"\n[inner]\nlength = "12 mm"\n')
     with pytest.raises(fr.AnatomyError, match="polynomial_per_mm"):
         fr.get_anatomy(str(path))
+
+
+def test_anatomy_file_polynomial_with_length_unit(tmp_path):
+    path = tmp_path / "um.toml"
+    # Eq. 3 written with s in micrometres: c_k in um^-(k+1)
+    coeffs = [c / 1000.0 ** (k + 1) for k, c in enumerate((0.116, 0.0109, 6.27e-4, 2.04e-5))]
+    path.write_text(
+        'name = "um"\n[inner]\npolynomial = ['
+        + ", ".join(map(repr, coeffs))
+        + ']\nlength_unit = "um"\nlength = "13 mm"\n'
+    )
+    a = fr.get_anatomy(str(path))
+    assert a.inner_polynomial == pytest.approx((0.116, 0.0109, 6.27e-4, 2.04e-5), rel=1e-12)
+    path.write_text('name = "x"\n[inner]\npolynomial = [0.1]\nlength = "13 mm"\n')
+    with pytest.raises(fr.InputError, match="length_unit"):
+        fr.get_anatomy(str(path))

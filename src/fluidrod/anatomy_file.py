@@ -6,6 +6,7 @@ Example::
     scale = 1.0                       # model scale of the numbers in this file
     [inner]
     polynomial_per_mm = [0.116, 1.09e-2, 6.27e-4, 2.04e-5]   # kappa(s), s in mm
+    # or: polynomial = [...] with length_unit = "um" (s in that unit, kappa per unit)
     length = "13.3 mm"
     # or: points = "inner.csv"  (x, y columns) with tolerance = "0.1 mm"
     [outer]
@@ -104,9 +105,21 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
         if opts is None and ("width" in outer or "width_table" in outer):
             anat = Anatomy(**{**anat.__dict__, "outer": _outer(anat, outer)})
         return anat
-    if "polynomial_per_mm" not in inner:
-        raise AnatomyError("inner: expected polynomial_per_mm (with length) or points")
-    coeffs = inner["polynomial_per_mm"]
+    if "polynomial" in inner:
+        # coefficients in (length unit)^-(k+1) with s in that unit
+        unit = parse_quantity(
+            f"1 {inner.get('length_unit', '')}".strip(), "length", "inner.length_unit"
+        )
+        raw = inner["polynomial"]
+        if not isinstance(raw, list) or not raw:
+            raise AnatomyError("inner.polynomial: expected a list of numbers")
+        coeffs = [float(c) / unit ** (k + 1) for k, c in enumerate(raw)]
+    elif "polynomial_per_mm" in inner:
+        coeffs = inner["polynomial_per_mm"]
+    else:
+        raise AnatomyError(
+            "inner: expected polynomial with length_unit, polynomial_per_mm, or points"
+        )
     if not isinstance(coeffs, list) or not coeffs:
         raise AnatomyError("inner.polynomial_per_mm: expected a list of numbers")
     length = parse_quantity(inner.get("length"), "length", "inner.length")
