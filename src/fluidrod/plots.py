@@ -196,7 +196,16 @@ def plot_synthesis_shapes(
 
     fig = _figure()
     ax = fig.add_subplot()
-    ax.plot(result.target.x, result.target.y, "k", lw=3, alpha=0.3, label="target")
+    length = result.arc_length[-1]
+    keep = result.target.s <= length
+    ax.plot(
+        result.target.x[keep],
+        result.target.y[keep],
+        "k",
+        lw=3,
+        alpha=0.3,
+        label="target (over the carrier's length)",
+    )
     designs = [(a.label, a.design) for a in result.approximations] + list(extra)
     for i, (label, design) in enumerate(designs):
         sh = shape(design.geometry, design.material, [0.0, result.pressure])  # type: ignore[attr-defined]
