@@ -98,3 +98,17 @@ def test_continuous_sweep_and_bad_inputs(paper_anatomy):
         fr.plan_insertion(design, paper_anatomy, stylet="sideways")
     with pytest.raises(fr.InputError, match="free_lengths"):
         fr.plan_insertion(design, paper_anatomy, free_lengths=[200.0])
+
+
+def test_walls_past_three_quarters_of_a_turn_are_not_faced():
+    """On a one-turn planar spiral the wall's end comes back over the start; clearances
+    near the stylet must be measured to the first turn, not to the returning wall."""
+    design = fr.load_design("paper-curved")
+    anatomy = fr.escude_anatomy(9.2)  # drawn over 360°
+    plan = fr.plan_insertion(design, anatomy, steps=2)
+    first = plan.steps[0]
+    assert first.outer.clearance > 0
+    outer = anatomy.at_scale(design.scale).outer
+    theta_at = np.interp(first.outer.wall_s, outer.s, outer.theta)
+    assert theta_at < 1.5 * np.pi
+    assert any("270°" in w for w in plan.warnings)

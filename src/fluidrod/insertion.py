@@ -27,14 +27,14 @@ from __future__ import annotations
 import logging
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from .cochlea import Anatomy
-from .curves import WallDistance
+from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError
 from .rod import FreePart, Shape, resolution
@@ -325,6 +325,39 @@ def _describe_sets(name: str, intervals: list[tuple[float, float]], top: float) 
 
 _FIELD_CACHE: dict[tuple, tuple[WallDistance, WallDistance | None]] = {}
 
+#: How far (rad) the walls are followed beyond the turn a carrier reaches on its target.
+FACING_MARGIN = math.pi / 2
+
+
+def _facing_walls(anat: Anatomy, offset: float, stylet_position: float, length: float) -> Anatomy:
+    """The walls up to ``FACING_MARGIN`` beyond the turn the carrier reaches on its target.
+
+    On a wall drawn over (nearly) a full turn, the next turn passes close to the first
+    one, and the nearest wall point to a carrier point could lie on it, on the wrong side
+    of the lumen. The carrier can only face the part of each wall it reaches: following
+    its target from the stylet tip over its length, it turns by ``θ_reach``; the walls
+    are used up to ``θ_reach + FACING_MARGIN`` of turn, and never more than three
+    quarters of a turn past the stylet.
+    """
+    target = anat.fibre_target(offset)
+    start = float(np.interp(stylet_position, anat.inner.s, target.s))
+    reach = float(np.interp(start + length, target.s, target.theta))
+    # in the plane, a wall more than three quarters of a turn past the stylet comes back
+    # over the region the carrier starts in (the turns of a real cochlea are stacked in
+    # height, not in the plane), so it is never used beyond that
+    theta0 = float(np.interp(stylet_position, anat.inner.s, anat.inner.theta))
+    limit = min(reach + FACING_MARGIN, theta0 + 1.5 * math.pi)
+
+    def clip(curve):
+        if curve is None or curve.theta[-1] <= limit:
+            return curve
+        keep = curve.theta <= limit
+        return PlanarCurve(
+            *(getattr(curve, k)[keep] for k in ("s", "x", "y", "theta", "curvature"))
+        )
+
+    return replace(anat, inner=clip(anat.inner), outer=clip(anat.outer))
+
 
 def _wall_distances(
     anat: Anatomy, length: float, origin: tuple[float, float], reach: float
@@ -441,7 +474,8 @@ def plan_insertion(
     origin = (float(x0 + a * math.sin(t0)), float(y0 - a * math.cos(t0)))
     direction = float(t0)
     reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
-    inner, outer = _wall_distances(anat, length, origin, reach)
+    facing = _facing_walls(anat, a, stylet_position, length)
+    inner, outer = _wall_distances(facing, length, origin, reach)
     count = math.floor(top / pressure_step + 1e-9)
     grid = np.arange(count + 1) * pressure_step
     if grid[-1] < top - 1e-12:
@@ -449,6 +483,12 @@ def plan_insertion(
     else:
         grid_exact = grid
     warnings: list[str] = []
+    if facing.inner.length < anat.inner.length or anat.fibre_target(a).length < length:
+        warnings.append(
+            "the walls are used up to "
+            f"{math.degrees(float(facing.inner.theta[-1])):.0f}° of turn; a carrier that "
+            "reaches farther is not checked there"
+        )
     results = []
     for i, lf in enumerate(lfs):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top)
@@ -509,7 +549,7 @@ def plan_insertion(
         # at the paper's pressure: the tabulated clearances of the grid scan
         inner_g = None if k_grid is None else float(c_in[k_grid])
         outer_g = None if k_grid is None or outer is None else float(c_out[k_grid])
-        for wc, wall in ((inner_c, anat.inner), (outer_c, anat.outer)):
+        for wc, wall in ((inner_c, facing.inner), (outer_c, facing.outer)):
             if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
                 warnings.append(
                     f"step {i + 1}: the nearest wall point is the end of the modelled wall; "
