@@ -334,6 +334,35 @@ def effective_modulus(cyl: TestCylinder, pressures: ArrayLike, curvature: ArrayL
     return pressure_moment(p, cyl.cavity_radius, cyl.fibre_offset) / (cyl.second_moment * k)
 
 
+def _umat(fem, law: tuple[str, dict[str, float]] | None, shear_modulus: float):
+    """felupe's material for the silicone's isochoric part."""
+    if law is None:
+        return fem.NeoHooke(mu=shear_modulus)
+    name, params = law
+    try:
+        if name == "mooney-rivlin":
+            return fem.Hyperelastic(fem.mooney_rivlin, C10=params["C10"], C01=params["C01"])
+        if name == "yeoh":
+            return fem.Hyperelastic(
+                fem.yeoh, C10=params["C10"], C20=params["C20"], C30=params["C30"]
+            )
+        if name == "ogden":
+            return fem.Hyperelastic(
+                fem.ogden,
+                mu=[params["mu1"], params["mu2"]],
+                alpha=[params["alpha1"], params["alpha2"]],
+            )
+        if name == "neo-hooke":
+            return fem.NeoHooke(mu=params["mu"])
+    except KeyError as exc:
+        raise InputError(f"law: {name} needs the parameter {exc.args[0]}") from None
+    except ImportError:
+        raise InputError(
+            "this law needs felupe's tensortrax backend: pip install tensortrax"
+        ) from None
+    raise InputError(f"law: {name!r}; expected neo-hooke, mooney-rivlin, yeoh or ogden")
+
+
 def _cache_key(payload: dict) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -351,6 +380,7 @@ def calibrate(
     max_step: float = 0.05,
     verbose: int = 0,
     load: str = "walls-and-cap",
+    law: tuple[str, dict[str, float]] | None = None,
 ) -> CalibrationResult:
     """Run the test-cylinder FEM at ``pressures`` (MPa) and derive ``E(p)``.
 
@@ -372,6 +402,12 @@ def calibrate(
     load
         ``"walls-and-cap"`` (SPEC §6: the follower pressure on the whole cavity) or
         ``"cap"`` (only on the end cap: the load the rod model of SPEC §2 assumes).
+    law
+        A strain-stiffening law for the silicone as ``(model, parameters)`` with model
+        ``"mooney-rivlin"`` (C10, C01), ``"yeoh"`` (C10, C20, C30) or ``"ogden"``
+        (mu1, alpha1, mu2, alpha2), e.g. from :func:`fluidrod.hyperelastic.fit_material`;
+        it replaces Neo-Hooke ``shear_modulus`` (felupe ``Hyperelastic``, isochoric, needs
+        the ``tensortrax`` package).
     """
     cyl = cylinder or TestCylinder()
     p = np.asarray(pressures, dtype=float)
@@ -419,7 +455,7 @@ def calibrate(
     mesh_, fibre, cavity = cylinder_mesh(cyl, mesh)
     region = fem.RegionQuadraticHexahedron(mesh_)
     field = fem.FieldContainer([fem.Field(region, dim=3)])
-    umat = fem.NeoHooke(mu=shear_modulus)
+    umat = _umat(fem, law, shear_modulus)
     solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
     line = fem.Mesh(mesh_.points, np.column_stack([fibre[:-1], fibre[1:]]), "line")
     truss_region = fem.RegionTruss(line)
