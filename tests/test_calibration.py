@@ -161,3 +161,13 @@ def test_cli_calibrate_fit_and_fem(tmp_path, capsys):
     bad = tmp_path / "bad.csv"
     bad.write_text("stretch,stress\n1,0\n1.1,0.1\n")
     assert main(["calibrate", "--fit", f"uniaxial={bad}"]) == 2
+
+
+def test_fem_yeoh_without_stiffening_is_neo_hooke():
+    mu = 0.826 / 3
+    neo = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap")
+    yeoh = calibrate(
+        [0.01], mesh="tiny", load="cap", law=("yeoh", {"C10": mu / 2, "C20": 0.0, "C30": 0.0})
+    )
+    assert yeoh.curvature[0] == pytest.approx(neo.curvature[0], rel=1e-8)
+    assert yeoh.shear_modulus == pytest.approx(mu)

@@ -539,6 +539,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
     out: dict = {}
     mu = parse_quantity(args.shear_modulus, "modulus", "--shear-modulus")
+    law = None
     if args.fit:
         data: dict = {}
         for item in args.fit:
@@ -551,6 +552,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         for w in fit.warnings:
             print(f"warning: {w}", file=sys.stderr)
         mu = fit.shear_modulus
+        if args.model != "neo-hooke":
+            law = (args.model, fit.parameters)
     cyl = TestCylinder(
         length=parse_quantity(args.length, "length", "--length"),
         outer_radius=parse_quantity(args.outer_radius, "length", "--outer-radius"),
@@ -560,7 +563,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     pressures = [p for p in parse_pressure_list(args.pressures, "--pressures") if p > 0]
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if say:
-        say(f"FEM of the test cylinder ({args.mesh} mesh, {args.load}), mu = {mu:.4g} MPa")
+        what = "Neo-Hooke" if law is None else args.model
+        say(f"FEM of the test cylinder ({args.mesh} mesh, {args.load}, {what}), mu = {mu:.4g} MPa")
     try:
         result = calibrate(
             pressures,
