@@ -169,5 +169,6 @@ def test_fem_yeoh_without_stiffening_is_neo_hooke():
     yeoh = calibrate(
         [0.01], mesh="tiny", load="cap", law=("yeoh", {"C10": mu / 2, "C20": 0.0, "C30": 0.0})
     )
-    assert yeoh.curvature[0] == pytest.approx(neo.curvature[0], rel=1e-8)
+    # two implementations (closed form, automatic differentiation) to the Newton tolerance
+    assert yeoh.curvature[0] == pytest.approx(neo.curvature[0], rel=1e-4)
     assert yeoh.shear_modulus == pytest.approx(mu)

@@ -515,12 +515,15 @@ def calibrate(
             )
 
     step = fem.Step(items=[solid, truss, load], ramp={load: ramp_arr}, boundaries=boundaries)
+    # a failed increment is retried in halves (felupe's cutback), up to 2^-8 of it
     job = fem.Job(
         steps=[step],
         plugins=[
-            lambda context, state: record(state.stepnumber, state.substepnumber, context.substep)
+            fem.CutbackPlugin(factor=0.5, max_cutbacks=8, growth=1.0),
+            lambda context, state: record(state.stepnumber, state.substepnumber, context.substep),
         ],
     )
+
     from felupe.tools._newton import check as felupe_check
 
     def converged(dx, x, f, xtol, ftol, dof1=None, dof0=None, items=None, eps=1e-3):
