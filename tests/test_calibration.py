@@ -172,3 +172,21 @@ def test_fem_yeoh_without_stiffening_is_neo_hooke():
     # two implementations (closed form, automatic differentiation) to the Newton tolerance
     assert yeoh.curvature[0] == pytest.approx(neo.curvature[0], rel=1e-4)
     assert yeoh.shear_modulus == pytest.approx(mu)
+
+
+def test_fem_modulus_table_drives_the_rod_model(tmp_path):
+    """The E(p) table that calibrate writes is read by design files and used by shape."""
+    res = calibrate([0.01], mesh="tiny", load="cap", cache_dir=tmp_path / "cache")
+    res.write(tmp_path)
+    design = tmp_path / "d.toml"
+    design.write_text(
+        'kind = "straight"\nlength = "40 mm"\ncavity_radius = "0.95 mm"\n'
+        'fibre_offset = "1.65 mm"\n[outer_radius]\ntip = "2.7 mm"\nbase = "2.7 mm"\n'
+        '[material]\ntable_file = "modulus.csv"\n'
+    )
+    d = fr.load_design(design)
+    sh = fr.shape(d.geometry, d.material, [0.01])
+    # the rod model with the FEM's E(p) reproduces the FEM's curvature
+    assert sh.curvature[0, 0] == pytest.approx(res.curvature[0], rel=1e-9)
+    with pytest.raises(fr.InputError, match="outside the E"):
+        fr.shape(d.geometry, d.material, [0.05])
