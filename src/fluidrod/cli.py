@@ -535,11 +535,27 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from .calibration import TestCylinder, calibrate
-    from .hyperelastic import fit_material, read_test_data
+    from .hyperelastic import SILICONES, fit_material, read_test_data
 
     out: dict = {}
     mu = parse_quantity(args.shear_modulus, "modulus", "--shear-modulus")
     law = None
+    if args.material:
+        if args.material not in SILICONES:
+            raise InputError(
+                f"--material: {args.material!r}; expected one of {', '.join(SILICONES)}"
+            )
+        model, params, source = SILICONES[args.material]
+        out["material"] = {
+            "name": args.material,
+            "model": model,
+            "parameters": params,
+            "source": source,
+        }
+        if model == "neo-hooke":
+            mu = params["mu"]
+        else:
+            law = (model, params)
     if args.fit:
         data: dict = {}
         for item in args.fit:
@@ -782,6 +798,7 @@ def build_parser() -> argparse.ArgumentParser:
         default="0.27533MPa",
         help="Neo-Hooke mu (default E/3 with the paper's E = 0.826 MPa)",
     )
+    p.add_argument("--material", help="a built-in silicone, e.g. elastosil-m4644-paper")
     p.add_argument(
         "--fit",
         action="append",

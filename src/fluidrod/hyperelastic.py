@@ -27,6 +27,7 @@ from .errors import InputError
 
 __all__ = [
     "MODELS",
+    "SILICONES",
     "FitResult",
     "HyperelasticModel",
     "drucker_unstable",
@@ -106,6 +107,18 @@ MODELS: dict[str, HyperelasticModel] = {
         _ogden_stress,
         lambda p: float(0.5 * np.sum(p[0::2] * p[1::2])),
         (0.3, 2.0, 0.01, -2.0),
+    ),
+}
+
+
+#: Built-in silicones: (model, parameters in MPa, source).
+SILICONES: dict[str, tuple[str, dict[str, float], str]] = {
+    "elastosil-m4644-paper": (
+        "neo-hooke",
+        {"mu": 0.826 / 3.0},
+        "Neo-Hooke with the small-strain modulus E = 0.826 MPa that Zentner, Griebel, Hügl "
+        "(2019) use for Elastosil M4644 (Shore A 40), from their reference [43]; Gent's "
+        "hardness relation (1958) would give about 1.70 MPa for Shore A 40",
     ),
 }
 
