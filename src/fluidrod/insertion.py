@@ -329,7 +329,12 @@ _FIELD_CACHE: dict[tuple, tuple[WallDistance, WallDistance | None]] = {}
 FACING_MARGIN = math.pi / 2
 
 
-def _facing_walls(anat: Anatomy, offset: float, stylet_position: float, length: float) -> Anatomy:
+_FACING_CACHE: dict[tuple, tuple[Anatomy, float]] = {}
+
+
+def _facing_walls(
+    anat: Anatomy, offset: float, stylet_position: float, length: float
+) -> tuple[Anatomy, float]:
     """The walls up to ``FACING_MARGIN`` beyond the turn the carrier reaches on its target.
 
     On a wall drawn over (nearly) a full turn, the next turn passes close to the first
@@ -337,8 +342,22 @@ def _facing_walls(anat: Anatomy, offset: float, stylet_position: float, length: 
     of the lumen. The carrier can only face the part of each wall it reaches: following
     its target from the stylet tip over its length, it turns by ``θ_reach``; the walls
     are used up to ``θ_reach + FACING_MARGIN`` of turn, and never more than three
-    quarters of a turn past the stylet.
+    quarters of a turn past the stylet. Returns the clipped anatomy and the length (mm)
+    of the fibre target.
     """
+    key = (
+        anat.name,
+        anat.scale,
+        offset,
+        stylet_position,
+        length,
+        hash(np.ascontiguousarray(anat.inner.points).tobytes()),
+        None if anat.outer is None else hash(np.ascontiguousarray(anat.outer.points).tobytes()),
+    )
+    if key in _FACING_CACHE:
+        return _FACING_CACHE[key]
+    if len(_FACING_CACHE) > 64:
+        _FACING_CACHE.clear()
     target = anat.fibre_target(offset)
     start = float(np.interp(stylet_position, anat.inner.s, target.s))
     reach = float(np.interp(start + length, target.s, target.theta))
@@ -356,7 +375,9 @@ def _facing_walls(anat: Anatomy, offset: float, stylet_position: float, length: 
             *(getattr(curve, k)[keep] for k in ("s", "x", "y", "theta", "curvature"))
         )
 
-    return replace(anat, inner=clip(anat.inner), outer=clip(anat.outer))
+    result = replace(anat, inner=clip(anat.inner), outer=clip(anat.outer)), target.length
+    _FACING_CACHE[key] = result
+    return result
 
 
 def _wall_distances(
@@ -474,7 +495,7 @@ def plan_insertion(
     origin = (float(x0 + a * math.sin(t0)), float(y0 - a * math.cos(t0)))
     direction = float(t0)
     reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
-    facing = _facing_walls(anat, a, stylet_position, length)
+    facing, target_length = _facing_walls(anat, a, stylet_position, length)
     inner, outer = _wall_distances(facing, length, origin, reach)
     count = math.floor(top / pressure_step + 1e-9)
     grid = np.arange(count + 1) * pressure_step
@@ -483,7 +504,7 @@ def plan_insertion(
     else:
         grid_exact = grid
     warnings: list[str] = []
-    if facing.inner.length < anat.inner.length or anat.fibre_target(a).length < length:
+    if facing.inner.length < anat.inner.length or target_length < length:
         warnings.append(
             "the walls are used up to "
             f"{math.degrees(float(facing.inner.theta[-1])):.0f}° of turn; a carrier that "
