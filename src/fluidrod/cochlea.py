@@ -498,7 +498,6 @@ def fit_wall(
     )
     _, _, s_points = point_to_polyline_distance(q, smooth_q.points)
     length = float(s_points.max())
-    grid_n = 600
     order = np.argsort(s_points, kind="stable")
     s_sorted, q_sorted = s_points[order], q[order]
     deviations: dict[int, float] = {}
@@ -508,7 +507,7 @@ def fit_wall(
         scale_s = np.array([length ** -(k + 1) for k in range(degree + 1)])
 
         def curve_of(
-            params: FloatArray, n: int = grid_n, scale_s: FloatArray = scale_s
+            params: FloatArray, n: int, scale_s: FloatArray = scale_s
         ) -> tuple[FloatArray, FloatArray]:
             px, py, pt, stretch = params[:4]
             coeffs = params[4:] * scale_s
@@ -556,8 +555,7 @@ def fit_wall(
                 *(getattr(fitted, a)[keep] for a in ("s", "x", "y", "theta", "curvature"))
             )
             q2 = _apply_pose(q, rot2, t2, False)
-            total_rot = rotation + rot2 if not mirrored else rotation
-            # compose poses: canonical = R2 (M (R1 p + t1)) + t2
+            # the pose that maps the input points to q2 is fitted by _with_pose below
             best = WallFit(
                 degree=degree,
                 coefficients=tuple(float(v) for v in coeffs),
@@ -566,7 +564,7 @@ def fit_wall(
                 tolerance=tolerance,
                 curve=fitted,
                 points=q2,
-                rotation=total_rot,
+                rotation=0.0,
                 translation=(0.0, 0.0),
                 mirrored=mirrored,
                 smoothed=PlanarCurve.from_points(*_apply_pose(smooth_q.points, rot2, t2, False).T),

@@ -246,9 +246,6 @@ class _Grid:
         gy = self.origin[1] + self.spacing * np.arange(self.shape[1])
         return np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
 
-    def contains(self, points: FloatArray) -> NDArray[np.bool_]:
-        return self.lookup(points)[1]
-
     def interpolate(self, points: FloatArray) -> FloatArray:
         return self.lookup(points)[0]
 

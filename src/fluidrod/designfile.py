@@ -34,7 +34,6 @@ Arc lengths run from the carrier's base. ``target`` takes the fibre target of
 from __future__ import annotations
 
 import json
-import math
 import sys
 from functools import cache
 from pathlib import Path
@@ -462,9 +461,3 @@ def load_design(name_or_path: str | Path) -> Design:
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a valid TOML file ({exc})") from None
     return design_from_dict(data, str(path), path.parent)
-
-
-def _check_finite(value: float, field: str) -> float:
-    if not math.isfinite(value):
-        raise InputError(f"{field}: not finite")
-    return value

@@ -200,13 +200,12 @@ def expected_volume(design: Design, tip_wall: float | None = None) -> float:
     """Volume (mm³) of the carrier without slot by Pappus: ∫π r² ds − ∫π ri² ds along the axis."""
     g = design.geometry
     sh = shape(g, design.material, [0.0], tolerance=1e-8)
-    ds_axis = np.gradient(sh.s) * (1 + g.fibre_side * g.fibre_offset * sh.curvature[0])
+    # the axis is the fibre's parallel curve at h: ds_axis = (1 + sigma h kappa) ds
+    stretch = 1 + g.fibre_side * g.fibre_offset * sh.curvature[0]
     stop = g.length - (g.cavity_radius if tip_wall is None else tip_wall)
-    outer = np.trapezoid(np.pi * sh.radius**2 * ds_axis / np.gradient(sh.s), sh.s)
+    outer = np.trapezoid(np.pi * sh.radius**2 * stretch, sh.s)
     mask = sh.s <= stop
-    inner = np.trapezoid(
-        np.pi * g.cavity_radius**2 * (ds_axis / np.gradient(sh.s))[mask], sh.s[mask]
-    )
+    inner = np.trapezoid(np.pi * g.cavity_radius**2 * stretch[mask], sh.s[mask])
     return float(outer - inner)
 
 

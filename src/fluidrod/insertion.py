@@ -223,15 +223,9 @@ class _StepModel:
         max_pressure: float,
         tip_points: int = 5,
     ) -> None:
-        self.design = design
-        self.free_length = free_length
-        self.origin = origin
-        self.direction = direction
         self.inner = inner
         self.outer = outer
-        self.tolerance = tolerance
         self.tip_points = tip_points
-        self.evaluations = 0
         # the resolution is fixed once for the whole pressure range
         intervals = resolution(
             design.geometry, design.material, [0.0, max_pressure], free_length, tolerance
@@ -246,7 +240,6 @@ class _StepModel:
     def clearances(self, pressures: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Smallest signed clearance (mm) to the inner and the outer wall per pressure."""
         outline = self.shape(pressures).outline(self.tip_points)
-        self.evaluations += len(pressures)
         c_in = self.inner.signed(outline).min(axis=1)
         if self.outer is None:
             return c_in, np.full(len(pressures), np.inf)
@@ -254,7 +247,6 @@ class _StepModel:
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest signed clearance (mm) to one wall at one pressure."""
-        self.evaluations += 1
         return float(wall.signed(self.shape(np.array([pressure])).outline(self.tip_points)).min())
 
     def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:

@@ -188,15 +188,12 @@ def _deviation(design: Design, target: PlanarCurve, pressure: float) -> tuple[fl
     """(at design pressure, unpressurised) largest fibre deviations (mm)."""
     g = design.geometry
     sh = shape(g, design.material, [0.0, pressure], tolerance=1e-6)
-    if g.kind == "straight":
-        dist = WallDistance(target.extended(0.0, after=g.length), free_side=1.0)
-        d_p = float(np.max(np.abs(dist(np.stack([sh.x[1], sh.y[1]], axis=-1))[0])))
-        d_0 = float(np.max(np.abs(sh.y[0])))
-    else:
-        dist = WallDistance(target.extended(0.0, after=g.length), free_side=1.0)
-        d_p = float(np.max(np.abs(sh.y[1])))
-        d_0 = float(np.max(np.abs(dist(np.stack([sh.x[0], sh.y[0]], axis=-1))[0])))
-    return d_p, d_0
+    dist = WallDistance(target.extended(0.0, after=g.length), free_side=1.0)
+    to_target = np.abs(dist(np.stack([sh.x, sh.y], axis=-1))[0]).max(axis=1)
+    to_straight = np.abs(sh.y).max(axis=1)
+    if g.kind == "straight":  # on the target at p, straight at 0
+        return float(to_target[1]), float(to_straight[0])
+    return float(to_straight[1]), float(to_target[0])
 
 
 def _shape_residuals(
