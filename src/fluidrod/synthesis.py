@@ -288,9 +288,8 @@ def synthesize(
             f"shorter than the carrier ({length:g} mm)"
         )
     s = np.linspace(0.0, length, points)
-    kappa = np.interp(s, target.s, target.curvature)
     modulus = float(material.modulus(np.array([pressure]))[0])
-    r = exact_radius(kappa, cavity_radius, fibre_offset, pressure, modulus)
+    kappa, r = _profile(target, s, cavity_radius, fibre_offset, pressure, modulus)
     _check_reachable(
         s, r, kappa, cavity_radius, fibre_offset, pressure, modulus, min_wall_thickness
     )
@@ -334,8 +333,7 @@ def synthesize(
         Approximation("exact", exact, *_deviation(exact, target, pressure), {"points": points})
     )
     # the paper's cone: least squares on the radius, r(S) = r2 + (r1 - r2) S / L
-    slope, intercept = np.polyfit(s, r, 1)
-    r2, r1 = intercept, intercept + slope * length
+    r1, r2 = _least_squares_cone(s, r)
     cone = make(ConicalProfile(r1, r2, length), "cone-least-squares")
     approximations.append(
         Approximation(
@@ -406,6 +404,20 @@ def synthesize(
     )
 
 
+def _profile(
+    target: PlanarCurve, s: FloatArray, ri: float, h: float, pressure: float, modulus: float
+) -> tuple[FloatArray, FloatArray]:
+    """Target curvature (1/mm) and exact radius (mm, Eq. 6) at material coordinates ``s``."""
+    kappa = np.interp(s, target.s, target.curvature)
+    return kappa, exact_radius(kappa, ri, h, pressure, modulus)
+
+
+def _least_squares_cone(s: FloatArray, radius: FloatArray) -> tuple[float, float]:
+    """Tip and base radius (mm) of the line fitted to ``radius`` over ``s`` (the paper's cone)."""
+    slope, base = np.polyfit(s, radius, 1)
+    return float(base + slope * s[-1]), float(base)
+
+
 def _clamp_frame(target: PlanarCurve) -> PlanarCurve:
     """The target moved so that it starts at the origin (the clamp) along +x."""
     rotation = -float(target.theta[0])
@@ -471,10 +483,8 @@ def straight_offset_for_gap(
     s = np.linspace(0.0, length, points)
 
     def residual(a: float) -> float:
-        target = anat.fibre_target(a)
-        kappa = np.interp(s, target.s, target.curvature)
-        r = exact_radius(kappa, cavity_radius, fibre_offset, pressure, modulus)
-        _slope, r2 = np.polyfit(s, r, 1)
+        _, r = _profile(anat.fibre_target(a), s, cavity_radius, fibre_offset, pressure, modulus)
+        _, r2 = _least_squares_cone(s, r)
         return a - r2 + fibre_offset - gap
 
     lo = max(gap, 0.0) + 1e-9
