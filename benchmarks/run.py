@@ -264,57 +264,72 @@ def run(quick: bool, repeat: int) -> list[dict]:
     return rows
 
 
-def resolution_study(quick: bool) -> list[tuple[float, int, float, float]]:
+def resolution_study(quick: bool) -> list[tuple[float, int, float]]:
     """Clearance error against the quadrature tolerance, at fixed pressures and free lengths.
 
     For each tolerance: the exact clearances (to the wall polylines) of paper-curved at
-    0, 1, 3 and 6 bar and 10 free lengths, against tolerance 1e-9; and the largest error of
-    the tabulated distance field the planner scans with, at the same points.
+    0, 1, 3 and 6 bar and 10 free lengths, against tolerance 1e-9.
     """
-    from fluidrod.insertion import _wall_distances
-
     paper = fr.load_design("paper-curved")
     anat = fr.get_anatomy("paper-basal-turn").at_scale(paper.scale)
     origin = (0.0, -paper.target_offset)
-    inner_f, outer_f = _wall_distances(anat, paper.length, origin, paper.length + 4 * 2.7)
     walls = [
-        (inner_f, WallDistance(anat.inner.extended(paper.length), -1.0)),
-        (outer_f, WallDistance(anat.outer.extended(paper.length), 1.0)),
+        WallDistance(anat.inner.extended(paper.length), -1.0),
+        WallDistance(anat.outer.extended(paper.length), 1.0),
     ]
     pressures = np.array([0.0, 1.0, 3.0, 6.0]) * BAR
     lfs = paper.length * np.arange(1, 11) / 10
 
-    def clearances(tol: float) -> tuple[np.ndarray, float]:
-        values, field_err = [], 0.0
+    def clearances(tol: float) -> np.ndarray:
+        values = []
         for lf in lfs:
             outline = fr.shape(
                 paper.geometry, paper.material, pressures, lf, tolerance=tol, origin=origin
             ).outline()
-            for field, exact in walls:
-                d = exact(outline)[0]
-                near = np.abs(d.min(axis=1)) < 0.03 * paper.length  # where decisions are made
-                diff = np.abs(field.signed(outline).min(axis=1) - d.min(axis=1))[near]
-                field_err = max(field_err, float(diff.max()) if diff.size else 0.0)
-                values.append(d.min(axis=1))
-        return np.array(values), field_err
+            values += [exact(outline)[0].min(axis=1) for exact in walls]
+        return np.array(values)
 
-    ref, _ = clearances(1e-9)
+    ref = clearances(1e-9)
     out = []
     for tol in (1e-3, 1e-4) if quick else (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-5):
-        values, field_err = clearances(tol)
         n = fr.rod.resolution(paper.geometry, paper.material, [0, 6 * BAR], paper.length, tol)
+        err = 100 * float(np.max(np.abs(clearances(tol) - ref))) / paper.length
+        out.append((tol, n, err))
+    return out
+
+
+def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
+    """The wall-distance table's spacing: its measured error, the cost of a first plan
+    (table built) and whether the plan is the one with the finest table."""
+    from fluidrod import insertion
+
+    paper = fr.load_design("paper-curved")
+    anatomy = fr.get_anatomy("paper-basal-turn")
+    spacings = (1 / 400, 1 / 100) if quick else (1 / 400, 1 / 200, 1 / 100, 1 / 50)
+    out, reference = [], None
+    for spacing in spacings:
+        times = []
+        for _ in range(1 if quick else 3):
+            insertion._FIELD_CACHE.clear()
+            t0 = time.perf_counter()
+            plan = fr.plan_insertion(paper, anatomy, field_spacing=spacing)
+            times.append(time.perf_counter() - t0)
+        (inner, outer), *_ = insertion._FIELD_CACHE.values()
+        key = [(s.pressure_grid, s.window) for s in plan.steps]
+        reference = key if reference is None else reference
         out.append(
             (
-                tol,
-                n,
-                100 * float(np.max(np.abs(values - ref))) / paper.length,
-                100 * field_err / paper.length,
+                spacing,
+                100 * inner.table_error / paper.length,
+                100 * outer.table_error / paper.length,
+                statistics.median(times),
+                key == reference,
             )
         )
     return out
 
 
-def markdown(rows: list[dict], study, quick: bool, pop: dict | None = None) -> str:
+def markdown(rows: list[dict], study, tables, quick: bool, pop: dict | None = None) -> str:
     lines = [
         "# fluidrod benchmarks",
         "",
@@ -345,16 +360,32 @@ def markdown(rows: list[dict], study, quick: bool, pop: dict | None = None) -> s
     lines += [
         "",
         "Resolution study of the insertion planner: exact clearances of paper-curved at "
-        "0, 1, 3, 6 bar and 10 free lengths against tolerance 1e-9; and the largest "
-        "error of the smallest clearance taken from the tabulated distance field (spacing L/400), which the planner scans with, where that clearance is within 3 % of L (the band in which its decisions are made; farther out the field is coarser). "
+        "0, 1, 3, 6 bar and 10 free lengths against tolerance 1e-9. "
         "The planner's default tolerance is 3e-4.",
         "",
-        "| tolerance | intervals (full length) | max clearance error (% of L) | "
-        "max field error of the smallest clearance (% of L) |",
-        "|---|---|---|---|",
+        "| tolerance | intervals (full length) | max clearance error (% of L) |",
+        "|---|---|---|",
     ]
-    for tol, n, cerr, ferr in study:
-        lines.append(f"| {tol:g} | {n} | {cerr:.2e} | {ferr:.2e} |")
+    for tol, n, cerr in study:
+        lines.append(f"| {tol:g} | {n} | {cerr:.2e} |")
+    lines += [
+        "",
+        "The wall-distance table the pressure scan reads (paper-curved): its error bound "
+        "(twice the largest error measured at cell centres within the band), the time of a "
+        "first plan, which builds it, and whether the plan (grid pressures and windows) is "
+        "identical to the one with the finest table. Values within the error bound of the "
+        "required clearance, window edges and reported clearances are computed exactly, "
+        "so the spacing changes the time, not the plan. The default is L/100.",
+        "",
+        "| spacing | inner wall error bound (% of L) | outer wall error bound (% of L) | "
+        "first plan (ms) | same plan |",
+        "|---|---|---|---|---|",
+    ]
+    for spacing, e_in, e_out, t_first, same in tables:
+        lines.append(
+            f"| L/{1 / spacing:.0f} | {e_in:.2e} | {e_out:.2e} | {1e3 * t_first:.0f} | "
+            f"{'yes' if same else 'NO'} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -374,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = run(args.quick, repeat)
     count = args.population or (4 if args.quick else 200)
     pop = population(count, workers=2)
-    text = markdown(rows, resolution_study(args.quick), args.quick, pop)
+    text = markdown(rows, resolution_study(args.quick), table_study(args.quick), args.quick, pop)
     if args.out:
         args.out.write_text(text)
     sys.stdout.write(text)

@@ -112,3 +112,34 @@ def test_walls_past_three_quarters_of_a_turn_are_not_faced():
     theta_at = np.interp(first.outer.wall_s, outer.s, outer.theta)
     assert theta_at < 1.5 * np.pi
     assert any("270°" in w for w in plan.warnings)
+
+
+@pytest.mark.parametrize("design", ["paper-curved", "synth-straight"])
+def test_plan_does_not_depend_on_the_distance_table(paper_anatomy, design):
+    """The table only speeds the scan: every decision near the threshold is exact."""
+    d = fr.load_design(design)
+    coarse = fr.plan_insertion(d, paper_anatomy, field_spacing=1 / 40)
+    fine = fr.plan_insertion(d, paper_anatomy, field_spacing=1 / 400)
+    for a, b in zip(coarse.steps, fine.steps, strict=True):
+        assert a.pressure_grid == b.pressure_grid
+        assert (a.window is None) == (b.window is None)
+        if a.window is not None:
+            np.testing.assert_allclose(a.window, b.window, atol=1e-6 * BAR)
+        assert a.inner.clearance == pytest.approx(b.inner.clearance, abs=1e-9)
+
+
+def test_table_error_bounds_the_tabulated_distance(paper_anatomy):
+    anat = paper_anatomy.at_scale(9.5)
+    wall = anat.outer_distance(extension=126.0)
+    exact = anat.outer_distance(extension=126.0)
+    band = 0.03 * 126.0
+    wall.build_field((-150.0, -150.0), (150.0, 150.0), spacing=126.0 / 100, band=band)
+    assert 0 < wall.table_error < 0.01 * 126.0
+    rng = np.random.default_rng(3)
+    s = rng.uniform(anat.outer.s[0] + 2.0, anat.outer.s[-1] - 2.0, 4000)
+    x, y, t = anat.outer.at(s)
+    d = rng.uniform(-0.5 * band, 0.9 * band, s.size)
+    # the lumen lies to the right of the outer wall's direction
+    pts = np.stack([x + d * np.sin(t), y - d * np.cos(t)], axis=-1)
+    err = np.abs(wall.signed(pts) - exact(pts)[0])
+    assert err.max() <= wall.table_error

@@ -7,6 +7,7 @@ left (counter-clockwise) in the x-y plane.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -299,16 +300,27 @@ class WallDistance:
         d = np.diff(self._pts, axis=0)
         self._seg = d
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+        #: error bound (mm) of :meth:`signed` near the wall (0: exact, no table built)
+        self.table_error = 0.0
+        self._band = math.inf
 
     def build_field(self, lower: ArrayLike, upper: ArrayLike, spacing: float, band: float) -> None:
         """Tabulate the signed distance for :meth:`signed` (all lengths in mm).
 
-        Two grids: a coarse one (10 × ``spacing``) of exact distances over
-        ``[lower, upper]`` and the wall, and a fine one (``spacing``) over the wall's
-        bounding box grown by ``band``, exact within ``band`` of the wall and
-        interpolated from the coarse one beyond. Bilinear interpolation of the (smooth) distance function
-        errs by about ``spacing² / (8 R)``, with ``R`` the distance to the wall's centre
-        of curvature; beyond the band the error is 100 times that, far from the wall.
+        Two grids: a coarse one (10 × ``spacing``) of exact distances over ``[lower,
+        upper]`` and the wall, and a fine one (``spacing``) over the wall's bounding box
+        grown by ``band`` and a coarse step. A fine node is computed exactly wherever a
+        wall vertex lies within ``band + √2 spacing`` plus a segment's length of it, so
+        every fine cell within ``band`` of the wall has exact corners and its bilinear
+        values are within √2 ``spacing`` of the exact distance (which is 1-Lipschitz);
+        for a smooth wall the error is about ``spacing² / (8 R)``, with ``R`` the
+        distance to the wall's centre of curvature. Elsewhere the fine values are
+        interpolated from the coarse grid.
+
+        Sets ``table_error`` (mm): twice the largest error at the centres of the cells
+        within ``band`` whose nearest wall point is not an end of the wall (a measured
+        bound, not a proof: for a smooth wall the error peaks near a cell's centre;
+        beyond the wall's ends the signed distance jumps).
         """
         coarse_step = 10.0 * spacing
         wall_lo = self._pts.min(axis=0) - band - coarse_step
@@ -319,10 +331,25 @@ class WallDistance:
         coarse.values = self(coarse.nodes())[0]
         fine = _Grid(wall_lo, wall_hi, spacing)
         nodes = fine.nodes()
-        values = coarse.interpolate(nodes.reshape(-1, 2)).reshape(nodes.shape[:-1])
-        near = np.abs(values) < band + coarse_step
+        flat = nodes.reshape(-1, 2)
+        reach = band + math.sqrt(2.0) * spacing + float(np.sqrt(self._seg_len2.max()))
+        vertex_distance, _ = self._tree.query(flat, distance_upper_bound=reach)
+        near = np.isfinite(vertex_distance).reshape(nodes.shape[:-1])
+        values = coarse.interpolate(flat).reshape(nodes.shape[:-1])
         values[near] = self(nodes[near])[0]
         fine.values = values
+        # the table's error within the band, measured at the centres of its cells near
+        # the wall (where bilinear interpolation of a smooth function errs most), times 2
+        v = np.abs(values)
+        cells = near[:-1, :-1] & (np.minimum(v[:-1, :-1], v[1:, 1:]) < band)
+        centres = (nodes[:-1, :-1] + 0.5 * spacing)[cells]
+        exact_c, foot = self(centres)
+        # beyond the wall's ends the side, and so the signed distance, jumps
+        s_lo, s_hi = self.curve.s[0] + spacing, self.curve.s[-1] - spacing
+        in_band = (np.abs(exact_c) < band) & (foot > s_lo) & (foot < s_hi)
+        err = np.abs(fine.interpolate(centres[in_band]) - exact_c[in_band])
+        self.table_error = 2.0 * float(err.max(initial=0.0)) + 1e-9 * spacing
+        self._band = band
         self._grids = (fine, coarse)
 
     def signed(self, points: ArrayLike) -> FloatArray:
@@ -347,6 +374,30 @@ class WallDistance:
         if np.any(todo):
             out[todo] = self(flat[todo])[0]
         return out.reshape(shape)
+
+    def smallest(
+        self, points: ArrayLike, table_error: float
+    ) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
+        """Exact smallest signed distance over each row of ``points`` (R, N, 2).
+
+        The tabulated distances pick the candidates: only the points tabulated within
+        ``2 table_error`` (mm) of their row's smallest value can be the nearest, and only
+        they are computed exactly. ``table_error`` must bound the table's error there
+        (:attr:`table_error` after :meth:`build_field`). Returns per row the distance
+        (mm), the index of the nearest point in the row and the arc length (mm) of its
+        nearest wall point.
+        """
+        p = np.asarray(points, dtype=float)
+        f = self.signed(p)
+        low = f.min(axis=-1, keepdims=True)
+        # beyond half the band the table's error is not bounded by table_error: all exact
+        candidate = (f <= low + 2.0 * table_error) | (low > 0.5 * self._band)
+        exact = np.full(f.shape, np.inf)
+        foot = np.zeros(f.shape)
+        exact[candidate], foot[candidate] = self(p[candidate])
+        k = np.argmin(exact, axis=-1)
+        rows = np.arange(len(k))
+        return exact[rows, k], k, foot[rows, k]
 
     def __call__(self, points: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Signed distance (mm) and arc length (mm) of the nearest wall point.

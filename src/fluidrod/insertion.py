@@ -237,17 +237,30 @@ class _StepModel:
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
 
-    def clearances(self, pressures: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """Smallest signed clearance (mm) to the inner and the outer wall per pressure."""
+    def clearances(self, pressures: FloatArray, required: float) -> tuple[FloatArray, FloatArray]:
+        """Smallest signed clearance (mm) to the inner and the outer wall per pressure.
+
+        Taken from the tabulated distances, except that every value within the table's
+        error of ``required`` (mm) is recomputed exactly, so that no decision against
+        the required clearance depends on the table.
+        """
         outline = self.shape(pressures).outline(self.tip_points)
-        c_in = self.inner.signed(outline).min(axis=1)
-        if self.outer is None:
-            return c_in, np.full(len(pressures), np.inf)
-        return c_in, self.outer.signed(outline).min(axis=1)
+        out = []
+        for wall in (self.inner, self.outer):
+            if wall is None:
+                out.append(np.full(len(pressures), np.inf))
+                continue
+            c = wall.signed(outline).min(axis=1)
+            near = np.abs(c - required) <= wall.table_error
+            if np.any(near):
+                c[near] = wall.smallest(outline[near], wall.table_error)[0]
+            out.append(c)
+        return out[0], out[1]
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
-        """Smallest signed clearance (mm) to one wall at one pressure."""
-        return float(wall.signed(self.shape(np.array([pressure])).outline(self.tip_points)).min())
+        """Smallest exact signed clearance (mm) to one wall at one pressure."""
+        outline = self.shape(np.array([pressure])).outline(self.tip_points)
+        return float(wall.smallest(outline, wall.table_error)[0][0])
 
     def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:
         """Shape and exact clearances (distance to the wall polylines) at one pressure."""
@@ -258,8 +271,8 @@ class _StepModel:
         return sh, inner, outer
 
     def _nearest(self, sh: Shape, outline: FloatArray, wall: WallDistance) -> WallClearance:
-        dist, wall_s = wall(outline)
-        k = int(np.argmin(dist))
+        dist, index, foot = wall.smallest(outline[None], wall.table_error)
+        k = int(index[0])
         n = len(sh.s)
         if k < n:
             side, carrier_s = "left", float(sh.s[k])
@@ -268,16 +281,16 @@ class _StepModel:
         else:
             side, carrier_s = "right", float(sh.s[2 * n + self.tip_points - 1 - k])
         return WallClearance(
-            float(dist[k]),
+            float(dist[0]),
             carrier_s,
             side,
             (float(outline[k, 0]), float(outline[k, 1])),
-            float(wall_s[k]),
+            float(foot[0]),
         )
 
 
 def _feasible_intervals(
-    grid: FloatArray, g: FloatArray, func: Callable[[float], float], top: float
+    grid: FloatArray, g: FloatArray, func: Callable[[float], float], top: float, xtol: float
 ) -> list[tuple[float, float]]:
     """Intervals of ``[0, top]`` where ``func >= 0``, from grid values ``g`` refined by Brent."""
     intervals = []
@@ -285,7 +298,7 @@ def _feasible_intervals(
     start = 0.0 if ok[0] else None
     for k in range(1, len(grid)):
         if ok[k] != ok[k - 1]:
-            root = brentq(func, grid[k - 1], grid[k], xtol=1e-7 * max(top, 1e-12))
+            root = brentq(func, grid[k - 1], grid[k], xtol=xtol)
             if ok[k]:
                 start = root
             else:
@@ -373,15 +386,22 @@ def _facing_walls(
 
 
 def _wall_distances(
-    anat: Anatomy, length: float, origin: tuple[float, float], reach: float
+    anat: Anatomy,
+    length: float,
+    origin: tuple[float, float],
+    reach: float,
+    spacing: float = 1 / 100,
+    band: float | None = None,
 ) -> tuple[WallDistance, WallDistance | None]:
     """Distance to both walls, tabulated once per anatomy, scale, carrier and stylet tip.
 
     The grid covers every place the carrier can reach (``reach`` mm around the stylet
-    tip) at a spacing of L/400 within 3 % of L of the walls; its interpolation error (about spacing²/(8R), below
-    1e-3 mm for the paper's cases) is far below the 0.1 % of L the clearances are needed
-    to. Every reported clearance is recomputed exactly.
+    tip) at a spacing of ``spacing`` × L within ``band`` mm of the walls (default 3 % of
+    L); there the tabulated distance is within √2 spacing of the exact one (bilinear
+    interpolation of a 1-Lipschitz function), and about spacing²/(8R) for a smooth wall
+    (R: distance to the wall's centre of curvature; measured in benchmarks/results.md).
     """
+    band = 0.03 * length if band is None else band
     walls = [anat.inner] + ([anat.outer] if anat.outer is not None else [])
     key = (
         anat.name,
@@ -389,6 +409,8 @@ def _wall_distances(
         length,
         origin,
         reach,
+        spacing,
+        band,
         *(hash(np.ascontiguousarray(w.points).tobytes()) for w in walls),
     )
     if key not in _FIELD_CACHE:
@@ -402,7 +424,7 @@ def _wall_distances(
                 distances.append(None)
                 continue
             wall = make(extension=length)
-            wall.build_field(lower, upper, spacing=length / 400.0, band=0.03 * length)
+            wall.build_field(lower, upper, spacing=spacing * length, band=band)
             distances.append(wall)
         inner = distances[0]
         if inner is None:  # pragma: no cover - the inner wall always exists
@@ -424,6 +446,8 @@ def plan_insertion(
     stylet_position: float = 0.0,
     offset: float | None = None,
     tolerance: float = 3e-4,
+    field_spacing: float = 1 / 100,
+    pressure_tolerance: float | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> InsertionPlan:
     """Plan a stylet-assisted insertion (SPEC §7).
@@ -451,6 +475,14 @@ def plan_insertion(
     tolerance
         Position accuracy of the rod quadrature, relative to the free length (the
         default 3e-4 keeps clearances within 0.01 % of L: benchmarks/results.md).
+    field_spacing
+        Spacing of the tabulated wall distances the pressure scan uses, relative to
+        ``L`` (default 1/100). It sets the speed, not the result: every scanned
+        clearance within the table's measured error of the required clearance, every
+        window edge and every reported clearance is computed exactly.
+    pressure_tolerance
+        Accuracy (MPa) of the window edges found by Brent's method; default 1e-7 of the
+        pressure limit.
     progress
         Called as ``progress(done, total)`` after each step.
     """
@@ -473,6 +505,11 @@ def plan_insertion(
         raise InputError(f"max_pressure: {top!r}; expected > 0")
     if not pressure_step > 0:
         raise InputError(f"pressure_step: {pressure_step!r}; expected > 0")
+    if not 0 < field_spacing <= 0.1:
+        raise InputError(f"field_spacing: {field_spacing!r}; expected a fraction of L in (0, 0.1]")
+    xtol = 1e-7 * top if pressure_tolerance is None else float(pressure_tolerance)
+    if not xtol > 0:
+        raise InputError(f"pressure_tolerance: {pressure_tolerance!r}; expected > 0")
     if free_lengths is None:
         if steps < 1:
             raise InputError(f"steps: {steps}; expected >= 1")
@@ -488,7 +525,10 @@ def plan_insertion(
     direction = float(t0)
     reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
     facing, target_length = _facing_walls(anat, a, stylet_position, length)
-    inner, outer = _wall_distances(facing, length, origin, reach)
+    # the table is exact-noded to well past the required clearance; any scanned value
+    # within the table's error of the required clearance is recomputed exactly
+    band = max(0.03 * length, req + 4.0 * field_spacing * length)
+    inner, outer = _wall_distances(facing, length, origin, reach, field_spacing, band)
     count = math.floor(top / pressure_step + 1e-9)
     grid = np.arange(count + 1) * pressure_step
     if grid[-1] < top - 1e-12:
@@ -505,7 +545,7 @@ def plan_insertion(
     results = []
     for i, lf in enumerate(lfs):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top)
-        c_in, c_out = model.clearances(grid_exact)
+        c_in, c_out = model.clearances(grid_exact, req)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]
         # 1. the paper's procedure
@@ -527,9 +567,9 @@ def plan_insertion(
         def g_out(p: float, model: _StepModel = model) -> float:
             return model.clearance(p, model.outer) - req  # type: ignore[arg-type]
 
-        set_in = _feasible_intervals(grid_exact, c_in - req, g_in, top)
+        set_in = _feasible_intervals(grid_exact, c_in - req, g_in, top, xtol)
         set_out = (
-            _feasible_intervals(grid_exact, c_out - req, g_out, top)
+            _feasible_intervals(grid_exact, c_out - req, g_out, top, xtol)
             if outer is not None
             else [(0.0, top)]
         )

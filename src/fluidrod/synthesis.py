@@ -184,11 +184,11 @@ class SynthesisResult:
         }
 
 
-def _deviation(design: Design, target: PlanarCurve, pressure: float) -> tuple[float, float]:
-    """(at design pressure, unpressurised) largest fibre deviations (mm)."""
+def _deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[float, float]:
+    """(at design pressure, unpressurised) largest fibre deviations (mm) from the target
+    whose distance is ``dist`` and from the straight line."""
     g = design.geometry
     sh = shape(g, design.material, [0.0, pressure], tolerance=1e-6)
-    dist = WallDistance(target.extended(0.0, after=g.length), free_side=1.0)
     to_target = np.abs(dist(np.stack([sh.x, sh.y], axis=-1))[0]).max(axis=1)
     to_straight = np.abs(sh.y).max(axis=1)
     if g.kind == "straight":  # on the target at p, straight at 0
@@ -328,9 +328,10 @@ def synthesize(
         )
 
     approximations = []
+    dist = WallDistance(target.extended(0.0, after=length), free_side=1.0)
     exact = make(TabulatedProfile(s, r), "exact")
     approximations.append(
-        Approximation("exact", exact, *_deviation(exact, target, pressure), {"points": points})
+        Approximation("exact", exact, *_deviation(exact, dist, pressure), {"points": points})
     )
     # the paper's cone: least squares on the radius, r(S) = r2 + (r1 - r2) S / L
     r1, r2 = _least_squares_cone(s, r)
@@ -339,12 +340,11 @@ def synthesize(
         Approximation(
             "cone-least-squares",
             cone,
-            *_deviation(cone, target, pressure),
+            *_deviation(cone, dist, pressure),
             {"tip_radius_mm": r1, "base_radius_mm": r2},
         )
     )
     # the cone that minimises the shape error at the design pressure
-    dist = WallDistance(target.extended(0.0, after=length), free_side=1.0)
 
     def cone_of(params: FloatArray) -> CarrierGeometry:
         return replace(cone.geometry, outer_radius=ConicalProfile(params[0], params[1], length))
@@ -360,7 +360,7 @@ def synthesize(
         Approximation(
             "cone-shape-optimal",
             optimal,
-            *_deviation(optimal, target, pressure),
+            *_deviation(optimal, dist, pressure),
             {"tip_radius_mm": float(best.x[0]), "base_radius_mm": float(best.x[1])},
         )
     )
@@ -385,7 +385,7 @@ def synthesize(
             Approximation(
                 f"piecewise-{segments}",
                 piece,
-                *_deviation(piece, target, pressure),
+                *_deviation(piece, dist, pressure),
                 {"knots_mm": knots.tolist(), "radius_mm": fit.x.tolist()},
             )
         )
