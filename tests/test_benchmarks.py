@@ -20,3 +20,18 @@ def test_benchmarks_quick(tmp_path):
     rows = [ln for ln in text.splitlines() if ln.startswith("| 0.00")]
     errors = [float(r.split("|")[3]) for r in rows]
     assert errors[-1] < errors[0]
+
+
+def test_calibration_benchmark_quick(tmp_path):
+    spec = importlib.util.spec_from_file_location(
+        "bench_calibration", ROOT / "benchmarks" / "calibration.py"
+    )
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = tmp_path / "calibration.md"
+    assert bench.main(["--quick", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "symmetric solve" in text and "tiny" in text
+    # the symmetric solve agrees with the general one
+    row = next(ln for ln in text.splitlines() if ln.startswith("| fluidrod symmetric"))
+    assert float(row.split("|")[4]) < 1e-6

@@ -11,7 +11,13 @@ from fluidrod.calibration import (
     effective_modulus,
     fit_circle,
 )
-from fluidrod.hyperelastic import MODELS, drucker_unstable, fit_material, nominal_stress
+from fluidrod.hyperelastic import (
+    MODELS,
+    SILICONES,
+    drucker_unstable,
+    fit_material,
+    nominal_stress,
+)
 
 LAM = np.linspace(1.0, 2.5, 25)
 
@@ -163,12 +169,18 @@ def test_cli_calibrate_fit_and_fem(tmp_path, capsys):
     assert main(["calibrate", "--fit", f"uniaxial={bad}"]) == 2
 
 
-def test_fem_yeoh_without_stiffening_is_neo_hooke():
+def test_fem_yeoh_without_stiffening_is_neo_hooke(tmp_path):
     mu = 0.826 / 3
-    neo = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap")
+    neo = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap", cache_dir=tmp_path)
     yeoh = calibrate(
-        [0.01], mesh="tiny", load="cap", law=("yeoh", {"C10": mu / 2, "C20": 0.0, "C30": 0.0})
+        [0.01],
+        mesh="tiny",
+        load="cap",
+        law=("yeoh", {"C10": mu / 2, "C20": 0.0, "C30": 0.0}),
+        cache_dir=tmp_path,
     )
+    # the law is part of the cache key: the second run is not the first one's cache
+    assert len(list(tmp_path.glob("calibration-*.json"))) == 2
     # two implementations (closed form, automatic differentiation) to the Newton tolerance
     assert yeoh.curvature[0] == pytest.approx(neo.curvature[0], rel=1e-4)
     assert yeoh.shear_modulus == pytest.approx(mu)
@@ -190,3 +202,44 @@ def test_fem_modulus_table_drives_the_rod_model(tmp_path):
     assert sh.curvature[0, 0] == pytest.approx(res.curvature[0], rel=1e-9)
     with pytest.raises(fr.InputError, match="outside the E"):
         fr.shape(d.geometry, d.material, [0.05])
+
+
+@pytest.mark.parametrize("name", sorted(SILICONES))
+def test_builtin_silicones_are_stable_and_state_their_modulus(name):
+    model, params, source = SILICONES[name]
+    m = MODELS[model]
+    mu = m.shear_modulus(np.array([params[k] for k in m.parameters], dtype=float))
+    # the small-strain slope of the uniaxial nominal stress is E = 3 mu
+    lam = 1.0 + np.array([1e-5, 2e-5])
+    slope = np.diff(nominal_stress(model, [params[k] for k in m.parameters], "uniaxial", lam))
+    assert slope[0] / 1e-5 == pytest.approx(3 * mu, rel=1e-3)
+    assert drucker_unstable(model, [params[k] for k in m.parameters]) == []
+    assert len(source) > 40  # a source, or what it is built from, is stated
+
+
+def test_shore_a40_law_has_the_papers_modulus_and_m4601_stiffening():
+    _, like, _ = SILICONES["shore-a40-m4644-like"]
+    _, m4601, _ = SILICONES["elastosil-m4601-yeoh"]
+    assert 6 * like["C10"] == pytest.approx(0.826)
+    assert like["C20"] / like["C10"] == pytest.approx(m4601["C20"] / m4601["C10"])
+
+
+def test_symmetric_solver_matches_a_general_solve():
+    pytest.importorskip("pypardiso", reason="the optional 'fast' extra")
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import spsolve
+
+    from fluidrod.calibration import _SymmetricPardiso
+
+    rng = np.random.default_rng(5)
+    a = sp.random(300, 300, density=0.02, random_state=rng)
+    spd = (a @ a.T + 300 * sp.eye(300)).tocsr()
+    b = rng.normal(size=300)
+    solver = _SymmetricPardiso(general=spsolve)
+    for scale in (1.0, 2.0):  # a second matrix of the same pattern reuses the ordering
+        np.testing.assert_allclose(solver(scale * spd, b), spsolve(scale * spd, b), rtol=1e-9)
+    solver.release()
+    general = _SymmetricPardiso(general=spsolve)
+    nonsym = (spd + sp.triu(a, 1)).tocsr()
+    np.testing.assert_allclose(general(nonsym, b), spsolve(nonsym, b), rtol=1e-9)
+    assert general._symmetric is False

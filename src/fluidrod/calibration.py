@@ -363,6 +363,53 @@ def _umat(fem, law: tuple[str, dict[str, float]] | None, shear_modulus: float):
     raise InputError(f"law: {name!r}; expected neo-hooke, mooney-rivlin, yeoh or ogden")
 
 
+class _SymmetricPardiso:
+    """Direct solves of the FEM's tangent with MKL PARDISO (optional ``pypardiso``).
+
+    The tangent of the hyperelastic solid, the truss and the follower pressure on a
+    cavity whose rim is clamped is symmetric (the pressure load is then conservative;
+    checked on the first matrix, else the general solver is used), so only its upper
+    triangle is factorised (real symmetric indefinite), and the fill-reducing ordering is
+    computed once per sparsity pattern rather than at every Newton iteration
+    (benchmarks/calibration.md: 2.4 s against 1.3 s per solve at 49,011 unknowns).
+    """
+
+    def __init__(self, general: Callable) -> None:
+        from pypardiso import PyPardisoSolver
+
+        self._pardiso = PyPardisoSolver(mtype=-2)
+        self._general = general
+        self._pattern: tuple | None = None
+        self._symmetric: bool | None = None
+
+    def __call__(self, matrix, rhs):
+        import scipy.sparse as sp
+
+        a = sp.csr_matrix(matrix)
+        if not (np.isfinite(a.data).all() and np.isfinite(rhs).all()):
+            # PARDISO crashes on non-finite input; a failed Newton iteration is recoverable
+            raise FloatingPointError("non-finite tangent or residual")
+        if self._symmetric is None:
+            scale = float(abs(a).max()) or 1.0
+            self._symmetric = bool(abs(a - a.T).max() <= 1e-10 * scale)
+        if not self._symmetric:
+            return self._general(a, rhs)
+        upper = sp.triu(a, format="csr")
+        upper.sort_indices()
+        b = np.asfortranarray(np.asarray(rhs, dtype=float).reshape(upper.shape[0], -1))
+        pattern = (upper.shape, hash(upper.indptr.tobytes()), hash(upper.indices.tobytes()))
+        if pattern != self._pattern:
+            self._pardiso.set_phase(11)  # ordering and symbolic factorisation
+            self._pardiso._call_pardiso(upper, b)
+            self._pattern = pattern
+        self._pardiso.set_phase(23)  # numerical factorisation and solve
+        x = self._pardiso._call_pardiso(upper, b)
+        return x.reshape(np.shape(rhs))
+
+    def release(self) -> None:
+        self._pardiso.free_memory(everything=True)
+
+
 def _cache_key(payload: dict) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -381,6 +428,11 @@ def calibrate(
     verbose: int = 0,
     load: str = "walls-and-cap",
     law: tuple[str, dict[str, float]] | None = None,
+    quadrature: str = "full",
+    parallel: bool = False,
+    fibre: str = "truss",
+    strip_stiffness: float = 100.0,
+    tolerance: float = 1e-6,
 ) -> CalibrationResult:
     """Run the test-cylinder FEM at ``pressures`` (MPa) and derive ``E(p)``.
 
@@ -406,13 +458,39 @@ def calibrate(
         A strain-stiffening law for the silicone as ``(model, parameters)`` with model
         ``"mooney-rivlin"`` (C10, C01), ``"yeoh"`` (C10, C20, C30) or ``"ogden"``
         (mu1, alpha1, mu2, alpha2), e.g. from :func:`fluidrod.hyperelastic.fit_material`;
-        it replaces Neo-Hooke ``shear_modulus`` (felupe ``Hyperelastic``, isochoric, needs
-        the ``tensortrax`` package).
+        it replaces Neo-Hooke ``shear_modulus``, which is then the law's small-strain
+        ``μ`` (felupe ``Hyperelastic``, isochoric, needs the ``tensortrax`` package).
+    quadrature
+        ``"full"`` (3×3×3 Gauss points per 20-node hexahedron) or ``"reduced"``
+        (2×2×2, as in the usual reduced-integration quadratic brick: 3.4 times fewer
+        points; the difference it makes is in docs/calibration.md).
+    parallel
+        Assemble on all cores (felupe's threaded assembly).
+    fibre
+        ``"truss"`` (default: truss elements through the nodes at ``h``, inextensible
+        without bending stiffness of their own, as the rod model assumes) or
+        ``"strip"`` (the hexahedra that touch the fibre line made of a Neo-Hooke
+        material ``strip_stiffness`` times stiffer than the silicone's small-strain
+        modulus; its width is the mesh's: docs/calibration.md compares the two).
+    tolerance
+        Newton's convergence test: the out-of-balance forces relative to the reactions
+        (felupe's test), or a displacement update below ``tolerance / 100`` of the
+        cylinder's length (the stiff fibre puts a round-off floor under the forces).
     """
     cyl = cylinder or TestCylinder()
     p = np.asarray(pressures, dtype=float)
     if p.ndim != 1 or p.size == 0 or np.any(p <= 0) or np.any(np.diff(p) <= 0):
         raise InputError("pressures: expected increasing positive pressures")
+    if law is not None:
+        from .hyperelastic import MODELS
+
+        if law[0] not in MODELS:
+            raise InputError(f"law: {law[0]!r}; expected one of {', '.join(MODELS)}")
+        model = MODELS[law[0]]
+        missing = [k for k in model.parameters if k not in law[1]]
+        if missing:
+            raise InputError(f"law: {law[0]} needs the parameters {', '.join(missing)}")
+        shear_modulus = model.shear_modulus(np.array([law[1][k] for k in model.parameters]))
     if not shear_modulus > 0:
         raise InputError("shear_modulus: expected > 0")
     area = math.pi * (cyl.outer_radius**2 - cyl.cavity_radius**2)
@@ -425,7 +503,13 @@ def calibrate(
             "cyl": asdict(cyl),
             "mesh": mesh,
             "fibre": ef_af,
-            "v": 1,
+            "load": load,
+            "law": None if law is None else [law[0], dict(sorted(law[1].items()))],
+            "max_step": max_step,
+            "quadrature": quadrature,
+            "tolerance": tolerance,
+            "fibre_model": fibre if fibre == "truss" else [fibre, strip_stiffness],
+            "v": 2,
         }
     )
     if cache_dir is not None:
@@ -452,15 +536,42 @@ def calibrate(
     except ImportError:
         raise InputError("calibration needs felupe: pip install 'fluidrod[fem]'") from None
     t0 = time.perf_counter()
-    mesh_, fibre, cavity = cylinder_mesh(cyl, mesh)
-    region = fem.RegionQuadraticHexahedron(mesh_)
+    if fibre not in ("truss", "strip"):
+        raise InputError(f"fibre: {fibre!r}; expected 'truss' or 'strip'")
+    if not strip_stiffness > 0:
+        raise InputError("strip_stiffness: expected > 0")
+    mesh_, fibre_nodes, cavity = cylinder_mesh(cyl, mesh)
+    if quadrature not in ("full", "reduced"):
+        raise InputError(f"quadrature: {quadrature!r}; expected 'full' or 'reduced'")
+    order = 2 if quadrature == "full" else 1
+    region = fem.RegionQuadraticHexahedron(mesh_, quadrature=fem.GaussLegendre(order, 3))
     field = fem.FieldContainer([fem.Field(region, dim=3)])
     umat = _umat(fem, law, shear_modulus)
-    solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
-    line = fem.Mesh(mesh_.points, np.column_stack([fibre[:-1], fibre[1:]]), "line")
-    truss_region = fem.RegionTruss(line)
-    truss_field = fem.FieldContainer([fem.Field(truss_region, dim=3)])
-    truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
+    if fibre == "truss":
+        solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
+        line = fem.Mesh(mesh_.points, np.column_stack([fibre_nodes[:-1], fibre_nodes[1:]]), "line")
+        truss_region = fem.RegionTruss(line)
+        truss_field = fem.FieldContainer([fem.Field(truss_region, dim=3)])
+        truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
+        bodies = [solid, truss]
+    else:
+        strip = np.isin(mesh_.cells, fibre_nodes).any(axis=1)
+        bodies = []
+        for cells, material in (
+            (mesh_.cells[~strip], umat),
+            (mesh_.cells[strip], fem.NeoHooke(mu=strip_stiffness * shear_modulus)),
+        ):
+            part = fem.Mesh(mesh_.points, cells, mesh_.cell_type)
+            part_region = fem.RegionQuadraticHexahedron(
+                part, quadrature=fem.GaussLegendre(order, 3)
+            )
+            part_field = fem.FieldContainer([fem.Field(part_region, dim=3)])
+            bodies.append(
+                fem.SolidBodyNearlyIncompressible(
+                    material, part_field, bulk=bulk_ratio * shear_modulus
+                )
+            )
+        field = bodies[0].field
     if load not in ("walls-and-cap", "cap"):
         raise InputError(f"load: {load!r}; expected 'walls-and-cap' or 'cap'")
     loaded = cavity
@@ -468,7 +579,7 @@ def calibrate(
         loaded = cavity & np.isclose(mesh_.points[:, 2], cyl.length - cyl.cap_thickness)
     boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=loaded)
     boundary_field = fem.FieldContainer([fem.Field(boundary_region, dim=3)])
-    load = fem.SolidBodyPressure(boundary_field)
+    pressure_load = fem.SolidBodyPressure(boundary_field)
     z = mesh_.points[:, 2]
     boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
     iterations: list[int] = []
@@ -499,8 +610,8 @@ def calibrate(
         pending[0] = 0
         u = field[0].values
         deformed = x0 + u
-        f = deformed[fibre]
-        zf = x0[fibre, 2]
+        f = deformed[fibre_nodes]
+        zf = x0[fibre_nodes, 2]
         keep = (zf > 0.2 * hollow) & (zf < 0.8 * hollow)
         k, r = fit_circle(f[keep][:, [2, 0]])
         curv.append(k)
@@ -514,7 +625,9 @@ def calibrate(
                 f"curvature {k:.5g} 1/mm"
             )
 
-    step = fem.Step(items=[solid, truss, load], ramp={load: ramp_arr}, boundaries=boundaries)
+    step = fem.Step(
+        items=[*bodies, pressure_load], ramp={pressure_load: ramp_arr}, boundaries=boundaries
+    )
     # a failed increment is retried in halves (felupe's cutback), up to 2^-8 of it
     job = fem.Job(
         steps=[step],
@@ -528,16 +641,26 @@ def calibrate(
 
     def converged(dx, x, f, xtol, ftol, dof1=None, dof0=None, items=None, eps=1e-3):
         # felupe's test on the residual relative to the reactions; the stiff fibre puts a
-        # round-off floor under the residual, so a displacement update below 1e-10 of the
-        # length also counts as converged
+        # round-off floor under the residual, so a small displacement update also counts
         xnorm, fnorm, ok = felupe_check(dx, x, f, xtol, ftol, dof1, dof0, items, eps)
-        return xnorm, fnorm, ok or xnorm < 1e-10 * cyl.length
+        return xnorm, fnorm, ok or xnorm < 1e-2 * tolerance * cyl.length
 
+    solver: Callable
     try:  # a faster sparse solver when the optional extra is installed
-        from pypardiso import spsolve as solver
+        from pypardiso import spsolve
+
+        solver = _SymmetricPardiso(general=spsolve)
     except ImportError:
-        from scipy.sparse.linalg import spsolve as solver
-    job.evaluate(tol=1e-8, parallel=False, check=converged, verbose=verbose, solver=solver)
+        from scipy.sparse.linalg import spsolve as scipy_spsolve
+
+        solver = scipy_spsolve
+    try:
+        job.evaluate(
+            tol=tolerance, parallel=parallel, check=converged, verbose=verbose, solver=solver
+        )
+    finally:
+        if isinstance(solver, _SymmetricPardiso):
+            solver.release()
     wall = time.perf_counter() - t0
     kappa = np.array(curv)
     e = effective_modulus(cyl, p, kappa)

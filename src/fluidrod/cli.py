@@ -534,8 +534,10 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from .calibration import TestCylinder, calibrate
-    from .hyperelastic import SILICONES, fit_material, read_test_data
+    from .hyperelastic import MODELS, SILICONES, fit_material, read_test_data
 
     out: dict = {}
     mu = parse_quantity(args.shear_modulus, "modulus", "--shear-modulus")
@@ -556,6 +558,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             mu = params["mu"]
         else:
             law = (model, params)
+            m = MODELS[model]
+            mu = m.shear_modulus(np.array([params[k] for k in m.parameters], dtype=float))
     if args.fit:
         data: dict = {}
         for item in args.fit:
@@ -579,7 +583,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     pressures = [p for p in parse_pressure_list(args.pressures, "--pressures") if p > 0]
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if say:
-        what = "Neo-Hooke" if law is None else args.model
+        what = "Neo-Hooke" if law is None else law[0]
         say(f"FEM of the test cylinder ({args.mesh} mesh, {args.load}, {what}), mu = {mu:.4g} MPa")
     try:
         result = calibrate(
@@ -588,6 +592,9 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             cylinder=cyl,
             mesh=args.mesh,
             load=args.load,
+            law=law,
+            quadrature=args.quadrature,
+            max_step=parse_quantity(args.max_step, "pressure", "--max-step"),
             cache_dir=args.cache,
             progress=say,
         )
@@ -811,6 +818,13 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--pressures", default="0.1,0.5bar")
     p.add_argument("--mesh", default="tiny", choices=["tiny", "coarse", "medium", "fine"])
     p.add_argument("--load", default="walls-and-cap", choices=["walls-and-cap", "cap"])
+    p.add_argument(
+        "--quadrature",
+        default="full",
+        choices=["full", "reduced"],
+        help="Gauss points per 20-node hexahedron: 3x3x3 (full) or 2x2x2 (reduced)",
+    )
+    p.add_argument("--max-step", default="0.5bar", help="largest pressure increment of the FEM")
     p.add_argument("--length", default="40mm")
     p.add_argument("--outer-radius", default="2.7mm")
     p.add_argument("--cavity-radius", default="0.95mm")

@@ -120,6 +120,22 @@ SILICONES: dict[str, tuple[str, dict[str, float], str]] = {
         "(2019) use for Elastosil M4644 (Shore A 40), from their reference [43]; Gent's "
         "hardness relation (1958) would give about 1.70 MPa for Shore A 40",
     ),
+    "elastosil-m4601-yeoh": (
+        "yeoh",
+        {"C10": 0.11, "C20": 0.02, "C30": 0.0},
+        "Yeoh law of Elastosil M4601 (Shore A 28) from Polygerinos, Wang, Overvelde, "
+        "Galloway, Wood, Bertoldi, Walsh, 'Modeling of soft fiber-reinforced bending "
+        "actuators', IEEE Trans. Robotics 31(3) (2015) 778-789: C10 = 0.11 MPa, "
+        "C20 = 0.02 MPa; small-strain E = 6 C10 = 0.66 MPa",
+    ),
+    "shore-a40-m4644-like": (
+        "yeoh",
+        {"C10": 0.826 / 6.0, "C20": 0.826 / 6.0 * 0.02 / 0.11, "C30": 0.0},
+        "Our construction, not a measurement: the Yeoh law of Elastosil M4601 (Polygerinos "
+        "et al. 2015, C20/C10 = 0.02/0.11) scaled to the small-strain E = 0.826 MPa the "
+        "paper uses for Elastosil M4644 (Shore A 40): C10 = 0.1377 MPa, C20 = 0.0250 MPa. "
+        "It assumes M4644 stiffens like M4601; replace it by a fit to measured data",
+    ),
 }
 
 

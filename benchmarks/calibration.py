@@ -1,0 +1,179 @@
+"""Calibration benchmark: the test-cylinder FEM over 0-6 bar, and its linear solver.
+
+Run:  python benchmarks/calibration.py --out benchmarks/calibration.md
+      python benchmarks/calibration.py --quick           (a smoke run, as the tests do)
+
+1. The calibration of SPEC §6 as the issue states it: 7 pressures (0, 1, ..., 6 bar; 0 is
+   the reference state) on the ``coarse`` mesh, walls-and-cap follower pressure, the
+   built-in silicone ``shore-a40-m4644-like``; wall time, degrees of freedom, Newton
+   iterations, for full (3x3x3) and reduced (2x2x2) Gauss quadrature.
+2. One Newton system of that FEM solved three ways in the same run: pypardiso's general
+   (unsymmetric) solve with its ordering redone every time, which is what a plain
+   ``spsolve`` replacement does; fluidrod's symmetric solve with the ordering reused; and
+   (on the tiny mesh of ``--quick`` only: on the coarse one it takes minutes and over
+   4 GB) SciPy's SuperLU, the baseline without the optional extra.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from fluidrod import calibration
+from fluidrod.hyperelastic import SILICONES
+from fluidrod.units import BAR
+
+MATERIAL = "shore-a40-m4644-like"
+
+
+def one_system(mesh: str) -> tuple[object, np.ndarray]:
+    """The tangent and residual of the first Newton iteration at 0.1 bar."""
+    captured: list = []
+
+    def capture(matrix, rhs):
+        captured.append((matrix.copy(), np.array(rhs)))
+        raise _Captured
+
+    class _Captured(Exception):
+        pass
+
+    model, params, _ = SILICONES[MATERIAL]
+    original = calibration._SymmetricPardiso.__call__
+    calibration._SymmetricPardiso.__call__ = lambda self, a, b: capture(a, b)  # type: ignore[method-assign]
+    try:
+        calibration.calibrate([0.1 * BAR], mesh=mesh, law=(model, params))
+    except _Captured:
+        pass
+    finally:
+        calibration._SymmetricPardiso.__call__ = original  # type: ignore[method-assign]
+    return captured[0]
+
+
+def solver_rows(mesh: str, repeat: int) -> list[tuple[str, float, float]]:
+    import scipy.sparse.linalg as sla
+    from pypardiso import PyPardisoSolver
+
+    matrix, rhs = one_system(mesh)
+
+    def general():
+        solver = PyPardisoSolver()
+        return solver.solve(matrix.tocsr(), rhs)  # ordering, factorisation and solve
+
+    symmetric = calibration._SymmetricPardiso(general=sla.spsolve)
+    symmetric(matrix, rhs)  # the ordering, once per pattern
+
+    def median(func, n):
+        times = []
+        for _ in range(n):
+            t0 = time.perf_counter()
+            x = func()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times), x
+
+    t_gen, x_ref = median(general, repeat)
+    t_sym, x_sym = median(lambda: symmetric(matrix, rhs), repeat)
+    symmetric.release()
+
+    def err(x):
+        return float(np.abs(np.ravel(x) - np.ravel(x_ref)).max() / np.abs(x_ref).max())
+
+    rows = [
+        ("pypardiso, general, ordering every solve", t_gen, 0.0),
+        ("fluidrod symmetric solve, ordering reused", t_sym, err(x_sym)),
+    ]
+    if mesh == "tiny":  # SuperLU's fill-in makes it minutes and gigabytes on larger meshes
+        t_lu, x_lu = median(lambda: sla.spsolve(matrix.tocsc(), rhs), 1)
+        rows.append(("SciPy SuperLU (no optional extra)", t_lu, err(x_lu)))
+    return rows
+
+
+def calibration_rows(
+    mesh: str, pressures: list[float], quadratures: tuple[str, ...], results: Path | None
+) -> list:
+    model, params, _ = SILICONES[MATERIAL]
+    rows = []
+    for q in quadratures:
+        t0 = time.perf_counter()
+        r = calibration.calibrate(
+            pressures,
+            mesh=mesh,
+            law=(model, params),
+            quadrature=q,
+            progress=lambda line: print(line, file=sys.stderr, flush=True),
+        )
+        if results is not None and q == quadratures[0]:
+            r.write(results)
+        rows.append((q, time.perf_counter() - t0, r))
+    return rows
+
+
+def markdown(mesh, solver, runs, quick: bool) -> str:
+    lines = [
+        "# Calibration benchmark",
+        "",
+        f"`python benchmarks/calibration.py{' --quick' if quick else ''}` on "
+        f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
+        f"numpy {np.__version__}; 2 cores; silicone `{MATERIAL}`, walls-and-cap pressure.",
+        "",
+        f"One Newton system of the `{mesh}` mesh (median of repeated solves):",
+        "",
+        "| solver | time (s) | ratio to the general solve | max difference (relative) |",
+        "|---|---|---|---|",
+    ]
+    base = solver[0][1]
+    for name, t, e in solver:
+        lines.append(f"| {name} | {t:.3g} | {t / base:.2f} | {e:.1e} |")
+    lines += [
+        "",
+        f"The calibration on the `{runs[0][2].mesh}` mesh "
+        f"({runs[0][2].dofs} degrees of freedom), pressures "
+        + ", ".join(f"{p / BAR:g}" for p in runs[0][2].pressures)
+        + " bar (and 0):",
+        "",
+        "| quadrature | wall time (s) | Newton iterations per pressure | E(p) (MPa) |",
+        "|---|---|---|---|",
+    ]
+    for q, wall, r in runs:
+        its = ", ".join(str(i) for i in r.newton_iterations)
+        e = ", ".join(f"{v:.4g}" for v in r.effective_modulus)
+        lines.append(f"| {q} | {wall:.0f} | {its} | {e} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="tiny mesh, one pressure")
+    parser.add_argument("--out", type=Path, help="write the Markdown table here")
+    parser.add_argument(
+        "--results", type=Path, help="write the first run's E(p) table, JSON and plot here"
+    )
+    args = parser.parse_args(argv)
+    if args.quick:
+        mesh, pressures, quads, repeat = "tiny", [0.1 * BAR], ("reduced",), 1
+    else:
+        mesh, pressures, quads, repeat = (
+            "coarse",
+            [p * BAR for p in range(1, 7)],
+            (
+                "reduced",
+                "full",
+            ),
+            3,
+        )
+    solver = solver_rows(mesh, repeat)
+    runs = calibration_rows(mesh, pressures, quads, args.results)
+    text = markdown(mesh, solver, runs, args.quick)
+    if args.out:
+        args.out.write_text(text)
+    sys.stdout.write(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
