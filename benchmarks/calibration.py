@@ -6,7 +6,8 @@ Run:  python benchmarks/calibration.py --out benchmarks/calibration.md
 1. The calibration of SPEC §6 as the issue states it: 7 pressures (0, 1, ..., 6 bar; 0 is
    the reference state) on the ``coarse`` mesh, walls-and-cap follower pressure, the
    built-in silicone ``shore-a40-m4644-like``; wall time, degrees of freedom, Newton
-   iterations, for full (3x3x3) and reduced (2x2x2) Gauss quadrature.
+   iterations, with reduced (2x2x2) Gauss quadrature (and full, 3x3x3, with
+   ``--full-quadrature``).
 2. One Newton system of that FEM solved three ways in the same run: pypardiso's general
    (unsymmetric) solve with its ordering redone every time, which is what a plain
    ``spsolve`` replacement does; fluidrod's symmetric solve with the ordering reused; and
@@ -99,21 +100,31 @@ def calibration_rows(
     model, params, _ = SILICONES[MATERIAL]
     rows = []
     for q in quadratures:
+        reached: list[str] = []
+
+        def progress(line: str, reached: list[str] = reached) -> None:
+            reached.append(line.strip())
+            print(line, file=sys.stderr, flush=True)
+
         t0 = time.perf_counter()
-        r = calibration.calibrate(
-            pressures,
-            mesh=mesh,
-            law=(model, params),
-            quadrature=q,
-            progress=lambda line: print(line, file=sys.stderr, flush=True),
-        )
+        try:
+            r = calibration.calibrate(
+                pressures,
+                mesh=mesh,
+                law=(model, params),
+                quadrature=q,
+                progress=progress,
+            )
+        except Exception as exc:  # the FEM's Newton iterations failed: say where
+            rows.append((q, time.perf_counter() - t0, f"{type(exc).__name__}", reached))
+            continue
         if results is not None and q == quadratures[0]:
             r.write(results)
-        rows.append((q, time.perf_counter() - t0, r))
+        rows.append((q, time.perf_counter() - t0, r, reached))
     return rows
 
 
-def markdown(mesh, solver, runs, quick: bool) -> str:
+def markdown(mesh, pressures, solver, runs, quick: bool) -> str:
     lines = [
         "# Calibration benchmark",
         "",
@@ -131,18 +142,23 @@ def markdown(mesh, solver, runs, quick: bool) -> str:
         lines.append(f"| {name} | {t:.3g} | {t / base:.2f} | {e:.1e} |")
     lines += [
         "",
-        f"The calibration on the `{runs[0][2].mesh}` mesh "
-        f"({runs[0][2].dofs} degrees of freedom), pressures "
-        + ", ".join(f"{p / BAR:g}" for p in runs[0][2].pressures)
-        + " bar (and 0):",
+        f"The calibration on the `{mesh}` mesh, pressures "
+        + ", ".join(f"{p / BAR:g}" for p in pressures)
+        + " bar (and 0); Newton iterations of the converged increments (failed attempts "
+        "that felupe's cutback retried in halves are not counted):",
         "",
-        "| quadrature | wall time (s) | Newton iterations per pressure | E(p) (MPa) |",
-        "|---|---|---|---|",
+        "| quadrature | degrees of freedom | wall time (s) | Newton iterations per pressure "
+        "| E(p) (MPa) |",
+        "|---|---|---|---|---|",
     ]
-    for q, wall, r in runs:
+    for q, wall, r, reached in runs:
+        if isinstance(r, str):
+            last = reached[-1] if reached else "none"
+            lines.append(f"| {q} | | {wall:.0f} | failed ({r}); last pressure reached: {last} | |")
+            continue
         its = ", ".join(str(i) for i in r.newton_iterations)
         e = ", ".join(f"{v:.4g}" for v in r.effective_modulus)
-        lines.append(f"| {q} | {wall:.0f} | {its} | {e} |")
+        lines.append(f"| {q} | {r.dofs} | {wall:.0f} | {its} | {e} |")
     return "\n".join(lines) + "\n"
 
 
@@ -151,24 +167,22 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="tiny mesh, one pressure")
     parser.add_argument("--out", type=Path, help="write the Markdown table here")
     parser.add_argument(
+        "--full-quadrature",
+        action="store_true",
+        help="also run the calibration with 3x3x3 Gauss points (about twice as long)",
+    )
+    parser.add_argument(
         "--results", type=Path, help="write the first run's E(p) table, JSON and plot here"
     )
     args = parser.parse_args(argv)
     if args.quick:
         mesh, pressures, quads, repeat = "tiny", [0.1 * BAR], ("reduced",), 1
     else:
-        mesh, pressures, quads, repeat = (
-            "coarse",
-            [p * BAR for p in range(1, 7)],
-            (
-                "reduced",
-                "full",
-            ),
-            3,
-        )
+        quads = ("reduced", "full") if args.full_quadrature else ("reduced",)
+        mesh, pressures, repeat = "coarse", [p * BAR for p in range(1, 7)], 3
     solver = solver_rows(mesh, repeat)
     runs = calibration_rows(mesh, pressures, quads, args.results)
-    text = markdown(mesh, solver, runs, args.quick)
+    text = markdown(mesh, pressures, solver, runs, args.quick)
     if args.out:
         args.out.write_text(text)
     sys.stdout.write(text)

@@ -181,7 +181,7 @@ def test_fem_yeoh_without_stiffening_is_neo_hooke(tmp_path):
     )
     # the law is part of the cache key: the second run is not the first one's cache
     assert len(list(tmp_path.glob("calibration-*.json"))) == 2
-    # two implementations (closed form, automatic differentiation) to the Newton tolerance
+    # felupe's Neo-Hooke and our closed-form Yeoh with C20 = C30 = 0, to the Newton tolerance
     assert yeoh.curvature[0] == pytest.approx(neo.curvature[0], rel=1e-4)
     assert yeoh.shear_modulus == pytest.approx(mu)
 
@@ -243,3 +243,19 @@ def test_symmetric_solver_matches_a_general_solve():
     nonsym = (spd + sp.triu(a, 1)).tocsr()
     np.testing.assert_allclose(general(nonsym, b), spsolve(nonsym, b), rtol=1e-9)
     assert general._symmetric is False
+
+
+def test_closed_form_yeoh_equals_automatic_differentiation():
+    """Stress and tangent of the closed-form Yeoh against felupe's tensortrax version."""
+    fem = pytest.importorskip("felupe")
+    from fluidrod.calibration import _isochoric_yeoh
+
+    rng = np.random.default_rng(11)
+    # more cells than felupe's chunk of cells, so that chunked evaluation is covered
+    f = np.eye(3)[:, :, None, None] + 0.1 * rng.normal(size=(3, 3, 4, 3000))
+    state = np.zeros((0, 4, 3000))
+    ours = _isochoric_yeoh(fem, 0.14, 0.025, 0.003)
+    ad = fem.Hyperelastic(fem.yeoh, C10=0.14, C20=0.025, C30=0.003)
+    for a, b in ((ours.gradient, ad.gradient), (ours.hessian, ad.hessian)):
+        x, y = a([f, state])[0], b([f, state])[0]
+        assert np.abs(x - y).max() <= 1e-10 * np.abs(y).max()

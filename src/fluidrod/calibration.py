@@ -334,6 +334,48 @@ def effective_modulus(cyl: TestCylinder, pressures: ArrayLike, curvature: ArrayL
     return pressure_moment(p, cyl.cavity_radius, cyl.fibre_offset) / (cyl.second_moment * k)
 
 
+def _isochoric_yeoh(fem, c10: float, c20: float, c30: float):
+    r"""felupe material: the isochoric Yeoh law in closed form.
+
+    ``W = C10 (Ī1 − 3) + C20 (Ī1 − 3)² + C30 (Ī1 − 3)³`` with ``Ī1 = J^(-2/3) tr C``.
+    Its stress is felupe's Neo-Hooke stress with ``μ = 2 ∂W/∂Ī1`` at each quadrature point,
+    its tangent Neo-Hooke's with that ``μ`` plus ``∂²W/∂Ī1² (∂Ī1/∂F ⊗ ∂Ī1/∂F)``, where
+    ``∂Ī1/∂F = 2 J^(-2/3) (F − tr C / 3 F^(-T))``. Several times faster than the same law by
+    automatic differentiation (felupe ``Hyperelastic``, tensortrax), which the tests
+    compare it with.
+    """
+    from felupe.math import ddot, det, dya, inv, transpose
+
+    def invariant(f):
+        j = det(f)
+        jm23 = j ** (-2.0 / 3.0)
+        trc = ddot(f, f)
+        d_i1 = 2.0 * jm23 * (f - trc / 3.0 * transpose(inv(f, j)))
+        return jm23 * trc - 3.0, d_i1
+
+    def neo_hooke(mu):
+        # one call over all cells: its shear modulus differs from point to point
+        material = fem.NeoHooke(mu=mu)
+        material.chunksize = None
+        return material
+
+    def stress(x, **kwargs):
+        f, statevars = x[0], x[-1]
+        d, _ = invariant(f)
+        w1 = c10 + 2.0 * c20 * d + 3.0 * c30 * d**2
+        return [neo_hooke(2.0 * w1).gradient([f, statevars])[0], statevars]
+
+    def elasticity(x, **kwargs):
+        f, statevars = x[0], x[-1]
+        d, d_i1 = invariant(f)
+        w1 = c10 + 2.0 * c20 * d + 3.0 * c30 * d**2
+        w11 = 2.0 * c20 + 6.0 * c30 * d
+        tangent = neo_hooke(2.0 * w1).hessian([f, statevars])[0]
+        return [tangent + w11 * dya(d_i1, d_i1)]
+
+    return fem.Material(stress, elasticity)
+
+
 def _umat(fem, law: tuple[str, dict[str, float]] | None, shear_modulus: float):
     """felupe's material for the silicone's isochoric part."""
     if law is None:
@@ -343,9 +385,7 @@ def _umat(fem, law: tuple[str, dict[str, float]] | None, shear_modulus: float):
         if name == "mooney-rivlin":
             return fem.Hyperelastic(fem.mooney_rivlin, C10=params["C10"], C01=params["C01"])
         if name == "yeoh":
-            return fem.Hyperelastic(
-                fem.yeoh, C10=params["C10"], C20=params["C20"], C30=params["C30"]
-            )
+            return _isochoric_yeoh(fem, params["C10"], params["C20"], params["C30"])
         if name == "ogden":
             return fem.Hyperelastic(
                 fem.ogden,
@@ -538,8 +578,8 @@ def calibrate(
     t0 = time.perf_counter()
     if fibre not in ("truss", "strip"):
         raise InputError(f"fibre: {fibre!r}; expected 'truss' or 'strip'")
-    if not strip_stiffness > 0:
-        raise InputError("strip_stiffness: expected > 0")
+    if not strip_stiffness > 1:
+        raise InputError("strip_stiffness: expected > 1 (times the silicone's modulus)")
     mesh_, fibre_nodes, cavity = cylinder_mesh(cyl, mesh)
     if quadrature not in ("full", "reduced"):
         raise InputError(f"quadrature: {quadrature!r}; expected 'full' or 'reduced'")
@@ -555,23 +595,16 @@ def calibrate(
         truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
         bodies = [solid, truss]
     else:
+        # the silicone everywhere, and on the hexahedra that touch the fibre line an
+        # extra isochoric Neo-Hooke part that makes them strip_stiffness times as stiff
+        # (the first body spans every node, so that all of them are unknowns)
+        solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
         strip = np.isin(mesh_.cells, fibre_nodes).any(axis=1)
-        bodies = []
-        for cells, material in (
-            (mesh_.cells[~strip], umat),
-            (mesh_.cells[strip], fem.NeoHooke(mu=strip_stiffness * shear_modulus)),
-        ):
-            part = fem.Mesh(mesh_.points, cells, mesh_.cell_type)
-            part_region = fem.RegionQuadraticHexahedron(
-                part, quadrature=fem.GaussLegendre(order, 3)
-            )
-            part_field = fem.FieldContainer([fem.Field(part_region, dim=3)])
-            bodies.append(
-                fem.SolidBodyNearlyIncompressible(
-                    material, part_field, bulk=bulk_ratio * shear_modulus
-                )
-            )
-        field = bodies[0].field
+        part = fem.Mesh(mesh_.points, mesh_.cells[strip], mesh_.cell_type)
+        part_region = fem.RegionQuadraticHexahedron(part, quadrature=fem.GaussLegendre(order, 3))
+        part_field = fem.FieldContainer([fem.Field(part_region, dim=3)])
+        extra = fem.NeoHooke(mu=(strip_stiffness - 1.0) * shear_modulus)
+        bodies = [solid, fem.SolidBody(extra, part_field)]
     if load not in ("walls-and-cap", "cap"):
         raise InputError(f"load: {load!r}; expected 'walls-and-cap' or 'cap'")
     loaded = cavity

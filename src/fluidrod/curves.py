@@ -308,14 +308,16 @@ class WallDistance:
         """Tabulate the signed distance for :meth:`signed` (all lengths in mm).
 
         Two grids: a coarse one (10 × ``spacing``) of exact distances over ``[lower,
-        upper]`` and the wall, and a fine one (``spacing``) over the wall's bounding box
-        grown by ``band`` and a coarse step. A fine node is computed exactly wherever a
+        upper]``, and a fine one (``spacing``) over the wall's bounding box
+        grown by ``band`` and a coarse step, within ``[lower, upper]`` (the region the
+        points looked up lie in). A fine node is computed exactly wherever a
         wall vertex lies within ``band + √2 spacing`` plus a segment's length of it, so
         every fine cell within ``band`` of the wall has exact corners and its bilinear
         values are within √2 ``spacing`` of the exact distance (which is 1-Lipschitz);
         for a smooth wall the error is about ``spacing² / (8 R)``, with ``R`` the
         distance to the wall's centre of curvature. Elsewhere the fine values are
-        interpolated from the coarse grid.
+        interpolated from the coarse grid; outside ``[lower, upper]`` :meth:`signed`
+        computes exact distances.
 
         Sets ``table_error`` (mm): twice the largest error at the centres of the cells
         within ``band`` whose nearest wall point is not an end of the wall (a measured
@@ -325,11 +327,14 @@ class WallDistance:
         coarse_step = 10.0 * spacing
         wall_lo = self._pts.min(axis=0) - band - coarse_step
         wall_hi = self._pts.max(axis=0) + band + coarse_step
-        lo = np.minimum(np.asarray(lower, dtype=float), wall_lo)
-        hi = np.maximum(np.asarray(upper, dtype=float), wall_hi)
+        lo = np.asarray(lower, dtype=float)
+        hi = np.maximum(np.asarray(upper, dtype=float), lo + coarse_step)
         coarse = _Grid(lo, hi, coarse_step)
         coarse.values = self(coarse.nodes())[0]
-        fine = _Grid(wall_lo, wall_hi, spacing)
+        # the fine grid only where points are looked up: [lower, upper]
+        wall_lo = np.maximum(wall_lo, np.asarray(lower, dtype=float))
+        wall_hi = np.minimum(wall_hi, np.asarray(upper, dtype=float))
+        fine = _Grid(wall_lo, np.maximum(wall_hi, wall_lo + spacing), spacing)
         nodes = fine.nodes()
         flat = nodes.reshape(-1, 2)
         reach = band + math.sqrt(2.0) * spacing + float(np.sqrt(self._seg_len2.max()))
