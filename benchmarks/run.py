@@ -10,8 +10,11 @@ Workloads
    implementation (one pressure at a time, exact polyline distances);
 3. a synthesis (exact profile + least-squares and shape-optimal cones): vs the exact
    profile alone;
-4. a pressure sweep of 121 pressures x 10 free lengths: vectorised vs one call per pressure.
-Plus the resolution study of the insertion planner (clearance error against tolerance).
+4. a pressure sweep of 121 pressures x 10 free lengths: vectorised vs one call per pressure;
+5. a population run: virtual patients from Escudé's A-value distribution, a synthesis and
+   a 10-step plan each, on 2 processes (throughput, projection to 10,000, peak memory).
+Plus the resolution study of the insertion planner (clearance error against tolerance)
+and the study of its wall-distance table (error bound, cost, identical plans).
 """
 
 from __future__ import annotations

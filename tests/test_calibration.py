@@ -259,3 +259,16 @@ def test_closed_form_yeoh_equals_automatic_differentiation():
     for a, b in ((ours.gradient, ad.gradient), (ours.hessian, ad.hessian)):
         x, y = a([f, state])[0], b([f, state])[0]
         assert np.abs(x - y).max() <= 1e-10 * np.abs(y).max()
+
+
+def test_soft_strip_is_no_inextensible_fibre():
+    """A strip only 3 times as stiff as the silicone stretches: the rod bends far less than
+    with the (inextensible) truss fibre, which the rod model assumes."""
+    mu = 0.826 / 3
+    truss = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap")
+    strip = calibrate(
+        [0.01], shear_modulus=mu, mesh="tiny", load="cap", fibre="strip", strip_stiffness=3.0
+    )
+    assert strip.effective_modulus[0] > 2 * truss.effective_modulus[0]
+    with pytest.raises(fr.InputError, match="strip_stiffness"):
+        calibrate([0.01], mesh="tiny", fibre="strip", strip_stiffness=1.0)

@@ -661,11 +661,12 @@ def calibrate(
     step = fem.Step(
         items=[*bodies, pressure_load], ramp={pressure_load: ramp_arr}, boundaries=boundaries
     )
-    # a failed increment is retried in halves (felupe's cutback), up to 2^-8 of it
+    # a failed increment is retried in halves (felupe's cutback), up to 2^-8 of it, and the
+    # increment doubles again after each converged one
     job = fem.Job(
         steps=[step],
         plugins=[
-            fem.CutbackPlugin(factor=0.5, max_cutbacks=8, growth=1.0),
+            fem.CutbackPlugin(factor=0.5, max_cutbacks=8, growth=2.0),
             lambda context, state: record(state.stepnumber, state.substepnumber, context.substep),
         ],
     )

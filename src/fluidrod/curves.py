@@ -264,8 +264,11 @@ class _Grid:
             np.clip(j, 0, ny, out=j)
         ux = fx - i
         uy = fy - j
-        f = self.values
-        f00, f10, f01, f11 = f[i, j], f[i + 1, j], f[i, j + 1], f[i + 1, j + 1]
+        f = self.values.ravel()  # C order: node (i, j) at i * ny + j
+        stride = self.values.shape[1]
+        k = i * stride + j
+        f00, f01 = np.take(f, k), np.take(f, k + 1)
+        f10, f11 = np.take(f, k + stride), np.take(f, k + stride + 1)
         bottom = f00 + (f10 - f00) * ux
         top = f01 + (f11 - f01) * ux
         return bottom + (top - bottom) * uy, inside

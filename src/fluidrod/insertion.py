@@ -226,6 +226,7 @@ class _StepModel:
         self.inner = inner
         self.outer = outer
         self.tip_points = tip_points
+        self._exact: dict[tuple[int, float], float] = {}
         # the resolution is fixed once for the whole pressure range
         intervals = resolution(
             design.geometry, design.material, [0.0, max_pressure], free_length, tolerance
@@ -254,13 +255,19 @@ class _StepModel:
             near = np.abs(c - required) <= wall.table_error
             if np.any(near):
                 c[near] = wall.smallest(outline[near], wall.table_error)[0]
+                # kept: Brent's method starts from these pressures
+                for p, value in zip(pressures[near], c[near], strict=True):
+                    self._exact[(id(wall), float(p))] = float(value)
             out.append(c)
         return out[0], out[1]
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
-        outline = self.shape(np.array([pressure])).outline(self.tip_points)
-        return float(wall.smallest(outline, wall.table_error)[0][0])
+        key = (id(wall), float(pressure))
+        if key not in self._exact:
+            outline = self.shape(np.array([pressure])).outline(self.tip_points)
+            self._exact[key] = float(wall.smallest(outline, wall.table_error)[0][0])
+        return self._exact[key]
 
     def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:
         """Shape and exact clearances (distance to the wall polylines) at one pressure."""
@@ -481,8 +488,8 @@ def plan_insertion(
         clearance within the table's measured error of the required clearance, every
         window edge and every reported clearance is computed exactly.
     pressure_tolerance
-        Accuracy (MPa) of the window edges found by Brent's method; default 1e-7 of the
-        pressure limit.
+        Accuracy (MPa) of the window edges found by Brent's method; default 1e-4 bar
+        (0.1 mbar, finer than a pressure controller sets).
     progress
         Called as ``progress(done, total)`` after each step.
     """
@@ -507,7 +514,7 @@ def plan_insertion(
         raise InputError(f"pressure_step: {pressure_step!r}; expected > 0")
     if not 0 < field_spacing <= 0.1:
         raise InputError(f"field_spacing: {field_spacing!r}; expected a fraction of L in (0, 0.1]")
-    xtol = 1e-7 * top if pressure_tolerance is None else float(pressure_tolerance)
+    xtol = 1e-4 * BAR if pressure_tolerance is None else float(pressure_tolerance)
     if not xtol > 0:
         raise InputError(f"pressure_tolerance: {pressure_tolerance!r}; expected > 0")
     if free_lengths is None:
