@@ -116,7 +116,8 @@ def calibration_rows(
                 progress=progress,
             )
         except Exception as exc:  # the FEM's Newton iterations failed: say where
-            rows.append((q, time.perf_counter() - t0, f"{type(exc).__name__}", reached))
+            message = " ".join(str(exc).split())[:240]
+            rows.append((q, time.perf_counter() - t0, f"{type(exc).__name__}: {message}", reached))
             continue
         if results is not None and q == quadratures[0]:
             r.write(results)

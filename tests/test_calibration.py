@@ -164,6 +164,10 @@ def test_cli_calibrate_fit_and_fem(tmp_path, capsys):
     data = json.loads(capsys.readouterr().out)
     assert data["material_fit"]["shear_modulus_MPa"] == pytest.approx(0.2753, rel=1e-6)
     assert (tmp_path / "out" / "modulus.csv").read_text().startswith("pressure [bar],modulus [MPa]")
+    # the deformed fibre, node by node from the clamp to the tip, round-trips through CSV
+    fibre = np.loadtxt(tmp_path / "out" / "fibre.csv", delimiter=",", skiprows=1)
+    assert fibre.shape[1] == 5 and np.all(np.diff(fibre[:, 4]) > 0)
+    assert fibre[0, 4] == pytest.approx(0.0, abs=1e-12)  # clamped
     bad = tmp_path / "bad.csv"
     bad.write_text("stretch,stress\n1,0\n1.1,0.1\n")
     assert main(["calibrate", "--fit", f"uniaxial={bad}"]) == 2

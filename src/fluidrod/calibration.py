@@ -27,7 +27,7 @@ import logging
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -230,6 +230,8 @@ class CalibrationResult:
     shear_modulus: float
     cylinder: TestCylinder
     fibre_stiffness: float
+    #: deformed fibre (mm) per pressure, shape (pressures, nodes, 3), base to tip
+    fibre: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)))
 
     @property
     def youngs_modulus(self) -> float:
@@ -277,6 +279,18 @@ class CalibrationResult:
                 [[p * 10, e] for p, e in zip(mat.pressures, mat.moduli, strict=True)],
             )
         )
+        if self.fibre.size:
+            files.append(
+                write_csv(
+                    folder / "fibre.csv",
+                    ["pressure [bar]", "node", "x [mm]", "y [mm]", "z [mm]"],
+                    [
+                        [p * 10, k, *xyz]
+                        for p, nodes in zip(self.pressures, self.fibre, strict=True)
+                        for k, xyz in enumerate(nodes.tolist())
+                    ],
+                )
+            )
         fig = _figure(10, 4)
         ax, bx = fig.subplots(1, 2)
         ax.plot(self.pressures * 10, self.curvature, "o-", label="FEM")
@@ -411,7 +425,7 @@ class _SymmetricPardiso:
     checked on the first matrix, else the general solver is used), so only its upper
     triangle is factorised (real symmetric indefinite), and the fill-reducing ordering is
     computed once per sparsity pattern rather than at every Newton iteration
-    (benchmarks/calibration.md: 2.4 s against 1.3 s per solve at 49,011 unknowns).
+    (benchmarks/calibration.md: 1.0 s against 4.7 s per solve at 49,011 unknowns).
     """
 
     def __init__(self, general: Callable) -> None:
@@ -570,6 +584,7 @@ def calibrate(
                 shear_modulus=shear_modulus,
                 cylinder=cyl,
                 fibre_stiffness=ef_af,
+                fibre=np.array(d.get("fibre", np.zeros((0, 0, 3)))),
             )
     try:
         import felupe as fem
@@ -617,6 +632,7 @@ def calibrate(
     boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
     iterations: list[int] = []
     curv, resid, dr = [], [], []
+    shapes: list[FloatArray] = []
     hollow = cyl.length - cyl.cap_thickness
     x0 = mesh_.points
     inner_ring = np.nonzero(
@@ -649,6 +665,7 @@ def calibrate(
         k, r = fit_circle(f[keep][:, [2, 0]])
         curv.append(k)
         resid.append(r)
+        shapes.append(f.copy())
         ring = deformed[inner_ring]
         centre = ring.mean(axis=0)
         dr.append(float(np.mean(np.hypot(*(ring[:, :2] - centre[:2]).T)) - cyl.cavity_radius))
@@ -715,6 +732,7 @@ def calibrate(
         shear_modulus=shear_modulus,
         cylinder=cyl,
         fibre_stiffness=ef_af,
+        fibre=np.array(shapes),
     )
     if cache_dir is not None:
         Path(cache_dir).mkdir(parents=True, exist_ok=True)
@@ -732,6 +750,7 @@ def calibrate(
                 "newton_iterations": iterations,
                 "dofs": result.dofs,
                 "wall_time": wall,
+                "fibre": result.fibre.tolist(),
             },
         )
     return result
