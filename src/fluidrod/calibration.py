@@ -513,7 +513,8 @@ def calibrate(
         ``"mooney-rivlin"`` (C10, C01), ``"yeoh"`` (C10, C20, C30) or ``"ogden"``
         (mu1, alpha1, mu2, alpha2), e.g. from :func:`fluidrod.hyperelastic.fit_material`;
         it replaces Neo-Hooke ``shear_modulus``, which is then the law's small-strain
-        ``μ`` (felupe ``Hyperelastic``, isochoric, needs the ``tensortrax`` package).
+        ``μ`` (isochoric; Yeoh in closed form, Mooney–Rivlin and Ogden by felupe
+        ``Hyperelastic``, which needs the ``tensortrax`` package).
     quadrature
         ``"full"`` (3×3×3 Gauss points per 20-node hexahedron) or ``"reduced"``
         (2×2×2, as in the usual reduced-integration quadratic brick: 3.4 times fewer
