@@ -354,9 +354,9 @@ def _isochoric_yeoh(fem, c10: float, c20: float, c30: float):
     ``W = C10 (Ī1 − 3) + C20 (Ī1 − 3)² + C30 (Ī1 − 3)³`` with ``Ī1 = J^(-2/3) tr C``.
     Its stress is felupe's Neo-Hooke stress with ``μ = 2 ∂W/∂Ī1`` at each quadrature point,
     its tangent Neo-Hooke's with that ``μ`` plus ``∂²W/∂Ī1² (∂Ī1/∂F ⊗ ∂Ī1/∂F)``, where
-    ``∂Ī1/∂F = 2 J^(-2/3) (F − tr C / 3 F^(-T))``. Several times faster than the same law by
-    automatic differentiation (felupe ``Hyperelastic``, tensortrax), which the tests
-    compare it with.
+    ``∂Ī1/∂F = 2 J^(-2/3) (F − tr C / 3 F^(-T))``. 1.6 times faster (stress and tangent at
+    28,000 points) than the same law by automatic differentiation (felupe
+    ``Hyperelastic``, tensortrax), which the tests compare it with.
     """
     from felupe.math import ddot, det, dya, inv, transpose
 
