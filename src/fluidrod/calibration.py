@@ -537,15 +537,9 @@ def calibrate(
     if p.ndim != 1 or p.size == 0 or np.any(p <= 0) or np.any(np.diff(p) <= 0):
         raise InputError("pressures: expected increasing positive pressures")
     if law is not None:
-        from .hyperelastic import MODELS
+        from .hyperelastic import law_shear_modulus
 
-        if law[0] not in MODELS:
-            raise InputError(f"law: {law[0]!r}; expected one of {', '.join(MODELS)}")
-        model = MODELS[law[0]]
-        missing = [k for k in model.parameters if k not in law[1]]
-        if missing:
-            raise InputError(f"law: {law[0]} needs the parameters {', '.join(missing)}")
-        shear_modulus = model.shear_modulus(np.array([law[1][k] for k in model.parameters]))
+        shear_modulus = law_shear_modulus(*law)
     if not shear_modulus > 0:
         raise InputError("shear_modulus: expected > 0")
     area = math.pi * (cyl.outer_radius**2 - cyl.cavity_radius**2)
@@ -603,8 +597,8 @@ def calibrate(
     region = fem.RegionQuadraticHexahedron(mesh_, quadrature=fem.GaussLegendre(order, 3))
     field = fem.FieldContainer([fem.Field(region, dim=3)])
     umat = _umat(fem, law, shear_modulus)
+    solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
     if fibre == "truss":
-        solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
         line = fem.Mesh(mesh_.points, np.column_stack([fibre_nodes[:-1], fibre_nodes[1:]]), "line")
         truss_region = fem.RegionTruss(line)
         truss_field = fem.FieldContainer([fem.Field(truss_region, dim=3)])
@@ -614,7 +608,6 @@ def calibrate(
         # the silicone everywhere, and on the hexahedra that touch the fibre line an
         # extra isochoric Neo-Hooke part that makes them strip_stiffness times as stiff
         # (the first body spans every node, so that all of them are unknowns)
-        solid = fem.SolidBodyNearlyIncompressible(umat, field, bulk=bulk_ratio * shear_modulus)
         strip = np.isin(mesh_.cells, fibre_nodes).any(axis=1)
         part = fem.Mesh(mesh_.points, mesh_.cells[strip], mesh_.cell_type)
         part_region = fem.RegionQuadraticHexahedron(part, quadrature=fem.GaussLegendre(order, 3))

@@ -534,10 +534,8 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from .calibration import TestCylinder, calibrate
-    from .hyperelastic import MODELS, SILICONES, fit_material, read_test_data
+    from .hyperelastic import SILICONES, fit_material, law_shear_modulus, read_test_data
 
     out: dict = {}
     mu = parse_quantity(args.shear_modulus, "modulus", "--shear-modulus")
@@ -558,8 +556,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             mu = params["mu"]
         else:
             law = (model, params)
-            m = MODELS[model]
-            mu = m.shear_modulus(np.array([params[k] for k in m.parameters], dtype=float))
+            mu = law_shear_modulus(model, params)
     if args.fit:
         data: dict = {}
         for item in args.fit:

@@ -383,23 +383,20 @@ class WallDistance:
             out[todo] = self(flat[todo])[0]
         return out.reshape(shape)
 
-    def smallest(
-        self, points: ArrayLike, table_error: float
-    ) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
+    def smallest(self, points: ArrayLike) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
         """Exact smallest signed distance over each row of ``points`` (R, N, 2).
 
         The tabulated distances pick the candidates: only the points tabulated within
-        ``2 table_error`` (mm) of their row's smallest value can be the nearest, and only
-        they are computed exactly. ``table_error`` must bound the table's error there
-        (:attr:`table_error` after :meth:`build_field`). Returns per row the distance
-        (mm), the index of the nearest point in the row and the arc length (mm) of its
-        nearest wall point.
+        twice :attr:`table_error` (mm) of their row's smallest value can be the nearest,
+        and only they are computed exactly (all of them without a table). Returns per
+        row the distance (mm), the index of the nearest point in the row and the arc
+        length (mm) of its nearest wall point.
         """
         p = np.asarray(points, dtype=float)
         f = self.signed(p)
         low = f.min(axis=-1, keepdims=True)
         # beyond half the band the table's error is not bounded by table_error: all exact
-        candidate = (f <= low + 2.0 * table_error) | (low > 0.5 * self._band)
+        candidate = (f <= low + 2.0 * self.table_error) | (low > 0.5 * self._band)
         exact = np.full(f.shape, np.inf)
         foot = np.zeros(f.shape)
         exact[candidate], foot[candidate] = self(p[candidate])

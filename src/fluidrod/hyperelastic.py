@@ -32,6 +32,7 @@ __all__ = [
     "HyperelasticModel",
     "drucker_unstable",
     "fit_material",
+    "law_shear_modulus",
     "nominal_stress",
 ]
 
@@ -149,6 +150,15 @@ def _model(name: str) -> HyperelasticModel:
     if name not in MODELS:
         raise InputError(f"model: {name!r}; expected one of {', '.join(MODELS)}")
     return MODELS[name]
+
+
+def law_shear_modulus(model: str, parameters: dict[str, float]) -> float:
+    """Small-strain shear modulus ``μ`` (MPa) of ``model`` with named ``parameters`` (MPa)."""
+    m = _model(model)
+    missing = [k for k in m.parameters if k not in parameters]
+    if missing:
+        raise InputError(f"law: {model} needs the parameters {', '.join(missing)}")
+    return m.shear_modulus(np.array([parameters[k] for k in m.parameters], dtype=float))
 
 
 def drucker_unstable(

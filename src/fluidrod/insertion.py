@@ -254,7 +254,7 @@ class _StepModel:
             c = wall.signed(outline).min(axis=1)
             near = np.abs(c - required) <= wall.table_error
             if np.any(near):
-                c[near] = wall.smallest(outline[near], wall.table_error)[0]
+                c[near] = wall.smallest(outline[near])[0]
                 # kept: Brent's method starts from these pressures
                 for p, value in zip(pressures[near], c[near], strict=True):
                     self._exact[(id(wall), float(p))] = float(value)
@@ -266,7 +266,7 @@ class _StepModel:
         key = (id(wall), float(pressure))
         if key not in self._exact:
             outline = self.shape(np.array([pressure])).outline(self.tip_points)
-            self._exact[key] = float(wall.smallest(outline, wall.table_error)[0][0])
+            self._exact[key] = float(wall.smallest(outline)[0][0])
         return self._exact[key]
 
     def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:
@@ -278,7 +278,7 @@ class _StepModel:
         return sh, inner, outer
 
     def _nearest(self, sh: Shape, outline: FloatArray, wall: WallDistance) -> WallClearance:
-        dist, index, foot = wall.smallest(outline[None], wall.table_error)
+        dist, index, foot = wall.smallest(outline[None])
         k = int(index[0])
         n = len(sh.s)
         if k < n:
@@ -397,18 +397,17 @@ def _wall_distances(
     length: float,
     origin: tuple[float, float],
     reach: float,
-    spacing: float = 1 / 100,
-    band: float | None = None,
+    spacing: float,
+    band: float,
 ) -> tuple[WallDistance, WallDistance | None]:
     """Distance to both walls, tabulated once per anatomy, scale, carrier and stylet tip.
 
     The grid covers every place the carrier can reach (``reach`` mm around the stylet
-    tip) at a spacing of ``spacing`` × L within ``band`` mm of the walls (default 3 % of
-    L); there the tabulated distance is within √2 spacing of the exact one (bilinear
+    tip) at a spacing of ``spacing`` × L within ``band`` mm of the walls; there the
+    tabulated distance is within √2 spacing of the exact one (bilinear
     interpolation of a 1-Lipschitz function), and about spacing²/(8R) for a smooth wall
     (R: distance to the wall's centre of curvature; measured in benchmarks/results.md).
     """
-    band = 0.03 * length if band is None else band
     walls = [anat.inner] + ([anat.outer] if anat.outer is not None else [])
     key = (
         anat.name,
