@@ -276,3 +276,17 @@ def test_soft_strip_is_no_inextensible_fibre():
     assert strip.effective_modulus[0] > 2 * truss.effective_modulus[0]
     with pytest.raises(fr.InputError, match="strip_stiffness"):
         calibrate([0.01], mesh="tiny", fibre="strip", strip_stiffness=1.0)
+
+
+def test_path_predictor_same_solution_in_fewer_iterations():
+    """One 0 -> 1 bar increment from rest: felupe's first tangent (the new pressure's load
+    stiffness with the unloaded wall) is indefinite; starting from the path's tangent
+    reaches the same equilibrium in fewer Newton iterations."""
+    kwargs = {"mesh": "tiny", "quadrature": "reduced", "max_step": 0.1}
+    plain = calibrate([0.1], path_predictor=False, **kwargs)
+    predicted = calibrate([0.1], **kwargs)
+    assert predicted.curvature[0] == pytest.approx(plain.curvature[0], rel=1e-5)
+    assert predicted.cavity_radius_change[0] == pytest.approx(
+        plain.cavity_radius_change[0], rel=1e-5
+    )
+    assert predicted.newton_iterations[0] < plain.newton_iterations[0]

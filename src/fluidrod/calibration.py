@@ -29,6 +29,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -464,6 +465,55 @@ class _SymmetricPardiso:
         self._pardiso.free_memory(everything=True)
 
 
+def _predicted_pressure(fem, boundary_field):
+    """The follower pressure on the cavity, and a felupe plugin that makes the first
+    Newton iteration of each increment an Euler predictor.
+
+    felupe's first tangent of an increment pairs the solid's stiffness at the last
+    converged state with the load stiffness of the *new* pressure. At a state whose wall
+    stresses belong to the old pressure, that tangent is indefinite once the increment is
+    large (the follower pressure's destabilising part is no longer balanced by the wall
+    tension it causes: PARDISO counts 3 negative eigenvalues at 0 -> 0.5 bar on the tiny
+    mesh), and the first update is far off. The plugin assembles that first tangent with
+    the last converged pressure instead (the tangent of the equilibrium path), and every
+    later one with the new pressure (Newton's tangent).
+    """
+
+    pressure_base: Any = fem.SolidBodyPressure
+    plugin_base: Any = fem.Plugin
+
+    class Pressure(pressure_base):
+        matrix_pressure: float | None = None
+
+        def _matrix(self, field=None, pressure=None, parallel=False, resize=None):
+            if self.matrix_pressure is None:
+                return super()._matrix(field, pressure, parallel, resize)
+            current = self.results.pressure
+            try:
+                return super()._matrix(field, self.matrix_pressure, parallel, resize)
+            finally:
+                self.results.pressure = current
+
+    class Predictor(plugin_base):
+        def __init__(self, load: Pressure) -> None:
+            self.load = load
+            self.converged = 0.0
+
+        def before_newton(self, context, state):
+            self.load.matrix_pressure = self.converged
+
+        def before_linear_solve(self, context, state):
+            # the first tangent is assembled: Newton's own from now on
+            self.load.matrix_pressure = None
+
+        def after_newton(self, context, state):
+            if state.success:
+                self.converged = self.load.results.pressure
+
+    load = Pressure(boundary_field)
+    return load, Predictor(load)
+
+
 def _cache_key(payload: dict) -> str:
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:16]
 
@@ -487,6 +537,7 @@ def calibrate(
     fibre: str = "truss",
     strip_stiffness: float = 100.0,
     tolerance: float = 1e-6,
+    path_predictor: bool = True,
 ) -> CalibrationResult:
     """Run the test-cylinder FEM at ``pressures`` (MPa) and derive ``E(p)``.
 
@@ -531,6 +582,11 @@ def calibrate(
         Newton's convergence test: the out-of-balance forces relative to the reactions
         (felupe's test), or a displacement update below ``tolerance / 100`` of the
         cylinder's length (the stiff fibre puts a round-off floor under the forces).
+    path_predictor
+        Start each increment with the tangent of the equilibrium path (the load
+        stiffness of the last converged pressure) rather than felupe's first tangent,
+        which is indefinite for large increments; the same solution in fewer Newton
+        iterations (docs/calibration.md).
     """
     cyl = cylinder or TestCylinder()
     p = np.asarray(pressures, dtype=float)
@@ -558,6 +614,7 @@ def calibrate(
             "quadrature": quadrature,
             "tolerance": tolerance,
             "fibre_model": fibre if fibre == "truss" else [fibre, strip_stiffness],
+            "path_predictor": path_predictor,
             "v": 2,
         }
     )
@@ -621,7 +678,7 @@ def calibrate(
         loaded = cavity & np.isclose(mesh_.points[:, 2], cyl.length - cyl.cap_thickness)
     boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=loaded)
     boundary_field = fem.FieldContainer([fem.Field(boundary_region, dim=3)])
-    pressure_load = fem.SolidBodyPressure(boundary_field)
+    pressure_load, predictor = _predicted_pressure(fem, boundary_field)
     z = mesh_.points[:, 2]
     boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
     iterations: list[int] = []
@@ -678,6 +735,7 @@ def calibrate(
         steps=[step],
         plugins=[
             fem.CutbackPlugin(factor=0.5, max_cutbacks=8, growth=2.0),
+            *([predictor] if path_predictor else []),
             lambda context, state: record(state.stepnumber, state.substepnumber, context.substep),
         ],
     )
