@@ -145,8 +145,8 @@ def markdown(mesh, pressures, solver, runs, quick: bool) -> str:
         "",
         f"The calibration on the `{mesh}` mesh, pressures "
         + ", ".join(f"{p / BAR:g}" for p in pressures)
-        + " bar (and 0); Newton iterations of the converged increments (failed attempts "
-        "that felupe's cutback retried in halves are not counted):",
+        + " bar (and 0); Newton iterations per pressure, all of them (those of "
+        "failed attempts, which felupe's cutback retries in halves, included):",
         "",
         "| quadrature | degrees of freedom | wall time (s) | Newton iterations per pressure "
         "| E(p) (MPa) |",

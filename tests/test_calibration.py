@@ -242,11 +242,19 @@ def test_symmetric_solver_matches_a_general_solve():
     solver = _SymmetricPardiso(general=spsolve)
     for scale in (1.0, 2.0):  # a second matrix of the same pattern reuses the ordering
         np.testing.assert_allclose(solver(scale * spd, b), spsolve(scale * spd, b), rtol=1e-9)
-    solver.release()
-    general = _SymmetricPardiso(general=spsolve)
+    # an unsymmetric matrix after symmetric ones (the cap-only pressure is symmetric at
+    # 0 bar only) goes to the general solver: every matrix is checked
     nonsym = (spd + sp.triu(a, 1)).tocsr()
-    np.testing.assert_allclose(general(nonsym, b), spsolve(nonsym, b), rtol=1e-9)
-    assert general._symmetric is False
+    calls = []
+
+    def general(m, rhs):
+        calls.append(m.shape)
+        return spsolve(m, rhs)
+
+    solver._general = general
+    np.testing.assert_allclose(solver(nonsym, b), spsolve(nonsym, b), rtol=1e-9)
+    assert calls == [(300, 300)]
+    solver.release()
 
 
 def test_closed_form_yeoh_equals_automatic_differentiation():

@@ -423,7 +423,7 @@ class _SymmetricPardiso:
 
     The tangent of the hyperelastic solid, the truss and the follower pressure on a
     cavity whose rim is clamped is symmetric (the pressure load is then conservative;
-    checked on the first matrix, else the general solver is used), so only its upper
+    checked on every matrix, else the general solver is used), so only its upper
     triangle is factorised (real symmetric indefinite), and the fill-reducing ordering is
     computed once per sparsity pattern rather than at every Newton iteration
     (benchmarks/calibration.md: 1.0 s against 4.7 s per solve at 49,011 unknowns).
@@ -435,7 +435,6 @@ class _SymmetricPardiso:
         self._pardiso = PyPardisoSolver(mtype=-2)
         self._general = general
         self._pattern: tuple | None = None
-        self._symmetric: bool | None = None
 
     def __call__(self, matrix, rhs):
         import scipy.sparse as sp
@@ -444,10 +443,11 @@ class _SymmetricPardiso:
         if not (np.isfinite(a.data).all() and np.isfinite(rhs).all()):
             # PARDISO crashes on non-finite input; a failed Newton iteration is recoverable
             raise FloatingPointError("non-finite tangent or residual")
-        if self._symmetric is None:
-            scale = float(abs(a).max()) or 1.0
-            self._symmetric = bool(abs(a - a.T).max() <= 1e-10 * scale)
-        if not self._symmetric:
+        # checked on every matrix: a load that is conservative at one state need not be
+        # at the next (e.g. the cap-only pressure, whose edge is free, is symmetric only
+        # while the pressure is 0)
+        scale = float(abs(a).max()) or 1.0
+        if abs(a - a.T).max() > 1e-10 * scale:
             return self._general(a, rhs)
         upper = sp.triu(a, format="csr")
         upper.sort_indices()
@@ -465,7 +465,7 @@ class _SymmetricPardiso:
         self._pardiso.free_memory(everything=True)
 
 
-def _predicted_pressure(fem, boundary_field):
+def _predicted_pressure(fem, boundary_field, enabled: bool):
     """The follower pressure on the cavity, and a felupe plugin that makes the first
     Newton iteration of each increment an Euler predictor.
 
@@ -476,7 +476,9 @@ def _predicted_pressure(fem, boundary_field):
     tension it causes: PARDISO counts 3 negative eigenvalues at 0 -> 0.5 bar on the tiny
     mesh), and the first update is far off. The plugin assembles that first tangent with
     the last converged pressure instead (the tangent of the equilibrium path), and every
-    later one with the new pressure (Newton's tangent).
+    later one with the new pressure (Newton's tangent). It also counts every Newton
+    iteration: those of failed attempts and of the increments felupe's cutback inserts
+    included (felupe reports only the last increment's).
     """
 
     pressure_base: Any = fem.SolidBodyPressure
@@ -495,23 +497,30 @@ def _predicted_pressure(fem, boundary_field):
                 self.results.pressure = current
 
     class Predictor(plugin_base):
-        def __init__(self, load: Pressure) -> None:
+        def __init__(self, load: Pressure, enabled: bool) -> None:
             self.load = load
+            self.enabled = enabled
             self.converged = 0.0
+            #: Newton iterations since the last reset, failed attempts included
+            self.iterations = 0
 
         def before_newton(self, context, state):
-            self.load.matrix_pressure = self.converged
+            if self.enabled:
+                self.load.matrix_pressure = self.converged
 
         def before_linear_solve(self, context, state):
             # the first tangent is assembled: Newton's own from now on
             self.load.matrix_pressure = None
+
+        def after_iteration(self, context, state):
+            self.iterations += 1
 
         def after_newton(self, context, state):
             if state.success:
                 self.converged = self.load.results.pressure
 
     load = Pressure(boundary_field)
-    return load, Predictor(load)
+    return load, Predictor(load, enabled)
 
 
 def _cache_key(payload: dict) -> str:
@@ -585,7 +594,7 @@ def calibrate(
     path_predictor
         Start each increment with the tangent of the equilibrium path (the load
         stiffness of the last converged pressure) rather than felupe's first tangent,
-        which is indefinite for large increments; the same solution in fewer Newton
+        which is indefinite for large increments: the same solution in fewer Newton
         iterations (docs/calibration.md).
     """
     cyl = cylinder or TestCylinder()
@@ -678,7 +687,7 @@ def calibrate(
         loaded = cavity & np.isclose(mesh_.points[:, 2], cyl.length - cyl.cap_thickness)
     boundary_region = fem.RegionQuadraticHexahedronBoundary(mesh_, mask=loaded)
     boundary_field = fem.FieldContainer([fem.Field(boundary_region, dim=3)])
-    pressure_load, predictor = _predicted_pressure(fem, boundary_field)
+    pressure_load, predictor = _predicted_pressure(fem, boundary_field, path_predictor)
     z = mesh_.points[:, 2]
     boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
     iterations: list[int] = []
@@ -698,16 +707,16 @@ def calibrate(
     for target in p:
         n = max(1, math.ceil((target - ramp[-1]) / max_step))
         ramp += list(np.linspace(ramp[-1], target, n + 1)[1:])
-    ramp_arr = np.array(ramp[1:])
+    # the ramp starts with the unloaded state, so that felupe's cutback knows where the
+    # first increment starts and can subdivide it too
+    ramp_arr = np.array(ramp)
     wanted = {int(np.argmin(np.abs(ramp_arr - target))) for target in p}
-    pending = [0]
 
     def record(stepnumber: int, substepnumber: int, substep: object) -> None:
-        pending[0] += int(getattr(substep, "niterations", getattr(substep, "iterations", 0)))
         if substepnumber not in wanted:
             return
-        iterations.append(pending[0])
-        pending[0] = 0
+        iterations.append(predictor.iterations)
+        predictor.iterations = 0
         u = field[0].values
         deformed = x0 + u
         f = deformed[fibre_nodes]
@@ -735,7 +744,7 @@ def calibrate(
         steps=[step],
         plugins=[
             fem.CutbackPlugin(factor=0.5, max_cutbacks=8, growth=2.0),
-            *([predictor] if path_predictor else []),
+            predictor,
             lambda context, state: record(state.stepnumber, state.substepnumber, context.substep),
         ],
     )
