@@ -6,8 +6,9 @@ Run:  python benchmarks/calibration.py --out benchmarks/calibration.md
 1. The calibration of SPEC §6 as the issue states it: 7 pressures (0, 1, ..., 6 bar; 0 is
    the reference state) on the ``coarse`` mesh, walls-and-cap follower pressure, the
    built-in silicone ``shore-a40-m4644-like``; wall time, degrees of freedom, Newton
-   iterations, with reduced (2x2x2) Gauss quadrature (and full, 3x3x3, with
-   ``--full-quadrature``).
+   iterations and the stability of each equilibrium (negative eigenvalues of the
+   tangent), with full (3x3x3) Gauss quadrature (and reduced, 2x2x2, with
+   ``--reduced-quadrature``).
 2. One Newton system of that FEM solved three ways in the same run: pypardiso's general
    (unsymmetric) solve with its ordering redone every time, which is what a plain
    ``spsolve`` replacement does; fluidrod's symmetric solve with the ordering reused; and
@@ -38,6 +39,8 @@ def one_system(mesh: str) -> tuple[object, np.ndarray]:
     captured: list = []
 
     def capture(matrix, rhs):
+        if not np.any(rhs):  # the unloaded first state of the ramp
+            return np.zeros_like(rhs)
         captured.append((matrix.copy(), np.array(rhs)))
         raise _Captured
 
@@ -149,17 +152,20 @@ def markdown(mesh, pressures, solver, runs, quick: bool) -> str:
         "failed attempts, which felupe's cutback retries in halves, included):",
         "",
         "| quadrature | degrees of freedom | wall time (s) | Newton iterations per pressure "
-        "| E(p) (MPa) |",
-        "|---|---|---|---|---|",
+        "| E(p) (MPa) | negative eigenvalues of the tangent per pressure |",
+        "|---|---|---|---|---|---|",
     ]
     for q, wall, r, reached in runs:
         if isinstance(r, str):
             last = reached[-1] if reached else "none"
-            lines.append(f"| {q} | | {wall:.0f} | failed ({r}); last pressure reached: {last} | |")
+            lines.append(
+                f"| {q} | | {wall:.0f} | failed ({r}); last pressure reached: {last} | | |"
+            )
             continue
         its = ", ".join(str(i) for i in r.newton_iterations)
         e = ", ".join(f"{v:.4g}" for v in r.effective_modulus)
-        lines.append(f"| {q} | {r.dofs} | {wall:.0f} | {its} | {e} |")
+        neg = ", ".join("?" if n is None else str(n) for n in r.negative_eigenvalues)
+        lines.append(f"| {q} | {r.dofs} | {wall:.0f} | {its} | {e} | {neg} |")
     return "\n".join(lines) + "\n"
 
 
@@ -168,9 +174,10 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--quick", action="store_true", help="tiny mesh, one pressure")
     parser.add_argument("--out", type=Path, help="write the Markdown table here")
     parser.add_argument(
-        "--full-quadrature",
+        "--reduced-quadrature",
         action="store_true",
-        help="also run the calibration with 3x3x3 Gauss points (about twice as long)",
+        help="also run the calibration with 2x2x2 Gauss points (faster; spurious "
+        "unstable modes above about 2 bar)",
     )
     parser.add_argument(
         "--results", type=Path, help="write the first run's E(p) table, JSON and plot here"
@@ -179,7 +186,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         mesh, pressures, quads, repeat = "tiny", [0.1 * BAR], ("reduced",), 1
     else:
-        quads = ("reduced", "full") if args.full_quadrature else ("reduced",)
+        quads = ("full", "reduced") if args.reduced_quadrature else ("full",)
         mesh, pressures, repeat = "coarse", [p * BAR for p in range(1, 7)], 3
     solver = solver_rows(mesh, repeat)
     runs = calibration_rows(mesh, pressures, quads, args.results)

@@ -298,3 +298,21 @@ def test_path_predictor_same_solution_in_fewer_iterations():
         plain.cavity_radius_change[0], rel=1e-5
     )
     assert predicted.newton_iterations[0] < plain.newton_iterations[0]
+
+
+def test_reduced_quadrature_has_spurious_unstable_modes_at_large_pressure():
+    """Under the large wall stresses of 2 bar (Shore A 40 law), the reduced-integrated
+    20-node brick's tangent has negative eigenvalues at the converged state (hourglass
+    modes: the equilibrium found is unstable and need not be unique); with full
+    quadrature it is positive definite. PARDISO's inertia reports it per pressure."""
+    pytest.importorskip("pypardiso", reason="the inertia comes from the 'fast' extra")
+    model, params, _ = SILICONES["shore-a40-m4644-like"]
+    kwargs = {"mesh": "tiny", "law": (model, params), "max_step": 0.1}
+    reduced = calibrate([0.2], quadrature="reduced", **kwargs)
+    full = calibrate([0.2], quadrature="full", **kwargs)
+    assert reduced.negative_eigenvalues[0] > 0
+    np.testing.assert_array_equal(reduced.unstable_pressures, [0.2])
+    assert full.negative_eigenvalues == (0,)
+    assert full.unstable_pressures.size == 0
+    # the curvature hardly shows it on this mesh (the coarse one: two equilibria at 4 bar)
+    assert reduced.curvature[0] == pytest.approx(full.curvature[0], rel=2e-3)

@@ -233,6 +233,16 @@ class CalibrationResult:
     fibre_stiffness: float
     #: deformed fibre (mm) per pressure, shape (pressures, nodes, 3), base to tip
     fibre: FloatArray = field(default_factory=lambda: np.zeros((0, 0, 3)))
+    #: per pressure, the negative eigenvalues of the last Newton tangent (PARDISO's
+    #: inertia; None where it is not known: without the ``fast`` extra or for an
+    #: unsymmetric tangent). More than 0: the equilibrium found is unstable.
+    negative_eigenvalues: tuple[int | None, ...] = ()
+
+    @property
+    def unstable_pressures(self) -> FloatArray:
+        """Pressures (MPa) whose equilibrium has a tangent with negative eigenvalues."""
+        n = [v or 0 for v in self.negative_eigenvalues]
+        return self.pressures[: len(n)][np.array(n, dtype=int) > 0]
 
     @property
     def youngs_modulus(self) -> float:
@@ -256,6 +266,7 @@ class CalibrationResult:
             ).tolist(),
             "cavity_radius_change_mm": self.cavity_radius_change.tolist(),
             "newton_iterations": list(self.newton_iterations),
+            "negative_eigenvalues": list(self.negative_eigenvalues),
             "dofs": self.dofs,
             "wall_time_s": self.wall_time,
             "mesh": self.mesh,
@@ -435,6 +446,9 @@ class _SymmetricPardiso:
         self._pardiso = PyPardisoSolver(mtype=-2)
         self._general = general
         self._pattern: tuple | None = None
+        #: negative eigenvalues of the last matrix (its inertia, from the symmetric
+        #: indefinite factorisation); None after a general solve
+        self.negative_eigenvalues: int | None = None
 
     def __call__(self, matrix, rhs):
         import scipy.sparse as sp
@@ -448,6 +462,7 @@ class _SymmetricPardiso:
         # while the pressure is 0)
         scale = float(abs(a).max()) or 1.0
         if abs(a - a.T).max() > 1e-10 * scale:
+            self.negative_eigenvalues = None
             return self._general(a, rhs)
         upper = sp.triu(a, format="csr")
         upper.sort_indices()
@@ -459,6 +474,7 @@ class _SymmetricPardiso:
             self._pattern = pattern
         self._pardiso.set_phase(23)  # numerical factorisation and solve
         x = self._pardiso._call_pardiso(upper, b)
+        self.negative_eigenvalues = int(self._pardiso.iparm[22])
         return x.reshape(np.shape(rhs))
 
     def release(self) -> None:
@@ -639,6 +655,7 @@ def calibrate(
                 analytical_curvature=np.array(d["analytical_curvature"]),
                 cavity_radius_change=np.array(d["cavity_radius_change"]),
                 newton_iterations=tuple(d["newton_iterations"]),
+                negative_eigenvalues=tuple(d.get("negative_eigenvalues", ())),
                 dofs=d["dofs"],
                 wall_time=d["wall_time"],
                 mesh=mesh,
@@ -691,6 +708,7 @@ def calibrate(
     z = mesh_.points[:, 2]
     boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
     iterations: list[int] = []
+    negative: list[int | None] = []
     curv, resid, dr = [], [], []
     shapes: list[FloatArray] = []
     hollow = cyl.length - cyl.cap_thickness
@@ -717,6 +735,7 @@ def calibrate(
             return
         iterations.append(predictor.iterations)
         predictor.iterations = 0
+        negative.append(getattr(solver, "negative_eigenvalues", None))
         u = field[0].values
         deformed = x0 + u
         f = deformed[fibre_nodes]
@@ -730,9 +749,10 @@ def calibrate(
         centre = ring.mean(axis=0)
         dr.append(float(np.mean(np.hypot(*(ring[:, :2] - centre[:2]).T)) - cyl.cavity_radius))
         if progress is not None:
+            unstable = f", UNSTABLE ({negative[-1]} negative eigenvalues)" if negative[-1] else ""
             progress(
                 f"  p = {p[len(curv) - 1] * 10:.3g} bar: {iterations[-1]} Newton iterations, "
-                f"curvature {k:.5g} 1/mm"
+                f"curvature {k:.5g} 1/mm{unstable}"
             )
 
     step = fem.Step(
@@ -774,6 +794,16 @@ def calibrate(
         if isinstance(solver, _SymmetricPardiso):
             solver.release()
     wall = time.perf_counter() - t0
+    unstable = [f"{pi * 10:g}" for pi, n in zip(p, negative, strict=True) if n]
+    if unstable:
+        log.warning(
+            "the equilibria at %s bar are unstable (negative eigenvalues of the tangent)%s",
+            ", ".join(unstable),
+            "; with reduced quadrature these are the 20-node brick's spurious (hourglass) "
+            "modes under large stress: use quadrature='full'"
+            if quadrature == "reduced"
+            else "",
+        )
     kappa = np.array(curv)
     e = effective_modulus(cyl, p, kappa)
     analytical = pressure_moment(p, cyl.cavity_radius, cyl.fibre_offset) / (
@@ -787,6 +817,7 @@ def calibrate(
         analytical_curvature=analytical,
         cavity_radius_change=np.array(dr),
         newton_iterations=tuple(iterations),
+        negative_eigenvalues=tuple(negative),
         dofs=int(field[0].values.size),
         wall_time=wall,
         mesh=mesh,
@@ -809,6 +840,7 @@ def calibrate(
                 "analytical_curvature": analytical.tolist(),
                 "cavity_radius_change": dr,
                 "newton_iterations": iterations,
+                "negative_eigenvalues": negative,
                 "dofs": result.dofs,
                 "wall_time": wall,
                 "fibre": result.fibre.tolist(),

@@ -612,16 +612,22 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         _print_json(out)
     else:
         print(f"{result.dofs} degrees of freedom, {result.wall_time:.1f} s")
-        print(" p (bar)  curvature (1/mm)  fit rms (mm)  E(p) (MPa)  model error")
-        for p, k, r, e, ka in zip(
+        print(" p (bar)  curvature (1/mm)  fit rms (mm)  E(p) (MPa)  model error  stable")
+        negative = result.negative_eigenvalues or (None,) * len(result.pressures)
+        for p, k, r, e, ka, n in zip(
             result.pressures,
             result.curvature,
             result.fit_residual,
             result.effective_modulus,
             result.analytical_curvature,
+            negative,
             strict=True,
         ):
-            print(f" {p * 10:7.3g} {k:17.5g} {r:13.2e} {e:11.4g}  {100 * (ka / k - 1):+.1f} %")
+            stable = "?" if n is None else "yes" if n == 0 else f"NO ({n} negative eigenvalues)"
+            print(
+                f" {p * 10:7.3g} {k:17.5g} {r:13.2e} {e:11.4g}  {100 * (ka / k - 1):+10.1f} %"
+                f"  {stable}"
+            )
         print(f"small-strain Young's modulus 3 mu = {3 * mu:.4g} MPa")
     return 0
 
