@@ -446,6 +446,8 @@ class _SymmetricPardiso:
         self._pardiso = PyPardisoSolver(mtype=-2)
         self._general = general
         self._pattern: tuple | None = None
+        self._ordered: tuple | None = None
+        self._transpose: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
         #: negative eigenvalues of the last matrix (its inertia, from the symmetric
         #: indefinite factorisation); None after a general solve
         self.negative_eigenvalues: int | None = None
@@ -454,28 +456,51 @@ class _SymmetricPardiso:
         import scipy.sparse as sp
 
         a = sp.csr_matrix(matrix)
+        if not a.has_sorted_indices:
+            a.sort_indices()
         if not (np.isfinite(a.data).all() and np.isfinite(rhs).all()):
             # PARDISO crashes on non-finite input; a failed Newton iteration is recoverable
             raise FloatingPointError("non-finite tangent or residual")
+        pattern = (a.shape, hash(a.indptr.tobytes()), hash(a.indices.tobytes()))
+        if pattern != self._pattern:
+            self._prepare(a)
+            self._pattern = pattern
         # checked on every matrix: a load that is conservative at one state need not be
         # at the next (e.g. the cap-only pressure, whose edge is free, is symmetric only
         # while the pressure is 0)
-        scale = float(abs(a).max()) or 1.0
-        if abs(a - a.T).max() > 1e-10 * scale:
+        scale = float(np.abs(a.data).max(initial=0.0)) or 1.0
+        mirror = np.append(a.data, 0.0)[self._transpose]
+        if np.abs(a.data - mirror).max(initial=0.0) > 1e-10 * scale:
             self.negative_eigenvalues = None
             return self._general(a, rhs)
-        upper = sp.triu(a, format="csr")
-        upper.sort_indices()
-        b = np.asfortranarray(np.asarray(rhs, dtype=float).reshape(upper.shape[0], -1))
-        pattern = (upper.shape, hash(upper.indptr.tobytes()), hash(upper.indices.tobytes()))
-        if pattern != self._pattern:
+        upper = sp.csr_matrix(
+            (a.data[self._upper], self._upper_indices, self._upper_indptr), shape=a.shape
+        )
+        b = np.asfortranarray(np.asarray(rhs, dtype=float).reshape(a.shape[0], -1))
+        if self._ordered != pattern:
             self._pardiso.set_phase(11)  # ordering and symbolic factorisation
             self._pardiso._call_pardiso(upper, b)
-            self._pattern = pattern
+            self._ordered = pattern
         self._pardiso.set_phase(23)  # numerical factorisation and solve
         x = self._pardiso._call_pardiso(upper, b)
         self.negative_eigenvalues = int(self._pardiso.iparm[22])
         return x.reshape(np.shape(rhs))
+
+    def _prepare(self, a) -> None:
+        """Per sparsity pattern (sorted CSR): where each entry's transpose sits (``nnz``,
+        an appended zero, where the pattern has no such entry) and which entries form the
+        upper triangle."""
+        n = a.shape[0]
+        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(a.indptr))
+        cols = a.indices.astype(np.int64)
+        keys = rows * n + cols  # increasing: rows, then sorted columns
+        mirrored = cols * n + rows
+        pos = np.minimum(np.searchsorted(keys, mirrored), a.nnz - 1)
+        self._transpose = np.where(keys[pos] == mirrored, pos, a.nnz).astype(np.intp)
+        self._upper = cols >= rows
+        self._upper_indices = a.indices[self._upper]
+        per_row = np.bincount(rows[self._upper], minlength=n)
+        self._upper_indptr = np.concatenate([[0], np.cumsum(per_row)])
 
     def release(self) -> None:
         self._pardiso.free_memory(everything=True)
