@@ -242,6 +242,17 @@ def test_symmetric_solver_matches_a_general_solve():
     solver = _SymmetricPardiso(general=spsolve)
     for scale in (1.0, 2.0):  # a second matrix of the same pattern reuses the ordering
         np.testing.assert_allclose(solver(scale * spd, b), spsolve(scale * spd, b), rtol=1e-9)
+    # SciPy drops entries that sum to zero: a matrix on part of the pattern is solved on
+    # the master pattern without a new ordering
+    upper_rows, upper_cols = sp.triu(spd, 1).nonzero()
+    i, j = int(upper_rows[0]), int(upper_cols[0])
+    fewer = spd.tolil()
+    fewer[i, j] = fewer[j, i] = 0.0
+    fewer = fewer.tocsr()
+    fewer.eliminate_zeros()
+    assert fewer.nnz == spd.nnz - 2
+    np.testing.assert_allclose(solver(fewer, b), spsolve(fewer, b), rtol=1e-9)
+    assert solver.orderings == 1
     # an unsymmetric matrix after symmetric ones (the cap-only pressure is symmetric at
     # 0 bar only) goes to the general solver: every matrix is checked
     nonsym = (spd + sp.triu(a, 1)).tocsr()

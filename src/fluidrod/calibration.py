@@ -433,11 +433,20 @@ class _SymmetricPardiso:
     """Direct solves of the FEM's tangent with MKL PARDISO (optional ``pypardiso``).
 
     The tangent of the hyperelastic solid, the truss and the follower pressure on a
-    cavity whose rim is clamped is symmetric (the pressure load is then conservative;
-    checked on every matrix, else the general solver is used), so only its upper
-    triangle is factorised (real symmetric indefinite), and the fill-reducing ordering is
-    computed once per sparsity pattern rather than at every Newton iteration
-    (benchmarks/calibration.md: 1.0 s against 4.7 s per solve at 49,011 unknowns).
+    cavity whose rim is clamped is symmetric (the pressure load is then conservative),
+    so only its upper triangle is factorised (real symmetric indefinite). Every matrix is
+    checked: a load that is conservative at one state need not be at the next (the
+    cap-only pressure, whose edge is free, is symmetric at 0 bar only); an unsymmetric
+    one goes to the general solver. The check compares ``xᵀAy`` with ``yᵀAx`` for two
+    fixed pairs of random vectors (their difference is ``2 xᵀSy`` with ``S`` the
+    skew part, of typical size ``‖S‖_F``; flagged above 1e-9 ``‖A‖_F``): two sparse
+    products instead of forming ``A − Aᵀ``.
+
+    The fill-reducing ordering (0.65 s of a 1.7 s solve at 49,011 unknowns) is computed
+    once per sparsity pattern. SciPy drops entries that sum to exactly zero, so the
+    pattern of the assembled tangent changes from iteration to iteration; each matrix is
+    therefore placed on a master pattern (the union of the patterns seen), which is
+    re-ordered only when it grows (benchmarks/calibration.md).
     """
 
     def __init__(self, general: Callable) -> None:
@@ -445,9 +454,11 @@ class _SymmetricPardiso:
 
         self._pardiso = PyPardisoSolver(mtype=-2)
         self._general = general
-        self._pattern: tuple | None = None
-        self._ordered: tuple | None = None
-        self._transpose: NDArray[np.intp] = np.zeros(0, dtype=np.intp)
+        self._probes: FloatArray = np.zeros((0, 0))
+        self._master = None  # the upper triangle's master pattern (CSR, data unused)
+        self._master_keys: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        #: symbolic factorisations (orderings) done
+        self.orderings = 0
         #: negative eigenvalues of the last matrix (its inertia, from the symmetric
         #: indefinite factorisation); None after a general solve
         self.negative_eigenvalues: int | None = None
@@ -456,51 +467,62 @@ class _SymmetricPardiso:
         import scipy.sparse as sp
 
         a = sp.csr_matrix(matrix)
-        if not a.has_sorted_indices:
-            a.sort_indices()
         if not (np.isfinite(a.data).all() and np.isfinite(rhs).all()):
             # PARDISO crashes on non-finite input; a failed Newton iteration is recoverable
             raise FloatingPointError("non-finite tangent or residual")
-        pattern = (a.shape, hash(a.indptr.tobytes()), hash(a.indices.tobytes()))
-        if pattern != self._pattern:
-            self._prepare(a)
-            self._pattern = pattern
-        # checked on every matrix: a load that is conservative at one state need not be
-        # at the next (e.g. the cap-only pressure, whose edge is free, is symmetric only
-        # while the pressure is 0)
-        scale = float(np.abs(a.data).max(initial=0.0)) or 1.0
-        mirror = np.append(a.data, 0.0)[self._transpose]
-        if np.abs(a.data - mirror).max(initial=0.0) > 1e-10 * scale:
+        if not self._is_symmetric(a):
             self.negative_eigenvalues = None
             return self._general(a, rhs)
-        upper = sp.csr_matrix(
-            (a.data[self._upper], self._upper_indices, self._upper_indptr), shape=a.shape
-        )
+        upper = self._on_master(sp.triu(a, format="csr"))
         b = np.asfortranarray(np.asarray(rhs, dtype=float).reshape(a.shape[0], -1))
-        if self._ordered != pattern:
+        if self._ordered is not self._master:
             self._pardiso.set_phase(11)  # ordering and symbolic factorisation
             self._pardiso._call_pardiso(upper, b)
-            self._ordered = pattern
+            self._ordered = self._master
+            self.orderings += 1
         self._pardiso.set_phase(23)  # numerical factorisation and solve
         x = self._pardiso._call_pardiso(upper, b)
         self.negative_eigenvalues = int(self._pardiso.iparm[22])
         return x.reshape(np.shape(rhs))
 
-    def _prepare(self, a) -> None:
-        """Per sparsity pattern (sorted CSR): where each entry's transpose sits (``nnz``,
-        an appended zero, where the pattern has no such entry) and which entries form the
-        upper triangle."""
+    _ordered: object = None
+
+    def _is_symmetric(self, a) -> bool:
         n = a.shape[0]
-        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(a.indptr))
-        cols = a.indices.astype(np.int64)
-        keys = rows * n + cols  # increasing: rows, then sorted columns
-        mirrored = cols * n + rows
-        pos = np.minimum(np.searchsorted(keys, mirrored), a.nnz - 1)
-        self._transpose = np.where(keys[pos] == mirrored, pos, a.nnz).astype(np.intp)
-        self._upper = cols >= rows
-        self._upper_indices = a.indices[self._upper]
-        per_row = np.bincount(rows[self._upper], minlength=n)
-        self._upper_indptr = np.concatenate([[0], np.cumsum(per_row)])
+        if self._probes.shape != (4, n):
+            self._probes = np.random.default_rng(20261213).standard_normal((4, n))
+        scale = float(np.linalg.norm(a.data)) or 1.0
+        for x, y in (self._probes[:2], self._probes[2:]):
+            skew = float(x @ (a @ y) - y @ (a @ x))
+            if abs(skew) > 1e-9 * scale * math.sqrt(float(x @ x) * float(y @ y) / n):
+                return False
+        return True
+
+    def _on_master(self, upper):
+        """``upper`` with its values on the master pattern (grown if need be)."""
+        import scipy.sparse as sp
+
+        upper.sort_indices()
+        n = upper.shape[0]
+        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(upper.indptr))
+        keys = rows * n + upper.indices
+        master = self._master
+        if master is not None and master.shape == upper.shape:
+            pos = np.searchsorted(self._master_keys, keys)
+            pos_ok = np.minimum(pos, len(self._master_keys) - 1)
+            if np.array_equal(self._master_keys[pos_ok], keys):
+                data = np.zeros(len(self._master_keys))
+                data[pos] = upper.data
+                return sp.csr_matrix((data, master.indices, master.indptr), shape=upper.shape)
+            ones = sp.csr_matrix((np.ones(upper.nnz), upper.indices, upper.indptr), upper.shape)
+            grown = abs(master) + ones  # the union of both patterns (no entry sums to 0)
+        else:
+            grown = sp.csr_matrix((np.ones(upper.nnz), upper.indices, upper.indptr), upper.shape)
+        grown.sort_indices()
+        self._master = grown
+        grown_rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(grown.indptr))
+        self._master_keys = grown_rows * n + grown.indices
+        return self._on_master(upper)
 
     def release(self) -> None:
         self._pardiso.free_memory(everything=True)
