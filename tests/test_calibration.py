@@ -265,6 +265,10 @@ def test_symmetric_solver_matches_a_general_solve():
     solver._general = general
     np.testing.assert_allclose(solver(nonsym, b), spsolve(nonsym, b), rtol=1e-9)
     assert calls == [(300, 300)]
+    # so does a slightly unsymmetric one (the cap-only tangent's skew part is 2.5e-8 of it)
+    slightly = (spd + 1e-8 * abs(spd).max() * sp.triu(a, 1)).tocsr()
+    solver(slightly, b)
+    assert len(calls) == 2
     solver.release()
 
 

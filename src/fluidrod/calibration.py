@@ -439,8 +439,10 @@ class _SymmetricPardiso:
     cap-only pressure, whose edge is free, is symmetric at 0 bar only); an unsymmetric
     one goes to the general solver. The check compares ``xᵀAy`` with ``yᵀAx`` for two
     fixed pairs of random vectors (their difference is ``2 xᵀSy`` with ``S`` the
-    skew part, of typical size ``‖S‖_F``; flagged above 1e-9 ``‖A‖_F``): two sparse
-    products instead of forming ``A − Aᵀ``.
+    skew part, of typical size ``‖S‖_F``; flagged above 1e-11 ``‖A‖_F``, where the
+    round-off is about 1e-15 and the cap-only load's skew part 2.5e-8): two sparse
+    products instead of forming ``A − Aᵀ``. A skew part that small matters: factorised
+    by its upper triangle, the cap-only tangent lets Newton diverge.
 
     The fill-reducing ordering (0.65 s of a 1.7 s solve at 49,011 unknowns) is computed
     once per sparsity pattern. SciPy drops entries that sum to exactly zero, so the
@@ -494,7 +496,7 @@ class _SymmetricPardiso:
         scale = float(np.linalg.norm(a.data)) or 1.0
         for x, y in (self._probes[:2], self._probes[2:]):
             skew = float(x @ (a @ y) - y @ (a @ x))
-            if abs(skew) > 1e-9 * scale * math.sqrt(float(x @ x) * float(y @ y) / n):
+            if abs(skew) > 1e-11 * scale:
                 return False
         return True
 
