@@ -457,8 +457,9 @@ class _SymmetricPardiso:
         self._pardiso = PyPardisoSolver(mtype=-2)
         self._general = general
         self._probes: FloatArray = np.zeros((0, 0))
-        self._master = None  # the upper triangle's master pattern (CSR, data unused)
+        self._master: Any = None  # the upper triangle's master pattern (CSR)
         self._master_keys: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
+        self._ordered = None  # the master pattern PARDISO's ordering belongs to
         #: symbolic factorisations (orderings) done
         self.orderings = 0
         #: negative eigenvalues of the last matrix (its inertia, from the symmetric
@@ -487,8 +488,6 @@ class _SymmetricPardiso:
         self.negative_eigenvalues = int(self._pardiso.iparm[22])
         return x.reshape(np.shape(rhs))
 
-    _ordered: object = None
-
     def _is_symmetric(self, a) -> bool:
         n = a.shape[0]
         if self._probes.shape != (4, n):
@@ -505,29 +504,31 @@ class _SymmetricPardiso:
         import scipy.sparse as sp
 
         upper.sort_indices()
-        n = upper.shape[0]
-        rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(upper.indptr))
-        keys = rows * n + upper.indices
-        master = self._master
-        if master is not None and master.shape == upper.shape:
-            pos = np.searchsorted(self._master_keys, keys)
-            pos_ok = np.minimum(pos, len(self._master_keys) - 1)
-            if np.array_equal(self._master_keys[pos_ok], keys):
-                data = np.zeros(len(self._master_keys))
-                data[pos] = upper.data
-                return sp.csr_matrix((data, master.indices, master.indptr), shape=upper.shape)
+        keys = _pattern_keys(upper)
+        pos = np.searchsorted(self._master_keys, keys)
+        inside = pos < len(self._master_keys)
+        if not (inside.all() and np.array_equal(self._master_keys[pos], keys)):
             ones = sp.csr_matrix((np.ones(upper.nnz), upper.indices, upper.indptr), upper.shape)
-            grown = abs(master) + ones  # the union of both patterns (no entry sums to 0)
-        else:
-            grown = sp.csr_matrix((np.ones(upper.nnz), upper.indices, upper.indptr), upper.shape)
-        grown.sort_indices()
-        self._master = grown
-        grown_rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(grown.indptr))
-        self._master_keys = grown_rows * n + grown.indices
-        return self._on_master(upper)
+            # the union of both patterns (positive values: no entry sums to 0)
+            grown = ones if self._master is None else abs(self._master) + ones
+            grown.sort_indices()
+            self._master = grown
+            self._master_keys = _pattern_keys(grown)
+            pos = np.searchsorted(self._master_keys, keys)
+        data = np.zeros(len(self._master_keys))
+        data[pos] = upper.data
+        return sp.csr_matrix((data, self._master.indices, self._master.indptr), shape=upper.shape)
 
     def release(self) -> None:
         self._pardiso.free_memory(everything=True)
+
+
+def _pattern_keys(matrix) -> NDArray[np.int64]:
+    """``row · n + column`` of each stored entry of a CSR matrix with sorted indices
+    (increasing)."""
+    n = matrix.shape[0]
+    rows = np.repeat(np.arange(n, dtype=np.int64), np.diff(matrix.indptr))
+    return rows * n + matrix.indices
 
 
 def _predicted_pressure(fem, boundary_field, enabled: bool):
