@@ -120,14 +120,20 @@ def one_patient(seed: int) -> tuple[float, int]:
     return time.perf_counter() - t0, feasible
 
 
-def population(count: int, workers: int) -> dict:
-    """A population run over ``workers`` processes (Escudé's A-value distribution)."""
+def population(count: int, workers: int, numba: bool = True) -> dict:
+    """A population run over ``workers`` processes (Escudé's A-value distribution), with
+    the wall-distance kernels compiled by numba (if installed) or in NumPy."""
     import multiprocessing as mp
     import resource
 
+    from fluidrod import kernels
+
+    compiled = kernels.use_numba(numba)
+    one_patient(0)  # compile (or load the compiled kernels) before the workers fork
     t0 = time.perf_counter()
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    with mp.get_context(method).Pool(workers) as pool:
+    initializer = kernels.use_numba if method == "spawn" else None
+    with mp.get_context(method).Pool(workers, initializer, (numba,)) as pool:
         out = pool.map(one_patient, range(count), chunksize=max(1, count // (4 * workers)))
     wall = time.perf_counter() - t0
     per = [o[0] for o in out]
@@ -138,6 +144,7 @@ def population(count: int, workers: int) -> dict:
     return {
         "count": count,
         "workers": workers,
+        "numba": compiled,
         "wall": wall,
         "median_patient": statistics.median(per),
         "throughput": count / wall,
@@ -332,7 +339,7 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
     return out
 
 
-def markdown(rows: list[dict], study, tables, quick: bool, pop: dict | None = None) -> str:
+def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | None = None) -> str:
     lines = [
         "# fluidrod benchmarks",
         "",
@@ -349,17 +356,28 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: dict | None = No
             f"{1e3 * r['peer']:.3g} | {ratio:.3g} | {r['note']} |"
         )
     if pop is not None:
+        main_run, *baseline = pop
+        kernel = "numba kernels" if main_run["numba"] else "NumPy kernels (numba not installed)"
         lines += [
             "",
-            f"5. Population run: {pop['count']} virtual patients (Escudé A-value N(9.23, 0.53) mm "
-            "truncated to 7.9-10.8 mm; a curved carrier synthesised at 9.5:1 with the paper's "
-            f"inputs and a 10-step insertion plan each) on {pop['workers']} processes: "
-            f"{pop['wall']:.1f} s, {pop['throughput']:.2f} patients/s, median "
-            f"{1e3 * pop['median_patient']:.0f} ms per patient; projected for 10,000: "
-            f"{pop['projected_10000']:.0f} s (target 60 s); peak resident memory "
-            f"{pop['peak_mb']:.0f} MB (sum of the processes' maxima); mean feasible steps "
-            f"{pop['feasible_steps_mean']:.1f}/10.",
+            f"5. Population run: {main_run['count']} virtual patients (Escudé A-value "
+            "N(9.23, 0.53) mm truncated to 7.9-10.8 mm; a curved carrier synthesised at 9.5:1 "
+            "with the paper's inputs and a 10-step insertion plan each) on "
+            f"{main_run['workers']} processes, {kernel}: {main_run['wall']:.1f} s, "
+            f"{main_run['throughput']:.2f} patients/s, median "
+            f"{1e3 * main_run['median_patient']:.0f} ms per patient; projected for 10,000: "
+            f"{main_run['projected_10000']:.0f} s (target 60 s); peak resident memory "
+            f"{main_run['peak_mb']:.0f} MB (sum of the processes' maxima); mean feasible "
+            f"steps {main_run['feasible_steps_mean']:.1f}/10.",
         ]
+        for b in baseline:
+            lines.append(
+                f"The same run with the NumPy kernels of the wall distance: {b['wall']:.1f} s, "
+                f"median {1e3 * b['median_patient']:.0f} ms per patient, projected "
+                f"{b['projected_10000']:.0f} s: the numba kernels are "
+                f"{b['wall'] / main_run['wall']:.2f} times as fast (same mean feasible steps: "
+                f"{'yes' if b['feasible_steps_mean'] == main_run['feasible_steps_mean'] else 'NO'})."
+            )
     lines += [
         "",
         "Resolution study of the insertion planner: exact clearances of paper-curved at "
@@ -407,7 +425,9 @@ def main(argv: list[str] | None = None) -> int:
     repeat = args.repeat or (2 if args.quick else 21)
     rows = run(args.quick, repeat)
     count = args.population or (4 if args.quick else 200)
-    pop = population(count, workers=2)
+    pop = [population(count, workers=2)]
+    if pop[0]["numba"]:  # the baseline, measured in the same run
+        pop.append(population(count, workers=2, numba=False))
     text = markdown(rows, resolution_study(args.quick), table_study(args.quick), args.quick, pop)
     if args.out:
         args.out.write_text(text)

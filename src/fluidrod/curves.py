@@ -14,6 +14,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
+from .kernels import bilinear, project_on_segments
+
 __all__ = [
     "PlanarCurve",
     "WallDistance",
@@ -253,25 +255,7 @@ class _Grid:
     def lookup(self, points: FloatArray) -> tuple[FloatArray, NDArray[np.bool_]]:
         """Bilinear values at ``points`` (N, 2) and whether each lies inside the grid
         (values outside are those of the nearest border cell)."""
-        fx = (points[:, 0] - self.origin[0]) / self.spacing
-        fy = (points[:, 1] - self.origin[1]) / self.spacing
-        i = fx.astype(np.intp)
-        j = fy.astype(np.intp)
-        nx, ny = self.shape[0] - 2, self.shape[1] - 2
-        inside = (fx >= 0) & (fy >= 0) & (i <= nx) & (j <= ny)
-        if not inside.all():
-            np.clip(i, 0, nx, out=i)
-            np.clip(j, 0, ny, out=j)
-        ux = fx - i
-        uy = fy - j
-        f = self.values.ravel()  # C order: node (i, j) at i * ny + j
-        stride = self.values.shape[1]
-        k = i * stride + j
-        f00, f01 = np.take(f, k), np.take(f, k + 1)
-        f10, f11 = np.take(f, k + stride), np.take(f, k + stride + 1)
-        bottom = f00 + (f10 - f00) * ux
-        top = f01 + (f11 - f01) * ux
-        return bottom + (top - bottom) * uy, inside
+        return bilinear(self.values, self.origin, self.spacing, points)
 
 
 class WallDistance:
@@ -298,7 +282,8 @@ class WallDistance:
     def __init__(self, curve: PlanarCurve, free_side: float) -> None:
         self.curve = curve
         self.free_side = float(free_side)
-        self._pts = curve.points
+        self._pts = np.ascontiguousarray(curve.points, dtype=float)
+        self._vertex_s = np.ascontiguousarray(curve.s, dtype=float)
         self._tree = cKDTree(self._pts)
         d = np.diff(self._pts, axis=0)
         self._seg = d
@@ -341,10 +326,12 @@ class WallDistance:
         nodes = fine.nodes()
         flat = nodes.reshape(-1, 2)
         reach = band + math.sqrt(2.0) * spacing + float(np.sqrt(self._seg_len2.max()))
-        vertex_distance, _ = self._tree.query(flat, distance_upper_bound=reach)
-        near = np.isfinite(vertex_distance).reshape(nodes.shape[:-1])
+        vertex_distance, vertex = self._tree.query(flat, distance_upper_bound=reach)
+        near_flat = np.isfinite(vertex_distance)
+        near = near_flat.reshape(nodes.shape[:-1])
         values = coarse.interpolate(flat).reshape(nodes.shape[:-1])
-        values[near] = self(nodes[near])[0]
+        # the nearest vertex is known from the query above (it is within reach)
+        values[near] = self._project(flat[near_flat], vertex[near_flat])[0]
         fine.values = values
         # the table's error within the band, measured at the centres of its cells near
         # the wall (where bilinear interpolation of a smooth function errs most), times 2
@@ -413,24 +400,20 @@ class WallDistance:
         shape = p.shape[:-1]
         p = p.reshape(-1, 2)
         _, k = self._tree.query(p, workers=self.workers)
-        nseg = len(self._seg)
-        best = np.full(len(p), np.inf)
-        best_signed = np.zeros(len(p))
-        best_s = np.zeros(len(p))
-        for j in (k - 1, k):
-            j = np.clip(j, 0, nseg - 1)
-            a = self._pts[j]
-            d = self._seg[j]
-            rel = p - a
-            t = np.clip(np.einsum("ij,ij->i", rel, d) / self._seg_len2[j], 0.0, 1.0)
-            foot = a + t[:, None] * d
-            diff = p - foot
-            dist = np.hypot(diff[:, 0], diff[:, 1])
-            cross = d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]
-            side = np.where(cross >= 0.0, 1.0, -1.0)
-            better = dist < best
-            best = np.where(better, dist, best)
-            best_signed = np.where(better, side * dist * self.free_side, best_signed)
-            s_here = self.curve.s[j] + t * np.sqrt(self._seg_len2[j])
-            best_s = np.where(better, s_here, best_s)
-        return best_signed.reshape(shape), best_s.reshape(shape)
+        signed, foot_s = self._project(p, k)
+        return signed.reshape(shape), foot_s.reshape(shape)
+
+    def _project(
+        self, points: FloatArray, nearest_vertex: NDArray[np.intp]
+    ) -> tuple[FloatArray, FloatArray]:
+        """Signed distance (mm) and foot arc length (mm) of points (N, 2) mm on the two
+        segments at their nearest wall vertex."""
+        return project_on_segments(
+            points,
+            nearest_vertex,
+            self._pts,
+            self._seg,
+            self._seg_len2,
+            self._vertex_s,
+            self.free_side,
+        )

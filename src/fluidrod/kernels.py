@@ -1,0 +1,214 @@
+"""Inner loops of the wall distance, compiled by numba when it is installed.
+
+Two kernels, each in a NumPy version and, with the optional ``fast`` extra
+(``pip install 'fluidrod[fast]'``), a numba version compiled on first use (and cached on
+disk). Both give the same values (tested to round-off); the numba ones avoid NumPy's
+per-call overhead, which dominates for the few points of one carrier outline
+(benchmarks/results.md). ``FLUIDROD_NUMBA=0`` in the environment, or :func:`use_numba`,
+selects the NumPy versions.
+
+- :func:`project_on_segments`: signed distance (mm) from points to the two polyline
+  segments at each point's nearest vertex, and the arc length (mm) of the foot point;
+- :func:`bilinear`: bilinear interpolation (mm) on a regular grid, and whether each point
+  lies inside it.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def project_on_segments_numpy(
+    points: FloatArray,
+    nearest_vertex: NDArray[np.intp],
+    vertices: FloatArray,
+    segments: FloatArray,
+    segment_length2: FloatArray,
+    vertex_s: FloatArray,
+    free_side: float,
+) -> tuple[FloatArray, FloatArray]:
+    """Signed distance (mm) and foot arc length (mm) on the segments at each nearest vertex.
+
+    ``points`` (N, 2) mm; ``nearest_vertex`` (N,) indices into ``vertices`` (M, 2) mm;
+    ``segments`` (M − 1, 2) the segment vectors (mm), ``segment_length2`` their squared
+    lengths (mm²), ``vertex_s`` the vertices' arc lengths (mm); ``free_side`` ±1 the side
+    of positive distance (+1: left of the polyline's direction).
+    """
+    nseg = len(segments)
+    best = np.full(len(points), np.inf)
+    best_signed = np.zeros(len(points))
+    best_s = np.zeros(len(points))
+    for j in (nearest_vertex - 1, nearest_vertex):
+        j = np.clip(j, 0, nseg - 1)
+        d = segments[j]
+        rel = points - vertices[j]
+        t = np.clip(np.einsum("ij,ij->i", rel, d) / segment_length2[j], 0.0, 1.0)
+        diff = rel - t[:, None] * d
+        dist = np.hypot(diff[:, 0], diff[:, 1])
+        cross = d[:, 0] * rel[:, 1] - d[:, 1] * rel[:, 0]
+        side = np.where(cross >= 0.0, 1.0, -1.0)
+        better = dist < best
+        best = np.where(better, dist, best)
+        best_signed = np.where(better, side * dist * free_side, best_signed)
+        best_s = np.where(better, vertex_s[j] + t * np.sqrt(segment_length2[j]), best_s)
+    return best_signed, best_s
+
+
+def bilinear_numpy(
+    values: FloatArray, origin: FloatArray, spacing: float, points: FloatArray
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """Bilinear interpolation of grid ``values`` (nx, ny) at ``points`` (N, 2) mm.
+
+    The grid's node (i, j) lies at ``origin + spacing · (i, j)`` (mm). Returns the values
+    and whether each point lies inside the grid; points outside take the values of the
+    nearest border cell's bilinear form (extrapolated).
+    """
+    fx = (points[:, 0] - origin[0]) / spacing
+    fy = (points[:, 1] - origin[1]) / spacing
+    i = fx.astype(np.intp)
+    j = fy.astype(np.intp)
+    nx, ny = values.shape[0] - 2, values.shape[1] - 2
+    inside = (fx >= 0) & (fy >= 0) & (i <= nx) & (j <= ny)
+    if not inside.all():
+        np.clip(i, 0, nx, out=i)
+        np.clip(j, 0, ny, out=j)
+    ux = fx - i
+    uy = fy - j
+    f = values.ravel()  # C order: node (i, j) at i * stride + j
+    stride = values.shape[1]
+    k = i * stride + j
+    f00, f01 = np.take(f, k), np.take(f, k + 1)
+    f10, f11 = np.take(f, k + stride), np.take(f, k + stride + 1)
+    bottom = f00 + (f10 - f00) * ux
+    top = f01 + (f11 - f01) * ux
+    return bottom + (top - bottom) * uy, inside
+
+
+def _project_on_segments_loop(
+    points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
+):  # pragma: no cover - compiled by numba; tested against the NumPy version
+    n = points.shape[0]
+    nseg = segments.shape[0]
+    signed = np.empty(n)
+    foot_s = np.empty(n)
+    for i in range(n):
+        best = math.inf
+        best_signed = 0.0
+        best_s = 0.0
+        for j in (nearest_vertex[i] - 1, nearest_vertex[i]):
+            j = min(max(j, 0), nseg - 1)
+            dx = segments[j, 0]
+            dy = segments[j, 1]
+            rx = points[i, 0] - vertices[j, 0]
+            ry = points[i, 1] - vertices[j, 1]
+            t = min(max((rx * dx + ry * dy) / segment_length2[j], 0.0), 1.0)
+            dist = math.hypot(rx - t * dx, ry - t * dy)
+            if dist < best:
+                side = 1.0 if dx * ry - dy * rx >= 0.0 else -1.0
+                best = dist
+                best_signed = side * dist * free_side
+                best_s = vertex_s[j] + t * math.sqrt(segment_length2[j])
+        signed[i] = best_signed
+        foot_s[i] = best_s
+    return signed, foot_s
+
+
+def _bilinear_loop(values, origin, spacing, points):  # pragma: no cover - compiled by numba
+    n = points.shape[0]
+    nx = values.shape[0] - 2
+    ny = values.shape[1] - 2
+    out = np.empty(n)
+    inside = np.empty(n, dtype=np.bool_)
+    for q in range(n):
+        fx = (points[q, 0] - origin[0]) / spacing
+        fy = (points[q, 1] - origin[1]) / spacing
+        i = int(fx)
+        j = int(fy)
+        inside[q] = fx >= 0 and fy >= 0 and i <= nx and j <= ny
+        i = min(max(i, 0), nx)
+        j = min(max(j, 0), ny)
+        ux = fx - i
+        uy = fy - j
+        f00 = values[i, j]
+        f01 = values[i, j + 1]
+        f10 = values[i + 1, j]
+        f11 = values[i + 1, j + 1]
+        bottom = f00 + (f10 - f00) * ux
+        top = f01 + (f11 - f01) * ux
+        out[q] = bottom + (top - bottom) * uy
+    return out, inside
+
+
+@functools.cache
+def _compiled() -> tuple[Callable[..., Any], Callable[..., Any]] | None:
+    """The numba kernels (compiled on first call, cached on disk), or None without numba."""
+    try:
+        import numba
+    except ImportError:
+        return None
+    jit = numba.njit(cache=True, nogil=True)
+    return jit(_project_on_segments_loop), jit(_bilinear_loop)
+
+
+_COMPILED = None if os.environ.get("FLUIDROD_NUMBA", "1") == "0" else _compiled()
+
+
+def use_numba(enabled: bool) -> bool:
+    """Use the numba kernels (if numba is installed) or the NumPy ones; returns whether
+    the numba kernels are in use now (``False`` without numba)."""
+    global _COMPILED
+    _COMPILED = _compiled() if enabled else None
+    return _COMPILED is not None
+
+
+def numba_in_use() -> bool:
+    """Whether the numba kernels are in use."""
+    return _COMPILED is not None
+
+
+def project_on_segments(
+    points: FloatArray,
+    nearest_vertex: NDArray[np.intp],
+    vertices: FloatArray,
+    segments: FloatArray,
+    segment_length2: FloatArray,
+    vertex_s: FloatArray,
+    free_side: float,
+) -> tuple[FloatArray, FloatArray]:
+    """As :func:`project_on_segments_numpy` (units there), compiled when numba is installed."""
+    if _COMPILED is None:
+        return project_on_segments_numpy(
+            points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
+        )
+    return _COMPILED[0](
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(nearest_vertex, dtype=np.intp),
+        vertices,
+        segments,
+        segment_length2,
+        vertex_s,
+        float(free_side),
+    )
+
+
+def bilinear(
+    values: FloatArray, origin: FloatArray, spacing: float, points: FloatArray
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """As :func:`bilinear_numpy` (units there), compiled when numba is installed."""
+    if _COMPILED is None:
+        return bilinear_numpy(values, origin, spacing, points)
+    return _COMPILED[1](
+        np.ascontiguousarray(values, dtype=np.float64),
+        np.asarray(origin, dtype=np.float64),
+        float(spacing),
+        np.ascontiguousarray(points, dtype=np.float64),
+    )

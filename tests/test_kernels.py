@@ -1,0 +1,110 @@
+"""The wall-distance kernels: the numba and NumPy versions agree, and both are exact."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fluidrod import kernels
+from fluidrod.curves import PlanarCurve, WallDistance, _Grid, point_to_polyline_distance
+
+numba = pytest.importorskip("numba")  # part of the `fast` extra, which `dev` installs
+
+
+def _spiral(turn: float, n: int) -> PlanarCurve:
+    s = np.linspace(0.0, 30.0, n)
+    return PlanarCurve.from_angle(s, turn * s / 30.0, np.full(n, turn / 30.0))
+
+
+@pytest.fixture
+def numpy_kernels():
+    kernels.use_numba(False)
+    yield
+    kernels.use_numba(True)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    turn=st.floats(0.0, 6.0),
+    n=st.integers(3, 400),
+    free_side=st.sampled_from([1.0, -1.0]),
+)
+def test_projection_numba_equals_numpy(seed, turn, n, free_side):
+    rng = np.random.default_rng(seed)
+    wall = WallDistance(_spiral(turn, n), free_side)
+    points = rng.uniform(-20.0, 40.0, (257, 2))
+    _, vertex = wall._tree.query(points)
+    args = (points, vertex, wall._pts, wall._seg, wall._seg_len2, wall._vertex_s, free_side)
+    assert kernels.use_numba(True)
+    d_nb, s_nb = kernels.project_on_segments(*args)
+    d_np, s_np = kernels.project_on_segments_numpy(*args)
+    np.testing.assert_allclose(d_nb, d_np, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(s_nb, s_np, rtol=0, atol=1e-12)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), spacing=st.floats(0.05, 3.0))
+def test_bilinear_numba_equals_numpy_inside_and_outside(seed, spacing):
+    rng = np.random.default_rng(seed)
+    grid = _Grid(np.array([-3.0, 2.0]), np.array([7.0, 9.0]), spacing)
+    grid.values = rng.normal(size=tuple(grid.shape))
+    # a third of the points outside the grid (extrapolated from the border cells)
+    points = rng.uniform([-6.0, -1.0], [10.0, 12.0], (300, 2))
+    v_nb, in_nb = kernels.bilinear(grid.values, grid.origin, grid.spacing, points)
+    v_np, in_np = kernels.bilinear_numpy(grid.values, grid.origin, grid.spacing, points)
+    np.testing.assert_array_equal(in_nb, in_np)
+    np.testing.assert_allclose(v_nb, v_np, rtol=0, atol=1e-12)
+    assert 0 < in_nb.sum() < len(points)
+
+
+def test_bilinear_reproduces_a_linear_function_exactly():
+    grid = _Grid(np.array([0.0, 0.0]), np.array([5.0, 4.0]), 0.5)
+    nodes = grid.nodes()
+    grid.values = 2.0 * nodes[..., 0] - 3.0 * nodes[..., 1] + 1.0
+    points = np.random.default_rng(3).uniform(0.0, 4.0, (100, 2))
+    values, inside = grid.lookup(points)
+    assert inside.all()
+    np.testing.assert_allclose(values, 2.0 * points[:, 0] - 3.0 * points[:, 1] + 1.0, atol=1e-12)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_wall_distance_is_exact_to_the_polyline(compiled):
+    kernels.use_numba(compiled)
+    try:
+        curve = _spiral(4.0, 3001)
+        wall = WallDistance(curve, +1.0)
+        rng = np.random.default_rng(11)
+        # points near the wall, where the two segments at the nearest vertex hold the
+        # nearest point (the wall's radius of curvature, 7.5 mm, is far larger)
+        # (off a point inside a segment: off a vertex, the two segments there tie)
+        foot = rng.integers(5, 2995, 200)
+        along = curve.points[foot + 1] - curve.points[foot]
+        normal = np.column_stack([-along[:, 1], along[:, 0]]) / np.hypot(*along.T)[:, None]
+        offset = rng.uniform(-2.0, 2.0, 200)
+        points = curve.points[foot] + 0.37 * along + offset[:, None] * normal
+        signed, s = wall(points)
+        dist, side, s_ref = point_to_polyline_distance(points, curve.points)
+        np.testing.assert_allclose(signed, side * dist, atol=1e-12)
+        np.testing.assert_allclose(signed, offset, atol=1e-12)
+        np.testing.assert_allclose(s, s_ref, atol=1e-9)
+    finally:
+        kernels.use_numba(True)
+
+
+def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
+    import fluidrod as fr
+
+    design = fr.load_design("paper-curved")
+    fr.insertion._FIELD_CACHE.clear()
+    plain = fr.plan_insertion(design, paper_anatomy, steps=4)
+    assert not kernels.numba_in_use()
+    kernels.use_numba(True)
+    fr.insertion._FIELD_CACHE.clear()
+    compiled = fr.plan_insertion(design, paper_anatomy, steps=4)
+    for a, b in zip(plain.steps, compiled.steps, strict=True):
+        assert a.pressure_grid == b.pressure_grid
+        assert (a.window is None) == (b.window is None)
+        if a.window is not None:
+            np.testing.assert_allclose(a.window, b.window, atol=1e-9)
+        assert a.inner.clearance == pytest.approx(b.inner.clearance, abs=1e-12)
