@@ -108,3 +108,42 @@ def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
         if a.window is not None:
             np.testing.assert_allclose(a.window, b.window, atol=1e-9)
         assert a.inner.clearance == pytest.approx(b.inner.clearance, abs=1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    turn=st.floats(0.0, 6.0),
+    n=st.integers(2, 300),
+    spacing=st.floats(0.1, 2.0),
+    reach=st.floats(0.5, 8.0),
+)
+def test_nearest_vertex_on_grid_numba_equals_the_tree(seed, turn, n, spacing, reach):
+    rng = np.random.default_rng(seed)
+    vertices = _spiral(turn, n).points + rng.normal(scale=0.05, size=(n, 2))
+    origin = rng.uniform(-15.0, 0.0, 2)
+    shape = (int(rng.integers(2, 60)), int(rng.integers(2, 60)))
+    index = kernels.nearest_vertex_on_grid(vertices, origin, spacing, shape, reach)
+    tree = kernels.nearest_vertex_on_grid_numpy(vertices, origin, spacing, shape, reach)
+    gx = origin[0] + spacing * np.arange(shape[0])
+    gy = origin[1] + spacing * np.arange(shape[1])
+    nodes = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
+
+    def distance(idx):
+        return np.hypot(*(nodes - vertices[np.maximum(idx, 0)]).transpose(2, 0, 1))
+
+    # the same nodes have a vertex within reach (up to round-off at exactly the reach)
+    d_tree = np.where(tree >= 0, distance(tree), np.inf)
+    clear = np.abs(d_tree - reach) > 1e-9
+    np.testing.assert_array_equal((index >= 0)[clear], (tree >= 0)[clear])
+    # and the vertex found is as near as the tree's (ties may pick another index)
+    both = (index >= 0) & (tree >= 0)
+    np.testing.assert_allclose(distance(index)[both], distance(tree)[both], rtol=0, atol=1e-12)
+    assert np.all(distance(index)[index >= 0] < reach)
+    # only the wanted nodes
+    wanted = rng.random(shape) < 0.5
+    for impl in (kernels.nearest_vertex_on_grid, kernels.nearest_vertex_on_grid_numpy):
+        part = impl(vertices, origin, spacing, shape, reach, wanted)
+        assert np.all(part[~wanted] == -1)
+        keep = wanted & clear
+        np.testing.assert_array_equal((part >= 0)[keep], (tree >= 0)[keep])

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from .kernels import bilinear, project_on_segments
+from .kernels import bilinear, nearest_vertex_on_grid, project_on_segments
 
 __all__ = [
     "PlanarCurve",
@@ -324,21 +324,29 @@ class WallDistance:
         wall_hi = np.minimum(wall_hi, np.asarray(upper, dtype=float))
         fine = _Grid(wall_lo, np.maximum(wall_hi, wall_lo + spacing), spacing)
         nodes = fine.nodes()
-        flat = nodes.reshape(-1, 2)
         reach = band + math.sqrt(2.0) * spacing + float(np.sqrt(self._seg_len2.max()))
-        vertex_distance, vertex = self._tree.query(flat, distance_upper_bound=reach)
-        near_flat = np.isfinite(vertex_distance)
-        near = near_flat.reshape(nodes.shape[:-1])
-        values = coarse.interpolate(flat).reshape(nodes.shape[:-1])
-        # the nearest vertex is known from the query above (it is within reach)
-        values[near] = self._project(flat[near_flat], vertex[near_flat])[0]
+        shape = (int(fine.shape[0]), int(fine.shape[1]))
+        vertex = nearest_vertex_on_grid(
+            self._pts, fine.origin, spacing, shape, reach, tree=self._tree
+        )
+        near = vertex >= 0
+        values = coarse.interpolate(nodes.reshape(-1, 2)).reshape(shape)
+        values[near] = self._project(nodes[near], vertex[near])[0]
         fine.values = values
         # the table's error within the band, measured at the centres of its cells near
         # the wall (where bilinear interpolation of a smooth function errs most), times 2
         v = np.abs(values)
         cells = near[:-1, :-1] & (np.minimum(v[:-1, :-1], v[1:, 1:]) < band)
         centres = (nodes[:-1, :-1] + 0.5 * spacing)[cells]
-        exact_c, foot = self(centres)
+        # a centre within band of the wall has its nearest vertex within reach
+        centre_shape = (shape[0] - 1, shape[1] - 1)
+        centre_vertex = nearest_vertex_on_grid(
+            self._pts, fine.origin + 0.5 * spacing, spacing, centre_shape, reach, cells, self._tree
+        )[cells]
+        exact_c, foot = self._project(centres, centre_vertex)
+        far = centre_vertex < 0
+        if np.any(far):  # pragma: no cover - excluded by the reach (kept for safety)
+            exact_c[far], foot[far] = self(centres[far])
         # beyond the wall's ends the side, and so the signed distance, jumps
         s_lo, s_hi = self.curve.s[0] + spacing, self.curve.s[-1] - spacing
         in_band = (np.abs(exact_c) < band) & (foot > s_lo) & (foot < s_hi)

@@ -10,7 +10,10 @@ selects the NumPy versions.
 - :func:`project_on_segments`: signed distance (mm) from points to the two polyline
   segments at each point's nearest vertex, and the arc length (mm) of the foot point;
 - :func:`bilinear`: bilinear interpolation (mm) on a regular grid, and whether each point
-  lies inside it.
+  lies inside it;
+- :func:`nearest_vertex_on_grid`: the nearest polyline vertex to each node of a regular
+  grid within a reach (a k-d tree query in NumPy; in numba each vertex marks the nodes
+  near it).
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.spatial import cKDTree
 
 FloatArray = NDArray[np.float64]
 
@@ -93,6 +97,57 @@ def bilinear_numpy(
     return bottom + (top - bottom) * uy, inside
 
 
+def nearest_vertex_on_grid_numpy(
+    vertices: FloatArray,
+    origin: FloatArray,
+    spacing: float,
+    shape: tuple[int, int],
+    reach: float,
+    wanted: NDArray[np.bool_] | None = None,
+    tree: cKDTree | None = None,
+) -> NDArray[np.intp]:
+    """Index of the nearest of ``vertices`` (M, 2) mm to each node of a regular grid.
+
+    The grid has ``shape`` nodes, node (i, j) at ``origin + spacing · (i, j)`` (mm).
+    Nodes with no vertex within ``reach`` (mm) get −1, and so do the nodes where
+    ``wanted`` (a boolean grid of ``shape``, default all) is false. (A query of the
+    wanted nodes in ``tree``, a k-d tree of the vertices, built if not given.)
+    """
+    gx = origin[0] + spacing * np.arange(shape[0])
+    gy = origin[1] + spacing * np.arange(shape[1])
+    nodes = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
+    mask = np.ones(shape, dtype=bool) if wanted is None else np.asarray(wanted, dtype=bool)
+    index = np.full(shape, -1, dtype=np.intp)
+    tree = cKDTree(vertices) if tree is None else tree
+    distance, found = tree.query(nodes[mask], distance_upper_bound=reach)
+    index[mask] = np.where(np.isfinite(distance), found, -1)
+    return index
+
+
+def _nearest_vertex_on_grid_loop(
+    vertices, origin, spacing, nx, ny, reach
+):  # pragma: no cover - compiled by numba; tested against the NumPy version
+    best = np.full((nx, ny), np.inf)
+    index = np.full((nx, ny), -1, dtype=np.intp)
+    reach2 = reach * reach
+    for v in range(vertices.shape[0]):
+        vx = vertices[v, 0]
+        vy = vertices[v, 1]
+        i0 = max(math.ceil((vx - reach - origin[0]) / spacing), 0)
+        i1 = min(math.floor((vx + reach - origin[0]) / spacing), nx - 1)
+        j0 = max(math.ceil((vy - reach - origin[1]) / spacing), 0)
+        j1 = min(math.floor((vy + reach - origin[1]) / spacing), ny - 1)
+        for i in range(i0, i1 + 1):
+            dx = origin[0] + spacing * i - vx
+            for j in range(j0, j1 + 1):
+                dy = origin[1] + spacing * j - vy
+                d2 = dx * dx + dy * dy
+                if d2 < reach2 and d2 < best[i, j]:
+                    best[i, j] = d2
+                    index[i, j] = v
+    return index
+
+
 def _project_on_segments_loop(
     points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
 ):  # pragma: no cover - compiled by numba; tested against the NumPy version
@@ -149,14 +204,18 @@ def _bilinear_loop(values, origin, spacing, points):  # pragma: no cover - compi
 
 
 @functools.cache
-def _compiled() -> tuple[Callable[..., Any], Callable[..., Any]] | None:
+def _compiled() -> tuple[Callable[..., Any], ...] | None:
     """The numba kernels (compiled on first call, cached on disk), or None without numba."""
     try:
         import numba
     except ImportError:
         return None
     jit = numba.njit(cache=True, nogil=True)
-    return jit(_project_on_segments_loop), jit(_bilinear_loop)
+    return (
+        jit(_project_on_segments_loop),
+        jit(_bilinear_loop),
+        jit(_nearest_vertex_on_grid_loop),
+    )
 
 
 _COMPILED = None if os.environ.get("FLUIDROD_NUMBA", "1") == "0" else _compiled()
@@ -212,3 +271,29 @@ def bilinear(
         float(spacing),
         np.ascontiguousarray(points, dtype=np.float64),
     )
+
+
+def nearest_vertex_on_grid(
+    vertices: FloatArray,
+    origin: FloatArray,
+    spacing: float,
+    shape: tuple[int, int],
+    reach: float,
+    wanted: NDArray[np.bool_] | None = None,
+    tree: cKDTree | None = None,
+) -> NDArray[np.intp]:
+    """As :func:`nearest_vertex_on_grid_numpy` (units there), compiled when numba is
+    installed (then each vertex marks the nodes within ``reach`` of it: no tree)."""
+    if _COMPILED is None:
+        return nearest_vertex_on_grid_numpy(vertices, origin, spacing, shape, reach, wanted, tree)
+    index: NDArray[np.intp] = _COMPILED[2](
+        np.ascontiguousarray(vertices, dtype=np.float64),
+        np.asarray(origin, dtype=np.float64),
+        float(spacing),
+        int(shape[0]),
+        int(shape[1]),
+        float(reach),
+    )
+    if wanted is not None:
+        index[~np.asarray(wanted, dtype=bool)] = -1
+    return index
