@@ -189,11 +189,14 @@ def _deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[flo
     whose distance is ``dist`` and from the straight line."""
     g = design.geometry
     sh = shape(g, design.material, [0.0, pressure], tolerance=1e-6)
-    to_target = np.abs(dist(np.stack([sh.x, sh.y], axis=-1))[0]).max(axis=1)
-    to_straight = np.abs(sh.y).max(axis=1)
-    if g.kind == "straight":  # on the target at p, straight at 0
-        return float(to_target[1]), float(to_straight[0])
-    return float(to_straight[1]), float(to_target[0])
+    # a straight carrier is on the target at p and straight at 0; a curved one the reverse
+    on_target = 1 if g.kind == "straight" else 0
+    fibre = np.stack([sh.x[on_target], sh.y[on_target]], axis=-1)
+    to_target = float(np.abs(dist(fibre)[0]).max())
+    to_straight = float(np.abs(sh.y[1 - on_target]).max())
+    if g.kind == "straight":
+        return to_target, to_straight
+    return to_straight, to_target
 
 
 def _shape_residuals(
