@@ -1,8 +1,8 @@
 """Inner loops of the wall distance, compiled by numba when it is installed.
 
-Two kernels, each in a NumPy version and, with the optional ``fast`` extra
+Three kernels, each in a NumPy version and, with the optional ``fast`` extra
 (``pip install 'fluidrod[fast]'``), a numba version compiled on first use (and cached on
-disk). Both give the same values (tested to round-off); the numba ones avoid NumPy's
+disk; numba is imported only then, not with fluidrod). Both give the same values (tested to round-off); the numba ones avoid NumPy's
 per-call overhead, which dominates for the few points of one carrier outline
 (benchmarks/results.md). ``FLUIDROD_NUMBA=0`` in the environment, or :func:`use_numba`,
 selects the NumPy versions.
@@ -218,20 +218,25 @@ def _compiled() -> tuple[Callable[..., Any], ...] | None:
     )
 
 
-_COMPILED = None if os.environ.get("FLUIDROD_NUMBA", "1") == "0" else _compiled()
+#: whether to use the numba kernels when numba is installed
+_USE_NUMBA = os.environ.get("FLUIDROD_NUMBA", "1") != "0"
+
+
+def _kernels() -> tuple[Callable[..., Any], ...] | None:
+    return _compiled() if _USE_NUMBA else None
 
 
 def use_numba(enabled: bool) -> bool:
     """Use the numba kernels (if numba is installed) or the NumPy ones; returns whether
     the numba kernels are in use now (``False`` without numba)."""
-    global _COMPILED
-    _COMPILED = _compiled() if enabled else None
-    return _COMPILED is not None
+    global _USE_NUMBA
+    _USE_NUMBA = bool(enabled)
+    return _kernels() is not None
 
 
 def numba_in_use() -> bool:
     """Whether the numba kernels are in use."""
-    return _COMPILED is not None
+    return _kernels() is not None
 
 
 def project_on_segments(
@@ -244,11 +249,12 @@ def project_on_segments(
     free_side: float,
 ) -> tuple[FloatArray, FloatArray]:
     """As :func:`project_on_segments_numpy` (units there), compiled when numba is installed."""
-    if _COMPILED is None:
+    compiled = _kernels()
+    if compiled is None:
         return project_on_segments_numpy(
             points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
         )
-    return _COMPILED[0](
+    return compiled[0](
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(nearest_vertex, dtype=np.intp),
         vertices,
@@ -263,9 +269,10 @@ def bilinear(
     values: FloatArray, origin: FloatArray, spacing: float, points: FloatArray
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """As :func:`bilinear_numpy` (units there), compiled when numba is installed."""
-    if _COMPILED is None:
+    compiled = _kernels()
+    if compiled is None:
         return bilinear_numpy(values, origin, spacing, points)
-    return _COMPILED[1](
+    return compiled[1](
         np.ascontiguousarray(values, dtype=np.float64),
         np.asarray(origin, dtype=np.float64),
         float(spacing),
@@ -284,9 +291,10 @@ def nearest_vertex_on_grid(
 ) -> NDArray[np.intp]:
     """As :func:`nearest_vertex_on_grid_numpy` (units there), compiled when numba is
     installed (then each vertex marks the nodes within ``reach`` of it: no tree)."""
-    if _COMPILED is None:
+    compiled = _kernels()
+    if compiled is None:
         return nearest_vertex_on_grid_numpy(vertices, origin, spacing, shape, reach, wanted, tree)
-    index: NDArray[np.intp] = _COMPILED[2](
+    index: NDArray[np.intp] = compiled[2](
         np.ascontiguousarray(vertices, dtype=np.float64),
         np.asarray(origin, dtype=np.float64),
         float(spacing),
