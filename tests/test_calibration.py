@@ -253,6 +253,20 @@ def test_symmetric_solver_matches_a_general_solve():
     assert fewer.nnz == spd.nnz - 2
     np.testing.assert_allclose(solver(fewer, b), spsolve(fewer, b), rtol=1e-9)
     assert solver.orderings == 1
+    # back to the whole pattern: still no new ordering
+    np.testing.assert_allclose(solver(3.0 * spd, b), spsolve(3.0 * spd, b), rtol=1e-9)
+    assert solver.orderings == 1
+    # new entries grow the master pattern: one new ordering, then reused again
+    dense = spd.toarray()
+    i, j = map(int, np.argwhere(np.triu(dense == 0.0, 1))[0])
+    more = spd.tolil()
+    more[i, j] = more[j, i] = 0.5
+    more = more.tocsr()
+    for scale in (1.0, 2.0):
+        np.testing.assert_allclose(solver(scale * more, b), spsolve(scale * more, b), rtol=1e-9)
+    assert solver.orderings == 2
+    np.testing.assert_allclose(solver(fewer, b), spsolve(fewer, b), rtol=1e-9)
+    assert solver.orderings == 2
     # an unsymmetric matrix after symmetric ones (the cap-only pressure is symmetric at
     # 0 bar only) goes to the general solver: every matrix is checked
     nonsym = (spd + sp.triu(a, 1)).tocsr()
