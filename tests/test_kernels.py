@@ -147,3 +147,57 @@ def test_nearest_vertex_on_grid_numba_equals_the_tree(seed, turn, n, spacing, re
         assert np.all(part[~wanted] == -1)
         keep = wanted & clear
         np.testing.assert_array_equal((part >= 0)[keep], (tree >= 0)[keep])
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    rows=st.integers(1, 7),
+    n=st.integers(2, 300),
+    x0=st.floats(-50.0, 50.0),
+    y0=st.floats(-50.0, 50.0),
+)
+def test_arc_quadrature_numba_equals_numpy(seed, rows, n, x0, y0):
+    rng = np.random.default_rng(seed)
+    s = np.cumsum(rng.uniform(0.01, 2.0, n)) - 0.01
+    # smooth angles and, in the last row, equal neighbours (the sinc's removable point)
+    theta = np.cumsum(rng.normal(scale=0.2, size=(rows, n)), axis=1)
+    theta[-1, n // 2 :] = theta[-1, n // 2]
+    x_nb, y_nb = kernels.integrate_tangent_arcs(s, theta, x0, y0)
+    x_np, y_np = kernels.integrate_tangent_arcs_numpy(s, theta, x0, y0)
+    scale = 1e-12 * (1.0 + abs(x0) + abs(y0) + s[-1])
+    np.testing.assert_allclose(x_nb, x_np, rtol=0, atol=scale)
+    np.testing.assert_allclose(y_nb, y_np, rtol=0, atol=scale)
+
+
+def test_arc_quadrature_is_exact_for_a_circle():
+    """Each interval integrated as an arc: points of a circle exactly, at any spacing."""
+    radius = 7.0
+    s = np.sort(np.random.default_rng(2).uniform(0.0, 40.0, 25))
+    s[0] = 0.0
+    theta = (s / radius)[None, :]
+    for compiled in (True, False):
+        kernels.use_numba(compiled)
+        x, y = kernels.integrate_tangent_arcs(s, theta, 0.0, 0.0)
+        np.testing.assert_allclose(x[0], radius * np.sin(s / radius), atol=1e-12)
+        np.testing.assert_allclose(y[0], radius * (1.0 - np.cos(s / radius)), atol=1e-12)
+    kernels.use_numba(True)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    rows=st.integers(1, 5),
+    n=st.integers(2, 200),
+    tip_points=st.integers(0, 9),
+    side=st.sampled_from([1.0, -1.0]),
+)
+def test_rod_outline_numba_equals_numpy(seed, rows, n, tip_points, side):
+    rng = np.random.default_rng(seed)
+    x, y, theta = (rng.normal(size=(rows, n)) for _ in range(3))
+    radius = rng.uniform(0.5, 3.0, n)
+    args = (x, y, theta, radius, 0.4, side, tip_points)
+    out_nb = kernels.rod_outline(*args)
+    out_np = kernels.rod_outline_numpy(*args)
+    assert out_nb.shape == out_np.shape == (rows, 2 * n + tip_points, 2)
+    np.testing.assert_allclose(out_nb, out_np, rtol=0, atol=1e-12)

@@ -14,7 +14,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-from .kernels import bilinear, nearest_vertex_on_grid, project_on_segments
+from .kernels import (
+    bilinear,
+    integrate_tangent_arcs,
+    nearest_vertex_on_grid,
+    project_on_segments,
+)
 
 __all__ = [
     "PlanarCurve",
@@ -54,17 +59,9 @@ def integrate_tangent(
     """
     s = np.asarray(s, dtype=float)
     theta = np.asarray(theta, dtype=float)
-    ds = np.diff(s)
-    t0 = theta[..., :-1]
-    t1 = theta[..., 1:]
-    mean = 0.5 * (t0 + t1)
-    factor = ds * np.sinc((t1 - t0) / (2.0 * np.pi))
-    dx = np.cos(mean) * factor
-    dy = np.sin(mean) * factor
-    shape = (*theta.shape[:-1], 1)
-    x = np.concatenate([np.full(shape, x0), x0 + np.cumsum(dx, axis=-1)], axis=-1)
-    y = np.concatenate([np.full(shape, y0), y0 + np.cumsum(dy, axis=-1)], axis=-1)
-    return x, y
+    rows = theta.reshape(-1, theta.shape[-1])
+    x, y = integrate_tangent_arcs(s, rows, x0, y0)
+    return x.reshape(theta.shape), y.reshape(theta.shape)
 
 
 @dataclass(frozen=True)

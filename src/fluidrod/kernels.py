@@ -1,6 +1,7 @@
-"""Inner loops of the wall distance, compiled by numba when it is installed.
+"""Inner loops of the rod's quadrature and the wall distance, compiled by numba when it
+is installed.
 
-Three kernels, each in a NumPy version and, with the optional ``fast`` extra
+Five kernels, each in a NumPy version and, with the optional ``fast`` extra
 (``pip install 'fluidrod[fast]'``), a numba version compiled on first use (and cached on
 disk; numba is imported only then, not with fluidrod). Both give the same values (tested to round-off); the numba ones avoid NumPy's
 per-call overhead, which dominates for the few points of one carrier outline
@@ -13,7 +14,10 @@ selects the NumPy versions.
   lies inside it;
 - :func:`nearest_vertex_on_grid`: the nearest polyline vertex to each node of a regular
   grid within a reach (a k-d tree query in NumPy; in numba each vertex marks the nodes
-  near it).
+  near it);
+- :func:`integrate_tangent_arcs`: a planar curve's coordinates (mm) from its tangent angle
+  (rad), each interval integrated as a circular arc (paper Eqs. 9-10);
+- :func:`rod_outline`: the closed outline (mm) of a rod from its fibre and radius.
 """
 
 from __future__ import annotations
@@ -124,6 +128,94 @@ def nearest_vertex_on_grid_numpy(
     return index
 
 
+def integrate_tangent_arcs_numpy(
+    s: FloatArray, theta: FloatArray, x0: float, y0: float
+) -> tuple[FloatArray, FloatArray]:
+    """Coordinates (mm), each ``(P, N)``, of curves with tangent angles ``theta`` (P, N)
+    (rad) at arc lengths ``s`` (N,) (mm) from ``(x0, y0)`` (mm): on each interval the
+    angle is taken as linear, i.e. the curve as a circular arc, which integrates exactly
+    (``∫cos θ = Δs cos θ̄ sin(Δθ/2)/(Δθ/2)``)."""
+    ds = np.diff(s)
+    t0 = theta[:, :-1]
+    t1 = theta[:, 1:]
+    mean = 0.5 * (t0 + t1)
+    factor = ds * np.sinc((t1 - t0) / (2.0 * np.pi))
+    dx = np.cos(mean) * factor
+    dy = np.sin(mean) * factor
+    start = np.full((theta.shape[0], 1), 0.0)
+    x = np.concatenate([start + x0, x0 + np.cumsum(dx, axis=-1)], axis=-1)
+    y = np.concatenate([start + y0, y0 + np.cumsum(dy, axis=-1)], axis=-1)
+    return x, y
+
+
+def rod_outline_numpy(
+    x: FloatArray,
+    y: FloatArray,
+    theta: FloatArray,
+    radius: FloatArray,
+    fibre_offset: float,
+    fibre_side: float,
+    tip_points: int,
+) -> FloatArray:
+    """Closed outline ``(P, 2N + tip_points, 2)`` (mm) of rods whose fibre is at ``x, y``
+    (P, N) mm with tangent angle ``theta`` (P, N) rad: the left side base→tip, the tip
+    face, the right side back. The axis lies at ``fibre_offset`` (mm) from the fibre,
+    away from its side ``fibre_side`` (±1), the surface at ``radius`` (N,) mm from the
+    axis: left = fibre + (r − σh) n, right = fibre − (r + σh) n, n the left normal."""
+    nx, ny = -np.sin(theta), np.cos(theta)
+    dl = radius - fibre_side * fibre_offset
+    dr = radius + fibre_side * fibre_offset
+    left = np.stack([x + dl * nx, y + dl * ny], axis=-1)
+    right = np.stack([x - dr * nx, y - dr * ny], axis=-1)
+    u = np.linspace(0.0, 1.0, tip_points + 2)[1:-1]
+    face = left[:, -1:, :] + u[None, :, None] * (right[:, -1:, :] - left[:, -1:, :])
+    return np.concatenate([left, face, right[:, ::-1, :]], axis=1)
+
+
+def _integrate_tangent_loop(s, theta, x0, y0):  # pragma: no cover - compiled by numba
+    count, n = theta.shape
+    x = np.empty((count, n))
+    y = np.empty((count, n))
+    for p in range(count):
+        sum_x = 0.0
+        sum_y = 0.0
+        x[p, 0] = x0
+        y[p, 0] = y0
+        for k in range(n - 1):
+            half = 0.5 * (theta[p, k + 1] - theta[p, k])
+            factor = (s[k + 1] - s[k]) * (math.sin(half) / half if half != 0.0 else 1.0)
+            mean = 0.5 * (theta[p, k] + theta[p, k + 1])
+            sum_x += math.cos(mean) * factor
+            sum_y += math.sin(mean) * factor
+            x[p, k + 1] = x0 + sum_x
+            y[p, k + 1] = y0 + sum_y
+    return x, y
+
+
+def _rod_outline_loop(
+    x, y, theta, radius, fibre_offset, fibre_side, tip_points
+):  # pragma: no cover - compiled by numba
+    count, n = x.shape
+    m = 2 * n + tip_points
+    out = np.empty((count, m, 2))
+    for p in range(count):
+        for k in range(n):
+            nx = -math.sin(theta[p, k])
+            ny = math.cos(theta[p, k])
+            dl = radius[k] - fibre_side * fibre_offset
+            dr = radius[k] + fibre_side * fibre_offset
+            out[p, k, 0] = x[p, k] + dl * nx
+            out[p, k, 1] = y[p, k] + dl * ny
+            out[p, m - 1 - k, 0] = x[p, k] - dr * nx
+            out[p, m - 1 - k, 1] = y[p, k] - dr * ny
+        for i in range(tip_points):
+            u = (i + 1) / (tip_points + 1)
+            for c in range(2):
+                tip_left = out[p, n - 1, c]
+                out[p, n + i, c] = tip_left + u * (out[p, n + tip_points, c] - tip_left)
+    return out
+
+
 def _nearest_vertex_on_grid_loop(
     vertices, origin, spacing, nx, ny, reach
 ):  # pragma: no cover - compiled by numba; tested against the NumPy version
@@ -215,6 +307,8 @@ def _compiled() -> tuple[Callable[..., Any], ...] | None:
         jit(_project_on_segments_loop),
         jit(_bilinear_loop),
         jit(_nearest_vertex_on_grid_loop),
+        jit(_integrate_tangent_loop),
+        jit(_rod_outline_loop),
     )
 
 
@@ -305,3 +399,45 @@ def nearest_vertex_on_grid(
     if wanted is not None:
         index[~np.asarray(wanted, dtype=bool)] = -1
     return index
+
+
+def integrate_tangent_arcs(
+    s: FloatArray, theta: FloatArray, x0: float, y0: float
+) -> tuple[FloatArray, FloatArray]:
+    """As :func:`integrate_tangent_arcs_numpy` (units there), compiled when numba is
+    installed."""
+    compiled = _kernels()
+    if compiled is None:
+        return integrate_tangent_arcs_numpy(s, theta, x0, y0)
+    x, y = compiled[3](
+        np.ascontiguousarray(s, dtype=np.float64),
+        np.ascontiguousarray(theta, dtype=np.float64),
+        float(x0),
+        float(y0),
+    )
+    return x, y
+
+
+def rod_outline(
+    x: FloatArray,
+    y: FloatArray,
+    theta: FloatArray,
+    radius: FloatArray,
+    fibre_offset: float,
+    fibre_side: float,
+    tip_points: int,
+) -> FloatArray:
+    """As :func:`rod_outline_numpy` (units there), compiled when numba is installed."""
+    compiled = _kernels()
+    if compiled is None:
+        return rod_outline_numpy(x, y, theta, radius, fibre_offset, fibre_side, tip_points)
+    out: FloatArray = compiled[4](
+        np.ascontiguousarray(x, dtype=np.float64),
+        np.ascontiguousarray(y, dtype=np.float64),
+        np.ascontiguousarray(theta, dtype=np.float64),
+        np.ascontiguousarray(np.broadcast_to(radius, x.shape[-1:]), dtype=np.float64),
+        float(fibre_offset),
+        float(fibre_side),
+        int(tip_points),
+    )
+    return out

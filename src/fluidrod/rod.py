@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from .curves import integrate_tangent
 from .errors import InputError
 from .geometry import CarrierGeometry, ConicalProfile, pressure_curvature_coefficient
+from .kernels import rod_outline
 from .material import Material
 
 __all__ = [
@@ -222,10 +223,15 @@ class Shape:
 
     def outline(self, tip_points: int = 5) -> FloatArray:
         """Closed outline ``(P, M, 2)`` (mm): left side base→tip, the tip face, right side back."""
-        left, right = self.sides()
-        u = np.linspace(0.0, 1.0, tip_points + 2)[1:-1]
-        face = left[:, -1:, :] + u[None, :, None] * (right[:, -1:, :] - left[:, -1:, :])
-        return np.concatenate([left, face, right[:, ::-1, :]], axis=1)
+        return rod_outline(
+            self.x,
+            self.y,
+            self.theta,
+            self.radius,
+            self.fibre_offset,
+            self.fibre_side,
+            tip_points,
+        )
 
     def to_dict(self, index: int = 0) -> dict:
         """JSON-ready description of the shape at pressure number ``index``."""
