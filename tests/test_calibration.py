@@ -173,6 +173,24 @@ def test_cli_calibrate_fit_and_fem(tmp_path, capsys):
     assert main(["calibrate", "--fit", f"uniaxial={bad}"]) == 2
 
 
+def test_cli_calibrate_without_the_fibre_hardly_bends(capsys):
+    """The fibre makes the cylinder bend: with its axial stiffness set to almost nothing
+    (--fibre-stiffness) the cap load bends it 100 times less than the rod model says."""
+    import json
+
+    from fluidrod.cli import main
+
+    args = ["calibrate", "--pressures", "0.1bar", "--load", "cap", "--json", "-q"]
+    assert main([*args, "--fibre-stiffness", "1e-6 N"]) == 0
+    data = json.loads(capsys.readouterr().out)["fem"]
+    assert data["fibre_axial_stiffness_N"] == pytest.approx(1e-6)
+    assert data["curvature_per_mm"][0] < 0.01 * data["analytical_curvature_per_mm"][0]
+    assert main([*args, "--fibre-stiffness", "0 N"]) == 2
+    assert main([*args, "--fibre-stiffness", "3"]) == 2  # no unit
+    assert main([*args, "--tolerance", "0"]) == 2
+    capsys.readouterr()
+
+
 def test_fem_yeoh_without_stiffening_is_neo_hooke(tmp_path):
     mu = 0.826 / 3
     neo = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap", cache_dir=tmp_path)

@@ -673,8 +673,12 @@ def calibrate(
         shear_modulus = law_shear_modulus(*law)
     if not shear_modulus > 0:
         raise InputError("shear_modulus: expected > 0")
+    if fibre_stiffness is not None and not fibre_stiffness > 0:
+        raise InputError(f"fibre_stiffness: {fibre_stiffness!r} N; expected > 0")
+    if not tolerance > 0:
+        raise InputError(f"tolerance: {tolerance!r}; expected > 0")
     area = math.pi * (cyl.outer_radius**2 - cyl.cavity_radius**2)
-    ef_af = fibre_stiffness or 1e3 * 3 * shear_modulus * area
+    ef_af = fibre_stiffness if fibre_stiffness is not None else 1e3 * 3 * shear_modulus * area
     key = _cache_key(
         {
             "p": p.tolist(),

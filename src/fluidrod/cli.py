@@ -594,6 +594,14 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             max_step=parse_quantity(args.max_step, "pressure", "--max-step"),
             cache_dir=args.cache,
             progress=say,
+            fibre=args.fibre,
+            fibre_stiffness=(
+                None
+                if args.fibre_stiffness is None
+                else parse_quantity(args.fibre_stiffness, "force", "--fibre-stiffness")
+            ),
+            strip_stiffness=args.strip_stiffness,
+            tolerance=args.tolerance,
         )
     except FluidrodError:
         raise
@@ -828,6 +836,31 @@ def build_parser() -> argparse.ArgumentParser:
         help="Gauss points per 20-node hexahedron: 3x3x3 (full) or 2x2x2 (reduced)",
     )
     p.add_argument("--max-step", default="0.5bar", help="largest pressure increment of the FEM")
+    p.add_argument(
+        "--fibre",
+        default="truss",
+        choices=["truss", "strip"],
+        help="the fibre as truss elements through the nodes at h (default) or as a stiff "
+        "strip of the hexahedra that touch it",
+    )
+    p.add_argument(
+        "--fibre-stiffness",
+        metavar="EA",
+        help="axial stiffness E_f A_f of the truss fibre, e.g. 16.6kN (default 1000 times "
+        "the silicone's 3 mu times the cross-section)",
+    )
+    p.add_argument(
+        "--strip-stiffness",
+        type=float,
+        default=100.0,
+        help="the strip's modulus over the silicone's (with --fibre strip)",
+    )
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=1e-6,
+        help="Newton's test: out-of-balance forces relative to the reactions",
+    )
     p.add_argument("--length", default="40mm")
     p.add_argument("--outer-radius", default="2.7mm")
     p.add_argument("--cavity-radius", default="0.95mm")

@@ -31,6 +31,7 @@ _KINDS = {
     "pressure": ("MPa", "6 bar"),
     "modulus": ("MPa", "0.826 MPa"),
     "curvature": ("1/mm", "0.116 1/mm"),
+    "force": ("N", "16.6 kN"),
 }
 
 
@@ -51,7 +52,7 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
         rejected: the unit must be explicit.
     kind
         ``"length"`` (to mm), ``"pressure"`` or ``"modulus"`` (to MPa), ``"curvature"``
-        (to 1/mm).
+        (to 1/mm), ``"force"`` (to N; also an axial stiffness ``E A``).
     field
         Name of the field, used in error messages.
 
