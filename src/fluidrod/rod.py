@@ -213,13 +213,9 @@ class Shape:
         ``r`` from the axis: left = fibre + (r − σh) n, right = fibre − (r + σh) n, with
         n the fibre's left normal.
         """
-        nx, ny = -np.sin(self.theta), np.cos(self.theta)
-        h, sigma = self.fibre_offset, self.fibre_side
-        dl = self.radius - sigma * h
-        dr = self.radius + sigma * h
-        left = np.stack([self.x + dl * nx, self.y + dl * ny], axis=-1)
-        right = np.stack([self.x - dr * nx, self.y - dr * ny], axis=-1)
-        return left, right
+        n = self.x.shape[-1]
+        both = self.outline(tip_points=0)
+        return both[:, :n], both[:, n:][:, ::-1]
 
     def outline(self, tip_points: int = 5) -> FloatArray:
         """Closed outline ``(P, M, 2)`` (mm): left side base→tip, the tip face, right side back."""
