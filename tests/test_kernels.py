@@ -16,6 +16,14 @@ def _spiral(turn: float, n: int) -> PlanarCurve:
     return PlanarCurve.from_angle(s, turn * s / 30.0, np.full(n, turn / 30.0))
 
 
+@pytest.fixture(params=[True, False], ids=["numba", "numpy"])
+def either_kernels(request):
+    """Each kernel set in turn (the numba ones are restored afterwards)."""
+    kernels.use_numba(request.param)
+    yield request.param
+    kernels.use_numba(True)
+
+
 @pytest.fixture
 def numpy_kernels():
     kernels.use_numba(False)
@@ -68,28 +76,23 @@ def test_bilinear_reproduces_a_linear_function_exactly():
     np.testing.assert_allclose(values, 2.0 * points[:, 0] - 3.0 * points[:, 1] + 1.0, atol=1e-12)
 
 
-@pytest.mark.parametrize("compiled", [True, False])
-def test_wall_distance_is_exact_to_the_polyline(compiled):
-    kernels.use_numba(compiled)
-    try:
-        curve = _spiral(4.0, 3001)
-        wall = WallDistance(curve, +1.0)
-        rng = np.random.default_rng(11)
-        # points near the wall, where the two segments at the nearest vertex hold the
-        # nearest point (the wall's radius of curvature, 7.5 mm, is far larger)
-        # (off a point inside a segment: off a vertex, the two segments there tie)
-        foot = rng.integers(5, 2995, 200)
-        along = curve.points[foot + 1] - curve.points[foot]
-        normal = np.column_stack([-along[:, 1], along[:, 0]]) / np.hypot(*along.T)[:, None]
-        offset = rng.uniform(-2.0, 2.0, 200)
-        points = curve.points[foot] + 0.37 * along + offset[:, None] * normal
-        signed, s = wall(points)
-        dist, side, s_ref = point_to_polyline_distance(points, curve.points)
-        np.testing.assert_allclose(signed, side * dist, atol=1e-12)
-        np.testing.assert_allclose(signed, offset, atol=1e-12)
-        np.testing.assert_allclose(s, s_ref, atol=1e-9)
-    finally:
-        kernels.use_numba(True)
+def test_wall_distance_is_exact_to_the_polyline(either_kernels):
+    curve = _spiral(4.0, 3001)
+    wall = WallDistance(curve, +1.0)
+    rng = np.random.default_rng(11)
+    # points near the wall, where the two segments at the nearest vertex hold the
+    # nearest point (the wall's radius of curvature, 7.5 mm, is far larger)
+    # (off a point inside a segment: off a vertex, the two segments there tie)
+    foot = rng.integers(5, 2995, 200)
+    along = curve.points[foot + 1] - curve.points[foot]
+    normal = np.column_stack([-along[:, 1], along[:, 0]]) / np.hypot(*along.T)[:, None]
+    offset = rng.uniform(-2.0, 2.0, 200)
+    points = curve.points[foot] + 0.37 * along + offset[:, None] * normal
+    signed, s = wall(points)
+    dist, side, s_ref = point_to_polyline_distance(points, curve.points)
+    np.testing.assert_allclose(signed, side * dist, atol=1e-12)
+    np.testing.assert_allclose(signed, offset, atol=1e-12)
+    np.testing.assert_allclose(s, s_ref, atol=1e-9)
 
 
 def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
@@ -170,18 +173,15 @@ def test_arc_quadrature_numba_equals_numpy(seed, rows, n, x0, y0):
     np.testing.assert_allclose(y_nb, y_np, rtol=0, atol=scale)
 
 
-def test_arc_quadrature_is_exact_for_a_circle():
+def test_arc_quadrature_is_exact_for_a_circle(either_kernels):
     """Each interval integrated as an arc: points of a circle exactly, at any spacing."""
     radius = 7.0
     s = np.sort(np.random.default_rng(2).uniform(0.0, 40.0, 25))
     s[0] = 0.0
     theta = (s / radius)[None, :]
-    for compiled in (True, False):
-        kernels.use_numba(compiled)
-        x, y = kernels.integrate_tangent_arcs(s, theta, 0.0, 0.0)
-        np.testing.assert_allclose(x[0], radius * np.sin(s / radius), atol=1e-12)
-        np.testing.assert_allclose(y[0], radius * (1.0 - np.cos(s / radius)), atol=1e-12)
-    kernels.use_numba(True)
+    x, y = kernels.integrate_tangent_arcs(s, theta, 0.0, 0.0)
+    np.testing.assert_allclose(x[0], radius * np.sin(s / radius), atol=1e-12)
+    np.testing.assert_allclose(y[0], radius * (1.0 - np.cos(s / radius)), atol=1e-12)
 
 
 @settings(max_examples=30, deadline=None)

@@ -335,14 +335,15 @@ class WallDistance:
         v = np.abs(values)
         cells = near[:-1, :-1] & (np.minimum(v[:-1, :-1], v[1:, 1:]) < band)
         centres = (nodes[:-1, :-1] + 0.5 * spacing)[cells]
-        # a centre within band of the wall has its nearest vertex within reach
+        # a centre whose corners are exact and within band of the wall has its nearest
+        # vertex within reach; a corner tabulated from the coarse grid may not be exact
         centre_shape = (shape[0] - 1, shape[1] - 1)
         centre_vertex = nearest_vertex_on_grid(
             self._pts, fine.origin + 0.5 * spacing, spacing, centre_shape, reach, cells, self._tree
         )[cells]
         exact_c, foot = self._project(centres, centre_vertex)
         far = centre_vertex < 0
-        if np.any(far):  # pragma: no cover - excluded by the reach (kept for safety)
+        if np.any(far):  # pragma: no cover - such a centre is computed in full
             exact_c[far], foot[far] = self(centres[far])
         # beyond the wall's ends the side, and so the signed distance, jumps
         s_lo, s_hi = self.curve.s[0] + spacing, self.curve.s[-1] - spacing

@@ -26,7 +26,7 @@ import functools
 import math
 import os
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -295,20 +295,30 @@ def _bilinear_loop(values, origin, spacing, points):  # pragma: no cover - compi
     return out, inside
 
 
+class _Compiled(NamedTuple):
+    """The numba versions of the kernels."""
+
+    project_on_segments: Callable[..., Any]
+    bilinear: Callable[..., Any]
+    nearest_vertex_on_grid: Callable[..., Any]
+    integrate_tangent_arcs: Callable[..., Any]
+    rod_outline: Callable[..., Any]
+
+
 @functools.cache
-def _compiled() -> tuple[Callable[..., Any], ...] | None:
+def _compiled() -> _Compiled | None:
     """The numba kernels (compiled on first call, cached on disk), or None without numba."""
     try:
         import numba
     except ImportError:
         return None
     jit = numba.njit(cache=True, nogil=True)
-    return (
-        jit(_project_on_segments_loop),
-        jit(_bilinear_loop),
-        jit(_nearest_vertex_on_grid_loop),
-        jit(_integrate_tangent_loop),
-        jit(_rod_outline_loop),
+    return _Compiled(
+        project_on_segments=jit(_project_on_segments_loop),
+        bilinear=jit(_bilinear_loop),
+        nearest_vertex_on_grid=jit(_nearest_vertex_on_grid_loop),
+        integrate_tangent_arcs=jit(_integrate_tangent_loop),
+        rod_outline=jit(_rod_outline_loop),
     )
 
 
@@ -316,7 +326,7 @@ def _compiled() -> tuple[Callable[..., Any], ...] | None:
 _USE_NUMBA = os.environ.get("FLUIDROD_NUMBA", "1") != "0"
 
 
-def _kernels() -> tuple[Callable[..., Any], ...] | None:
+def _kernels() -> _Compiled | None:
     return _compiled() if _USE_NUMBA else None
 
 
@@ -348,7 +358,7 @@ def project_on_segments(
         return project_on_segments_numpy(
             points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
         )
-    return compiled[0](
+    return compiled.project_on_segments(
         np.ascontiguousarray(points, dtype=np.float64),
         np.ascontiguousarray(nearest_vertex, dtype=np.intp),
         vertices,
@@ -366,7 +376,7 @@ def bilinear(
     compiled = _kernels()
     if compiled is None:
         return bilinear_numpy(values, origin, spacing, points)
-    return compiled[1](
+    return compiled.bilinear(
         np.ascontiguousarray(values, dtype=np.float64),
         np.asarray(origin, dtype=np.float64),
         float(spacing),
@@ -388,7 +398,7 @@ def nearest_vertex_on_grid(
     compiled = _kernels()
     if compiled is None:
         return nearest_vertex_on_grid_numpy(vertices, origin, spacing, shape, reach, wanted, tree)
-    index: NDArray[np.intp] = compiled[2](
+    index: NDArray[np.intp] = compiled.nearest_vertex_on_grid(
         np.ascontiguousarray(vertices, dtype=np.float64),
         np.asarray(origin, dtype=np.float64),
         float(spacing),
@@ -409,7 +419,7 @@ def integrate_tangent_arcs(
     compiled = _kernels()
     if compiled is None:
         return integrate_tangent_arcs_numpy(s, theta, x0, y0)
-    x, y = compiled[3](
+    x, y = compiled.integrate_tangent_arcs(
         np.ascontiguousarray(s, dtype=np.float64),
         np.ascontiguousarray(theta, dtype=np.float64),
         float(x0),
@@ -431,7 +441,7 @@ def rod_outline(
     compiled = _kernels()
     if compiled is None:
         return rod_outline_numpy(x, y, theta, radius, fibre_offset, fibre_side, tip_points)
-    out: FloatArray = compiled[4](
+    out: FloatArray = compiled.rod_outline(
         np.ascontiguousarray(x, dtype=np.float64),
         np.ascontiguousarray(y, dtype=np.float64),
         np.ascontiguousarray(theta, dtype=np.float64),
