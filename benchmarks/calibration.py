@@ -7,8 +7,10 @@ Run:  python benchmarks/calibration.py --out benchmarks/calibration.md
    the reference state) on the ``coarse`` mesh, walls-and-cap follower pressure, the
    built-in silicone ``shore-a40-m4644-like``; wall time, degrees of freedom, Newton
    iterations and the stability of each equilibrium (negative eigenvalues of the
-   tangent), with full (3x3x3) Gauss quadrature (and reduced, 2x2x2, with
-   ``--reduced-quadrature``).
+   tangent), with full (3x3x3) Gauss quadrature: the half model (symmetric about the
+   bending plane, the default) and, as the baseline in the same run, the whole cylinder
+   (skipped with ``--half-only``); and reduced quadrature (2x2x2, half model) with
+   ``--reduced-quadrature``.
 2. One Newton system of that FEM solved three ways in the same run: pypardiso's general
    (unsymmetric) solve with its ordering redone every time, which is what a plain
    ``spsolve`` replacement does; fluidrod's symmetric solve with the ordering reused; and
@@ -97,12 +99,16 @@ def solver_rows(mesh: str, repeat: int) -> list[tuple[str, float, float]]:
     return rows
 
 
+#: the calibrations run: (quadrature, half model)
+Variant = tuple[str, bool]
+
+
 def calibration_rows(
-    mesh: str, pressures: list[float], quadratures: tuple[str, ...], results: Path | None
+    mesh: str, pressures: list[float], variants: tuple[Variant, ...], results: Path | None
 ) -> list:
     model, params, _ = SILICONES[MATERIAL]
     rows = []
-    for q in quadratures:
+    for q, half in variants:
         reached: list[str] = []
 
         def progress(line: str, reached: list[str] = reached) -> None:
@@ -117,14 +123,16 @@ def calibration_rows(
                 law=(model, params),
                 quadrature=q,
                 progress=progress,
+                symmetry=half,
             )
         except Exception as exc:  # the FEM's Newton iterations failed: say where
             message = " ".join(str(exc).split())[:240]
-            rows.append((q, time.perf_counter() - t0, f"{type(exc).__name__}: {message}", reached))
+            failed = f"{type(exc).__name__}: {message}"
+            rows.append((q, half, time.perf_counter() - t0, failed, reached))
             continue
-        if results is not None and q == quadratures[0]:
+        if results is not None and (q, half) == variants[0]:
             r.write(results)
-        rows.append((q, time.perf_counter() - t0, r, reached))
+        rows.append((q, half, time.perf_counter() - t0, r, reached))
     return rows
 
 
@@ -151,21 +159,29 @@ def markdown(mesh, pressures, solver, runs, quick: bool) -> str:
         + " bar (and 0); Newton iterations per pressure, all of them (those of "
         "failed attempts, which felupe's cutback retries in halves, included):",
         "",
-        "| quadrature | degrees of freedom | wall time (s) | Newton iterations per pressure "
-        "| E(p) (MPa) | negative eigenvalues of the tangent per pressure |",
-        "|---|---|---|---|---|---|",
+        "| model | quadrature | degrees of freedom | wall time (s) | ratio to the whole "
+        "model | Newton iterations per pressure | E(p) (MPa) | negative eigenvalues of "
+        "the tangent per pressure |",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for q, wall, r, reached in runs:
+    whole = [w for q, half, w, r, _ in runs if q == "full" and not half and not isinstance(r, str)]
+    for q, half, wall, r, reached in runs:
+        name = "half (symmetry)" if half else "whole"
         if isinstance(r, str):
             last = reached[-1] if reached else "none"
             lines.append(
-                f"| {q} | | {wall:.0f} | failed ({r}); last pressure reached: {last} | | |"
+                f"| {name} | {q} | | {wall:.0f} | | failed ({r}); last pressure reached: "
+                f"{last} | | |"
             )
             continue
         its = ", ".join(str(i) for i in r.newton_iterations)
         e = ", ".join(f"{v:.4g}" for v in r.effective_modulus)
         neg = ", ".join("?" if n is None else str(n) for n in r.negative_eigenvalues)
-        lines.append(f"| {q} | {r.dofs} | {wall:.0f} | {its} | {e} | {neg} |")
+        ratio = f"{wall / whole[0]:.2f}" if whole else ""
+        lines.append(
+            f"| {name} | {q} | {r.dofs} | {wall:.0f} | {ratio} | {its} ({sum(r.newton_iterations)}) "
+            f"| {e} | {neg} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -180,16 +196,27 @@ def main(argv: list[str] | None = None) -> int:
         "unstable modes above about 2 bar)",
     )
     parser.add_argument(
+        "--half-only",
+        action="store_true",
+        help="skip the whole-cylinder baseline (the half model alone)",
+    )
+    parser.add_argument(
         "--results", type=Path, help="write the first run's E(p) table, JSON and plot here"
     )
     args = parser.parse_args(argv)
+    variants: tuple[Variant, ...]
     if args.quick:
-        mesh, pressures, quads, repeat = "tiny", [0.1 * BAR], ("reduced",), 1
+        mesh, pressures, repeat = "tiny", [0.1 * BAR], 1
+        variants = (("reduced", True), ("reduced", False))
     else:
-        quads = ("full", "reduced") if args.reduced_quadrature else ("full",)
+        variants = (("full", True),)
+        if not args.half_only:
+            variants += (("full", False),)
+        if args.reduced_quadrature:
+            variants += (("reduced", True),)
         mesh, pressures, repeat = "coarse", [p * BAR for p in range(1, 7)], 3
     solver = solver_rows(mesh, repeat)
-    runs = calibration_rows(mesh, pressures, quads, args.results)
+    runs = calibration_rows(mesh, pressures, variants, args.results)
     text = markdown(mesh, pressures, solver, runs, args.quick)
     if args.out:
         args.out.write_text(text)

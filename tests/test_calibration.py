@@ -83,6 +83,25 @@ def test_fit_circle_recovers_an_arc():
     assert k == pytest.approx(1 / 25, rel=1e-10) and rms < 1e-10
 
 
+def test_fit_circle_is_well_conditioned_for_a_nearly_straight_fibre():
+    """A fibre that is nearly straight and not quite an arc (as at low pressure, radius
+    2.5 m over 22 mm, with a 0.1 um wiggle): a round-off perturbation of the points
+    (1e-13 mm) must not move the fitted curvature by more than round-off. (A centre and
+    radius parametrisation moved it by 3e-5.)"""
+    z = np.linspace(8.0, 30.0, 20)
+    x = 1.65 + z**2 / 5000.0 + 1e-4 * np.sin(z / 3.0)
+    points = np.column_stack([z, x])
+    k, rms = fit_circle(points)
+    noise = np.random.default_rng(3).normal(0.0, 1e-13, points.shape)
+    k_perturbed, _ = fit_circle(points + noise)
+    assert abs(k_perturbed / k - 1) < 1e-9
+    assert k == pytest.approx(1 / 2500, rel=1e-2) and 0 < rms < 1e-4
+    # the mirror image and a rigid rotation give the same circle
+    assert fit_circle(points * [1, -1])[0] == pytest.approx(k, rel=1e-10)
+    c, s = math.cos(0.7), math.sin(0.7)
+    assert fit_circle(points @ np.array([[c, s], [-s, c]]))[0] == pytest.approx(k, rel=1e-9)
+
+
 def test_effective_modulus_inverts_the_rod_model():
     cyl = Cylinder()
     p = np.array([0.1, 0.3])
@@ -105,6 +124,39 @@ def test_mesh_has_fibre_and_cavity():
     cavity_faces = fem.RegionQuadraticHexahedronBoundary(mesh, mask=cavity)
     area = 2 * math.pi * 0.95 * 38 + math.pi * 0.95**2  # walls and cap
     assert cavity_faces.dV.sum() == pytest.approx(area, rel=0.02)
+
+
+def test_half_mesh_is_the_whole_one_on_one_side_of_the_bending_plane():
+    cyl = Cylinder()
+    whole, fibre_w, cavity_w = cylinder_mesh(cyl, "tiny")
+    half, fibre_h, cavity_h = cylinder_mesh(cyl, "tiny", half=True)
+    assert len(half.cells) * 2 == len(whole.cells)
+    assert half.points[:, 1].min() == 0.0
+    np.testing.assert_allclose(half.points[fibre_h], whole.points[fibre_w], atol=1e-12)
+    # every node of the whole mesh with y >= 0 is a node of the half mesh, and no other
+    upper = whole.points[whole.points[:, 1] >= -1e-12]
+    assert len(upper) == len(half.points)
+    key = np.round(half.points, 9)
+    assert {tuple(p) for p in np.round(upper, 9)} == {tuple(p) for p in key}
+    # and the cavity surface's nodes on that side are the half's
+    assert cavity_h.sum() == np.count_nonzero(cavity_w & (whole.points[:, 1] >= -1e-12))
+
+
+def test_half_model_gives_the_whole_models_solution():
+    """Geometry, clamp and load are symmetric about the bending plane: the half model
+    (normal displacement held on the plane, half the fibre's stiffness) must give the
+    whole model's deformed fibre, curvature and cavity radius, with about half the
+    unknowns."""
+    kwargs = dict(mesh="tiny", tolerance=1e-9)
+    whole = calibrate([0.05], symmetry=False, **kwargs)
+    half = calibrate([0.05], symmetry=True, **kwargs)
+    assert half.symmetry and not whole.symmetry
+    assert half.dofs < 0.6 * whole.dofs
+    np.testing.assert_allclose(half.fibre, whole.fibre, rtol=0, atol=1e-9)
+    assert half.curvature[0] == pytest.approx(whole.curvature[0], rel=1e-8)
+    assert half.cavity_radius_change[0] == pytest.approx(whole.cavity_radius_change[0], rel=1e-8)
+    assert abs(whole.fibre[0][:, 1]).max() < 1e-9  # the whole model stays symmetric
+    assert half.to_dict()["model"].startswith("half")
 
 
 def test_fem_small_pressure_cap_load_gives_small_strain_modulus(tmp_path):

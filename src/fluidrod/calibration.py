@@ -88,20 +88,45 @@ class TestCylinder:
 
 def fit_circle(points: ArrayLike) -> tuple[float, float]:
     """Curvature (1/mm) of the least-squares circle through planar points, and the RMS
-    distance (mm) of the points from it. Algebraic (Kåsa) start, then geometric fit."""
+    distance (mm) of the points from it.
+
+    The circle is parametrised by its curvature ``k``, the tangent angle ``φ`` and the
+    normal offset ``a`` of the point it passes nearest the points' centroid, with the
+    signed distance of a point ``u`` (from that point; ``n`` the normal)
+    ``d = (k|u|² − 2u·n) / (1 + √(1 − 2k u·n + k²|u|²))``, which stays well conditioned
+    as ``k → 0`` (a centre-and-radius parametrisation does not: for the nearly straight
+    fibre at low pressures its geometric fit stopped with the curvature off by 1e-5).
+    Start: the chord's direction and the algebraic (Kåsa) curvature.
+    """
     from scipy.optimize import least_squares
 
     p = np.asarray(points, dtype=float)
-    a = np.column_stack([2 * p[:, 0], 2 * p[:, 1], np.ones(len(p))])
-    b = np.sum(p**2, axis=1)
-    (cx, cy, c), *_ = np.linalg.lstsq(a, b, rcond=None)
+    centroid = p.mean(axis=0)
+    q = p - centroid
+    # the direction of the points' spread (their principal axis) and the Kåsa curvature
+    _, _, vt = np.linalg.svd(q, full_matrices=False)
+    phi0 = math.atan2(vt[0, 1], vt[0, 0])
+    a = np.column_stack([2 * q[:, 0], 2 * q[:, 1], np.ones(len(q))])
+    (cx, cy, c), *_ = np.linalg.lstsq(a, np.sum(q**2, axis=1), rcond=None)
     r0 = math.sqrt(max(c + cx**2 + cy**2, 1e-300))
+    k0 = 1.0 / r0 if np.isfinite(r0) and r0 > 0 else 0.0
+    # the sign: the centre lies on the left normal for k > 0
+    if cx * -math.sin(phi0) + cy * math.cos(phi0) < 0:
+        k0 = -k0
 
-    def res(q: FloatArray) -> FloatArray:
-        return np.hypot(p[:, 0] - q[0], p[:, 1] - q[1]) - q[2]
+    def distance(x: FloatArray) -> FloatArray:
+        offset, phi, k = x
+        nx, ny = -math.sin(phi), math.cos(phi)
+        ux = q[:, 0] - offset * nx
+        uy = q[:, 1] - offset * ny
+        un = ux * nx + uy * ny
+        uu = ux * ux + uy * uy
+        return (k * uu - 2.0 * un) / (
+            1.0 + np.sqrt(np.maximum(1.0 - 2.0 * k * un + k * k * uu, 0.0))
+        )
 
-    sol = least_squares(res, [cx, cy, r0], xtol=1e-15, ftol=1e-15, gtol=1e-15)
-    return 1.0 / abs(sol.x[2]), float(np.sqrt(np.mean(sol.fun**2)))
+    sol = least_squares(distance, [0.0, phi0, k0], xtol=1e-15, ftol=1e-15, gtol=1e-15)
+    return abs(float(sol.x[2])), float(np.sqrt(np.mean(sol.fun**2)))
 
 
 def _ogrid_section(cyl: TestCylinder, around: int, wall: int, core: int):
@@ -172,8 +197,14 @@ def _ogrid_section(cyl: TestCylinder, around: int, wall: int, core: int):
     return pts2, np.array(annulus), np.array(transition + square), radii
 
 
-def cylinder_mesh(cyl: TestCylinder, density: str = "coarse", quadratic: bool = True):
+def cylinder_mesh(
+    cyl: TestCylinder, density: str = "coarse", quadratic: bool = True, half: bool = False
+):
     """Hexahedral mesh of the test cylinder (felupe ``Mesh``).
+
+    With ``half``, only the half ``y >= 0`` on one side of the bending plane ``y = 0``
+    (which holds the axis and the fibre): the same cells as the whole mesh there, none
+    cut (the cross-section's nodes are symmetric about that plane and lie on it).
 
     Returns ``(mesh, fibre_nodes, cavity_mask)``: the fibre's node indices from base to
     tip along ``(h, 0, z)``, and a point mask of the cavity surface (walls and cap).
@@ -194,6 +225,9 @@ def cylinder_mesh(cyl: TestCylinder, density: str = "coarse", quadratic: bool = 
     cap = fem.mesh.translate(cap, move=hollow, axis=2)
     mesh = fem.mesh.concatenate([body, cap])
     mesh = fem.mesh.merge_duplicate_points(mesh, decimals=9)
+    if half:
+        y_centre = mesh.points[mesh.cells, 1].mean(axis=1)
+        mesh = fem.Mesh(mesh.points, mesh.cells[y_centre > 0], "hexahedron")
     used = np.unique(mesh.cells)
     remap = -np.ones(len(mesh.points), dtype=int)
     remap[used] = np.arange(len(used))
@@ -237,6 +271,9 @@ class CalibrationResult:
     #: inertia; None where it is not known: without the ``fast`` extra or for an
     #: unsymmetric tangent). More than 0: the equilibrium found is unstable.
     negative_eigenvalues: tuple[int | None, ...] = ()
+    #: whether the half model was solved (symmetry about the bending plane; ``dofs`` are
+    #: then the half's, and the eigenvalues those of the symmetric modes)
+    symmetry: bool = False
 
     @property
     def unstable_pressures(self) -> FloatArray:
@@ -268,6 +305,7 @@ class CalibrationResult:
             "newton_iterations": list(self.newton_iterations),
             "negative_eigenvalues": list(self.negative_eigenvalues),
             "dofs": self.dofs,
+            "model": "half (symmetric about the bending plane)" if self.symmetry else "whole",
             "wall_time_s": self.wall_time,
             "mesh": self.mesh,
             "shear_modulus_MPa": self.shear_modulus,
@@ -613,6 +651,7 @@ def calibrate(
     strip_stiffness: float = 100.0,
     tolerance: float = 1e-6,
     path_predictor: bool = True,
+    symmetry: bool = True,
 ) -> CalibrationResult:
     """Run the test-cylinder FEM at ``pressures`` (MPa) and derive ``E(p)``.
 
@@ -662,6 +701,16 @@ def calibrate(
         stiffness of the last converged pressure) rather than felupe's first tangent,
         which is indefinite for large increments: the same solution in fewer Newton
         iterations (docs/calibration.md).
+    symmetry
+        Solve the half ``y >= 0`` of the cylinder (the same cells as the whole mesh
+        there), with the normal displacement held on the bending plane ``y = 0`` and half
+        the fibre's stiffness (the fibre lies in that plane): geometry, clamp and load are
+        symmetric about it, so the symmetric equilibrium is found with about half the
+        unknowns. It is the whole model's solution (tested: the same curvature to
+        Newton's tolerance) unless that bifurcates into an unsymmetric one; the
+        negative eigenvalues reported are then those of the symmetric modes (the whole
+        model's equilibria on the coarse mesh are stable at 0-6 bar:
+        docs/calibration.md). ``False`` solves the whole cylinder.
     """
     cyl = cylinder or TestCylinder()
     p = np.asarray(pressures, dtype=float)
@@ -694,7 +743,8 @@ def calibrate(
             "tolerance": tolerance,
             "fibre_model": fibre if fibre == "truss" else [fibre, strip_stiffness],
             "path_predictor": path_predictor,
-            "v": 2,
+            "symmetry": symmetry,
+            "v": 3,
         }
     )
     if cache_dir is not None:
@@ -717,6 +767,7 @@ def calibrate(
                 cylinder=cyl,
                 fibre_stiffness=ef_af,
                 fibre=np.array(d.get("fibre", np.zeros((0, 0, 3)))),
+                symmetry=symmetry,
             )
     try:
         import felupe as fem
@@ -727,7 +778,9 @@ def calibrate(
         raise InputError(f"fibre: {fibre!r}; expected 'truss' or 'strip'")
     if not strip_stiffness > 1:
         raise InputError("strip_stiffness: expected > 1 (times the silicone's modulus)")
-    mesh_, fibre_nodes, cavity = cylinder_mesh(cyl, mesh)
+    mesh_, fibre_nodes, cavity = cylinder_mesh(cyl, mesh, half=symmetry)
+    # the half model's fibre is half of the whole one's (it lies in the plane of symmetry)
+    fibre_share = 0.5 if symmetry else 1.0
     if quadrature not in ("full", "reduced"):
         raise InputError(f"quadrature: {quadrature!r}; expected 'full' or 'reduced'")
     order = 2 if quadrature == "full" else 1
@@ -739,7 +792,7 @@ def calibrate(
         line = fem.Mesh(mesh_.points, np.column_stack([fibre_nodes[:-1], fibre_nodes[1:]]), "line")
         truss_region = fem.RegionTruss(line)
         truss_field = fem.FieldContainer([fem.Field(truss_region, dim=3)])
-        truss = fem.TrussBody(fem.LinearElastic1D(E=ef_af), truss_field, area=1.0)
+        truss = fem.TrussBody(fem.LinearElastic1D(E=fibre_share * ef_af), truss_field, area=1.0)
         bodies = [solid, truss]
     else:
         # the silicone everywhere, and on the hexahedra that touch the fibre line an
@@ -761,6 +814,9 @@ def calibrate(
     pressure_load, predictor = _predicted_pressure(fem, boundary_field, path_predictor)
     z = mesh_.points[:, 2]
     boundaries = {"clamp": fem.Boundary(field[0], mask=np.isclose(z, 0.0))}
+    if symmetry:  # no displacement normal to the plane of symmetry (y = 0)
+        plane = np.isclose(mesh_.points[:, 1], 0.0)
+        boundaries["symmetry"] = fem.Boundary(field[0], mask=plane, skip=(1, 0, 1))
     iterations: list[int] = []
     negative: list[int | None] = []
     curv, resid, dr = [], [], []
@@ -800,6 +856,9 @@ def calibrate(
         resid.append(r)
         shapes.append(f.copy())
         ring = deformed[inner_ring]
+        if symmetry:  # the ring's other half: the mirror images of the points off the plane
+            off = ring[np.abs(x0[inner_ring, 1]) > 1e-9]
+            ring = np.vstack([ring, off * np.array([1.0, -1.0, 1.0])])
         centre = ring.mean(axis=0)
         dr.append(float(np.mean(np.hypot(*(ring[:, :2] - centre[:2]).T)) - cyl.cavity_radius))
         if progress is not None:
@@ -879,6 +938,7 @@ def calibrate(
         cylinder=cyl,
         fibre_stiffness=ef_af,
         fibre=np.array(shapes),
+        symmetry=symmetry,
     )
     if cache_dir is not None:
         Path(cache_dir).mkdir(parents=True, exist_ok=True)
