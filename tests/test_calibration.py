@@ -237,6 +237,12 @@ def test_cli_calibrate_without_the_fibre_hardly_bends(capsys):
     data = json.loads(capsys.readouterr().out)["fem"]
     assert data["fibre_axial_stiffness_N"] == pytest.approx(1e-6)
     assert data["curvature_per_mm"][0] < 0.01 * data["analytical_curvature_per_mm"][0]
+    assert data["model"].startswith("half")
+    # --whole solves the whole cylinder: the same solution with more unknowns
+    assert main([*args, "--fibre-stiffness", "1e-6 N", "--whole"]) == 0
+    whole = json.loads(capsys.readouterr().out)["fem"]
+    assert whole["model"] == "whole" and whole["dofs"] > 1.8 * data["dofs"]
+    assert whole["curvature_per_mm"][0] == pytest.approx(data["curvature_per_mm"][0], rel=1e-5)
     assert main([*args, "--fibre-stiffness", "0 N"]) == 2
     assert main([*args, "--fibre-stiffness", "3"]) == 2  # no unit
     assert main([*args, "--tolerance", "0"]) == 2

@@ -602,6 +602,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             ),
             strip_stiffness=args.strip_stiffness,
             tolerance=args.tolerance,
+            symmetry=not args.whole,
         )
     except FluidrodError:
         raise
@@ -619,7 +620,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(out)
     else:
-        print(f"{result.dofs} degrees of freedom, {result.wall_time:.1f} s")
+        model = "half model (symmetry)" if result.symmetry else "whole model"
+        print(f"{result.dofs} degrees of freedom ({model}), {result.wall_time:.1f} s")
         print(" p (bar)  curvature (1/mm)  fit rms (mm)  E(p) (MPa)  model error  stable")
         negative = result.negative_eigenvalues or (None,) * len(result.pressures)
         for p, k, r, e, ka, n in zip(
@@ -860,6 +862,12 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         default=1e-6,
         help="Newton's test: out-of-balance forces relative to the reactions",
+    )
+    p.add_argument(
+        "--whole",
+        action="store_true",
+        help="solve the whole cylinder (default: the half on one side of the bending "
+        "plane, which gives the same symmetric solution with half the unknowns)",
     )
     p.add_argument("--length", default="40mm")
     p.add_argument("--outer-radius", default="2.7mm")
