@@ -61,7 +61,8 @@ def one_system(mesh: str) -> tuple[object, np.ndarray]:
     return captured[0]
 
 
-def solver_rows(mesh: str, repeat: int) -> list[tuple[str, float, float]]:
+def solver_rows(mesh: str, repeat: int) -> tuple[list[tuple[str, float, float]], int]:
+    """The solvers' times on one Newton system, and its number of unknowns."""
     import scipy.sparse.linalg as sla
     from pypardiso import PyPardisoSolver
 
@@ -96,7 +97,7 @@ def solver_rows(mesh: str, repeat: int) -> list[tuple[str, float, float]]:
     if mesh == "tiny":  # SuperLU's fill-in makes it minutes and gigabytes on larger meshes
         t_lu, x_lu = median(lambda: sla.spsolve(matrix.tocsc(), rhs), 1)
         rows.append(("SciPy SuperLU (no optional extra)", t_lu, err(x_lu)))
-    return rows
+    return rows, len(rhs)
 
 
 #: the calibrations run: (quadrature, half model)
@@ -136,7 +137,7 @@ def calibration_rows(
     return rows
 
 
-def markdown(mesh, pressures, solver, runs, quick: bool) -> str:
+def markdown(mesh, pressures, solver, solver_dofs, runs, quick: bool) -> str:
     lines = [
         "# Calibration benchmark",
         "",
@@ -144,7 +145,9 @@ def markdown(mesh, pressures, solver, runs, quick: bool) -> str:
         f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
         f"numpy {np.__version__}; 2 cores; silicone `{MATERIAL}`, walls-and-cap pressure.",
         "",
-        f"One Newton system of the `{mesh}` mesh (median of repeated solves):",
+        f"One Newton system of the `{mesh}` mesh's half model, {solver_dofs:,} unknowns (the "
+        "degrees of freedom less those the clamp and the symmetry plane hold), median of "
+        "repeated solves:",
         "",
         "| solver | time (s) | ratio to the general solve | max difference (relative) |",
         "|---|---|---|---|",
@@ -215,9 +218,9 @@ def main(argv: list[str] | None = None) -> int:
         if args.reduced_quadrature:
             variants += (("reduced", True),)
         mesh, pressures, repeat = "coarse", [p * BAR for p in range(1, 7)], 3
-    solver = solver_rows(mesh, repeat)
+    solver, solver_dofs = solver_rows(mesh, repeat)
     runs = calibration_rows(mesh, pressures, variants, args.results)
-    text = markdown(mesh, pressures, solver, runs, args.quick)
+    text = markdown(mesh, pressures, solver, solver_dofs, runs, args.quick)
     if args.out:
         args.out.write_text(text)
     sys.stdout.write(text)
