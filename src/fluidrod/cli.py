@@ -620,7 +620,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     if args.json:
         _print_json(out)
     else:
-        model = "half model (symmetry)" if result.symmetry else "whole model"
+        model = "half model" if result.symmetry else "whole model"
         print(f"{result.dofs} degrees of freedom ({model}), {result.wall_time:.1f} s")
         print(" p (bar)  curvature (1/mm)  fit rms (mm)  E(p) (MPa)  model error  stable")
         negative = result.negative_eigenvalues or (None,) * len(result.pressures)
