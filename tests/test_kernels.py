@@ -42,13 +42,55 @@ def test_projection_numba_equals_numpy(seed, turn, n, free_side):
     rng = np.random.default_rng(seed)
     wall = WallDistance(_spiral(turn, n), free_side)
     points = rng.uniform(-20.0, 40.0, (257, 2))
-    _, vertex = wall._tree.query(points)
+    _, vertex = wall._tree().query(points)
     args = (points, vertex, wall._pts, wall._seg, wall._seg_len2, wall._vertex_s, free_side)
     assert kernels.use_numba(True)
     d_nb, s_nb = kernels.project_on_segments(*args)
     d_np, s_np = kernels.project_on_segments_numpy(*args)
     np.testing.assert_allclose(d_nb, d_np, rtol=0, atol=1e-12)
     np.testing.assert_allclose(s_nb, s_np, rtol=0, atol=1e-12)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    turn=st.floats(0.0, 12.0),
+    n=st.integers(1, 600),
+    spread=st.floats(0.01, 100.0),
+)
+def test_nearest_vertex_numba_equals_the_tree(seed, turn, n, spread):
+    """The box tree's search finds a vertex as near as the k-d tree's, for points on,
+    near and far from the polyline, and for any number of vertices (leaves partly empty)."""
+    from scipy.spatial import cKDTree
+
+    rng = np.random.default_rng(seed)
+    vertices = np.ascontiguousarray(_spiral(turn, n).points + rng.normal(scale=0.05, size=(n, 2)))
+    points = np.concatenate(
+        [
+            vertices[rng.integers(0, n, 50)] + rng.normal(scale=spread, size=(50, 2)),
+            vertices[rng.integers(0, n, 5)],  # on a vertex: distance 0
+        ]
+    )
+    tree = cKDTree(vertices)
+    boxes = kernels.vertex_boxes(vertices)
+    assert kernels.use_numba(True)
+    found = kernels.nearest_vertex(points, vertices, lambda: boxes, lambda: tree)
+    ref = kernels.nearest_vertex_numpy(points, tree)
+
+    def distance(idx):
+        return np.hypot(*(points - vertices[idx]).T)
+
+    np.testing.assert_allclose(distance(found), distance(ref), rtol=0, atol=1e-12)
+    # every box holds its vertices and its children's boxes
+    first = 2**boxes.depth - 1
+    for leaf in range(first, len(boxes.lower)):
+        run = vertices[(leaf - first) * kernels.LEAF_SIZE :][: kernels.LEAF_SIZE]
+        if len(run):
+            assert np.all(run >= boxes.lower[leaf]) and np.all(run <= boxes.upper[leaf])
+    for k in range(first):
+        for child in (2 * k + 1, 2 * k + 2):
+            assert np.all(boxes.lower[k] <= boxes.lower[child])
+            assert np.all(boxes.upper[k] >= boxes.upper[child])
 
 
 @settings(max_examples=30, deadline=None)

@@ -15,10 +15,13 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from .kernels import (
+    VertexBoxes,
     bilinear,
     integrate_tangent_arcs,
+    nearest_vertex,
     nearest_vertex_on_grid,
     project_on_segments,
+    vertex_boxes,
 )
 
 __all__ = [
@@ -258,7 +261,8 @@ class _Grid:
 class WallDistance:
     """Signed distance from points to a wall polyline, fast and exact to the polyline.
 
-    A k-d tree finds the nearest vertex; the two segments at it are then projected on
+    The nearest vertex is found by a k-d tree (NumPy kernels) or a tree of bounding boxes
+    over runs of vertices (numba kernels); the two segments at it are then projected on
     exactly. For a smooth wall sampled finely enough (vertex spacing much smaller than
     the radius of curvature and the distances of interest) this is the exact distance
     to the polyline.
@@ -273,21 +277,31 @@ class WallDistance:
         beyond the wall (penetration) have negative distance.
     """
 
-    #: threads for the k-d tree query (1: one core; -1: all)
-    workers = 1
-
     def __init__(self, curve: PlanarCurve, free_side: float) -> None:
         self.curve = curve
         self.free_side = float(free_side)
         self._pts = np.ascontiguousarray(curve.points, dtype=float)
         self._vertex_s = np.ascontiguousarray(curve.s, dtype=float)
-        self._tree = cKDTree(self._pts)
+        self._tree_built: cKDTree | None = None
+        self._boxes_built: VertexBoxes | None = None
         d = np.diff(self._pts, axis=0)
         self._seg = d
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
         #: error bound (mm) of :meth:`signed` near the wall (0: exact, no table built)
         self.table_error = 0.0
         self._band = math.inf
+
+    def _tree(self) -> cKDTree:
+        """k-d tree of the vertices (built on first use: the NumPy kernels use it)."""
+        if self._tree_built is None:
+            self._tree_built = cKDTree(self._pts)
+        return self._tree_built
+
+    def _boxes(self) -> VertexBoxes:
+        """Box tree of the vertices (built on first use: the numba kernels use it)."""
+        if self._boxes_built is None:
+            self._boxes_built = vertex_boxes(self._pts)
+        return self._boxes_built
 
     def build_field(self, lower: ArrayLike, upper: ArrayLike, spacing: float, band: float) -> None:
         """Tabulate the signed distance for :meth:`signed` (all lengths in mm).
@@ -405,7 +419,7 @@ class WallDistance:
         p = np.asarray(points, dtype=float)
         shape = p.shape[:-1]
         p = p.reshape(-1, 2)
-        _, k = self._tree.query(p, workers=self.workers)
+        k = nearest_vertex(p, self._pts, self._boxes, self._tree)
         signed, foot_s = self._project(p, k)
         return signed.reshape(shape), foot_s.reshape(shape)
 

@@ -1,7 +1,7 @@
 """Inner loops of the rod's quadrature and the wall distance, compiled by numba when it
 is installed.
 
-Five kernels, each in a NumPy version and, with the optional ``fast`` extra
+Six kernels, each in a NumPy version and, with the optional ``fast`` extra
 (``pip install 'fluidrod[fast]'``), a numba version compiled on first use (and cached on
 disk; numba is imported only then, not with fluidrod). Both give the same values (tested to round-off); the numba ones avoid NumPy's
 per-call overhead, which dominates for the few points of one carrier outline
@@ -15,6 +15,10 @@ selects the NumPy versions.
 - :func:`nearest_vertex_on_grid`: the nearest polyline vertex to each node of a regular
   grid within a reach (a k-d tree query in NumPy; in numba each vertex marks the nodes
   near it);
+- :func:`nearest_vertex`: the nearest polyline vertex to each of some points (a k-d tree
+  query in NumPy; in numba a branch-and-bound search of a tree of bounding boxes over
+  runs of consecutive vertices, :func:`vertex_boxes`, without the k-d tree's per-call
+  overhead, which dominates for the few points of one outline);
 - :func:`integrate_tangent_arcs`: a planar curve's coordinates (mm) from its tangent angle
   (rad), each interval integrated as a circular arc (paper Eqs. 9-10);
 - :func:`rod_outline`: the closed outline (mm) of a rod from its fibre and radius.
@@ -108,24 +112,67 @@ def nearest_vertex_on_grid_numpy(
     shape: tuple[int, int],
     reach: float,
     wanted: NDArray[np.bool_] | None = None,
-    tree: cKDTree | None = None,
+    tree: Callable[[], cKDTree] | None = None,
 ) -> NDArray[np.intp]:
     """Index of the nearest of ``vertices`` (M, 2) mm to each node of a regular grid.
 
     The grid has ``shape`` nodes, node (i, j) at ``origin + spacing · (i, j)`` (mm).
     Nodes with no vertex within ``reach`` (mm) get −1, and so do the nodes where
     ``wanted`` (a boolean grid of ``shape``, default all) is false. (A query of the
-    wanted nodes in ``tree``, a k-d tree of the vertices, built if not given.)
+    wanted nodes in the k-d tree of the vertices that ``tree()`` returns, built here if
+    not given.)
     """
     gx = origin[0] + spacing * np.arange(shape[0])
     gy = origin[1] + spacing * np.arange(shape[1])
     nodes = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
     mask = np.ones(shape, dtype=bool) if wanted is None else np.asarray(wanted, dtype=bool)
     index = np.full(shape, -1, dtype=np.intp)
-    tree = cKDTree(vertices) if tree is None else tree
-    distance, found = tree.query(nodes[mask], distance_upper_bound=reach)
+    kd = cKDTree(vertices) if tree is None else tree()
+    distance, found = kd.query(nodes[mask], distance_upper_bound=reach)
     index[mask] = np.where(np.isfinite(distance), found, -1)
     return index
+
+
+#: consecutive vertices per leaf of :func:`vertex_boxes`
+LEAF_SIZE = 8
+
+
+class VertexBoxes(NamedTuple):
+    """A complete binary tree of axis-aligned boxes (mm) over runs of a polyline's vertices.
+
+    Node ``k`` has children ``2k + 1`` and ``2k + 2``; the ``2**depth`` leaves, from node
+    ``2**depth - 1`` on, hold ``LEAF_SIZE`` consecutive vertices each (the last ones
+    none: their boxes are empty, lower corner +inf).
+    """
+
+    lower: FloatArray
+    upper: FloatArray
+    depth: int
+
+
+def vertex_boxes(vertices: FloatArray) -> VertexBoxes:
+    """The box tree of :class:`VertexBoxes` over ``vertices`` (M, 2) mm."""
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    leaves = max(math.ceil(len(v) / LEAF_SIZE), 1)
+    depth = max(math.ceil(math.log2(leaves)), 0)
+    first = 2**depth - 1
+    lower = np.full((2 * first + 1, 2), np.inf)
+    upper = np.full((2 * first + 1, 2), -np.inf)
+    starts = np.arange(0, len(v), LEAF_SIZE)
+    lower[first : first + len(starts)] = np.minimum.reduceat(v, starts, axis=0)
+    upper[first : first + len(starts)] = np.maximum.reduceat(v, starts, axis=0)
+    for level in range(depth - 1, -1, -1):
+        k = np.arange(2**level - 1, 2 ** (level + 1) - 1)
+        lower[k] = np.minimum(lower[2 * k + 1], lower[2 * k + 2])
+        upper[k] = np.maximum(upper[2 * k + 1], upper[2 * k + 2])
+    return VertexBoxes(lower, upper, depth)
+
+
+def nearest_vertex_numpy(points: FloatArray, tree: cKDTree) -> NDArray[np.intp]:
+    """Index of the nearest vertex of ``tree`` (a k-d tree of the vertices, mm) to each of
+    ``points`` (N, 2) mm."""
+    _, index = tree.query(points)
+    return np.asarray(index, dtype=np.intp)
 
 
 def integrate_tangent_arcs_numpy(
@@ -240,6 +287,64 @@ def _nearest_vertex_on_grid_loop(
     return index
 
 
+def _nearest_vertex_loop(
+    points, vertices, lower, upper, depth, leaf_size
+):  # pragma: no cover - compiled by numba; tested against the NumPy version
+    n = points.shape[0]
+    nv = vertices.shape[0]
+    first = (1 << depth) - 1
+    index = np.empty(n, dtype=np.intp)
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        best = math.inf
+        found = 0
+        top = 0
+        stack[0] = 0
+        bound[0] = 0.0
+        while top >= 0:
+            k = stack[top]
+            d = bound[top]
+            top -= 1
+            if d >= best:
+                continue
+            if k >= first:
+                j0 = (k - first) * leaf_size
+                for v in range(j0, min(j0 + leaf_size, nv)):
+                    dx = vertices[v, 0] - px
+                    dy = vertices[v, 1] - py
+                    d2 = dx * dx + dy * dy
+                    if d2 < best:
+                        best = d2
+                        found = v
+                continue
+            # squared distances to the children's boxes
+            a = 2 * k + 1
+            ex = max(lower[a, 0] - px, 0.0, px - upper[a, 0])
+            ey = max(lower[a, 1] - py, 0.0, py - upper[a, 1])
+            da = ex * ex + ey * ey
+            ex = max(lower[a + 1, 0] - px, 0.0, px - upper[a + 1, 0])
+            ey = max(lower[a + 1, 1] - py, 0.0, py - upper[a + 1, 1])
+            db = ex * ex + ey * ey
+            # the nearer child on top of the stack, searched first
+            if da <= db:
+                near, far, dn, df = a, a + 1, da, db
+            else:
+                near, far, dn, df = a + 1, a, db, da
+            if df < best:
+                top += 1
+                stack[top] = far
+                bound[top] = df
+            if dn < best:
+                top += 1
+                stack[top] = near
+                bound[top] = dn
+        index[i] = found
+    return index
+
+
 def _project_on_segments_loop(
     points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
 ):  # pragma: no cover - compiled by numba; tested against the NumPy version
@@ -301,6 +406,7 @@ class _Compiled(NamedTuple):
     project_on_segments: Callable[..., Any]
     bilinear: Callable[..., Any]
     nearest_vertex_on_grid: Callable[..., Any]
+    nearest_vertex: Callable[..., Any]
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
 
@@ -317,6 +423,7 @@ def _compiled() -> _Compiled | None:
         project_on_segments=jit(_project_on_segments_loop),
         bilinear=jit(_bilinear_loop),
         nearest_vertex_on_grid=jit(_nearest_vertex_on_grid_loop),
+        nearest_vertex=jit(_nearest_vertex_loop),
         integrate_tangent_arcs=jit(_integrate_tangent_loop),
         rod_outline=jit(_rod_outline_loop),
     )
@@ -391,7 +498,7 @@ def nearest_vertex_on_grid(
     shape: tuple[int, int],
     reach: float,
     wanted: NDArray[np.bool_] | None = None,
-    tree: cKDTree | None = None,
+    tree: Callable[[], cKDTree] | None = None,
 ) -> NDArray[np.intp]:
     """As :func:`nearest_vertex_on_grid_numpy` (units there), compiled when numba is
     installed (then each vertex marks the nodes within ``reach`` of it: no tree)."""
@@ -408,6 +515,30 @@ def nearest_vertex_on_grid(
     )
     if wanted is not None:
         index[~np.asarray(wanted, dtype=bool)] = -1
+    return index
+
+
+def nearest_vertex(
+    points: FloatArray,
+    vertices: FloatArray,
+    boxes: Callable[[], VertexBoxes],
+    tree: Callable[[], cKDTree],
+) -> NDArray[np.intp]:
+    """As :func:`nearest_vertex_numpy` (units there), compiled when numba is installed
+    (then a search of the box tree ``boxes()`` of the ``vertices``; else a query of the
+    k-d tree ``tree()``: each is built only if its kernel is used)."""
+    compiled = _kernels()
+    if compiled is None:
+        return nearest_vertex_numpy(points, tree())
+    b = boxes()
+    index: NDArray[np.intp] = compiled.nearest_vertex(
+        np.ascontiguousarray(points, dtype=np.float64),
+        vertices,
+        b.lower,
+        b.upper,
+        int(b.depth),
+        LEAF_SIZE,
+    )
     return index
 
 
