@@ -137,6 +137,38 @@ def test_wall_distance_is_exact_to_the_polyline(either_kernels):
     np.testing.assert_allclose(s, s_ref, atol=1e-9)
 
 
+@settings(max_examples=20, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), spread=st.floats(0.05, 30.0), rows=st.integers(1, 9))
+def test_fused_smallest_clearance_equals_its_numpy_steps(seed, spread, rows):
+    """One compiled pass (table, candidates, exact distances) gives what the NumPy steps
+    give, for outlines within the fine table, the coarse one and beyond both."""
+    rng = np.random.default_rng(seed)
+    curve = _spiral(4.0, 1501)
+    wall = WallDistance(curve, -1.0)
+    wall.build_field(np.array([-12.0, -4.0]), np.array([14.0, 22.0]), spacing=0.4, band=1.5)
+    # rows off the wall's middle (beyond its ends the signed distance jumps)
+    foot = rng.integers(300, 1200, rows)
+    along = np.linspace(0.0, 3.0, 40)
+    points = (
+        curve.points[foot][:, None, :]
+        + along[None, :, None] * np.array([0.6, 0.8])
+        + rng.normal(scale=spread, size=(rows, 1, 2))
+    )
+    kernels.use_numba(True)
+    fused = wall.smallest(points)
+    kernels.use_numba(False)
+    steps = wall.smallest(points)
+    kernels.use_numba(True)
+    np.testing.assert_allclose(fused[0], steps[0], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(fused[1], steps[1])
+    np.testing.assert_allclose(fused[2], steps[2], rtol=0, atol=1e-9)
+    # and it is the exact smallest distance to the polyline
+    dist, side, _ = point_to_polyline_distance(points.reshape(-1, 2), curve.points)
+    exact = (-side * dist).reshape(rows, -1)
+    near = np.abs(exact).min(axis=1) < 5.0  # the two segments at the nearest vertex hold it
+    np.testing.assert_allclose(fused[0][near], exact.min(axis=1)[near], atol=1e-12)
+
+
 def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
     import fluidrod as fr
 

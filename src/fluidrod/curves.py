@@ -15,12 +15,15 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from .kernels import (
+    DistanceTable,
+    Polyline,
     VertexBoxes,
     bilinear,
     integrate_tangent_arcs,
     nearest_vertex,
     nearest_vertex_on_grid,
     project_on_segments,
+    smallest_clearance,
     vertex_boxes,
 )
 
@@ -287,6 +290,14 @@ class WallDistance:
         d = np.diff(self._pts, axis=0)
         self._seg = d
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
+        self._polyline = Polyline(
+            self._pts,
+            self._seg,
+            self._seg_len2,
+            self._vertex_s,
+            self.free_side,
+            float(np.sqrt(self._seg_len2.max(initial=0.0))),
+        )
         #: error bound (mm) of :meth:`signed` near the wall (0: exact, no table built)
         self.table_error = 0.0
         self._band = math.inf
@@ -395,15 +406,38 @@ class WallDistance:
 
         The tabulated distances pick the candidates: only the points tabulated within
         twice :attr:`table_error` (mm) of their row's smallest value can be the nearest,
-        and only they are computed exactly (all of them without a table). Returns per
-        row the distance (mm), the index of the nearest point in the row and the arc
-        length (mm) of its nearest wall point.
+        and only they are computed exactly (all of them without a table, and all of a
+        row whose smallest tabulated value is more than half the band from the wall,
+        on either side). Returns per row the distance (mm), the index of the nearest
+        point in the row and the arc length (mm) of its nearest wall point.
+
+        Why that suffices for a row that is a path (an outline) sampled finer than a
+        quarter of the band, away from the wall's ends: a point tabulated more than
+        ``table_error`` off lies more than the band from the wall; if it were nearer
+        than the row's smallest tabulated value, within half the band, it would lie
+        beyond the wall by more than the band, and the path from it to that value's
+        point, along which the signed distance is continuous, would have a sample
+        within the band nearer still.
         """
         p = np.asarray(points, dtype=float)
+        grids = getattr(self, "_grids", None)
+        if grids is not None and p.ndim == 3:
+            fine, coarse = grids
+            fused = smallest_clearance(
+                p,
+                DistanceTable(fine.values, fine.origin, fine.spacing),
+                DistanceTable(coarse.values, coarse.origin, coarse.spacing),
+                self.table_error,
+                self._band,
+                self._polyline,
+                self._boxes,
+            )
+            if fused is not None:  # the numba kernels: the same steps, compiled
+                return fused
         f = self.signed(p)
         low = f.min(axis=-1, keepdims=True)
         # beyond half the band the table's error is not bounded by table_error: all exact
-        candidate = (f <= low + 2.0 * self.table_error) | (low > 0.5 * self._band)
+        candidate = (f <= low + 2.0 * self.table_error) | (np.abs(low) > 0.5 * self._band)
         exact = np.full(f.shape, np.inf)
         foot = np.zeros(f.shape)
         exact[candidate], foot[candidate] = self(p[candidate])

@@ -22,6 +22,10 @@ selects the NumPy versions.
 - :func:`integrate_tangent_arcs`: a planar curve's coordinates (mm) from its tangent angle
   (rad), each interval integrated as a circular arc (paper Eqs. 9-10);
 - :func:`rod_outline`: the closed outline (mm) of a rod from its fibre and radius.
+
+and, in numba only, :func:`smallest_clearance`, which fuses the steps of
+:meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
+distances) into one call. The numba loops are in :mod:`fluidrod._numba_loops`.
 """
 
 from __future__ import annotations
@@ -219,187 +223,6 @@ def rod_outline_numpy(
     return np.concatenate([left, face, right[:, ::-1, :]], axis=1)
 
 
-def _integrate_tangent_loop(s, theta, x0, y0):  # pragma: no cover - compiled by numba
-    count, n = theta.shape
-    x = np.empty((count, n))
-    y = np.empty((count, n))
-    for p in range(count):
-        sum_x = 0.0
-        sum_y = 0.0
-        x[p, 0] = x0
-        y[p, 0] = y0
-        for k in range(n - 1):
-            half = 0.5 * (theta[p, k + 1] - theta[p, k])
-            factor = (s[k + 1] - s[k]) * (math.sin(half) / half if half != 0.0 else 1.0)
-            mean = 0.5 * (theta[p, k] + theta[p, k + 1])
-            sum_x += math.cos(mean) * factor
-            sum_y += math.sin(mean) * factor
-            x[p, k + 1] = x0 + sum_x
-            y[p, k + 1] = y0 + sum_y
-    return x, y
-
-
-def _rod_outline_loop(
-    x, y, theta, radius, fibre_offset, fibre_side, tip_points
-):  # pragma: no cover - compiled by numba
-    count, n = x.shape
-    m = 2 * n + tip_points
-    out = np.empty((count, m, 2))
-    for p in range(count):
-        for k in range(n):
-            nx = -math.sin(theta[p, k])
-            ny = math.cos(theta[p, k])
-            dl = radius[k] - fibre_side * fibre_offset
-            dr = radius[k] + fibre_side * fibre_offset
-            out[p, k, 0] = x[p, k] + dl * nx
-            out[p, k, 1] = y[p, k] + dl * ny
-            out[p, m - 1 - k, 0] = x[p, k] - dr * nx
-            out[p, m - 1 - k, 1] = y[p, k] - dr * ny
-        for i in range(tip_points):
-            u = (i + 1) / (tip_points + 1)
-            for c in range(2):
-                tip_left = out[p, n - 1, c]
-                out[p, n + i, c] = tip_left + u * (out[p, n + tip_points, c] - tip_left)
-    return out
-
-
-def _nearest_vertex_on_grid_loop(
-    vertices, origin, spacing, nx, ny, reach
-):  # pragma: no cover - compiled by numba; tested against the NumPy version
-    best = np.full((nx, ny), np.inf)
-    index = np.full((nx, ny), -1, dtype=np.intp)
-    reach2 = reach * reach
-    for v in range(vertices.shape[0]):
-        vx = vertices[v, 0]
-        vy = vertices[v, 1]
-        i0 = max(math.ceil((vx - reach - origin[0]) / spacing), 0)
-        i1 = min(math.floor((vx + reach - origin[0]) / spacing), nx - 1)
-        j0 = max(math.ceil((vy - reach - origin[1]) / spacing), 0)
-        j1 = min(math.floor((vy + reach - origin[1]) / spacing), ny - 1)
-        for i in range(i0, i1 + 1):
-            dx = origin[0] + spacing * i - vx
-            for j in range(j0, j1 + 1):
-                dy = origin[1] + spacing * j - vy
-                d2 = dx * dx + dy * dy
-                if d2 < reach2 and d2 < best[i, j]:
-                    best[i, j] = d2
-                    index[i, j] = v
-    return index
-
-
-def _nearest_vertex_loop(
-    points, vertices, lower, upper, depth, leaf_size
-):  # pragma: no cover - compiled by numba; tested against the NumPy version
-    n = points.shape[0]
-    nv = vertices.shape[0]
-    first = (1 << depth) - 1
-    index = np.empty(n, dtype=np.intp)
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
-    for i in range(n):
-        px = points[i, 0]
-        py = points[i, 1]
-        best = math.inf
-        found = 0
-        top = 0
-        stack[0] = 0
-        bound[0] = 0.0
-        while top >= 0:
-            k = stack[top]
-            d = bound[top]
-            top -= 1
-            if d >= best:
-                continue
-            if k >= first:
-                j0 = (k - first) * leaf_size
-                for v in range(j0, min(j0 + leaf_size, nv)):
-                    dx = vertices[v, 0] - px
-                    dy = vertices[v, 1] - py
-                    d2 = dx * dx + dy * dy
-                    if d2 < best:
-                        best = d2
-                        found = v
-                continue
-            # squared distances to the children's boxes
-            a = 2 * k + 1
-            ex = max(lower[a, 0] - px, 0.0, px - upper[a, 0])
-            ey = max(lower[a, 1] - py, 0.0, py - upper[a, 1])
-            da = ex * ex + ey * ey
-            ex = max(lower[a + 1, 0] - px, 0.0, px - upper[a + 1, 0])
-            ey = max(lower[a + 1, 1] - py, 0.0, py - upper[a + 1, 1])
-            db = ex * ex + ey * ey
-            # the nearer child on top of the stack, searched first
-            if da <= db:
-                near, far, dn, df = a, a + 1, da, db
-            else:
-                near, far, dn, df = a + 1, a, db, da
-            if df < best:
-                top += 1
-                stack[top] = far
-                bound[top] = df
-            if dn < best:
-                top += 1
-                stack[top] = near
-                bound[top] = dn
-        index[i] = found
-    return index
-
-
-def _project_on_segments_loop(
-    points, nearest_vertex, vertices, segments, segment_length2, vertex_s, free_side
-):  # pragma: no cover - compiled by numba; tested against the NumPy version
-    n = points.shape[0]
-    nseg = segments.shape[0]
-    signed = np.empty(n)
-    foot_s = np.empty(n)
-    for i in range(n):
-        best = math.inf
-        best_signed = 0.0
-        best_s = 0.0
-        for j in (nearest_vertex[i] - 1, nearest_vertex[i]):
-            j = min(max(j, 0), nseg - 1)
-            dx = segments[j, 0]
-            dy = segments[j, 1]
-            rx = points[i, 0] - vertices[j, 0]
-            ry = points[i, 1] - vertices[j, 1]
-            t = min(max((rx * dx + ry * dy) / segment_length2[j], 0.0), 1.0)
-            dist = math.hypot(rx - t * dx, ry - t * dy)
-            if dist < best:
-                side = 1.0 if dx * ry - dy * rx >= 0.0 else -1.0
-                best = dist
-                best_signed = side * dist * free_side
-                best_s = vertex_s[j] + t * math.sqrt(segment_length2[j])
-        signed[i] = best_signed
-        foot_s[i] = best_s
-    return signed, foot_s
-
-
-def _bilinear_loop(values, origin, spacing, points):  # pragma: no cover - compiled by numba
-    n = points.shape[0]
-    nx = values.shape[0] - 2
-    ny = values.shape[1] - 2
-    out = np.empty(n)
-    inside = np.empty(n, dtype=np.bool_)
-    for q in range(n):
-        fx = (points[q, 0] - origin[0]) / spacing
-        fy = (points[q, 1] - origin[1]) / spacing
-        i = int(fx)
-        j = int(fy)
-        inside[q] = fx >= 0 and fy >= 0 and i <= nx and j <= ny
-        i = min(max(i, 0), nx)
-        j = min(max(j, 0), ny)
-        ux = fx - i
-        uy = fy - j
-        f00 = values[i, j]
-        f01 = values[i, j + 1]
-        f10 = values[i + 1, j]
-        f11 = values[i + 1, j + 1]
-        bottom = f00 + (f10 - f00) * ux
-        top = f01 + (f11 - f01) * ux
-        out[q] = bottom + (top - bottom) * uy
-    return out, inside
-
-
 class _Compiled(NamedTuple):
     """The numba versions of the kernels."""
 
@@ -409,23 +232,24 @@ class _Compiled(NamedTuple):
     nearest_vertex: Callable[..., Any]
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
+    smallest_clearance: Callable[..., Any]
 
 
 @functools.cache
 def _compiled() -> _Compiled | None:
     """The numba kernels (compiled on first call, cached on disk), or None without numba."""
     try:
-        import numba
+        from . import _numba_loops as loops
     except ImportError:
         return None
-    jit = numba.njit(cache=True, nogil=True)
     return _Compiled(
-        project_on_segments=jit(_project_on_segments_loop),
-        bilinear=jit(_bilinear_loop),
-        nearest_vertex_on_grid=jit(_nearest_vertex_on_grid_loop),
-        nearest_vertex=jit(_nearest_vertex_loop),
-        integrate_tangent_arcs=jit(_integrate_tangent_loop),
-        rod_outline=jit(_rod_outline_loop),
+        project_on_segments=loops.project_on_segments,
+        bilinear=loops.bilinear,
+        nearest_vertex_on_grid=loops.nearest_vertex_on_grid,
+        nearest_vertex=loops.nearest_vertex,
+        integrate_tangent_arcs=loops.integrate_tangent_arcs,
+        rod_outline=loops.rod_outline,
+        smallest_clearance=loops.smallest_clearance,
     )
 
 
@@ -582,3 +406,69 @@ def rod_outline(
         int(tip_points),
     )
     return out
+
+
+class DistanceTable(NamedTuple):
+    """A regular grid of tabulated distances: values (mm) at ``origin + spacing · (i, j)``."""
+
+    values: FloatArray
+    origin: FloatArray
+    spacing: float
+
+
+class Polyline(NamedTuple):
+    """A wall polyline as the distance kernels take it (see :func:`project_on_segments_numpy`),
+    with the length (mm) of its longest segment."""
+
+    vertices: FloatArray
+    segments: FloatArray
+    segment_length2: FloatArray
+    vertex_s: FloatArray
+    free_side: float
+    longest_segment: float
+
+
+def smallest_clearance(
+    points: FloatArray,
+    fine: DistanceTable,
+    coarse: DistanceTable,
+    table_error: float,
+    band: float,
+    wall: Polyline,
+    boxes: Callable[[], VertexBoxes],
+) -> tuple[FloatArray, NDArray[np.intp], FloatArray] | None:
+    """Smallest exact signed distance (mm) over each row of ``points`` (R, N, 2) mm, the
+    index of its point in the row and the arc length (mm) of its wall foot, in one
+    compiled pass: tabulated distances (``fine``, else ``coarse``, else exact), then the
+    exact distance of every point tabulated within ``2 table_error`` (mm) of its row's
+    smallest value (of every point if that value exceeds ``band / 2``, mm).
+
+    ``None`` when the numba kernels are not in use: the NumPy steps are
+    :meth:`fluidrod.curves.WallDistance.smallest`'s own.
+    """
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    b = boxes()
+    result: tuple[FloatArray, NDArray[np.intp], FloatArray] = compiled.smallest_clearance(
+        np.ascontiguousarray(points, dtype=np.float64),
+        fine.values,
+        np.asarray(fine.origin, dtype=np.float64),
+        float(fine.spacing),
+        coarse.values,
+        np.asarray(coarse.origin, dtype=np.float64),
+        float(coarse.spacing),
+        float(table_error),
+        float(band),
+        wall.vertices,
+        b.lower,
+        b.upper,
+        int(b.depth),
+        LEAF_SIZE,
+        wall.segments,
+        wall.segment_length2,
+        wall.vertex_s,
+        float(wall.free_side),
+        wall.longest_segment,
+    )
+    return result
