@@ -18,46 +18,61 @@ jit = numba.njit(cache=True, nogil=True)
 
 
 @jit
+def _integrate_row(s, theta, x0, y0, x, y):  # pragma: no cover - compiled
+    """One curve's coordinates ``x, y`` (N,) from its tangent angle ``theta`` (N,)."""
+    sum_x = 0.0
+    sum_y = 0.0
+    x[0] = x0
+    y[0] = y0
+    for k in range(s.shape[0] - 1):
+        half = 0.5 * (theta[k + 1] - theta[k])
+        factor = (s[k + 1] - s[k]) * (math.sin(half) / half if half != 0.0 else 1.0)
+        mean = 0.5 * (theta[k] + theta[k + 1])
+        sum_x += math.cos(mean) * factor
+        sum_y += math.sin(mean) * factor
+        x[k + 1] = x0 + sum_x
+        y[k + 1] = y0 + sum_y
+
+
+@jit
 def integrate_tangent_arcs(s, theta, x0, y0):  # pragma: no cover - compiled
     count, n = theta.shape
     x = np.empty((count, n))
     y = np.empty((count, n))
     for p in range(count):
-        sum_x = 0.0
-        sum_y = 0.0
-        x[p, 0] = x0
-        y[p, 0] = y0
-        for k in range(n - 1):
-            half = 0.5 * (theta[p, k + 1] - theta[p, k])
-            factor = (s[k + 1] - s[k]) * (math.sin(half) / half if half != 0.0 else 1.0)
-            mean = 0.5 * (theta[p, k] + theta[p, k + 1])
-            sum_x += math.cos(mean) * factor
-            sum_y += math.sin(mean) * factor
-            x[p, k + 1] = x0 + sum_x
-            y[p, k + 1] = y0 + sum_y
+        _integrate_row(s, theta[p], x0, y0, x[p], y[p])
     return x, y
+
+
+@jit
+def _outline_row(
+    x, y, theta, radius, fibre_offset, fibre_side, tip_points, out
+):  # pragma: no cover
+    """One rod's closed outline ``out`` (2N + tip_points, 2) from its fibre (N,)."""
+    n = x.shape[0]
+    m = 2 * n + tip_points
+    for k in range(n):
+        nx = -math.sin(theta[k])
+        ny = math.cos(theta[k])
+        dl = radius[k] - fibre_side * fibre_offset
+        dr = radius[k] + fibre_side * fibre_offset
+        out[k, 0] = x[k] + dl * nx
+        out[k, 1] = y[k] + dl * ny
+        out[m - 1 - k, 0] = x[k] - dr * nx
+        out[m - 1 - k, 1] = y[k] - dr * ny
+    for i in range(tip_points):
+        u = (i + 1) / (tip_points + 1)
+        for c in range(2):
+            tip_left = out[n - 1, c]
+            out[n + i, c] = tip_left + u * (out[n + tip_points, c] - tip_left)
 
 
 @jit
 def rod_outline(x, y, theta, radius, fibre_offset, fibre_side, tip_points):  # pragma: no cover
     count, n = x.shape
-    m = 2 * n + tip_points
-    out = np.empty((count, m, 2))
+    out = np.empty((count, 2 * n + tip_points, 2))
     for p in range(count):
-        for k in range(n):
-            nx = -math.sin(theta[p, k])
-            ny = math.cos(theta[p, k])
-            dl = radius[k] - fibre_side * fibre_offset
-            dr = radius[k] + fibre_side * fibre_offset
-            out[p, k, 0] = x[p, k] + dl * nx
-            out[p, k, 1] = y[p, k] + dl * ny
-            out[p, m - 1 - k, 0] = x[p, k] - dr * nx
-            out[p, m - 1 - k, 1] = y[p, k] - dr * ny
-        for i in range(tip_points):
-            u = (i + 1) / (tip_points + 1)
-            for c in range(2):
-                tip_left = out[p, n - 1, c]
-                out[p, n + i, c] = tip_left + u * (out[p, n + tip_points, c] - tip_left)
+        _outline_row(x[p], y[p], theta[p], radius, fibre_offset, fibre_side, tip_points, out[p])
     return out
 
 
@@ -239,12 +254,70 @@ def bilinear(values, origin, spacing, points):  # pragma: no cover - compiled
 
 
 @jit
-def smallest_clearance(
-    points,
-    fine_values,
+def _tabulated(points, table, values):  # pragma: no cover - compiled
+    """Signed distances ``values`` (N,) of ``points`` (N, 2): the fine table's, else the
+    coarse one's, else exact; returns their smallest."""
+    (fine, fine_origin, fine_spacing, coarse, coarse_origin, coarse_spacing) = table[:6]
+    low = math.inf
+    for j in range(points.shape[0]):
+        px = points[j, 0]
+        py = points[j, 1]
+        value, inside = _bilinear_one(fine, fine_origin, fine_spacing, px, py)
+        if not inside:
+            value, inside = _bilinear_one(coarse, coarse_origin, coarse_spacing, px, py)
+        if not inside:
+            value, _ = _exact_one(px, py, table, math.inf)
+        values[j] = value
+        low = min(low, value)
+    return low
+
+
+@jit
+def _exact_one(px, py, table, within2):  # pragma: no cover - compiled
+    """Exact signed distance and foot arc length of one point (``nan`` if no vertex is
+    nearer than ``sqrt(within2)``)."""
+    vertices, lower, upper, depth, leaf_size, segments, segment_length2 = table[8:15]
+    vertex_s, free_side, stack, bound = table[15:19]
+    v = _nearest_vertex_of(px, py, vertices, lower, upper, depth, leaf_size, stack, bound, within2)
+    if v < 0:
+        return math.nan, math.nan
+    return _project_one(px, py, v, vertices, segments, segment_length2, vertex_s, free_side)
+
+
+@jit
+def _smallest_row(points, values, low, table):  # pragma: no cover - compiled
+    """Exact smallest signed distance over ``points`` (N, 2) with tabulated ``values``
+    and their smallest ``low``: the index of its point and its foot arc length."""
+    table_error, band, longest_segment = table[6], table[7], table[19]
+    # only the points tabulated within twice the table's error of the smallest value
+    # can be the nearest; beyond half the band that error is not bounded: all exact
+    everyone = abs(low) > 0.5 * band
+    # a row more than half the band clear of the wall is clear everywhere (see
+    # WallDistance.smallest): its smallest distance is the smallest unsigned one, and a
+    # point whose vertices are all farther than the best so far plus a segment cannot
+    # improve on it
+    clear = low > 0.5 * band
+    best = math.inf
+    best_k = 0
+    best_foot = 0.0
+    for j in range(points.shape[0]):
+        if not (everyone or values[j] <= low + 2.0 * table_error):
+            continue
+        within2 = (best + longest_segment) ** 2 if clear and 0.0 <= best < math.inf else math.inf
+        value, s = _exact_one(points[j, 0], points[j, 1], table, within2)
+        if value < best:  # (false for nan)
+            best = value
+            best_k = j
+            best_foot = s
+    return best, best_k, best_foot
+
+
+@jit
+def _table(
+    fine,
     fine_origin,
     fine_spacing,
-    coarse_values,
+    coarse,
     coarse_origin,
     coarse_spacing,
     table_error,
@@ -260,62 +333,165 @@ def smallest_clearance(
     free_side,
     longest_segment,
 ):  # pragma: no cover - compiled
+    """The wall's table, polyline and box tree as one tuple, with work arrays."""
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    return (
+        fine,
+        fine_origin,
+        fine_spacing,
+        coarse,
+        coarse_origin,
+        coarse_spacing,
+        table_error,
+        band,
+        vertices,
+        lower,
+        upper,
+        depth,
+        leaf_size,
+        segments,
+        segment_length2,
+        vertex_s,
+        free_side,
+        stack,
+        bound,
+        longest_segment,
+    )
+
+
+@jit
+def smallest_clearance(points, *wall):  # pragma: no cover - compiled
+    table = _table(*wall)
     rows, n = points.shape[0], points.shape[1]
     distance = np.empty(rows)
     index = np.empty(rows, dtype=np.intp)
     foot = np.empty(rows)
-    tabulated = np.empty(n)
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
+    values = np.empty(n)
     for r in range(rows):
-        low = math.inf
-        for j in range(n):
-            px = points[r, j, 0]
-            py = points[r, j, 1]
-            value, inside = _bilinear_one(fine_values, fine_origin, fine_spacing, px, py)
-            if not inside:
-                value, inside = _bilinear_one(coarse_values, coarse_origin, coarse_spacing, px, py)
-            if not inside:
-                v = _nearest_vertex_of(
-                    px, py, vertices, lower, upper, depth, leaf_size, stack, bound, math.inf
-                )
-                value, _ = _project_one(
-                    px, py, v, vertices, segments, segment_length2, vertex_s, free_side
-                )
-            tabulated[j] = value
-            low = min(low, value)
-        # only the points tabulated within twice the table's error of the smallest value
-        # can be the nearest; beyond half the band that error is not bounded: all exact
-        everyone = abs(low) > 0.5 * band
-        # a row more than half the band clear of the wall is clear everywhere (see
-        # WallDistance.smallest): its smallest distance is the smallest unsigned one,
-        # and a point whose vertices are all farther than the best so far plus a
-        # segment cannot improve on it
-        clear = low > 0.5 * band
-        best = math.inf
-        best_k = 0
-        best_foot = 0.0
-        for j in range(n):
-            if not (everyone or tabulated[j] <= low + 2.0 * table_error):
-                continue
-            px = points[r, j, 0]
-            py = points[r, j, 1]
-            within2 = (
-                (best + longest_segment) ** 2 if clear and 0.0 <= best < math.inf else math.inf
-            )
-            v = _nearest_vertex_of(
-                px, py, vertices, lower, upper, depth, leaf_size, stack, bound, within2
-            )
-            if v < 0:
-                continue
-            value, s = _project_one(
-                px, py, v, vertices, segments, segment_length2, vertex_s, free_side
-            )
-            if value < best:
-                best = value
-                best_k = j
-                best_foot = s
-        distance[r] = best
-        index[r] = best_k
-        foot[r] = best_foot
+        low = _tabulated(points[r], table, values)
+        distance[r], index[r], foot[r] = _smallest_row(points[r], values, low, table)
     return distance, index, foot
+
+
+@jit
+def _outline_at(
+    ratio,
+    s,
+    angle0,
+    angle_per_load,
+    x0,
+    y0,
+    radius,
+    fibre_offset,
+    fibre_side,
+    tip_points,
+    theta,
+    x,
+    y,
+    outline,
+):  # pragma: no cover - compiled
+    """The outline (into ``outline``) of the free part at one load ratio ±p/E; ``theta``,
+    ``x``, ``y``: work arrays of the nodes' number."""
+    for k in range(s.shape[0]):
+        theta[k] = angle0[k] + ratio * angle_per_load[k]
+    _integrate_row(s, theta, x0, y0, x, y)
+    _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
+
+
+@jit
+def rod_outlines(
+    ratio, s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points
+):  # pragma: no cover - compiled
+    n = s.shape[0]
+    theta = np.empty(n)
+    x = np.empty(n)
+    y = np.empty(n)
+    out = np.empty((ratio.shape[0], 2 * n + tip_points, 2))
+    for p in range(ratio.shape[0]):
+        _outline_at(
+            ratio[p],
+            s,
+            angle0,
+            angle_per_load,
+            x0,
+            y0,
+            radius,
+            fibre_offset,
+            fibre_side,
+            tip_points,
+            theta,
+            x,
+            y,
+            out[p],
+        )
+    return out
+
+
+@jit
+def _row_clearance(outline, values, required, exact_all, table):  # pragma: no cover
+    """Tabulated smallest clearance of one outline, exact where ``exact_all`` or within
+    the table's error of ``required``; and whether it is exact."""
+    low = _tabulated(outline, table, values)
+    if exact_all or abs(low - required) <= table[6]:
+        return _smallest_row(outline, values, low, table)[0], True
+    return low, False
+
+
+@jit
+def row_clearances(outlines, required, exact_all, *wall):  # pragma: no cover - compiled
+    table = _table(*wall)
+    count = outlines.shape[0]
+    values = np.empty(outlines.shape[1])
+    clearance = np.empty(count)
+    exact = np.zeros(count, dtype=np.bool_)
+    for p in range(count):
+        clearance[p], exact[p] = _row_clearance(outlines[p], values, required, exact_all, table)
+    return clearance, exact
+
+
+@jit
+def outline_clearances(
+    ratio,
+    s,
+    angle0,
+    angle_per_load,
+    x0,
+    y0,
+    radius,
+    fibre_offset,
+    fibre_side,
+    tip_points,
+    required,
+    exact_all,
+    *wall,
+):  # pragma: no cover - compiled
+    table = _table(*wall)
+    n = s.shape[0]
+    theta = np.empty(n)
+    x = np.empty(n)
+    y = np.empty(n)
+    outline = np.empty((2 * n + tip_points, 2))
+    values = np.empty(2 * n + tip_points)
+    count = ratio.shape[0]
+    clearance = np.empty(count)
+    exact = np.zeros(count, dtype=np.bool_)
+    for p in range(count):
+        _outline_at(
+            ratio[p],
+            s,
+            angle0,
+            angle_per_load,
+            x0,
+            y0,
+            radius,
+            fibre_offset,
+            fibre_side,
+            tip_points,
+            theta,
+            x,
+            y,
+            outline,
+        )
+        clearance[p], exact[p] = _row_clearance(outline, values, required, exact_all, table)
+    return clearance, exact

@@ -15,9 +15,9 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from .kernels import (
-    DistanceTable,
-    Polyline,
+    LEAF_SIZE,
     VertexBoxes,
+    WallTable,
     bilinear,
     integrate_tangent_arcs,
     nearest_vertex,
@@ -290,14 +290,7 @@ class WallDistance:
         d = np.diff(self._pts, axis=0)
         self._seg = d
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
-        self._polyline = Polyline(
-            self._pts,
-            self._seg,
-            self._seg_len2,
-            self._vertex_s,
-            self.free_side,
-            float(np.sqrt(self._seg_len2.max(initial=0.0))),
-        )
+        self._longest_segment = float(np.sqrt(self._seg_len2.max(initial=0.0)))
         #: error bound (mm) of :meth:`signed` near the wall (0: exact, no table built)
         self.table_error = 0.0
         self._band = math.inf
@@ -401,6 +394,35 @@ class WallDistance:
             out[todo] = self(flat[todo])[0]
         return out.reshape(shape)
 
+    def kernel_table(self) -> WallTable | None:
+        """The tables, polyline and box tree as the fused numba kernels take them (None
+        before :meth:`build_field`)."""
+        grids = getattr(self, "_grids", None)
+        if grids is None:
+            return None
+        fine, coarse = grids
+        boxes = self._boxes()
+        return WallTable(
+            fine.values,
+            fine.origin,
+            float(fine.spacing),
+            coarse.values,
+            coarse.origin,
+            float(coarse.spacing),
+            float(self.table_error),
+            float(self._band),
+            self._pts,
+            boxes.lower,
+            boxes.upper,
+            int(boxes.depth),
+            LEAF_SIZE,
+            self._seg,
+            self._seg_len2,
+            self._vertex_s,
+            self.free_side,
+            self._longest_segment,
+        )
+
     def smallest(self, points: ArrayLike) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
         """Exact smallest signed distance over each row of ``points`` (R, N, 2).
 
@@ -420,18 +442,9 @@ class WallDistance:
         within the band nearer still.
         """
         p = np.asarray(points, dtype=float)
-        grids = getattr(self, "_grids", None)
-        if grids is not None and p.ndim == 3:
-            fine, coarse = grids
-            fused = smallest_clearance(
-                p,
-                DistanceTable(fine.values, fine.origin, fine.spacing),
-                DistanceTable(coarse.values, coarse.origin, coarse.spacing),
-                self.table_error,
-                self._band,
-                self._polyline,
-                self._boxes,
-            )
+        table = self.kernel_table()
+        if table is not None and p.ndim == 3:
+            fused = smallest_clearance(p, table)
             if fused is not None:  # the numba kernels: the same steps, compiled
                 return fused
         f = self.signed(p)

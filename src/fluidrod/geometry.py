@@ -274,6 +274,8 @@ class TabulatedCurvature:
         ds = np.diff(s)
         cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * ds)])
         object.__setattr__(self, "_cumulative", cumulative)
+        object.__setattr__(self, "_angle_at_base", self._raw_angle(np.zeros(())))
+        object.__setattr__(self, "_slope_bound", float(np.max(np.abs(np.diff(k) / ds))))
 
     def curvature(self, s: ArrayLike) -> FloatArray:
         return np.interp(np.asarray(s, dtype=float), self.arc_length, self.values)
@@ -292,11 +294,12 @@ class TabulatedCurvature:
     def angle(self, s: ArrayLike) -> FloatArray:
         r""":math:`\int_0^S \kappa_0\,dS` (rad), exact for the interpolant."""
         s = np.asarray(s, dtype=float)
-        return self._raw_angle(s) - self._raw_angle(np.zeros(()))
+        base: FloatArray = self._angle_at_base  # type: ignore[attr-defined]
+        return self._raw_angle(s) - base
 
     def derivative_bound(self, length: float) -> float:
-        slopes = np.abs(np.diff(self.values) / np.diff(self.arc_length))
-        return float(np.max(slopes)) if slopes.size else 0.0
+        bound: float = self._slope_bound  # type: ignore[attr-defined]
+        return bound
 
     def scaled(self, factor: float) -> TabulatedCurvature:
         return TabulatedCurvature(self.arc_length * factor, self.values / factor)

@@ -37,6 +37,13 @@ from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError
+from .kernels import (
+    OutlineArrays,
+    WallTable,
+    outline_clearances,
+    rod_outlines,
+    row_clearances,
+)
 from .rod import FreePart, Shape, resolution
 from .units import BAR
 
@@ -234,6 +241,19 @@ class _StepModel:
         self.free_part = FreePart(
             design.geometry, design.material, free_length, intervals, origin, direction
         )
+        g = design.geometry
+        part = self.free_part
+        self._rod = OutlineArrays(
+            part.s,
+            part.angle0,
+            part.angle_per_load,
+            float(origin[0]),
+            float(origin[1]),
+            np.ascontiguousarray(np.broadcast_to(part.radius, part.s.shape), dtype=float),
+            float(g.fibre_offset),
+            float(g.fibre_side),
+            tip_points,
+        )
 
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
@@ -245,6 +265,9 @@ class _StepModel:
         error of ``required`` (mm) is recomputed exactly, so that no decision against
         the required clearance depends on the table.
         """
+        fused = self._fused(pressures, required, exact_all=False)
+        if fused is not None:
+            return fused
         outline = self.shape(pressures).outline(self.tip_points)
         out = []
         for wall in (self.inner, self.outer):
@@ -265,9 +288,53 @@ class _StepModel:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
         key = (id(wall), float(pressure))
         if key not in self._exact:
-            outline = self.shape(np.array([pressure])).outline(self.tip_points)
-            self._exact[key] = float(wall.smallest(outline)[0][0])
+            fused = self._fused_wall(np.array([pressure]), 0.0, True, wall)
+            if fused is not None:
+                self._exact[key] = float(fused[0][0])
+            else:
+                outline = self.shape(np.array([pressure])).outline(self.tip_points)
+                self._exact[key] = float(wall.smallest(outline)[0][0])
         return self._exact[key]
+
+    def _fused_wall(
+        self, pressures: FloatArray, required: float, exact_all: bool, wall: WallDistance
+    ) -> tuple[FloatArray, NDArray[np.bool_]] | None:
+        """Clearances (mm) to one wall and which are exact, by the fused numba kernel
+        (``None`` without it or without the wall's table)."""
+        table = wall.kernel_table()
+        if table is None:
+            return None
+        ratio = self.free_part.load_ratio(pressures)
+        return outline_clearances(ratio, self._rod, required, exact_all, table)
+
+    def _fused(
+        self, pressures: FloatArray, required: float, exact_all: bool
+    ) -> tuple[FloatArray, FloatArray] | None:
+        """:meth:`clearances` by the numba kernels (``None`` without them)."""
+        walls = [w for w in (self.inner, self.outer) if w is not None]
+        tables: list[WallTable] = []
+        for wall in walls:
+            table = wall.kernel_table()
+            if table is None:
+                return None
+            tables.append(table)
+        outlines = rod_outlines(self.free_part.load_ratio(pressures), self._rod)
+        if outlines is None:
+            return None
+        out = {}
+        for wall, table in zip(walls, tables, strict=True):
+            fused = row_clearances(outlines, required, exact_all, table)
+            if fused is None:  # pragma: no cover - rod_outlines ran: numba is in use
+                return None
+            values, exact = fused
+            # kept: Brent's method starts from these pressures
+            for p, value in zip(pressures[exact], values[exact], strict=True):
+                self._exact[(id(wall), float(p))] = float(value)
+            out[id(wall)] = values
+        missing = np.full(len(pressures), np.inf)
+        inner = out[id(self.inner)]
+        outer = missing if self.outer is None else out[id(self.outer)]
+        return inner, outer
 
     def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:
         """Shape and exact clearances (distance to the wall polylines) at one pressure."""
@@ -303,14 +370,13 @@ def _feasible_intervals(
     intervals = []
     ok = g >= 0
     start = 0.0 if ok[0] else None
-    for k in range(1, len(grid)):
-        if ok[k] != ok[k - 1]:
-            root = brentq(func, grid[k - 1], grid[k], xtol=xtol)
-            if ok[k]:
-                start = root
-            else:
-                intervals.append((start if start is not None else 0.0, root))
-                start = None
+    for k in np.nonzero(ok[1:] != ok[:-1])[0] + 1:  # where the sign changes
+        root = brentq(func, grid[k - 1], grid[k], xtol=xtol)
+        if ok[k]:
+            start = root
+        else:
+            intervals.append((start if start is not None else 0.0, root))
+            start = None
     if start is not None:
         intervals.append((start, top))
     return intervals

@@ -23,9 +23,12 @@ selects the NumPy versions.
   (rad), each interval integrated as a circular arc (paper Eqs. 9-10);
 - :func:`rod_outline`: the closed outline (mm) of a rod from its fibre and radius.
 
-and, in numba only, :func:`smallest_clearance`, which fuses the steps of
+and, in numba only, two fused kernels: :func:`smallest_clearance`, the steps of
 :meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
-distances) into one call. The numba loops are in :mod:`fluidrod._numba_loops`.
+distances) in one call; :func:`rod_outlines` (a rod's shape and outline at many loads)
+and :func:`row_clearances` (their clearances to a wall), the insertion planner's pressure
+scan; and :func:`outline_clearances`, both fused, its root search. The numba loops are in
+:mod:`fluidrod._numba_loops`.
 """
 
 from __future__ import annotations
@@ -233,6 +236,9 @@ class _Compiled(NamedTuple):
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
     smallest_clearance: Callable[..., Any]
+    outline_clearances: Callable[..., Any]
+    rod_outlines: Callable[..., Any]
+    row_clearances: Callable[..., Any]
 
 
 @functools.cache
@@ -250,6 +256,9 @@ def _compiled() -> _Compiled | None:
         integrate_tangent_arcs=loops.integrate_tangent_arcs,
         rod_outline=loops.rod_outline,
         smallest_clearance=loops.smallest_clearance,
+        outline_clearances=loops.outline_clearances,
+        rod_outlines=loops.rod_outlines,
+        row_clearances=loops.row_clearances,
     )
 
 
@@ -408,19 +417,25 @@ def rod_outline(
     return out
 
 
-class DistanceTable(NamedTuple):
-    """A regular grid of tabulated distances: values (mm) at ``origin + spacing · (i, j)``."""
+class WallTable(NamedTuple):
+    """A wall distance as the fused numba kernels take it: the fine and the coarse table
+    of signed distances (values in mm at ``origin + spacing · (i, j)``), the fine table's
+    error bound and band (mm), the polyline (see :func:`project_on_segments_numpy`), its
+    box tree (:class:`VertexBoxes`) and its longest segment (mm)."""
 
-    values: FloatArray
-    origin: FloatArray
-    spacing: float
-
-
-class Polyline(NamedTuple):
-    """A wall polyline as the distance kernels take it (see :func:`project_on_segments_numpy`),
-    with the length (mm) of its longest segment."""
-
+    fine_values: FloatArray
+    fine_origin: FloatArray
+    fine_spacing: float
+    coarse_values: FloatArray
+    coarse_origin: FloatArray
+    coarse_spacing: float
+    table_error: float
+    band: float
     vertices: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+    depth: int
+    leaf_size: int
     segments: FloatArray
     segment_length2: FloatArray
     vertex_s: FloatArray
@@ -429,19 +444,14 @@ class Polyline(NamedTuple):
 
 
 def smallest_clearance(
-    points: FloatArray,
-    fine: DistanceTable,
-    coarse: DistanceTable,
-    table_error: float,
-    band: float,
-    wall: Polyline,
-    boxes: Callable[[], VertexBoxes],
+    points: FloatArray, table: WallTable
 ) -> tuple[FloatArray, NDArray[np.intp], FloatArray] | None:
     """Smallest exact signed distance (mm) over each row of ``points`` (R, N, 2) mm, the
     index of its point in the row and the arc length (mm) of its wall foot, in one
-    compiled pass: tabulated distances (``fine``, else ``coarse``, else exact), then the
-    exact distance of every point tabulated within ``2 table_error`` (mm) of its row's
-    smallest value (of every point if that value exceeds ``band / 2``, mm).
+    compiled pass: tabulated distances (fine, else coarse, else exact), then the exact
+    distance of every point tabulated within twice the table's error of its row's
+    smallest value (of every point if that value is more than half the band from the
+    wall).
 
     ``None`` when the numba kernels are not in use: the NumPy steps are
     :meth:`fluidrod.curves.WallDistance.smallest`'s own.
@@ -449,26 +459,81 @@ def smallest_clearance(
     compiled = _kernels()
     if compiled is None:
         return None
-    b = boxes()
     result: tuple[FloatArray, NDArray[np.intp], FloatArray] = compiled.smallest_clearance(
-        np.ascontiguousarray(points, dtype=np.float64),
-        fine.values,
-        np.asarray(fine.origin, dtype=np.float64),
-        float(fine.spacing),
-        coarse.values,
-        np.asarray(coarse.origin, dtype=np.float64),
-        float(coarse.spacing),
-        float(table_error),
-        float(band),
-        wall.vertices,
-        b.lower,
-        b.upper,
-        int(b.depth),
-        LEAF_SIZE,
-        wall.segments,
-        wall.segment_length2,
-        wall.vertex_s,
-        float(wall.free_side),
-        wall.longest_segment,
+        np.ascontiguousarray(points, dtype=np.float64), *table
+    )
+    return result
+
+
+class OutlineArrays(NamedTuple):
+    """A free part's rod as the fused numba kernels take it: nodes' arc length ``s``
+    (mm), tangent angle ``angle0 + ratio · angle_per_load`` (rad) at a load ratio ±p/E,
+    clamp point ``x0, y0`` (mm), outer radius at the nodes (mm), fibre offset (mm), fibre
+    side (±1) and points across the tip face (see :func:`rod_outline_numpy`)."""
+
+    s: FloatArray
+    angle0: FloatArray
+    angle_per_load: FloatArray
+    x0: float
+    y0: float
+    radius: FloatArray
+    fibre_offset: float
+    fibre_side: float
+    tip_points: int
+
+
+def rod_outlines(load_ratio: FloatArray, rod: OutlineArrays) -> FloatArray | None:
+    """The outlines ``(P, M, 2)`` (mm) of ``rod`` at the load ratios ``load_ratio`` (P,):
+    the fibre's arcs integrated and its outline in one compiled pass per ratio.
+
+    ``None`` when the numba kernels are not in use (the caller then takes those steps
+    with :func:`integrate_tangent_arcs` and :func:`rod_outline`).
+    """
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    out: FloatArray = compiled.rod_outlines(
+        np.ascontiguousarray(load_ratio, dtype=np.float64), *rod
+    )
+    return out
+
+
+def row_clearances(
+    outlines: FloatArray, required: float, exact_all: bool, table: WallTable
+) -> tuple[FloatArray, NDArray[np.bool_]] | None:
+    """Smallest signed clearance (mm) of each outline of ``outlines`` (P, M, 2) mm to one
+    wall, with flags saying which are exact: tabulated, and exact (as
+    :func:`smallest_clearance`) where ``exact_all`` or where the tabulated value is within
+    the table's error of ``required`` (mm).
+
+    ``None`` when the numba kernels are not in use.
+    """
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    result: tuple[FloatArray, NDArray[np.bool_]] = compiled.row_clearances(
+        outlines, float(required), bool(exact_all), *table
+    )
+    return result
+
+
+def outline_clearances(
+    load_ratio: FloatArray,
+    rod: OutlineArrays,
+    required: float,
+    exact_all: bool,
+    table: WallTable,
+) -> tuple[FloatArray, NDArray[np.bool_]] | None:
+    """:func:`row_clearances` of the :func:`rod_outlines`, fused: no outline is stored
+    (for a few load ratios, as a root search takes them). ``None`` without numba."""
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    result: tuple[FloatArray, NDArray[np.bool_]] = compiled.outline_clearances(
+        np.ascontiguousarray(load_ratio, dtype=np.float64),
+        *rod,
+        float(required),
+        bool(exact_all),
+        *table,
     )
     return result

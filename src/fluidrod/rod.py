@@ -357,10 +357,17 @@ class FreePart:
         self.curvature_per_load = np.where(geometry.rigid_mask(material_s), 0.0, c)
         self.radius = geometry.radius(material_s)
 
+    def load_ratio(self, pressures: ArrayLike) -> FloatArray:
+        """``σ p / E(p)`` (dimensionless) at ``pressures`` (MPa): the tangent angle is
+        ``angle0 + ratio · angle_per_load`` (rad), σ the fibre side."""
+        p = np.atleast_1d(np.asarray(pressures, dtype=float))
+        ratio: FloatArray = self.geometry.fibre_side * p / self.material.modulus(p)
+        return ratio
+
     def __call__(self, pressures: ArrayLike) -> Shape:
         """The shapes at ``pressures`` (MPa)."""
         p = np.atleast_1d(np.asarray(pressures, dtype=float))
-        ratio = self.geometry.fibre_side * p / self.material.modulus(p)
+        ratio = self.load_ratio(p)
         theta = self.angle0[None, :] + ratio[:, None] * self.angle_per_load[None, :]
         curvature = self.curvature0[None, :] + ratio[:, None] * self.curvature_per_load[None, :]
         x, y = integrate_tangent(self.s, theta, *self.origin)
