@@ -169,6 +169,46 @@ def test_fused_smallest_clearance_equals_its_numpy_steps(seed, spread, rows):
     np.testing.assert_allclose(fused[0][near], exact.min(axis=1)[near], atol=1e-12)
 
 
+@pytest.mark.parametrize("name", ["paper-curved", "synth-straight"])
+def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
+    """The planner's pressure scan and root search by the fused kernels (outline and
+    clearances of each load in one pass) give the values of the separate NumPy steps."""
+    import fluidrod as fr
+    from fluidrod.units import BAR
+
+    design = fr.load_design(name)
+    plan = fr.plan_insertion(design, paper_anatomy, steps=3)  # builds the tables
+    assert plan.steps
+    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    grid = np.arange(121) * 0.05 * BAR
+    a = design.target_offset
+    x0, y0, t0 = paper_anatomy.at_scale(design.scale).inner.at(0.0)
+    origin = (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0)))
+    for lf in (0.3 * design.length, design.length):
+        args = (design, lf, origin, float(t0), inner, outer, 3e-4, 6 * BAR)
+        # a required clearance that some scanned values are within the table's error of
+        kernels.use_numba(False)
+        tabulated = fr.insertion._StepModel(*args).clearances(grid, -1e9)[0]
+        req = float(tabulated[60])
+        kernels.use_numba(True)
+        fused = fr.insertion._StepModel(*args)
+        scan = fused.clearances(grid, req)
+        single = [fused.clearance(p, w) for p in (0.0, 0.31, 0.6) for w in (inner, outer)]
+        kernels.use_numba(False)
+        steps = fr.insertion._StepModel(*args)
+        ref = steps.clearances(grid, req)
+        ref_single = [steps.clearance(p, w) for p in (0.0, 0.31, 0.6) for w in (inner, outer)]
+        kernels.use_numba(True)
+        for c, r in zip(scan, ref, strict=True):
+            np.testing.assert_allclose(c, r, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(single, ref_single, rtol=0, atol=1e-9)
+        # the exact values kept for the root search: the same pressures, the same values
+        assert len(steps._exact) > 6  # scanned values near the required clearance too
+        assert fused._exact.keys() == steps._exact.keys()
+        for key, value in steps._exact.items():
+            assert fused._exact[key] == pytest.approx(value, abs=1e-9)
+
+
 def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
     import fluidrod as fr
 
