@@ -177,6 +177,24 @@ def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma:
 
 
 @jit
+def nearest_vertex_from(points, hint, vertices, lower, upper, depth, leaf_size):  # pragma: no cover
+    n = points.shape[0]
+    index = np.empty(n, dtype=np.intp)
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        dx = vertices[hint[i], 0] - px
+        dy = vertices[hint[i], 1] - py
+        found = _nearest_vertex_of(
+            px, py, vertices, lower, upper, depth, leaf_size, stack, bound, dx * dx + dy * dy
+        )
+        index[i] = found if found >= 0 else hint[i]
+    return index
+
+
+@jit
 def _project_one(
     px, py, vertex, vertices, segments, segment_length2, vertex_s, free_side
 ):  # pragma: no cover - compiled

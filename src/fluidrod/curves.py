@@ -21,6 +21,7 @@ from .kernels import (
     bilinear,
     integrate_tangent_arcs,
     nearest_vertex,
+    nearest_vertex_from,
     nearest_vertex_on_grid,
     project_on_segments,
     smallest_clearance,
@@ -356,9 +357,20 @@ class WallDistance:
         # a centre whose corners are exact and within band of the wall has its nearest
         # vertex within reach; a corner tabulated from the coarse grid may not be exact
         centre_shape = (shape[0] - 1, shape[1] - 1)
-        centre_vertex = nearest_vertex_on_grid(
-            self._pts, fine.origin + 0.5 * spacing, spacing, centre_shape, reach, cells, self._tree
-        )[cells]
+        # (the numba kernel searches from each cell's corner's nearest vertex)
+        hinted = nearest_vertex_from(centres, vertex[:-1, :-1][cells], self._pts, self._boxes)
+        if hinted is not None:
+            centre_vertex = hinted
+        else:
+            centre_vertex = nearest_vertex_on_grid(
+                self._pts,
+                fine.origin + 0.5 * spacing,
+                spacing,
+                centre_shape,
+                reach,
+                cells,
+                self._tree,
+            )[cells]
         exact_c, foot = self._project(centres, centre_vertex)
         far = centre_vertex < 0
         if np.any(far):  # pragma: no cover - such a centre is computed in full

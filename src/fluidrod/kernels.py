@@ -233,6 +233,7 @@ class _Compiled(NamedTuple):
     bilinear: Callable[..., Any]
     nearest_vertex_on_grid: Callable[..., Any]
     nearest_vertex: Callable[..., Any]
+    nearest_vertex_from: Callable[..., Any]
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
     smallest_clearance: Callable[..., Any]
@@ -253,6 +254,7 @@ def _compiled() -> _Compiled | None:
         bilinear=loops.bilinear,
         nearest_vertex_on_grid=loops.nearest_vertex_on_grid,
         nearest_vertex=loops.nearest_vertex,
+        nearest_vertex_from=loops.nearest_vertex_from,
         integrate_tangent_arcs=loops.integrate_tangent_arcs,
         rod_outline=loops.rod_outline,
         smallest_clearance=loops.smallest_clearance,
@@ -366,6 +368,32 @@ def nearest_vertex(
     b = boxes()
     index: NDArray[np.intp] = compiled.nearest_vertex(
         np.ascontiguousarray(points, dtype=np.float64),
+        vertices,
+        b.lower,
+        b.upper,
+        int(b.depth),
+        LEAF_SIZE,
+    )
+    return index
+
+
+def nearest_vertex_from(
+    points: FloatArray,
+    hint: NDArray[np.intp],
+    vertices: FloatArray,
+    boxes: Callable[[], VertexBoxes],
+) -> NDArray[np.intp] | None:
+    """The nearest of ``vertices`` (M, 2) mm to each of ``points`` (N, 2) mm, searched in
+    the box tree ``boxes()`` only for vertices nearer than the point's ``hint`` vertex
+    (the hint itself if none is): fast when the hint is near the answer. ``None`` when
+    the numba kernels are not in use (:func:`nearest_vertex` then)."""
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    b = boxes()
+    index: NDArray[np.intp] = compiled.nearest_vertex_from(
+        np.ascontiguousarray(points, dtype=np.float64),
+        np.ascontiguousarray(hint, dtype=np.intp),
         vertices,
         b.lower,
         b.upper,
