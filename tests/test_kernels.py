@@ -81,6 +81,10 @@ def test_nearest_vertex_numba_equals_the_tree(seed, turn, n, spread):
         return np.hypot(*(points - vertices[idx]).T)
 
     np.testing.assert_allclose(distance(found), distance(ref), rtol=0, atol=1e-12)
+    # searched from any vertex as a hint: still the nearest
+    hint = rng.integers(0, n, len(points))
+    from_hint = kernels.nearest_vertex_from(points, hint, vertices, lambda: boxes)
+    np.testing.assert_allclose(distance(from_hint), distance(ref), rtol=0, atol=1e-12)
     # every box holds its vertices and its children's boxes
     first = 2**boxes.depth - 1
     for leaf in range(first, len(boxes.lower)):
