@@ -160,19 +160,22 @@ def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma:
     index = np.empty(n, dtype=np.intp)
     stack = np.empty(depth + 2, dtype=np.intp)
     bound = np.empty(depth + 2)
+    previous = -1
     for i in range(n):
-        index[i] = _nearest_vertex_of(
-            points[i, 0],
-            points[i, 1],
-            vertices,
-            lower,
-            upper,
-            depth,
-            leaf_size,
-            stack,
-            bound,
-            math.inf,
+        px = points[i, 0]
+        py = points[i, 1]
+        # bounded by the previous point's nearest vertex: points in a row along a curve
+        # (a fibre, a grid line) have theirs close together
+        within2 = math.inf
+        if previous >= 0:
+            dx = vertices[previous, 0] - px
+            dy = vertices[previous, 1] - py
+            within2 = dx * dx + dy * dy
+        found = _nearest_vertex_of(
+            px, py, vertices, lower, upper, depth, leaf_size, stack, bound, within2
         )
+        previous = found if found >= 0 else previous
+        index[i] = previous
     return index
 
 
