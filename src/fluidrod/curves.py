@@ -445,13 +445,19 @@ class WallDistance:
         on either side). Returns per row the distance (mm), the index of the nearest
         point in the row and the arc length (mm) of its nearest wall point.
 
-        Why that suffices for a row that is a path (an outline) sampled finer than a
-        quarter of the band, away from the wall's ends: a point tabulated more than
-        ``table_error`` off lies more than the band from the wall; if it were nearer
-        than the row's smallest tabulated value, within half the band, it would lie
-        beyond the wall by more than the band, and the path from it to that value's
-        point, along which the signed distance is continuous, would have a sample
-        within the band nearer still.
+        When that is exact, for a row that is a path (an outline) away from the wall's
+        ends: a point tabulated more than ``table_error`` off lies more than the band
+        from the wall; were it nearer than the row's smallest tabulated value, which is
+        within half the band, it would lie beyond the wall by more than the band, and on
+        the path from it to that value's point the signed distance, which is continuous
+        and changes by no more than the step between two points, would reach a sample
+        within the band nearer still, if the steps are shorter than half the band less
+        twice ``table_error``. With steps up to the band less twice ``table_error``, the
+        point found may not be the deepest one beyond the wall, but the result is
+        negative whenever the row lies more than twice ``table_error`` beyond it (a
+        sample on the path crosses the band there): what the insertion planner decides
+        on (its steps are below 0.55 of the band for the built-in carriers); the
+        clearances it reports are computed from all points exactly.
         """
         p = np.asarray(points, dtype=float)
         table = self.kernel_table()

@@ -345,8 +345,10 @@ class _StepModel:
         return sh, inner, outer
 
     def _nearest(self, sh: Shape, outline: FloatArray, wall: WallDistance) -> WallClearance:
-        dist, index, foot = wall.smallest(outline[None])
-        k = int(index[0])
+        # every outline point exactly (not only the table's candidates): the reported
+        # clearance is exact however deep the outline lies beyond the wall
+        signed, foot = wall(outline)
+        k = int(np.argmin(signed))
         n = len(sh.s)
         if k < n:
             side, carrier_s = "left", float(sh.s[k])
@@ -355,11 +357,11 @@ class _StepModel:
         else:
             side, carrier_s = "right", float(sh.s[2 * n + self.tip_points - 1 - k])
         return WallClearance(
-            float(dist[0]),
+            float(signed[k]),
             carrier_s,
             side,
             (float(outline[k, 0]), float(outline[k, 1])),
-            float(foot[0]),
+            float(foot[k]),
         )
 
 
