@@ -45,6 +45,27 @@ def test_curved_carrier_fits_at_full_insertion_without_pressure(plans):
     assert plans["synth-straight"].steps[-1].pressure_exact == pytest.approx(0.6)
 
 
+def test_reported_clearances_are_the_exact_distance_of_the_outline(paper_anatomy):
+    """Every reported clearance is the smallest exact signed distance of the step's
+    outline to the wall polyline (brute force), also when no pressure is admissible and
+    the outline lies deep beyond a wall."""
+    from fluidrod.curves import point_to_polyline_distance
+
+    design = fr.load_design("synth-straight")
+    fr.insertion._FIELD_CACHE.clear()
+    plan = fr.plan_insertion(design, paper_anatomy, steps=10, max_pressure=0.1 * BAR)
+    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    deep = 0
+    for step in plan.steps:
+        for reported, wall in ((step.inner, inner), (step.outer, outer)):
+            dist, side, _ = point_to_polyline_distance(step.outline, wall.curve.points)
+            assert reported.clearance == pytest.approx(
+                (wall.free_side * side * dist).min(), abs=1e-9
+            )
+            deep += reported.clearance < -0.05 * design.length
+    assert deep  # some outline lies deeper beyond a wall than the table's band
+
+
 def test_clearance_is_signed(paper_anatomy):
     design = fr.load_design("paper-curved")
     plan = fr.plan_insertion(design, paper_anatomy, steps=1, offset=1.0)
