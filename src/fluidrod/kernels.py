@@ -23,7 +23,9 @@ selects the NumPy versions.
   (rad), each interval integrated as a circular arc (paper Eqs. 9-10);
 - :func:`rod_outline`: the closed outline (mm) of a rod from its fibre and radius.
 
-and, in numba only, two fused kernels: :func:`smallest_clearance`, the steps of
+and, in numba only (each returns ``None`` without it, and its caller takes the same
+steps with the kernels above): :func:`nearest_vertex_from`, the nearest vertex searched
+from a hint; :func:`smallest_clearance`, the steps of
 :meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
 distances) in one call; :func:`rod_outlines` (a rod's shape and outline at many loads)
 and :func:`row_clearances` (their clearances to a wall), the insertion planner's pressure
