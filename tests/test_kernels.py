@@ -81,10 +81,6 @@ def test_nearest_vertex_numba_equals_the_tree(seed, turn, n, spread):
         return np.hypot(*(points - vertices[idx]).T)
 
     np.testing.assert_allclose(distance(found), distance(ref), rtol=0, atol=1e-12)
-    # searched from any vertex as a hint: still the nearest
-    hint = rng.integers(0, n, len(points))
-    from_hint = kernels.nearest_vertex_from(points, hint, vertices, lambda: boxes)
-    np.testing.assert_allclose(distance(from_hint), distance(ref), rtol=0, atol=1e-12)
     # every box holds its vertices and its children's boxes
     first = 2**boxes.depth - 1
     for leaf in range(first, len(boxes.lower)):
@@ -171,6 +167,32 @@ def test_fused_smallest_clearance_equals_its_numpy_steps(seed, spread, rows):
     exact = (-side * dist).reshape(rows, -1)
     near = np.abs(exact).min(axis=1) < 5.0  # the two segments at the nearest vertex hold it
     np.testing.assert_allclose(fused[0][near], exact.min(axis=1)[near], atol=1e-12)
+
+
+@settings(max_examples=15, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    turn=st.floats(0.5, 6.0),
+    spacing=st.floats(0.2, 1.0),
+    band=st.floats(0.5, 3.0),
+)
+def test_fine_table_numba_equals_numpy(seed, turn, spacing, band):
+    """The compiled table build (values, measured error) equals the NumPy steps."""
+    rng = np.random.default_rng(seed)
+    curve = _spiral(turn, int(rng.integers(200, 1500)))
+    lower = np.array([-15.0, -10.0]) + rng.uniform(-2.0, 2.0, 2)
+    upper = np.array([20.0, 25.0]) + rng.uniform(-2.0, 2.0, 2)
+    tables = []
+    for numba in (True, False):
+        kernels.use_numba(numba)
+        wall = WallDistance(curve, -1.0)
+        wall.build_field(lower, upper, spacing=spacing, band=band)
+        tables.append((wall._grids[0].values, wall.table_error))
+    kernels.use_numba(True)
+    (v_nb, e_nb), (v_np, e_np) = tables
+    np.testing.assert_allclose(v_nb, v_np, rtol=0, atol=1e-12)
+    assert e_nb == pytest.approx(e_np, rel=1e-9, abs=1e-15)
+    assert e_nb > 0
 
 
 @pytest.mark.parametrize("name", ["paper-curved", "synth-straight"])

@@ -180,24 +180,6 @@ def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma:
 
 
 @jit
-def nearest_vertex_from(points, hint, vertices, lower, upper, depth, leaf_size):  # pragma: no cover
-    n = points.shape[0]
-    index = np.empty(n, dtype=np.intp)
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
-    for i in range(n):
-        px = points[i, 0]
-        py = points[i, 1]
-        dx = vertices[hint[i], 0] - px
-        dy = vertices[hint[i], 1] - py
-        found = _nearest_vertex_of(
-            px, py, vertices, lower, upper, depth, leaf_size, stack, bound, dx * dx + dy * dy
-        )
-        index[i] = found if found >= 0 else hint[i]
-    return index
-
-
-@jit
 def _project_one(
     px, py, vertex, vertices, segments, segment_length2, vertex_s, free_side
 ):  # pragma: no cover - compiled
@@ -516,3 +498,64 @@ def outline_clearances(
         )
         clearance[p], exact[p] = _row_clearance(outline, values, required, exact_all, table)
     return clearance, exact
+
+
+@jit
+def fine_table(
+    vertex,
+    origin,
+    spacing,
+    coarse,
+    coarse_origin,
+    coarse_spacing,
+    band,
+    s_lo,
+    s_hi,
+    vertices,
+    lower,
+    upper,
+    depth,
+    leaf_size,
+    segments,
+    segment_length2,
+    vertex_s,
+    free_side,
+):  # pragma: no cover - compiled
+    nx, ny = vertex.shape
+    values = np.empty((nx, ny))
+    for i in range(nx):
+        px = origin[0] + spacing * i
+        for j in range(ny):
+            py = origin[1] + spacing * j
+            if vertex[i, j] >= 0:
+                values[i, j] = _project_one(
+                    px, py, vertex[i, j], vertices, segments, segment_length2, vertex_s, free_side
+                )[0]
+            else:
+                values[i, j] = _bilinear_one(coarse, coarse_origin, coarse_spacing, px, py)[0]
+    # the error at the centres of the cells within the band, each centre's nearest vertex
+    # searched from its corner's
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    largest = 0.0
+    for i in range(nx - 1):
+        for j in range(ny - 1):
+            hint = vertex[i, j]
+            if hint < 0 or min(abs(values[i, j]), abs(values[i + 1, j + 1])) >= band:
+                continue
+            cx = (origin[0] + spacing * i) + 0.5 * spacing
+            cy = (origin[1] + spacing * j) + 0.5 * spacing
+            dx = vertices[hint, 0] - cx
+            dy = vertices[hint, 1] - cy
+            v = _nearest_vertex_of(
+                cx, cy, vertices, lower, upper, depth, leaf_size, stack, bound, dx * dx + dy * dy
+            )
+            if v < 0:
+                v = hint
+            exact, foot = _project_one(
+                cx, cy, v, vertices, segments, segment_length2, vertex_s, free_side
+            )
+            if abs(exact) < band and s_lo < foot < s_hi:
+                value = _bilinear_one(values, origin, spacing, cx, cy)[0]
+                largest = max(largest, abs(value - exact))
+    return values, largest

@@ -19,9 +19,9 @@ from .kernels import (
     VertexBoxes,
     WallTable,
     bilinear,
+    fine_table,
     integrate_tangent_arcs,
     nearest_vertex,
-    nearest_vertex_from,
     nearest_vertex_on_grid,
     project_on_segments,
     smallest_clearance,
@@ -339,49 +339,80 @@ class WallDistance:
         wall_lo = np.maximum(wall_lo, np.asarray(lower, dtype=float))
         wall_hi = np.minimum(wall_hi, np.asarray(upper, dtype=float))
         fine = _Grid(wall_lo, np.maximum(wall_hi, wall_lo + spacing), spacing)
-        nodes = fine.nodes()
-        reach = band + math.sqrt(2.0) * spacing + float(np.sqrt(self._seg_len2.max()))
+        reach = band + math.sqrt(2.0) * spacing + self._longest_segment
         shape = (int(fine.shape[0]), int(fine.shape[1]))
         vertex = nearest_vertex_on_grid(
             self._pts, fine.origin, spacing, shape, reach, tree=self._tree
         )
+        # beyond the wall's ends the side, and so the signed distance, jumps
+        s_lo, s_hi = self.curve.s[0] + spacing, self.curve.s[-1] - spacing
+        fused = fine_table(
+            vertex,
+            fine.origin,
+            spacing,
+            coarse.values,
+            coarse.origin,
+            coarse_step,
+            band,
+            s_lo,
+            s_hi,
+            self._pts,
+            self._boxes,
+            self._seg,
+            self._seg_len2,
+            self._vertex_s,
+            self.free_side,
+        )
+        if fused is not None:  # the numba kernels: the same steps, compiled
+            fine.values, largest = fused
+        else:
+            fine.values, largest = self._fine_values(fine, coarse, vertex, band, s_lo, s_hi)
+        self.table_error = 2.0 * largest + 1e-9 * spacing
+        self._band = band
+        self._grids = (fine, coarse)
+
+    def _fine_values(
+        self,
+        fine: _Grid,
+        coarse: _Grid,
+        vertex: NDArray[np.intp],
+        band: float,
+        s_lo: float,
+        s_hi: float,
+    ) -> tuple[FloatArray, float]:
+        """The fine table's values (mm): exact at the nodes with a vertex in reach, else
+        from the coarse table; and the largest error (mm) at the centres of its cells
+        within ``band`` whose nearest wall point lies between ``s_lo`` and ``s_hi``."""
+        spacing = fine.spacing
+        nodes = fine.nodes()
+        shape = vertex.shape
         near = vertex >= 0
         values = coarse.interpolate(nodes.reshape(-1, 2)).reshape(shape)
         values[near] = self._project(nodes[near], vertex[near])[0]
-        fine.values = values
         # the table's error within the band, measured at the centres of its cells near
-        # the wall (where bilinear interpolation of a smooth function errs most), times 2
+        # the wall (where bilinear interpolation of a smooth function errs most)
         v = np.abs(values)
         cells = near[:-1, :-1] & (np.minimum(v[:-1, :-1], v[1:, 1:]) < band)
         centres = (nodes[:-1, :-1] + 0.5 * spacing)[cells]
         # a centre whose corners are exact and within band of the wall has its nearest
         # vertex within reach; a corner tabulated from the coarse grid may not be exact
-        centre_shape = (shape[0] - 1, shape[1] - 1)
-        # (the numba kernel searches from each cell's corner's nearest vertex)
-        hinted = nearest_vertex_from(centres, vertex[:-1, :-1][cells], self._pts, self._boxes)
-        if hinted is not None:
-            centre_vertex = hinted
-        else:
-            centre_vertex = nearest_vertex_on_grid(
-                self._pts,
-                fine.origin + 0.5 * spacing,
-                spacing,
-                centre_shape,
-                reach,
-                cells,
-                self._tree,
-            )[cells]
+        centre_vertex = nearest_vertex_on_grid(
+            self._pts,
+            fine.origin + 0.5 * spacing,
+            spacing,
+            (shape[0] - 1, shape[1] - 1),
+            band + math.sqrt(2.0) * spacing + self._longest_segment,
+            cells,
+            self._tree,
+        )[cells]
         exact_c, foot = self._project(centres, centre_vertex)
         far = centre_vertex < 0
         if np.any(far):  # pragma: no cover - such a centre is computed in full
             exact_c[far], foot[far] = self(centres[far])
-        # beyond the wall's ends the side, and so the signed distance, jumps
-        s_lo, s_hi = self.curve.s[0] + spacing, self.curve.s[-1] - spacing
         in_band = (np.abs(exact_c) < band) & (foot > s_lo) & (foot < s_hi)
+        fine.values = values
         err = np.abs(fine.interpolate(centres[in_band]) - exact_c[in_band])
-        self.table_error = 2.0 * float(err.max(initial=0.0)) + 1e-9 * spacing
-        self._band = band
-        self._grids = (fine, coarse)
+        return values, float(err.max(initial=0.0))
 
     def signed(self, points: ArrayLike) -> FloatArray:
         """Signed distance (mm): from the tabulated grids where built, else exact."""

@@ -24,8 +24,8 @@ selects the NumPy versions.
 - :func:`rod_outline`: the closed outline (mm) of a rod from its fibre and radius.
 
 and, in numba only (each returns ``None`` without it, and its caller takes the same
-steps with the kernels above): :func:`nearest_vertex_from`, the nearest vertex searched
-from a hint; :func:`smallest_clearance`, the steps of
+steps with the kernels above): :func:`fine_table`, the values of a wall distance's fine
+table and their measured error; :func:`smallest_clearance`, the steps of
 :meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
 distances) in one call; :func:`rod_outlines` (a rod's shape and outline at many loads)
 and :func:`row_clearances` (their clearances to a wall), the insertion planner's pressure
@@ -235,7 +235,7 @@ class _Compiled(NamedTuple):
     bilinear: Callable[..., Any]
     nearest_vertex_on_grid: Callable[..., Any]
     nearest_vertex: Callable[..., Any]
-    nearest_vertex_from: Callable[..., Any]
+    fine_table: Callable[..., Any]
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
     smallest_clearance: Callable[..., Any]
@@ -256,7 +256,7 @@ def _compiled() -> _Compiled | None:
         bilinear=loops.bilinear,
         nearest_vertex_on_grid=loops.nearest_vertex_on_grid,
         nearest_vertex=loops.nearest_vertex,
-        nearest_vertex_from=loops.nearest_vertex_from,
+        fine_table=loops.fine_table,
         integrate_tangent_arcs=loops.integrate_tangent_arcs,
         rod_outline=loops.rod_outline,
         smallest_clearance=loops.smallest_clearance,
@@ -370,32 +370,6 @@ def nearest_vertex(
     b = boxes()
     index: NDArray[np.intp] = compiled.nearest_vertex(
         np.ascontiguousarray(points, dtype=np.float64),
-        vertices,
-        b.lower,
-        b.upper,
-        int(b.depth),
-        LEAF_SIZE,
-    )
-    return index
-
-
-def nearest_vertex_from(
-    points: FloatArray,
-    hint: NDArray[np.intp],
-    vertices: FloatArray,
-    boxes: Callable[[], VertexBoxes],
-) -> NDArray[np.intp] | None:
-    """The nearest of ``vertices`` (M, 2) mm to each of ``points`` (N, 2) mm, searched in
-    the box tree ``boxes()`` only for vertices nearer than the point's ``hint`` vertex
-    (the hint itself if none is): fast when the hint is near the answer. ``None`` when
-    the numba kernels are not in use (:func:`nearest_vertex` then)."""
-    compiled = _kernels()
-    if compiled is None:
-        return None
-    b = boxes()
-    index: NDArray[np.intp] = compiled.nearest_vertex_from(
-        np.ascontiguousarray(points, dtype=np.float64),
-        np.ascontiguousarray(hint, dtype=np.intp),
         vertices,
         b.lower,
         b.upper,
@@ -567,3 +541,58 @@ def outline_clearances(
         *table,
     )
     return result
+
+
+def fine_table(
+    vertex: NDArray[np.intp],
+    origin: FloatArray,
+    spacing: float,
+    coarse_values: FloatArray,
+    coarse_origin: FloatArray,
+    coarse_spacing: float,
+    band: float,
+    s_lo: float,
+    s_hi: float,
+    vertices: FloatArray,
+    boxes: Callable[[], VertexBoxes],
+    segments: FloatArray,
+    segment_length2: FloatArray,
+    vertex_s: FloatArray,
+    free_side: float,
+) -> tuple[FloatArray, float] | None:
+    """A wall distance's fine table in one compiled pass: the values (mm) at its nodes
+    ``origin + spacing · (i, j)``, exact (as :func:`project_on_segments_numpy`) where
+    ``vertex`` (the nodes' nearest vertex in reach, see :func:`nearest_vertex_on_grid`)
+    is set, else interpolated from the coarse table; and the largest error (mm) of its
+    bilinear interpolation at the centres of the cells within ``band`` (mm) whose
+    nearest wall point lies between arc lengths ``s_lo`` and ``s_hi`` (mm), each centre's
+    nearest vertex searched from its corner's in the box tree ``boxes()``.
+
+    ``None`` when the numba kernels are not in use (the NumPy steps are
+    :class:`fluidrod.curves.WallDistance`'s own).
+    """
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    b = boxes()
+    values, largest = compiled.fine_table(
+        np.ascontiguousarray(vertex, dtype=np.intp),
+        np.asarray(origin, dtype=np.float64),
+        float(spacing),
+        np.ascontiguousarray(coarse_values, dtype=np.float64),
+        np.asarray(coarse_origin, dtype=np.float64),
+        float(coarse_spacing),
+        float(band),
+        float(s_lo),
+        float(s_hi),
+        vertices,
+        b.lower,
+        b.upper,
+        int(b.depth),
+        LEAF_SIZE,
+        segments,
+        segment_length2,
+        vertex_s,
+        float(free_side),
+    )
+    return values, float(largest)
