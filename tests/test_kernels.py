@@ -51,6 +51,14 @@ def test_projection_numba_equals_numpy(seed, turn, n, free_side):
     np.testing.assert_allclose(s_nb, s_np, rtol=0, atol=1e-12)
 
 
+def test_the_numba_loops_read_the_wall_table_in_its_order():
+    from fluidrod import _numba_loops
+
+    positions = [getattr(_numba_loops, "_" + name.upper()) for name in kernels.WallTable._fields]
+    assert positions == list(range(len(kernels.WallTable._fields)))
+    assert _numba_loops._STACK == len(kernels.WallTable._fields)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
     seed=st.integers(0, 2**31 - 1),

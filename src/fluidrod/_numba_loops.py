@@ -16,6 +16,32 @@ import numpy as np
 
 jit = numba.njit(cache=True, nogil=True)
 
+# positions in the wall tuple the fused kernels take: the fields of
+# fluidrod.kernels.WallTable in order (a test keeps them so), then the box-tree search's
+# work arrays, which the kernels append
+(
+    _FINE_VALUES,
+    _FINE_ORIGIN,
+    _FINE_SPACING,
+    _COARSE_VALUES,
+    _COARSE_ORIGIN,
+    _COARSE_SPACING,
+    _TABLE_ERROR,
+    _BAND,
+    _VERTICES,
+    _LOWER,
+    _UPPER,
+    _DEPTH,
+    _LEAF_SIZE,
+    _SEGMENTS,
+    _SEGMENT_LENGTH2,
+    _VERTEX_S,
+    _FREE_SIDE,
+    _LONGEST_SEGMENT,
+    _STACK,
+    _BOUND,
+) = range(20)
+
 
 @jit
 def _integrate_row(s, theta, x0, y0, x, y):  # pragma: no cover - compiled
@@ -260,7 +286,9 @@ def bilinear(values, origin, spacing, points):  # pragma: no cover - compiled
 def _tabulated(points, table, values):  # pragma: no cover - compiled
     """Signed distances ``values`` (N,) of ``points`` (N, 2): the fine table's, else the
     coarse one's, else exact; returns their smallest."""
-    (fine, fine_origin, fine_spacing, coarse, coarse_origin, coarse_spacing) = table[:6]
+    fine, fine_origin, fine_spacing = table[_FINE_VALUES], table[_FINE_ORIGIN], table[_FINE_SPACING]
+    coarse, coarse_origin = table[_COARSE_VALUES], table[_COARSE_ORIGIN]
+    coarse_spacing = table[_COARSE_SPACING]
     low = math.inf
     for j in range(points.shape[0]):
         px = points[j, 0]
@@ -279,19 +307,39 @@ def _tabulated(points, table, values):  # pragma: no cover - compiled
 def _exact_one(px, py, table, within2):  # pragma: no cover - compiled
     """Exact signed distance and foot arc length of one point (``nan`` if no vertex is
     nearer than ``sqrt(within2)``)."""
-    vertices, lower, upper, depth, leaf_size, segments, segment_length2 = table[8:15]
-    vertex_s, free_side, stack, bound = table[15:19]
-    v = _nearest_vertex_of(px, py, vertices, lower, upper, depth, leaf_size, stack, bound, within2)
+    vertices = table[_VERTICES]
+    v = _nearest_vertex_of(
+        px,
+        py,
+        vertices,
+        table[_LOWER],
+        table[_UPPER],
+        table[_DEPTH],
+        table[_LEAF_SIZE],
+        table[_STACK],
+        table[_BOUND],
+        within2,
+    )
     if v < 0:
         return math.nan, math.nan
-    return _project_one(px, py, v, vertices, segments, segment_length2, vertex_s, free_side)
+    return _project_one(
+        px,
+        py,
+        v,
+        vertices,
+        table[_SEGMENTS],
+        table[_SEGMENT_LENGTH2],
+        table[_VERTEX_S],
+        table[_FREE_SIDE],
+    )
 
 
 @jit
 def _smallest_row(points, values, low, table):  # pragma: no cover - compiled
     """Exact smallest signed distance over ``points`` (N, 2) with tabulated ``values``
     and their smallest ``low``: the index of its point and its foot arc length."""
-    table_error, band, longest_segment = table[6], table[7], table[19]
+    table_error, band = table[_TABLE_ERROR], table[_BAND]
+    longest_segment = table[_LONGEST_SEGMENT]
     # only the points tabulated within twice the table's error of the smallest value
     # can be the nearest; beyond half the band that error is not bounded: all exact
     everyone = abs(low) > 0.5 * band
@@ -316,56 +364,15 @@ def _smallest_row(points, values, low, table):  # pragma: no cover - compiled
 
 
 @jit
-def _table(
-    fine,
-    fine_origin,
-    fine_spacing,
-    coarse,
-    coarse_origin,
-    coarse_spacing,
-    table_error,
-    band,
-    vertices,
-    lower,
-    upper,
-    depth,
-    leaf_size,
-    segments,
-    segment_length2,
-    vertex_s,
-    free_side,
-    longest_segment,
-):  # pragma: no cover - compiled
-    """The wall's table, polyline and box tree as one tuple, with work arrays."""
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
-    return (
-        fine,
-        fine_origin,
-        fine_spacing,
-        coarse,
-        coarse_origin,
-        coarse_spacing,
-        table_error,
-        band,
-        vertices,
-        lower,
-        upper,
-        depth,
-        leaf_size,
-        segments,
-        segment_length2,
-        vertex_s,
-        free_side,
-        stack,
-        bound,
-        longest_segment,
-    )
+def _with_work(wall):  # pragma: no cover - compiled
+    """The wall tuple (a ``WallTable``'s fields) with the box-tree search's work arrays."""
+    depth = wall[_DEPTH]
+    return wall + (np.empty(depth + 2, dtype=np.intp), np.empty(depth + 2))
 
 
 @jit
 def smallest_clearance(points, *wall):  # pragma: no cover - compiled
-    table = _table(*wall)
+    table = _with_work(wall)
     rows, n = points.shape[0], points.shape[1]
     distance = np.empty(rows)
     index = np.empty(rows, dtype=np.intp)
@@ -378,31 +385,6 @@ def smallest_clearance(points, *wall):  # pragma: no cover - compiled
 
 
 @jit
-def _outline_at(
-    ratio,
-    s,
-    angle0,
-    angle_per_load,
-    x0,
-    y0,
-    radius,
-    fibre_offset,
-    fibre_side,
-    tip_points,
-    theta,
-    x,
-    y,
-    outline,
-):  # pragma: no cover - compiled
-    """The outline (into ``outline``) of the free part at one load ratio ±p/E; ``theta``,
-    ``x``, ``y``: work arrays of the nodes' number."""
-    for k in range(s.shape[0]):
-        theta[k] = angle0[k] + ratio * angle_per_load[k]
-    _integrate_row(s, theta, x0, y0, x, y)
-    _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
-
-
-@jit
 def rod_outlines(
     ratio, s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points
 ):  # pragma: no cover - compiled
@@ -412,22 +394,10 @@ def rod_outlines(
     y = np.empty(n)
     out = np.empty((ratio.shape[0], 2 * n + tip_points, 2))
     for p in range(ratio.shape[0]):
-        _outline_at(
-            ratio[p],
-            s,
-            angle0,
-            angle_per_load,
-            x0,
-            y0,
-            radius,
-            fibre_offset,
-            fibre_side,
-            tip_points,
-            theta,
-            x,
-            y,
-            out[p],
-        )
+        for k in range(n):
+            theta[k] = angle0[k] + ratio[p] * angle_per_load[k]
+        _integrate_row(s, theta, x0, y0, x, y)
+        _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, out[p])
     return out
 
 
@@ -436,14 +406,14 @@ def _row_clearance(outline, values, required, exact_all, table):  # pragma: no c
     """Tabulated smallest clearance of one outline, exact where ``exact_all`` or within
     the table's error of ``required``; and whether it is exact."""
     low = _tabulated(outline, table, values)
-    if exact_all or abs(low - required) <= table[6]:
+    if exact_all or abs(low - required) <= table[_TABLE_ERROR]:
         return _smallest_row(outline, values, low, table)[0], True
     return low, False
 
 
 @jit
 def row_clearances(outlines, required, exact_all, *wall):  # pragma: no cover - compiled
-    table = _table(*wall)
+    table = _with_work(wall)
     count = outlines.shape[0]
     values = np.empty(outlines.shape[1])
     clearance = np.empty(count)
@@ -469,35 +439,10 @@ def outline_clearances(
     exact_all,
     *wall,
 ):  # pragma: no cover - compiled
-    table = _table(*wall)
-    n = s.shape[0]
-    theta = np.empty(n)
-    x = np.empty(n)
-    y = np.empty(n)
-    outline = np.empty((2 * n + tip_points, 2))
-    values = np.empty(2 * n + tip_points)
-    count = ratio.shape[0]
-    clearance = np.empty(count)
-    exact = np.zeros(count, dtype=np.bool_)
-    for p in range(count):
-        _outline_at(
-            ratio[p],
-            s,
-            angle0,
-            angle_per_load,
-            x0,
-            y0,
-            radius,
-            fibre_offset,
-            fibre_side,
-            tip_points,
-            theta,
-            x,
-            y,
-            outline,
-        )
-        clearance[p], exact[p] = _row_clearance(outline, values, required, exact_all, table)
-    return clearance, exact
+    outlines = rod_outlines(
+        ratio, s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points
+    )
+    return row_clearances(outlines, required, exact_all, *wall)
 
 
 @jit

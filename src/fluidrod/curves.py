@@ -288,6 +288,7 @@ class WallDistance:
         self._vertex_s = np.ascontiguousarray(curve.s, dtype=float)
         self._tree_built: cKDTree | None = None
         self._boxes_built: VertexBoxes | None = None
+        self._kernel_table: WallTable | None = None
         d = np.diff(self._pts, axis=0)
         self._seg = d
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
@@ -366,23 +367,26 @@ class WallDistance:
         if fused is not None:  # the numba kernels: the same steps, compiled
             fine.values, largest = fused
         else:
-            fine.values, largest = self._fine_values(fine, coarse, vertex, band, s_lo, s_hi)
+            fine.values, largest = self._fine_values(fine, coarse, vertex, reach, band, s_lo, s_hi)
         self.table_error = 2.0 * largest + 1e-9 * spacing
         self._band = band
         self._grids = (fine, coarse)
+        self._kernel_table = None  # made from the new tables on first use
 
     def _fine_values(
         self,
         fine: _Grid,
         coarse: _Grid,
         vertex: NDArray[np.intp],
+        reach: float,
         band: float,
         s_lo: float,
         s_hi: float,
     ) -> tuple[FloatArray, float]:
-        """The fine table's values (mm): exact at the nodes with a vertex in reach, else
-        from the coarse table; and the largest error (mm) at the centres of its cells
-        within ``band`` whose nearest wall point lies between ``s_lo`` and ``s_hi``."""
+        """The fine table's values (mm): exact at the nodes with a vertex (``vertex``)
+        within ``reach`` (mm), else from the coarse table; and the largest error (mm) at
+        the centres of its cells within ``band`` whose nearest wall point lies between
+        ``s_lo`` and ``s_hi``."""
         spacing = fine.spacing
         nodes = fine.nodes()
         shape = vertex.shape
@@ -401,7 +405,7 @@ class WallDistance:
             fine.origin + 0.5 * spacing,
             spacing,
             (shape[0] - 1, shape[1] - 1),
-            band + math.sqrt(2.0) * spacing + self._longest_segment,
+            reach,
             cells,
             self._tree,
         )[cells]
@@ -439,13 +443,15 @@ class WallDistance:
 
     def kernel_table(self) -> WallTable | None:
         """The tables, polyline and box tree as the fused numba kernels take them (None
-        before :meth:`build_field`)."""
+        before :meth:`build_field`); made once per table."""
         grids = getattr(self, "_grids", None)
         if grids is None:
             return None
+        if self._kernel_table is not None:
+            return self._kernel_table
         fine, coarse = grids
         boxes = self._boxes()
-        return WallTable(
+        self._kernel_table = WallTable(
             fine.values,
             fine.origin,
             float(fine.spacing),
@@ -465,6 +471,7 @@ class WallDistance:
             self.free_side,
             self._longest_segment,
         )
+        return self._kernel_table
 
     def smallest(self, points: ArrayLike) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
         """Exact smallest signed distance over each row of ``points`` (R, N, 2).

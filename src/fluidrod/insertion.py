@@ -39,7 +39,6 @@ from .design import Design
 from .errors import InputError
 from .kernels import (
     OutlineArrays,
-    WallTable,
     outline_clearances,
     rod_outlines,
     row_clearances,
@@ -265,22 +264,27 @@ class _StepModel:
         error of ``required`` (mm) is recomputed exactly, so that no decision against
         the required clearance depends on the table.
         """
-        fused = self._fused(pressures, required, exact_all=False)
-        if fused is not None:
-            return fused
-        outline = self.shape(pressures).outline(self.tip_points)
+        # the outlines by the fused numba kernel, else by the shape's NumPy steps
+        outlines = rod_outlines(self.free_part.load_ratio(pressures), self._rod)
+        if outlines is None:
+            outlines = self.shape(pressures).outline(self.tip_points)
         out = []
         for wall in (self.inner, self.outer):
             if wall is None:
                 out.append(np.full(len(pressures), np.inf))
                 continue
-            c = wall.signed(outline).min(axis=1)
-            near = np.abs(c - required) <= wall.table_error
-            if np.any(near):
-                c[near] = wall.smallest(outline[near])[0]
-                # kept: Brent's method starts from these pressures
-                for p, value in zip(pressures[near], c[near], strict=True):
-                    self._exact[(id(wall), float(p))] = float(value)
+            table = wall.kernel_table()
+            fused = None if table is None else row_clearances(outlines, required, False, table)
+            if fused is not None:  # the numba kernel: the same steps, compiled
+                c, near = fused
+            else:
+                c = wall.signed(outlines).min(axis=1)
+                near = np.abs(c - required) <= wall.table_error
+                if np.any(near):
+                    c[near] = wall.smallest(outlines[near])[0]
+            # kept: Brent's method starts from these pressures
+            for p, value in zip(pressures[near], c[near], strict=True):
+                self._exact[(id(wall), float(p))] = float(value)
             out.append(c)
         return out[0], out[1]
 
@@ -288,53 +292,19 @@ class _StepModel:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
         key = (id(wall), float(pressure))
         if key not in self._exact:
-            fused = self._fused_wall(np.array([pressure]), 0.0, True, wall)
-            if fused is not None:
+            p = np.array([pressure])
+            table = wall.kernel_table()
+            fused = (
+                None
+                if table is None
+                else outline_clearances(self.free_part.load_ratio(p), self._rod, 0.0, True, table)
+            )
+            if fused is not None:  # the numba kernel: the same steps, compiled
                 self._exact[key] = float(fused[0][0])
             else:
-                outline = self.shape(np.array([pressure])).outline(self.tip_points)
+                outline = self.shape(p).outline(self.tip_points)
                 self._exact[key] = float(wall.smallest(outline)[0][0])
         return self._exact[key]
-
-    def _fused_wall(
-        self, pressures: FloatArray, required: float, exact_all: bool, wall: WallDistance
-    ) -> tuple[FloatArray, NDArray[np.bool_]] | None:
-        """Clearances (mm) to one wall and which are exact, by the fused numba kernel
-        (``None`` without it or without the wall's table)."""
-        table = wall.kernel_table()
-        if table is None:
-            return None
-        ratio = self.free_part.load_ratio(pressures)
-        return outline_clearances(ratio, self._rod, required, exact_all, table)
-
-    def _fused(
-        self, pressures: FloatArray, required: float, exact_all: bool
-    ) -> tuple[FloatArray, FloatArray] | None:
-        """:meth:`clearances` by the numba kernels (``None`` without them)."""
-        walls = [w for w in (self.inner, self.outer) if w is not None]
-        tables: list[WallTable] = []
-        for wall in walls:
-            table = wall.kernel_table()
-            if table is None:
-                return None
-            tables.append(table)
-        outlines = rod_outlines(self.free_part.load_ratio(pressures), self._rod)
-        if outlines is None:
-            return None
-        out = {}
-        for wall, table in zip(walls, tables, strict=True):
-            fused = row_clearances(outlines, required, exact_all, table)
-            if fused is None:  # pragma: no cover - rod_outlines ran: numba is in use
-                return None
-            values, exact = fused
-            # kept: Brent's method starts from these pressures
-            for p, value in zip(pressures[exact], values[exact], strict=True):
-                self._exact[(id(wall), float(p))] = float(value)
-            out[id(wall)] = values
-        missing = np.full(len(pressures), np.inf)
-        inner = out[id(self.inner)]
-        outer = missing if self.outer is None else out[id(self.outer)]
-        return inner, outer
 
     def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:
         """Shape and exact clearances (distance to the wall polylines) at one pressure."""

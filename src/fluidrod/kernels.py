@@ -425,7 +425,8 @@ class WallTable(NamedTuple):
     """A wall distance as the fused numba kernels take it: the fine and the coarse table
     of signed distances (values in mm at ``origin + spacing · (i, j)``), the fine table's
     error bound and band (mm), the polyline (see :func:`project_on_segments_numpy`), its
-    box tree (:class:`VertexBoxes`) and its longest segment (mm)."""
+    box tree (:class:`VertexBoxes`) and its longest segment (mm). The numba loops read
+    its fields by position (constants in :mod:`fluidrod._numba_loops`, tested to agree)."""
 
     fine_values: FloatArray
     fine_origin: FloatArray
@@ -528,8 +529,8 @@ def outline_clearances(
     exact_all: bool,
     table: WallTable,
 ) -> tuple[FloatArray, NDArray[np.bool_]] | None:
-    """:func:`row_clearances` of the :func:`rod_outlines`, fused: no outline is stored
-    (for a few load ratios, as a root search takes them). ``None`` without numba."""
+    """:func:`row_clearances` of the :func:`rod_outlines` in one call (for a few load
+    ratios, as a root search takes them). ``None`` without numba."""
     compiled = _kernels()
     if compiled is None:
         return None
