@@ -8,7 +8,7 @@ from scipy.integrate import quad
 
 import fluidrod as fr
 from fluidrod.geometry import pressure_curvature_coefficient
-from fluidrod.rod import pressure_angle
+from fluidrod.rod import ProfileFibre, pressure_angle
 
 
 def uniform_rod(r=2.5, ri=0.95, h=1.65, length=126.0, kind="straight"):
@@ -207,3 +207,30 @@ def test_bad_shape_inputs():
         fr.shape(geo, mat, [0.1], free_length=200.0)
     with pytest.raises(fr.InputError, match="pressure"):
         fr.shape(geo, mat, [-0.1])
+
+
+@pytest.mark.parametrize("profile_kind", ["cone", "table"])
+def test_profile_fibre_equals_the_shape_of_the_carrier_with_that_profile(profile_kind):
+    # the synthesis's shape fits evaluate profiles without building a geometry for each
+    length = 126.0
+    base = fr.CarrierGeometry(
+        length,
+        0.95,
+        1.65,
+        fr.ConicalProfile(2.0, 3.0, length),
+        fr.ConstantCurvature(0.01),
+        kind="curved",
+        rigid_segments=((30.0, 35.0), (90.0, 96.0)),
+    )
+    if profile_kind == "cone":
+        profile = fr.ConicalProfile(2.2, 3.4, length)
+    else:
+        profile = fr.TabulatedProfile(np.linspace(0, length, 5), [2.1, 2.6, 3.3, 2.9, 3.5])
+    mat = fr.TabulatedModulus([0.0, 0.6], [0.9, 0.7])
+    fibre_of = ProfileFibre(base, mat, 0.4, intervals=199)
+    x, y = fibre_of(profile)
+    geometry = fr.CarrierGeometry(
+        length, 0.95, 1.65, profile, base.intrinsic_curvature, "curved", base.rigid_segments
+    )
+    sh = fr.shape(geometry, mat, [0.4], intervals=199)
+    assert np.array_equal(x, sh.x[0]) and np.array_equal(y, sh.y[0])

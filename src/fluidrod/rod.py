@@ -27,12 +27,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from .curves import integrate_tangent
 from .errors import InputError
-from .geometry import CarrierGeometry, ConicalProfile, pressure_curvature_coefficient
+from .geometry import (
+    CarrierGeometry,
+    ConicalProfile,
+    RadiusProfile,
+    pressure_curvature_coefficient,
+)
 from .kernels import rod_outline
 from .material import Material
 
 __all__ = [
     "FreePart",
+    "ProfileFibre",
     "Shape",
     "conical_pressure_angle",
     "pressure_angle",
@@ -86,26 +92,35 @@ def conical_pressure_angle(
     return (antiderivative(r) - antiderivative(np.asarray(r0))) / slope
 
 
-def pressure_angle(geometry: CarrierGeometry, s: ArrayLike) -> FloatArray:
+def pressure_angle(
+    geometry: CarrierGeometry, s: ArrayLike, profile: RadiusProfile | None = None
+) -> FloatArray:
     r"""``G(S)``: integral of the pressure curvature per unit ``p/E`` from the base (rad·MPa/MPa).
 
     Closed form for a conical profile, composite Simpson on the given points otherwise
     (then ``s`` must be increasing and start at 0). Rigid segments contribute nothing.
+    ``profile`` (mm over mm) replaces the geometry's outer radius if given; it is not
+    validated (it must keep ``r > h``).
     """
     s = np.asarray(s, dtype=float)
     ri, h = geometry.cavity_radius, geometry.fibre_offset
-    profile = geometry.outer_radius
-    if isinstance(profile, ConicalProfile):
+    outer = geometry.outer_radius if profile is None else profile
+    if isinstance(outer, ConicalProfile):
+        cone = outer
 
         def integral(u: FloatArray) -> FloatArray:
-            return conical_pressure_angle(u, profile, ri, h)
+            return conical_pressure_angle(u, cone, ri, h)
     else:
+        rigid_ends = [np.array(segment) for segment in geometry.rigid_segments]
+        samples = np.linspace(0.0, geometry.length, 2049)
+        samples = np.concatenate([samples, outer.breakpoints(), *rigid_ends])
+        samples = np.clip(samples, 0.0, geometry.length)
 
         def integral(u: FloatArray) -> FloatArray:
-            grid = np.unique(np.concatenate([[0.0], geometry.sample_points(2049), u.ravel()]))
+            grid = np.unique(np.concatenate([[0.0], samples, u.ravel()]))
             mid = 0.5 * (grid[1:] + grid[:-1])
-            c = pressure_curvature_coefficient(geometry.radius(grid), ri, h)
-            cm = pressure_curvature_coefficient(geometry.radius(mid), ri, h)
+            c = pressure_curvature_coefficient(outer.radius(grid), ri, h)
+            cm = pressure_curvature_coefficient(outer.radius(mid), ri, h)
             steps = np.diff(grid) / 6.0 * (c[:-1] + 4.0 * cm + c[1:])
             cumulative = np.concatenate([[0.0], np.cumsum(steps)])
             return np.interp(u, grid, cumulative)
@@ -299,6 +314,46 @@ def shape(
         raise InputError(f"tolerance: {tolerance!r}; expected > 0")
     n = intervals or resolution(geometry, material, p, lf, tolerance)
     return FreePart(geometry, material, lf, n, origin, direction, refine=intervals is None)(p)
+
+
+class ProfileFibre:
+    """A whole carrier's fibre at one pressure as a function of its outer-radius profile.
+
+    The profile-independent arrays (the grid, the intrinsic angle, the load ratio) are
+    computed once, so that a profile costs its pressure angle and one quadrature: the
+    synthesis's shape fits evaluate many. The same arrays and steps as :func:`shape`
+    with ``intervals`` given, so the same fibre.
+
+    Parameters
+    ----------
+    geometry
+        The carrier (all but its outer radius are used).
+    material
+        Gives ``E(p)`` (MPa).
+    pressure
+        ``p`` (MPa).
+    intervals
+        Number of uniform quadrature intervals over ``L``.
+    """
+
+    def __init__(
+        self, geometry: CarrierGeometry, material: Material, pressure: float, intervals: int
+    ) -> None:
+        self.geometry = geometry
+        #: material coordinate (mm)
+        self.s = np.linspace(0.0, geometry.length, intervals + 1)
+        a0 = geometry.intrinsic_curvature.angle(self.s)
+        self.angle0 = a0 - a0[0]
+        p = np.array([float(pressure)])
+        self.load_ratio = float((geometry.fibre_side * p / material.modulus(p))[0])
+
+    def __call__(self, profile: RadiusProfile) -> tuple[FloatArray, FloatArray]:
+        """Fibre coordinates ``x, y`` (N,) (mm) of the carrier with outer radius ``profile``
+        (mm over mm; not validated: it must keep ``r > h``)."""
+        g = pressure_angle(self.geometry, self.s, profile)
+        theta = self.angle0 + self.load_ratio * (g - g[0])
+        x, y = integrate_tangent(self.s, theta[None, :])
+        return x[0], y[0]
 
 
 class FreePart:

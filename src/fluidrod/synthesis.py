@@ -19,7 +19,7 @@ and modulus in MPa, curvature in 1/mm.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -32,12 +32,13 @@ from .errors import InputError, UnreachableTargetError
 from .geometry import (
     CarrierGeometry,
     ConicalProfile,
+    RadiusProfile,
     TabulatedCurvature,
     TabulatedProfile,
     ZeroCurvature,
 )
 from .material import Material
-from .rod import shape
+from .rod import ProfileFibre, shape
 
 __all__ = [
     "Approximation",
@@ -200,22 +201,14 @@ def _deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[flo
 
 
 def _shape_residuals(
-    geometry_of,
-    params: FloatArray,
-    material: Material,
-    target: PlanarCurve,
-    pressure: float,
-    kind: str,
-    dist: WallDistance,
+    fibre_of: ProfileFibre, profile: RadiusProfile, kind: str, dist: WallDistance
 ) -> FloatArray:
-    try:
-        g = geometry_of(params)
-    except Exception:
-        return np.full(200, 1e3)
-    sh = shape(g, material, [pressure], tolerance=1e-5, intervals=199)
+    """The fibre's deviations (mm) at the design pressure from its aim: from the target
+    (straight carrier) or from the straight line (curved carrier)."""
+    x, y = fibre_of(profile)
     if kind == "straight":
-        return dist(np.stack([sh.x[0], sh.y[0]], axis=-1))[0]
-    return sh.y[0]
+        return dist(np.stack([x, y], axis=-1))[0]
+    return y
 
 
 def synthesize(
@@ -347,16 +340,15 @@ def synthesize(
             {"tip_radius_mm": r1, "base_radius_mm": r2},
         )
     )
-    # the cone that minimises the shape error at the design pressure
-
-    def cone_of(params: FloatArray) -> CarrierGeometry:
-        return replace(cone.geometry, outer_radius=ConicalProfile(params[0], params[1], length))
-
+    # the cone that minimises the shape error at the design pressure; every radius
+    # within the bounds gives a valid carrier (r > h, wall no thinner than the minimum)
+    fibre_of = ProfileFibre(cone.geometry, material, pressure, intervals=199)
+    smallest = max(fibre_offset * (1 + 1e-6), cavity_radius + min_wall_thickness)
     best = least_squares(
-        lambda q: _shape_residuals(cone_of, q, material, target, pressure, kind, dist),
+        lambda q: _shape_residuals(fibre_of, ConicalProfile(q[0], q[1], length), kind, dist),
         np.array([r1, r2]),
         x_scale=np.array([r1, r2]) * 0.1,
-        bounds=([fibre_offset * (1 + 1e-6), fibre_offset * (1 + 1e-6)], [np.inf, np.inf]),
+        bounds=([smallest, smallest], [np.inf, np.inf]),
     )
     optimal = make(ConicalProfile(float(best.x[0]), float(best.x[1]), length), "cone-shape-optimal")
     approximations.append(
@@ -374,14 +366,11 @@ def synthesize(
         )
         radii, *_ = np.linalg.lstsq(basis, r, rcond=None)
 
-        def piece_of(params: FloatArray) -> CarrierGeometry:
-            return replace(cone.geometry, outer_radius=TabulatedProfile(knots, params))
-
         fit = least_squares(
-            lambda q: _shape_residuals(piece_of, q, material, target, pressure, kind, dist),
-            radii,
+            lambda q: _shape_residuals(fibre_of, TabulatedProfile(knots, q), kind, dist),
+            np.maximum(radii, smallest),
             x_scale=radii * 0.1,
-            bounds=(np.full(segments + 1, fibre_offset * (1 + 1e-6)), np.inf),
+            bounds=(np.full(segments + 1, smallest), np.inf),
         )
         piece = make(TabulatedProfile(knots, fit.x), f"piecewise-{segments}")
         approximations.append(
