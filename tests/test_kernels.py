@@ -80,8 +80,12 @@ def test_nearest_vertex_numba_equals_the_tree(seed, turn, n, spread):
         ]
     )
     tree = cKDTree(vertices)
-    boxes = kernels.vertex_boxes(vertices)
     assert kernels.use_numba(True)
+    boxes = kernels.vertex_boxes(vertices)
+    # the compiled tree is the NumPy one
+    numpy_boxes = kernels.vertex_boxes_numpy(vertices, boxes.depth)
+    assert np.array_equal(boxes.lower, numpy_boxes.lower)
+    assert np.array_equal(boxes.upper, numpy_boxes.upper)
     found = kernels.nearest_vertex(points, vertices, lambda: boxes, lambda: tree)
     ref = kernels.nearest_vertex_numpy(points, tree)
 

@@ -126,6 +126,23 @@ def nearest_vertex_on_grid(vertices, origin, spacing, nx, ny, reach):  # pragma:
 
 
 @jit
+def vertex_boxes(vertices, depth, leaf_size):  # pragma: no cover - compiled
+    first = (1 << depth) - 1
+    lower = np.full((2 * first + 1, 2), np.inf)
+    upper = np.full((2 * first + 1, 2), -np.inf)
+    for v in range(vertices.shape[0]):
+        k = first + v // leaf_size
+        for c in range(2):
+            lower[k, c] = min(lower[k, c], vertices[v, c])
+            upper[k, c] = max(upper[k, c], vertices[v, c])
+    for k in range(first - 1, -1, -1):
+        for c in range(2):
+            lower[k, c] = min(lower[2 * k + 1, c], lower[2 * k + 2, c])
+            upper[k, c] = max(upper[2 * k + 1, c], upper[2 * k + 2, c])
+    return lower, upper
+
+
+@jit
 def _box_distance2(lower, upper, k, px, py):  # pragma: no cover - compiled
     ex = max(lower[k, 0] - px, 0.0, px - upper[k, 0])
     ey = max(lower[k, 1] - py, 0.0, py - upper[k, 1])

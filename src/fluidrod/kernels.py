@@ -160,10 +160,20 @@ class VertexBoxes(NamedTuple):
 
 
 def vertex_boxes(vertices: FloatArray) -> VertexBoxes:
-    """The box tree of :class:`VertexBoxes` over ``vertices`` (M, 2) mm."""
+    """The box tree of :class:`VertexBoxes` over ``vertices`` (M, 2) mm, compiled when
+    numba is installed."""
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     leaves = max(math.ceil(len(v) / LEAF_SIZE), 1)
     depth = max(math.ceil(math.log2(leaves)), 0)
+    compiled = _kernels()
+    if compiled is not None:
+        lower, upper = compiled.vertex_boxes(v, depth, LEAF_SIZE)
+        return VertexBoxes(lower, upper, depth)
+    return vertex_boxes_numpy(v, depth)
+
+
+def vertex_boxes_numpy(v: FloatArray, depth: int) -> VertexBoxes:
+    """The box tree of :class:`VertexBoxes` over ``v`` (M, 2) mm with ``2**depth`` leaves."""
     first = 2**depth - 1
     lower = np.full((2 * first + 1, 2), np.inf)
     upper = np.full((2 * first + 1, 2), -np.inf)
@@ -238,6 +248,7 @@ class _Compiled(NamedTuple):
     fine_table: Callable[..., Any]
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
+    vertex_boxes: Callable[..., Any]
     smallest_clearance: Callable[..., Any]
     outline_clearances: Callable[..., Any]
     rod_outlines: Callable[..., Any]
@@ -259,6 +270,7 @@ def _compiled() -> _Compiled | None:
         fine_table=loops.fine_table,
         integrate_tangent_arcs=loops.integrate_tangent_arcs,
         rod_outline=loops.rod_outline,
+        vertex_boxes=loops.vertex_boxes,
         smallest_clearance=loops.smallest_clearance,
         outline_clearances=loops.outline_clearances,
         rod_outlines=loops.rod_outlines,

@@ -154,7 +154,13 @@ def resolution(
     ratio = np.max(np.abs(p / material.modulus(p))) if p.size else 0.0
     k0 = geometry.intrinsic_curvature.curvature(pilot)
     kappa_max = float(np.max(np.abs(k0)) + ratio * np.max(c))
-    dc = np.max(np.abs(np.gradient(c, pilot))) if len(pilot) > 1 else 0.0
+    # |dc/dS| by central differences on the uniform pilot (one-sided at its ends)
+    h = pilot[1] - pilot[0]
+    dc = max(
+        float(np.max(np.abs(c[2:] - c[:-2]))) / (2.0 * h),
+        abs(float(c[1] - c[0])) / h,
+        abs(float(c[-1] - c[-2])) / h,
+    )
     dkappa_max = geometry.intrinsic_curvature.derivative_bound(geometry.length) + ratio * dc
     steps = [free_length / 16.0]
     if dkappa_max > 0:
