@@ -402,23 +402,6 @@ def smallest_clearance(points, *wall):  # pragma: no cover - compiled
 
 
 @jit
-def rod_outlines(
-    ratio, s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points
-):  # pragma: no cover - compiled
-    n = s.shape[0]
-    theta = np.empty(n)
-    x = np.empty(n)
-    y = np.empty(n)
-    out = np.empty((ratio.shape[0], 2 * n + tip_points, 2))
-    for p in range(ratio.shape[0]):
-        for k in range(n):
-            theta[k] = angle0[k] + ratio[p] * angle_per_load[k]
-        _integrate_row(s, theta, x0, y0, x, y)
-        _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, out[p])
-    return out
-
-
-@jit
 def _row_clearance(outline, values, required, exact_all, table):  # pragma: no cover
     """Tabulated smallest clearance of one outline, exact where ``exact_all`` or within
     the table's error of ``required``; and whether it is exact."""
@@ -426,18 +409,6 @@ def _row_clearance(outline, values, required, exact_all, table):  # pragma: no c
     if exact_all or abs(low - required) <= table[_TABLE_ERROR]:
         return _smallest_row(outline, values, low, table)[0], True
     return low, False
-
-
-@jit
-def row_clearances(outlines, required, exact_all, *wall):  # pragma: no cover - compiled
-    table = _with_work(wall)
-    count = outlines.shape[0]
-    values = np.empty(outlines.shape[1])
-    clearance = np.empty(count)
-    exact = np.zeros(count, dtype=np.bool_)
-    for p in range(count):
-        clearance[p], exact[p] = _row_clearance(outlines[p], values, required, exact_all, table)
-    return clearance, exact
 
 
 @jit
@@ -454,12 +425,30 @@ def outline_clearances(
     tip_points,
     required,
     exact_all,
-    *wall,
+    walls,
 ):  # pragma: no cover - compiled
-    outlines = rod_outlines(
-        ratio, s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points
-    )
-    return row_clearances(outlines, required, exact_all, *wall)
+    """Per load ratio, the rod's outline and its clearance to each of ``walls`` (a tuple
+    of one or two wall tuples), without storing the outlines."""
+    count = len(walls)
+    tables = (_with_work(walls[0]), _with_work(walls[count - 1]))
+    n = s.shape[0]
+    theta = np.empty(n)
+    x = np.empty(n)
+    y = np.empty(n)
+    outline = np.empty((2 * n + tip_points, 2))
+    values = np.empty(2 * n + tip_points)
+    clearance = np.empty((count, ratio.shape[0]))
+    exact = np.zeros((count, ratio.shape[0]), dtype=np.bool_)
+    for p in range(ratio.shape[0]):
+        for k in range(n):
+            theta[k] = angle0[k] + ratio[p] * angle_per_load[k]
+        _integrate_row(s, theta, x0, y0, x, y)
+        _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
+        for w in range(count):
+            clearance[w, p], exact[w, p] = _row_clearance(
+                outline, values, required, exact_all, tables[w]
+            )
+    return clearance, exact
 
 
 @jit

@@ -37,12 +37,7 @@ from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError
-from .kernels import (
-    OutlineArrays,
-    outline_clearances,
-    rod_outlines,
-    row_clearances,
-)
+from .kernels import OutlineArrays, outline_clearances
 from .rod import FreePart, Shape, resolution
 from .units import BAR
 
@@ -264,43 +259,48 @@ class _StepModel:
         error of ``required`` (mm) is recomputed exactly, so that no decision against
         the required clearance depends on the table.
         """
-        # the outlines by the fused numba kernel, else by the shape's NumPy steps
-        outlines = rod_outlines(self.free_part.load_ratio(pressures), self._rod)
-        if outlines is None:
+        walls = [w for w in (self.inner, self.outer) if w is not None]
+        fused = self._fused(pressures, required, False, walls)
+        c_all: list[FloatArray] = []
+        near_all: list[NDArray[np.bool_]] = []
+        if fused is not None:  # the numba kernel: the same steps, compiled
+            c_all, near_all = list(fused[0]), list(fused[1])
+        else:
             outlines = self.shape(pressures).outline(self.tip_points)
-        out = []
-        for wall in (self.inner, self.outer):
-            if wall is None:
-                out.append(np.full(len(pressures), np.inf))
-                continue
-            table = wall.kernel_table()
-            fused = None if table is None else row_clearances(outlines, required, False, table)
-            if fused is not None:  # the numba kernel: the same steps, compiled
-                c, near = fused
-            else:
+            for wall in walls:
                 c = wall.signed(outlines).min(axis=1)
                 near = np.abs(c - required) <= wall.table_error
                 if np.any(near):
                     c[near] = wall.smallest(outlines[near])[0]
+                c_all.append(c)
+                near_all.append(near)
+        for wall, c, near in zip(walls, c_all, near_all, strict=True):
             # kept: Brent's method starts from these pressures
             for p, value in zip(pressures[near], c[near], strict=True):
                 self._exact[(id(wall), float(p))] = float(value)
-            out.append(c)
-        return out[0], out[1]
+        inf = np.full(len(pressures), np.inf)
+        return c_all[0], (c_all[1] if self.outer is not None else inf)
+
+    def _fused(
+        self, pressures: FloatArray, required: float, exact_all: bool, walls: list[WallDistance]
+    ) -> tuple[FloatArray, NDArray[np.bool_]] | None:
+        """The clearances ``(W, P)`` to ``walls`` by the fused numba kernel (outlines and
+        walls in one pass) and which are exact, or ``None`` without it."""
+        tables = [wall.kernel_table() for wall in walls]
+        present = [table for table in tables if table is not None]
+        if len(present) < len(tables):
+            return None
+        ratio = self.free_part.load_ratio(pressures)
+        return outline_clearances(ratio, self._rod, required, exact_all, present)
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
         key = (id(wall), float(pressure))
         if key not in self._exact:
             p = np.array([pressure])
-            table = wall.kernel_table()
-            fused = (
-                None
-                if table is None
-                else outline_clearances(self.free_part.load_ratio(p), self._rod, 0.0, True, table)
-            )
+            fused = self._fused(p, 0.0, True, [wall])
             if fused is not None:  # the numba kernel: the same steps, compiled
-                self._exact[key] = float(fused[0][0])
+                self._exact[key] = float(fused[0][0, 0])
             else:
                 outline = self.shape(p).outline(self.tip_points)
                 self._exact[key] = float(wall.smallest(outline)[0][0])

@@ -27,9 +27,9 @@ and, in numba only (each returns ``None`` without it, and its caller takes the s
 steps with the kernels above): :func:`fine_table`, the values of a wall distance's fine
 table and their measured error; :func:`smallest_clearance`, the steps of
 :meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
-distances) in one call; :func:`rod_outlines` (a rod's shape and outline at many loads)
-and :func:`row_clearances` (their clearances to a wall), the insertion planner's pressure
-scan; and :func:`outline_clearances`, both fused, its root search. The numba loops are in
+distances) in one call; and :func:`outline_clearances` (a rod's shape and outline at
+many loads and their clearances to one or two walls in one pass), the insertion
+planner's pressure scan and root search. The numba loops are in
 :mod:`fluidrod._numba_loops`.
 """
 
@@ -38,7 +38,7 @@ from __future__ import annotations
 import functools
 import math
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -251,8 +251,6 @@ class _Compiled(NamedTuple):
     vertex_boxes: Callable[..., Any]
     smallest_clearance: Callable[..., Any]
     outline_clearances: Callable[..., Any]
-    rod_outlines: Callable[..., Any]
-    row_clearances: Callable[..., Any]
 
 
 @functools.cache
@@ -273,8 +271,6 @@ def _compiled() -> _Compiled | None:
         vertex_boxes=loops.vertex_boxes,
         smallest_clearance=loops.smallest_clearance,
         outline_clearances=loops.outline_clearances,
-        rod_outlines=loops.rod_outlines,
-        row_clearances=loops.row_clearances,
     )
 
 
@@ -499,59 +495,36 @@ class OutlineArrays(NamedTuple):
     tip_points: int
 
 
-def rod_outlines(load_ratio: FloatArray, rod: OutlineArrays) -> FloatArray | None:
-    """The outlines ``(P, M, 2)`` (mm) of ``rod`` at the load ratios ``load_ratio`` (P,):
-    the fibre's arcs integrated and its outline in one compiled pass per ratio.
-
-    ``None`` when the numba kernels are not in use (the caller then takes those steps
-    with :func:`integrate_tangent_arcs` and :func:`rod_outline`).
-    """
-    compiled = _kernels()
-    if compiled is None:
-        return None
-    out: FloatArray = compiled.rod_outlines(
-        np.ascontiguousarray(load_ratio, dtype=np.float64), *rod
-    )
-    return out
-
-
-def row_clearances(
-    outlines: FloatArray, required: float, exact_all: bool, table: WallTable
-) -> tuple[FloatArray, NDArray[np.bool_]] | None:
-    """Smallest signed clearance (mm) of each outline of ``outlines`` (P, M, 2) mm to one
-    wall, with flags saying which are exact: tabulated, and exact (as
-    :func:`smallest_clearance`) where ``exact_all`` or where the tabulated value is within
-    the table's error of ``required`` (mm).
-
-    ``None`` when the numba kernels are not in use.
-    """
-    compiled = _kernels()
-    if compiled is None:
-        return None
-    result: tuple[FloatArray, NDArray[np.bool_]] = compiled.row_clearances(
-        outlines, float(required), bool(exact_all), *table
-    )
-    return result
-
-
 def outline_clearances(
     load_ratio: FloatArray,
     rod: OutlineArrays,
     required: float,
     exact_all: bool,
-    table: WallTable,
+    tables: Sequence[WallTable],
 ) -> tuple[FloatArray, NDArray[np.bool_]] | None:
-    """:func:`row_clearances` of the :func:`rod_outlines` in one call (for a few load
-    ratios, as a root search takes them). ``None`` without numba."""
+    """Smallest signed clearance (mm) of ``rod``'s outline at each of the load ratios
+    ``load_ratio`` (P,) to each of one or two walls ``tables``, ``(W, P)``, with flags
+    saying which are exact: tabulated, and exact (as :func:`smallest_clearance`) where
+    ``exact_all`` or where the tabulated value is within the table's error of
+    ``required`` (mm). Each outline (the fibre's arcs integrated, as
+    :func:`integrate_tangent_arcs`, and outlined, as :func:`rod_outline`) is taken to
+    every wall in one compiled pass (the insertion planner's pressure scan and, for a
+    single ratio, its root search).
+
+    ``None`` when the numba kernels are not in use (the caller then takes those steps
+    with the kernels above).
+    """
     compiled = _kernels()
     if compiled is None:
         return None
+    if len(tables) not in (1, 2):
+        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
     result: tuple[FloatArray, NDArray[np.bool_]] = compiled.outline_clearances(
         np.ascontiguousarray(load_ratio, dtype=np.float64),
         *rod,
         float(required),
         bool(exact_all),
-        *table,
+        tuple(tuple(table) for table in tables),
     )
     return result
 
