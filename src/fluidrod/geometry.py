@@ -273,9 +273,12 @@ class TabulatedCurvature:
             )
         ds = np.diff(s)
         cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (k[1:] + k[:-1]) * ds)])
+        slope = np.diff(k) / ds
         object.__setattr__(self, "_cumulative", cumulative)
+        object.__setattr__(self, "_steps", ds)
+        object.__setattr__(self, "_slopes", slope)
         object.__setattr__(self, "_angle_at_base", self._raw_angle(np.zeros(())))
-        object.__setattr__(self, "_slope_bound", float(np.max(np.abs(np.diff(k) / ds))))
+        object.__setattr__(self, "_slope_bound", float(np.max(np.abs(slope))))
 
     def curvature(self, s: ArrayLike) -> FloatArray:
         return np.interp(np.asarray(s, dtype=float), self.arc_length, self.values)
@@ -283,10 +286,12 @@ class TabulatedCurvature:
     def _raw_angle(self, s: FloatArray) -> FloatArray:
         tab_s, tab_k = self.arc_length, self.values
         cumulative: FloatArray = self._cumulative  # type: ignore[attr-defined]
-        i = np.clip(np.searchsorted(tab_s, s, side="right") - 1, 0, len(tab_s) - 2)
-        u = np.clip(s - tab_s[i], 0.0, tab_s[i + 1] - tab_s[i])
-        slope = (tab_k[i + 1] - tab_k[i]) / (tab_s[i + 1] - tab_s[i])
-        inside = cumulative[i] + tab_k[i] * u + 0.5 * slope * u**2
+        steps: FloatArray = self._steps  # type: ignore[attr-defined]
+        slopes: FloatArray = self._slopes  # type: ignore[attr-defined]
+        # the interval of each point (the first or last one beyond the table)
+        i = np.minimum(np.maximum(np.searchsorted(tab_s, s, side="right") - 1, 0), len(steps) - 1)
+        u = np.minimum(np.maximum(s - tab_s[i], 0.0), steps[i])
+        inside = cumulative[i] + tab_k[i] * u + 0.5 * slopes[i] * u**2
         beyond = np.maximum(s - tab_s[-1], 0.0) * tab_k[-1]
         before = np.minimum(s - tab_s[0], 0.0) * tab_k[0]
         return inside + beyond + before
