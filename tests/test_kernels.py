@@ -295,6 +295,11 @@ def test_nearest_vertex_on_grid_numba_equals_the_tree(seed, turn, n, spacing, re
     both = (index >= 0) & (tree >= 0)
     np.testing.assert_allclose(distance(index)[both], distance(tree)[both], rtol=0, atol=1e-12)
     assert np.all(distance(index)[index >= 0] < reach)
+    # the compiled search (runs of vertices skipped by their boxes) finds the first of
+    # the nearest vertices, as comparing every vertex in order does
+    d2 = ((nodes[:, :, None, :] - vertices[None, None]) ** 2).sum(axis=-1)
+    first = np.where(d2.min(axis=-1) < reach**2, d2.argmin(axis=-1), -1)
+    np.testing.assert_array_equal(index[clear], first[clear])
     # only the wanted nodes
     wanted = rng.random(shape) < 0.5
     for impl in (kernels.nearest_vertex_on_grid, kernels.nearest_vertex_on_grid_numpy):

@@ -16,6 +16,9 @@ import numpy as np
 
 jit = numba.njit(cache=True, nogil=True)
 
+#: consecutive vertices per run of the grid's nearest-vertex search
+_GRID_RUN = 16
+
 # positions in the wall tuple the fused kernels take: the fields of
 # fluidrod.kernels.WallTable in order (a test keeps them so), then the box-tree search's
 # work arrays, which the kernels append
@@ -103,25 +106,72 @@ def rod_outline(x, y, theta, radius, fibre_offset, fibre_side, tip_points):  # p
 
 
 @jit
+def _node_range(low, high, reach, origin, spacing, count):  # pragma: no cover - compiled
+    """The nodes ``origin + spacing · i`` (0 <= i < count) within ``[low - reach, high + reach]``."""
+    first = max(math.ceil((low - reach - origin) / spacing), 0)
+    last = min(math.floor((high + reach - origin) / spacing), count - 1)
+    return first, last
+
+
+@jit
 def nearest_vertex_on_grid(vertices, origin, spacing, nx, ny, reach):  # pragma: no cover
+    """Per node, the first of the nearest vertices within ``reach`` (-1 if none), by runs of
+    ``_GRID_RUN`` consecutive vertices: a first pass bounds each node's nearest distance
+    by the first vertex of every run; the second takes the runs in order and skips,
+    for a node, a run whose bounding box is farther than that bound or than ``reach``
+    (none of its vertices can be the nearest); the other runs' vertices are compared
+    in order, so the result is that of comparing every vertex."""
+    nv = vertices.shape[0]
+    reach2 = reach * reach
+    bound = np.full((nx, ny), np.inf)
+    # 1. the bound: the nearest first vertex of a run, over every node within reach of
+    # any vertex of that run
+    for start in range(0, nv, _GRID_RUN):
+        fx = vertices[start, 0]
+        fy = vertices[start, 1]
+        spread2 = 0.0
+        for v in range(start + 1, min(start + _GRID_RUN, nv)):
+            dx = vertices[v, 0] - fx
+            dy = vertices[v, 1] - fy
+            spread2 = max(spread2, dx * dx + dy * dy)
+        wide = reach + math.sqrt(spread2)
+        i0, i1 = _node_range(fx, fx, wide, origin[0], spacing, nx)
+        j0, j1 = _node_range(fy, fy, wide, origin[1], spacing, ny)
+        for i in range(i0, i1 + 1):
+            dx = origin[0] + spacing * i - fx
+            for j in range(j0, j1 + 1):
+                dy = origin[1] + spacing * j - fy
+                bound[i, j] = min(bound[i, j], dx * dx + dy * dy)
+    # 2. every run in order, skipped where its box cannot hold the nearest vertex
     best = np.full((nx, ny), np.inf)
     index = np.full((nx, ny), -1, dtype=np.intp)
-    reach2 = reach * reach
-    for v in range(vertices.shape[0]):
-        vx = vertices[v, 0]
-        vy = vertices[v, 1]
-        i0 = max(math.ceil((vx - reach - origin[0]) / spacing), 0)
-        i1 = min(math.floor((vx + reach - origin[0]) / spacing), nx - 1)
-        j0 = max(math.ceil((vy - reach - origin[1]) / spacing), 0)
-        j1 = min(math.floor((vy + reach - origin[1]) / spacing), ny - 1)
+    for start in range(0, nv, _GRID_RUN):
+        stop = min(start + _GRID_RUN, nv)
+        lx = hx = vertices[start, 0]
+        ly = hy = vertices[start, 1]
+        for v in range(start + 1, stop):
+            lx = min(lx, vertices[v, 0])
+            hx = max(hx, vertices[v, 0])
+            ly = min(ly, vertices[v, 1])
+            hy = max(hy, vertices[v, 1])
+        i0, i1 = _node_range(lx, hx, reach, origin[0], spacing, nx)
+        j0, j1 = _node_range(ly, hy, reach, origin[1], spacing, ny)
         for i in range(i0, i1 + 1):
-            dx = origin[0] + spacing * i - vx
+            px = origin[0] + spacing * i
+            ex = max(lx - px, 0.0, px - hx)
             for j in range(j0, j1 + 1):
-                dy = origin[1] + spacing * j - vy
-                d2 = dx * dx + dy * dy
-                if d2 < reach2 and d2 < best[i, j]:
-                    best[i, j] = d2
-                    index[i, j] = v
+                py = origin[1] + spacing * j
+                ey = max(ly - py, 0.0, py - hy)
+                box2 = ex * ex + ey * ey
+                if box2 >= reach2 or box2 > bound[i, j] or box2 >= best[i, j]:
+                    continue
+                for v in range(start, stop):
+                    dx = px - vertices[v, 0]
+                    dy = py - vertices[v, 1]
+                    d2 = dx * dx + dy * dy
+                    if d2 < reach2 and d2 < best[i, j]:
+                        best[i, j] = d2
+                        index[i, j] = v
     return index
 
 
