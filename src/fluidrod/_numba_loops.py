@@ -44,6 +44,10 @@ _GRID_RUN = 16
     _STACK,
     _BOUND,
 ) = range(20)
+#: fields of a wall tuple (those of WallTable)
+_WALL_FIELDS = _STACK
+if _WALL_FIELDS != 18:  # pragma: no cover - the literal slices of outline_clearances
+    raise ImportError("the wall tuple changed: update outline_clearances's slices")
 
 
 @jit
@@ -475,12 +479,14 @@ def outline_clearances(
     tip_points,
     required,
     exact_all,
-    walls,
+    *walls,
 ):  # pragma: no cover - compiled
-    """Per load ratio, the rod's outline and its clearance to each of ``walls`` (a tuple
-    of one or two wall tuples), without storing the outlines."""
-    count = len(walls)
-    tables = (_with_work(walls[0]), _with_work(walls[count - 1]))
+    """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
+    fields of one wall tuple or of two, one after the other), without storing the
+    outlines."""
+    count = len(walls) // _WALL_FIELDS
+    # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked below)
+    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
     n = s.shape[0]
     theta = np.empty(n)
     x = np.empty(n)

@@ -524,7 +524,7 @@ def outline_clearances(
         *rod,
         float(required),
         bool(exact_all),
-        tuple(tuple(table) for table in tables),
+        *(field for table in tables for field in table),
     )
     return result
 
