@@ -306,13 +306,16 @@ class _StepModel:
                 self._exact[key] = float(wall.smallest(outline)[0][0])
         return self._exact[key]
 
-    def exact(self, pressure: float) -> tuple[Shape, WallClearance, WallClearance | None]:
-        """Shape and exact clearances (distance to the wall polylines) at one pressure."""
+    def exact(
+        self, pressure: float
+    ) -> tuple[Shape, FloatArray, WallClearance, WallClearance | None]:
+        """Shape, outline (M, 2) mm and exact clearances (distance to the wall polylines)
+        at one pressure."""
         sh = self.shape(np.array([pressure]))
         outline = sh.outline(self.tip_points)[0]
         inner = self._nearest(sh, outline, self.inner)
         outer = None if self.outer is None else self._nearest(sh, outline, self.outer)
-        return sh, inner, outer
+        return sh, outline, inner, outer
 
     def _nearest(self, sh: Shape, outline: FloatArray, wall: WallDistance) -> WallClearance:
         # every outline point exactly (not only the table's candidates): the reported
@@ -642,7 +645,7 @@ def plan_insertion(
                 [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
             )
         # exact clearances at the exact pressure (or at 0 when there is none)
-        sh_e, inner_c, outer_c = model.exact(p_exact if p_exact is not None else 0.0)
+        sh_e, outline_e, inner_c, outer_c = model.exact(p_exact if p_exact is not None else 0.0)
         # at the paper's pressure: the tabulated clearances of the grid scan
         inner_g = None if k_grid is None else float(c_in[k_grid])
         outer_g = None if k_grid is None or outer is None else float(c_out[k_grid])
@@ -666,7 +669,7 @@ def plan_insertion(
                 outer=outer_c,
                 inner_at_grid=inner_g,
                 outer_at_grid=outer_g,
-                outline=sh_e.outline(model.tip_points)[0],
+                outline=outline_e,
                 fibre=sh_e.fibre(0),
             )
         )

@@ -524,7 +524,8 @@ def outline_clearances(
         *rod,
         float(required),
         bool(exact_all),
-        *(field for table in tables for field in table),
+        *tables[0],
+        *(tables[1] if len(tables) == 2 else ()),
     )
     return result
 
