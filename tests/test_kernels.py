@@ -210,7 +210,9 @@ def test_fine_table_numba_equals_numpy(seed, turn, spacing, band):
 @pytest.mark.parametrize("name", ["paper-curved", "synth-straight"])
 def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
     """The planner's pressure scan and root search by the fused kernels (outline and
-    clearances of each load in one pass) give the values of the separate NumPy steps."""
+    clearances of each load in one pass) give the values of the separate NumPy steps
+    where they compute them, and the same side of the required clearance where they
+    infer it from the outline's rate."""
     import fluidrod as fr
     from fluidrod.units import BAR
 
@@ -227,6 +229,7 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
         # a required clearance that some scanned values are within the table's error of
         kernels.use_numba(False)
         tabulated = fr.insertion._StepModel(*args).clearances(grid, -1e9)[0]
+        assert np.all(fr.insertion._StepModel(*args).clearances(grid, -1e9)[2])
         req = float(tabulated[60])
         kernels.use_numba(True)
         fused = fr.insertion._StepModel(*args)
@@ -237,14 +240,24 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
         ref = steps.clearances(grid, req)
         ref_single = [steps.clearance(p, w) for p in (0.0, 0.31, 0.6) for w in (inner, outer)]
         kernels.use_numba(True)
-        for c, r in zip(scan, ref, strict=True):
+        computed = scan[2]
+        assert np.all(ref[2])  # the NumPy steps compute every pressure
+        assert 0 < computed.sum() < len(grid) - 10  # the kernel infers many
+        for c, r in zip(scan[:2], ref[:2], strict=True):
+            np.testing.assert_allclose(c[computed], r[computed], rtol=0, atol=1e-9)
+            np.testing.assert_array_equal(c >= req, r >= req)
+        # computing every pressure gives the NumPy steps' values everywhere
+        every = fr.insertion._StepModel(*args).clearances(grid, req, infer=False)
+        assert np.all(every[2])
+        for c, r in zip(every[:2], ref[:2], strict=True):
             np.testing.assert_allclose(c, r, rtol=0, atol=1e-9)
         np.testing.assert_allclose(single, ref_single, rtol=0, atol=1e-9)
-        # the exact values kept for the root search: the same pressures, the same values
+        # the exact values kept for the root search: at pressures the NumPy steps keep
+        # too (fewer where inferred), the same values
         assert len(steps._exact) > 6  # scanned values near the required clearance too
-        assert fused._exact.keys() == steps._exact.keys()
-        for key, value in steps._exact.items():
-            assert fused._exact[key] == pytest.approx(value, abs=1e-9)
+        assert fused._exact.keys() <= steps._exact.keys()
+        for key, value in fused._exact.items():
+            assert steps._exact[key] == pytest.approx(value, abs=1e-9)
 
 
 def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):

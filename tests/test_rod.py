@@ -2,13 +2,13 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import fluidrod as fr
 from fluidrod.geometry import pressure_curvature_coefficient
-from fluidrod.rod import ProfileFibre, pressure_angle
+from fluidrod.rod import FreePart, ProfileFibre, pressure_angle
 
 
 def uniform_rod(r=2.5, ri=0.95, h=1.65, length=126.0, kind="straight"):
@@ -234,3 +234,38 @@ def test_profile_fibre_equals_the_shape_of_the_carrier_with_that_profile(profile
     )
     sh = fr.shape(geometry, mat, [0.4], intervals=199)
     assert np.array_equal(x, sh.x[0]) and np.array_equal(y, sh.y[0])
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**31 - 1),
+    r_tip=st.floats(1.7, 3.0),
+    r_base=st.floats(1.7, 4.0),
+    kappa0=st.floats(-0.03, 0.03),
+    lf_frac=st.floats(0.05, 1.0),
+    intervals=st.integers(2, 80),
+)
+def test_outline_rate_bounds_how_far_outline_points_move(
+    seed, r_tip, r_base, kappa0, lf_frac, intervals
+):
+    # the planner skips scanned pressures by this bound: no outline point may move
+    # farther than outline_rate times the change of the load ratio
+    rng = np.random.default_rng(seed)
+    length = 126.0
+    kind = "curved" if seed % 2 else "straight"
+    geo = fr.CarrierGeometry(
+        length,
+        0.95,
+        1.65,
+        fr.ConicalProfile(r_tip, r_base, length),
+        fr.ConstantCurvature(kappa0),
+        kind=kind,
+    )
+    part = FreePart(geo, fr.ConstantModulus(0.826), lf_frac * length, intervals)
+    rate = part.outline_rate()
+    pressures = np.sort(rng.uniform(0.0, 1.2, 6))
+    ratio = part.load_ratio(pressures)
+    outline = part(pressures).outline(5)
+    moved = np.hypot(*(outline[:, None] - outline[None, :]).transpose(3, 0, 1, 2)).max(axis=-1)
+    allowed = rate * np.abs(ratio[:, None] - ratio[None, :])
+    assert np.all(moved <= allowed * (1 + 1e-9) + 1e-12)

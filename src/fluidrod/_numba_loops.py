@@ -479,32 +479,55 @@ def outline_clearances(
     tip_points,
     required,
     exact_all,
+    rate,
     *walls,
 ):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
     fields of one wall tuple or of two, one after the other), without storing the
-    outlines."""
+    outlines; a wall's row is skipped (given the value it is inferred from) while
+    ``rate`` times the change of the ratio since its last computed row is below that
+    row's distance from ``required``, less the table's error unless it is exact."""
     count = len(walls) // _WALL_FIELDS
     # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked below)
     tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
     n = s.shape[0]
+    rows = ratio.shape[0]
     theta = np.empty(n)
     x = np.empty(n)
     y = np.empty(n)
     outline = np.empty((2 * n + tip_points, 2))
     values = np.empty(2 * n + tip_points)
-    clearance = np.empty((count, ratio.shape[0]))
-    exact = np.zeros((count, ratio.shape[0]), dtype=np.bool_)
-    for p in range(ratio.shape[0]):
-        for k in range(n):
-            theta[k] = angle0[k] + ratio[p] * angle_per_load[k]
-        _integrate_row(s, theta, x0, y0, x, y)
-        _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
+    clearance = np.empty((count, rows))
+    exact = np.zeros((count, rows), dtype=np.bool_)
+    computed = np.zeros((count, rows), dtype=np.bool_)
+    last = np.full(count, -1, dtype=np.intp)
+    margin = np.zeros(count)
+    skip = np.zeros(count, dtype=np.bool_)
+    for p in range(rows):
+        wanted = False
         for w in range(count):
-            clearance[w, p], exact[w, p] = _row_clearance(
-                outline, values, required, exact_all, tables[w]
-            )
-    return clearance, exact
+            # (false for the first row, and where rate is inf: nan or inf compares false)
+            skip[w] = last[w] >= 0 and rate * abs(ratio[p] - ratio[last[w]]) < margin[w]
+            wanted = wanted or not skip[w]
+        if wanted:
+            for k in range(n):
+                theta[k] = angle0[k] + ratio[p] * angle_per_load[k]
+            _integrate_row(s, theta, x0, y0, x, y)
+            _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
+        for w in range(count):
+            if skip[w]:
+                # the exact clearance moves by at most that much: the same side of
+                # the required clearance as the last computed row
+                clearance[w, p] = clearance[w, last[w]]
+                continue
+            value, is_exact = _row_clearance(outline, values, required, exact_all, tables[w])
+            clearance[w, p] = value
+            exact[w, p] = is_exact
+            computed[w, p] = True
+            last[w] = p
+            error = 0.0 if is_exact else tables[w][_TABLE_ERROR]
+            margin[w] = abs(value - required) - error
+    return clearance, exact, computed
 
 
 @jit

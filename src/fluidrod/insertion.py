@@ -248,23 +248,34 @@ class _StepModel:
             float(g.fibre_side),
             tip_points,
         )
+        self._outline_rate = part.outline_rate()
 
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
 
-    def clearances(self, pressures: FloatArray, required: float) -> tuple[FloatArray, FloatArray]:
-        """Smallest signed clearance (mm) to the inner and the outer wall per pressure.
+    def clearances(
+        self, pressures: FloatArray, required: float, infer: bool = True
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """Smallest signed clearance (mm) to the inner and the outer wall per pressure,
+        and where both are computed.
 
         Taken from the tabulated distances, except that every value within the table's
         error of ``required`` (mm) is recomputed exactly, so that no decision against
-        the required clearance depends on the table.
+        the required clearance depends on the table. With the numba kernels and
+        ``infer``, a wall's value is not computed at a pressure where the outline
+        cannot have moved far enough since the last computed one to bring it to the
+        other side of ``required`` (see :func:`fluidrod.kernels.outline_clearances`):
+        it holds that one's value, which is on the same side.
         """
         walls = [w for w in (self.inner, self.outer) if w is not None]
-        fused = self._fused(pressures, required, False, walls)
+        rate = self._outline_rate if infer else math.inf
+        fused = self._fused(pressures, required, False, walls, rate)
         c_all: list[FloatArray] = []
         near_all: list[NDArray[np.bool_]] = []
+        computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
         if fused is not None:  # the numba kernel: the same steps, compiled
             c_all, near_all = list(fused[0]), list(fused[1])
+            computed = np.asarray(fused[2].all(axis=0), dtype=bool)
         else:
             outlines = self.shape(pressures).outline(self.tip_points)
             for wall in walls:
@@ -279,19 +290,24 @@ class _StepModel:
             for p, value in zip(pressures[near], c[near], strict=True):
                 self._exact[(id(wall), float(p))] = float(value)
         inf = np.full(len(pressures), np.inf)
-        return c_all[0], (c_all[1] if self.outer is not None else inf)
+        return c_all[0], (c_all[1] if self.outer is not None else inf), computed
 
     def _fused(
-        self, pressures: FloatArray, required: float, exact_all: bool, walls: list[WallDistance]
-    ) -> tuple[FloatArray, NDArray[np.bool_]] | None:
+        self,
+        pressures: FloatArray,
+        required: float,
+        exact_all: bool,
+        walls: list[WallDistance],
+        rate: float = math.inf,
+    ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
         """The clearances ``(W, P)`` to ``walls`` by the fused numba kernel (outlines and
-        walls in one pass) and which are exact, or ``None`` without it."""
+        walls in one pass), which are exact and which computed; ``None`` without it."""
         tables = [wall.kernel_table() for wall in walls]
         present = [table for table in tables if table is not None]
         if len(present) < len(tables):
             return None
         ratio = self.free_part.load_ratio(pressures)
-        return outline_clearances(ratio, self._rod, required, exact_all, present)
+        return outline_clearances(ratio, self._rod, required, exact_all, present, rate)
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
@@ -592,7 +608,7 @@ def plan_insertion(
     results = []
     for i, lf in enumerate(lfs):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top)
-        c_in, c_out = model.clearances(grid_exact, req)
+        c_in, c_out, computed = model.clearances(grid_exact, req)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]
         # 1. the paper's procedure
@@ -647,8 +663,16 @@ def plan_insertion(
         # exact clearances at the exact pressure (or at 0 when there is none)
         sh_e, outline_e, inner_c, outer_c = model.exact(p_exact if p_exact is not None else 0.0)
         # at the paper's pressure: the tabulated clearances of the grid scan
-        inner_g = None if k_grid is None else float(c_in[k_grid])
-        outer_g = None if k_grid is None or outer is None else float(c_out[k_grid])
+        inner_g = outer_g = None
+        if k_grid is not None:
+            # (computed here if the scan inferred them: only their side was needed)
+            g_in_k, g_out_k = (
+                (c_in[k_grid], c_out[k_grid])
+                if computed[k_grid]
+                else model.clearances(grid_exact[k_grid : k_grid + 1], req, infer=False)[:2]
+            )
+            inner_g = float(np.asarray(g_in_k).ravel()[0])
+            outer_g = None if outer is None else float(np.asarray(g_out_k).ravel()[0])
         for wc, wall in ((inner_c, facing.inner), (outer_c, facing.outer)):
             if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
                 warnings.append(

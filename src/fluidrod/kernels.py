@@ -501,12 +501,21 @@ def outline_clearances(
     required: float,
     exact_all: bool,
     tables: Sequence[WallTable],
-) -> tuple[FloatArray, NDArray[np.bool_]] | None:
+    rate: float = math.inf,
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
     """Smallest signed clearance (mm) of ``rod``'s outline at each of the load ratios
     ``load_ratio`` (P,) to each of one or two walls ``tables``, ``(W, P)``, with flags
-    saying which are exact: tabulated, and exact (as :func:`smallest_clearance`) where
+    saying which are exact and which are computed.
+
+    A computed value is tabulated, or exact (as :func:`smallest_clearance`) where
     ``exact_all`` or where the tabulated value is within the table's error of
-    ``required`` (mm). Each outline (the fibre's arcs integrated, as
+    ``required`` (mm). ``rate`` (mm per unit load ratio) bounds how fast the outline's
+    points move with the ratio (:meth:`fluidrod.rod.FreePart.outline_rate`): as the
+    exact clearance moves no faster, a wall's row is not computed while the rate times
+    the change of the ratio since its last computed row is below that row's distance
+    from ``required``, less the table's error unless it is exact; it then holds that
+    row's value, on the same side of ``required`` (the default, infinite, computes
+    every row). Each outline (the fibre's arcs integrated, as
     :func:`integrate_tangent_arcs`, and outlined, as :func:`rod_outline`) is taken to
     every wall in one compiled pass (the insertion planner's pressure scan and, for a
     single ratio, its root search).
@@ -519,13 +528,16 @@ def outline_clearances(
         return None
     if len(tables) not in (1, 2):
         raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
-    result: tuple[FloatArray, NDArray[np.bool_]] = compiled.outline_clearances(
-        np.ascontiguousarray(load_ratio, dtype=np.float64),
-        *rod,
-        float(required),
-        bool(exact_all),
-        *tables[0],
-        *(tables[1] if len(tables) == 2 else ()),
+    result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = (
+        compiled.outline_clearances(
+            np.ascontiguousarray(load_ratio, dtype=np.float64),
+            *rod,
+            float(required),
+            bool(exact_all),
+            float(rate),
+            *tables[0],
+            *(tables[1] if len(tables) == 2 else ()),
+        )
     )
     return result
 

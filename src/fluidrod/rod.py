@@ -418,6 +418,30 @@ class FreePart:
         self.curvature_per_load = np.where(geometry.rigid_mask(material_s), 0.0, c)
         self.radius = geometry.radius(material_s)
 
+    def outline_rate(self) -> float:
+        r"""A bound (mm per unit load ratio) on how fast any point of the outline moves
+        as the load ratio ``σ p/E`` changes: no point moves farther than this times the
+        change of the ratio.
+
+        Along the fibre, the quadrature's step from node k to k+1 is
+        :math:`\Delta s_k\,\mathrm{sinc}(h_k)\,e^{i m_k}` with half-difference
+        :math:`h_k` and mean :math:`m_k` of the nodes' angles, which move at
+        :math:`\eta_k`, :math:`\mu_k` (half-difference and mean of
+        ``angle_per_load``) per unit ratio; as :math:`|\mathrm{sinc}| \le 1` and
+        :math:`|\mathrm{sinc}'| < 0.44`, a step turns and stretches at most at
+        :math:`\Delta s_k (0.44 |\eta_k| + |\mu_k|)`, and the fibre's node k moves at
+        most at the sum :math:`B_k` over the steps before it. An outline point at
+        :math:`d` from the fibre along its normal moves at most at
+        :math:`B_k + |d|\,|a_k|`; the tip face's points lie between the two last ones.
+        """
+        a = self.angle_per_load
+        h, sigma = self.geometry.fibre_offset, self.geometry.fibre_side
+        steps = np.diff(self.s) * (0.44 * 0.5 * np.abs(np.diff(a)) + 0.5 * np.abs(a[1:] + a[:-1]))
+        fibre = np.concatenate([[0.0], np.cumsum(steps)])
+        radius = np.broadcast_to(self.radius, self.s.shape)
+        offset = np.maximum(np.abs(radius - sigma * h), np.abs(radius + sigma * h))
+        return float(np.max(fibre + offset * np.abs(a)))
+
     def load_ratio(self, pressures: ArrayLike) -> FloatArray:
         """``σ p / E(p)`` (dimensionless) at ``pressures`` (MPa): the tangent angle is
         ``angle0 + ratio · angle_per_load`` (rad), σ the fibre side."""
