@@ -528,16 +528,14 @@ def outline_clearances(
         return None
     if len(tables) not in (1, 2):
         raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
-    result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = (
-        compiled.outline_clearances(
-            np.ascontiguousarray(load_ratio, dtype=np.float64),
-            *rod,
-            float(required),
-            bool(exact_all),
-            float(rate),
-            *tables[0],
-            *(tables[1] if len(tables) == 2 else ()),
-        )
+    result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.outline_clearances(
+        np.ascontiguousarray(load_ratio, dtype=np.float64),
+        *rod,
+        float(required),
+        bool(exact_all),
+        float(rate),
+        *tables[0],
+        *(tables[1] if len(tables) == 2 else ()),
     )
     return result
 
