@@ -269,3 +269,36 @@ def test_outline_rate_bounds_how_far_outline_points_move(
     moved = np.hypot(*(outline[:, None] - outline[None, :]).transpose(3, 0, 1, 2)).max(axis=-1)
     allowed = rate * np.abs(ratio[:, None] - ratio[None, :])
     assert np.all(moved <= allowed * (1 + 1e-9) + 1e-12)
+
+
+@pytest.mark.parametrize("profile_kind", ["cone", "table"])
+def test_free_parts_set_up_together_equal_those_set_up_alone(profile_kind):
+    length = 126.0
+    profile = (
+        fr.ConicalProfile(2.2, 3.4, length)
+        if profile_kind == "cone"
+        else fr.TabulatedProfile(np.linspace(0, length, 5), [2.1, 2.6, 3.3, 2.9, 3.5])
+    )
+    geo = fr.CarrierGeometry(
+        length,
+        0.95,
+        1.65,
+        profile,
+        fr.ConstantCurvature(0.01),
+        kind="curved",
+        rigid_segments=((30.0, 35.0), (90.0, 96.0)),
+    )
+    mat = fr.ConstantModulus(0.826)
+    lengths = [12.6, 50.0, 93.0, 126.0]
+    intervals = [17, 40, 71, 90]
+    together = FreePart.of_lengths(geo, mat, lengths, intervals, (1.0, -2.0), 0.3)
+    for lf, n, part in zip(lengths, intervals, together, strict=True):
+        alone = FreePart(geo, mat, lf, n, (1.0, -2.0), 0.3)
+        for name in ("s", "material_s", "angle0", "angle_per_load", "curvature0", "radius"):
+            a, b = getattr(part, name), getattr(alone, name)
+            if profile_kind == "cone":  # elementwise closed forms: the same bits
+                assert np.array_equal(a, b), name
+            else:  # the Simpson grid of the pressure angle holds every part's points
+                np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(part.curvature_per_load, alone.curvature_per_load)
+        assert part.free_length == lf

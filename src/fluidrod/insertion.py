@@ -38,7 +38,7 @@ from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError
 from .kernels import OutlineArrays, outline_clearances
-from .rod import FreePart, Shape, resolution
+from .rod import FreePart, Shape, resolutions
 from .units import BAR
 
 __all__ = ["InsertionPlan", "InsertionStep", "WallClearance", "plan_insertion"]
@@ -223,18 +223,17 @@ class _StepModel:
         tolerance: float,
         max_pressure: float,
         tip_points: int = 5,
+        free_part: FreePart | None = None,
     ) -> None:
         self.inner = inner
         self.outer = outer
         self.tip_points = tip_points
         self._exact: dict[tuple[int, float], float] = {}
-        # the resolution is fixed once for the whole pressure range
-        intervals = resolution(
-            design.geometry, design.material, [0.0, max_pressure], free_length, tolerance
-        )
-        self.free_part = FreePart(
-            design.geometry, design.material, free_length, intervals, origin, direction
-        )
+        if free_part is None:
+            free_part = _free_parts(
+                design, [free_length], origin, direction, tolerance, max_pressure
+            )[0]
+        self.free_part = free_part
         g = design.geometry
         part = self.free_part
         self._rod = OutlineArrays(
@@ -352,6 +351,21 @@ class _StepModel:
             (float(outline[k, 0]), float(outline[k, 1])),
             float(foot[k]),
         )
+
+
+def _free_parts(
+    design: Design,
+    free_lengths: list[float],
+    origin: tuple[float, float],
+    direction: float,
+    tolerance: float,
+    max_pressure: float,
+) -> list[FreePart]:
+    """The steps' free parts (set up in one pass), each at the resolution that meets
+    ``tolerance`` over the whole pressure range up to ``max_pressure`` (MPa)."""
+    g, material = design.geometry, design.material
+    intervals = resolutions(g, material, [0.0, max_pressure], free_lengths, tolerance)
+    return FreePart.of_lengths(g, material, free_lengths, intervals, origin, direction)
 
 
 def _feasible_intervals(
@@ -606,8 +620,9 @@ def plan_insertion(
             "reaches farther is not checked there"
         )
     results = []
-    for i, lf in enumerate(lfs):
-        model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top)
+    parts = _free_parts(design, lfs, origin, direction, tolerance, top)
+    for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
+        model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
         c_in, c_out, computed = model.clearances(grid_exact, req)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]

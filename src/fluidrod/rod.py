@@ -20,6 +20,7 @@ stylet; it is clamped at its proximal end. The free coordinate ``s`` runs from t
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +44,7 @@ __all__ = [
     "conical_pressure_angle",
     "pressure_angle",
     "resolution",
+    "resolutions",
     "shape",
 ]
 
@@ -144,31 +146,48 @@ def resolution(
     The tangent-angle rule of :func:`fluidrod.curves.integrate_tangent` is exact for
     arcs; its error per unit length is about :math:`\Delta s^2 |\kappa'|/12`. Sampling
     the contour for clearances adds a chord error :math:`\Delta s^2 |\kappa|/8`. The step
-    is chosen so that both stay below ``tolerance`` (relative to ``free_length``).
+    is chosen so that both stay below ``tolerance`` (relative to ``free_length``), from
+    the curvature and its slope on 257 points of the free part at the largest ``p/E``
+    of ``pressures`` (MPa).
     """
+    return resolutions(geometry, material, pressures, [free_length], tolerance)[0]
+
+
+def resolutions(
+    geometry: CarrierGeometry,
+    material: Material,
+    pressures: ArrayLike,
+    free_lengths: Sequence[float],
+    tolerance: float,
+) -> list[int]:
+    """:func:`resolution` for each of ``free_lengths`` (mm), in one pass."""
     p = np.atleast_1d(np.asarray(pressures, dtype=float))
-    pilot = np.linspace(geometry.length - free_length, geometry.length, 257)
+    lf = np.asarray(free_lengths, dtype=float)
+    # one row of 257 pilot points per free length
+    pilot = np.linspace(geometry.length - lf, geometry.length, 257, axis=-1)
     c = pressure_curvature_coefficient(
         geometry.radius(pilot), geometry.cavity_radius, geometry.fibre_offset
     )
     ratio = np.max(np.abs(p / material.modulus(p))) if p.size else 0.0
     k0 = geometry.intrinsic_curvature.curvature(pilot)
-    kappa_max = float(np.max(np.abs(k0)) + ratio * np.max(c))
+    kappa_max = np.max(np.abs(k0), axis=-1) + ratio * np.max(c, axis=-1)
     # |dc/dS| by central differences on the uniform pilot (one-sided at its ends)
-    h = pilot[1] - pilot[0]
-    dc = max(
-        float(np.max(np.abs(c[2:] - c[:-2]))) / (2.0 * h),
-        abs(float(c[1] - c[0])) / h,
-        abs(float(c[-1] - c[-2])) / h,
+    h = pilot[:, 1] - pilot[:, 0]
+    dc = np.maximum(
+        np.max(np.abs(c[:, 2:] - c[:, :-2]), axis=-1) / (2.0 * h),
+        np.maximum(np.abs(c[:, 1] - c[:, 0]), np.abs(c[:, -1] - c[:, -2])) / h,
     )
-    dkappa_max = geometry.intrinsic_curvature.derivative_bound(geometry.length) + ratio * dc
-    steps = [free_length / 16.0]
-    if dkappa_max > 0:
-        steps.append(math.sqrt(12.0 * tolerance / dkappa_max))
-    if kappa_max > 0:
-        steps.append(math.sqrt(8.0 * tolerance * free_length / kappa_max))
-    step = min(steps)
-    return int(min(max(math.ceil(free_length / step), 16), 400_000))
+    slope_bound = geometry.intrinsic_curvature.derivative_bound(geometry.length)
+    out = []
+    for length, kappa, slope in zip(lf, kappa_max, slope_bound + ratio * dc, strict=True):
+        steps = [float(length) / 16.0]
+        if slope > 0:
+            steps.append(math.sqrt(12.0 * tolerance / float(slope)))
+        if kappa > 0:
+            steps.append(math.sqrt(8.0 * tolerance * float(length) / float(kappa)))
+        step = min(steps)
+        out.append(int(min(max(math.ceil(float(length) / step), 16), 400_000)))
+    return out
 
 
 @dataclass(frozen=True)
@@ -391,32 +410,101 @@ class FreePart:
         direction: float = 0.0,
         refine: bool = True,
     ) -> None:
+        s = self._grid(geometry, free_length, intervals, refine)
+        material_s = geometry.length - free_length + s
+        arrays = self._profile_arrays(geometry, material_s)
+        self._set(geometry, material, free_length, s, origin, direction, material_s, *arrays)
+
+    @classmethod
+    def of_lengths(
+        cls,
+        geometry: CarrierGeometry,
+        material: Material,
+        free_lengths: Sequence[float],
+        intervals: Sequence[int],
+        origin: tuple[float, float] = (0.0, 0.0),
+        direction: float = 0.0,
+    ) -> list[FreePart]:
+        """Free parts of ``free_lengths`` (mm) with ``intervals`` each, their profile's
+        arrays evaluated in one pass (the insertion planner's steps). For a conical
+        profile each is the one :class:`FreePart` makes; for a tabulated one the
+        pressure angle's Simpson grid holds all their points, so it agrees to rounding."""
+        grids = [
+            cls._grid(geometry, lf, n, True) for lf, n in zip(free_lengths, intervals, strict=True)
+        ]
+        material_s = np.concatenate(
+            [geometry.length - lf + s for lf, s in zip(free_lengths, grids, strict=True)]
+        )
+        arrays = cls._profile_arrays(geometry, material_s)
+        ends = np.cumsum([len(s) for s in grids])[:-1]
+        parts = []
+        for lf, s, *pieces in zip(
+            free_lengths, grids, *(np.split(a, ends) for a in (material_s, *arrays)), strict=True
+        ):
+            part = cls.__new__(cls)
+            part._set(geometry, material, lf, s, origin, direction, *pieces)
+            parts.append(part)
+        return parts
+
+    @staticmethod
+    def _grid(
+        geometry: CarrierGeometry, free_length: float, intervals: int, refine: bool
+    ) -> FloatArray:
+        """The free coordinate's nodes (mm): uniform, with the profile's breakpoints and
+        the rigid segments' ends added when ``refine``."""
         length = geometry.length
-        lf = free_length
-        start = length - lf
-        s = np.linspace(0.0, lf, intervals + 1)
+        start = length - free_length
+        s = np.linspace(0.0, free_length, intervals + 1)
         inner = [b - start for b in geometry.outer_radius.breakpoints() if start < b < length]
         for a, b in geometry.rigid_segments:
             inner += [v - start for v in (a, b) if start < v < length]
         if inner and refine:
             s = np.unique(np.concatenate([s, inner]))
-        material_s = start + s
-        a0 = geometry.intrinsic_curvature.angle(material_s)
-        g = pressure_angle(geometry, material_s)
-        c = pressure_curvature_coefficient(
-            geometry.radius(material_s), geometry.cavity_radius, geometry.fibre_offset
+        return s
+
+    @staticmethod
+    def _profile_arrays(
+        geometry: CarrierGeometry, material_s: FloatArray
+    ) -> tuple[FloatArray, ...]:
+        """At material coordinates ``material_s`` (mm): the intrinsic angle (rad), the
+        pressure angle per unit load ratio (rad), the pressure curvature per unit ratio
+        outside rigid parts (1/mm), the intrinsic curvature (1/mm), the outer radius (mm)."""
+        radius = geometry.radius(material_s)
+        c = pressure_curvature_coefficient(radius, geometry.cavity_radius, geometry.fibre_offset)
+        return (
+            geometry.intrinsic_curvature.angle(material_s),
+            pressure_angle(geometry, material_s),
+            np.where(geometry.rigid_mask(material_s), 0.0, c),
+            geometry.intrinsic_curvature.curvature(material_s),
+            np.array(np.broadcast_to(radius, material_s.shape), dtype=float),
         )
+
+    def _set(
+        self,
+        geometry: CarrierGeometry,
+        material: Material,
+        free_length: float,
+        s: FloatArray,
+        origin: tuple[float, float],
+        direction: float,
+        material_s: FloatArray,
+        a0: FloatArray,
+        g: FloatArray,
+        curvature_per_load: FloatArray,
+        curvature0: FloatArray,
+        radius: FloatArray,
+    ) -> None:
         self.geometry = geometry
         self.material = material
-        self.free_length = lf
+        self.free_length = free_length
         self.origin = origin
         self.s = s
         self.material_s = material_s
         self.angle0 = direction + a0 - a0[0]
         self.angle_per_load = g - g[0]
-        self.curvature0 = geometry.intrinsic_curvature.curvature(material_s)
-        self.curvature_per_load = np.where(geometry.rigid_mask(material_s), 0.0, c)
-        self.radius = geometry.radius(material_s)
+        self.curvature0 = curvature0
+        self.curvature_per_load = curvature_per_load
+        self.radius = radius
 
     def outline_rate(self) -> float:
         r"""A bound (mm per unit load ratio) on how fast any point of the outline moves
