@@ -105,3 +105,25 @@ def test_builtin_synth_designs():
     gap_paper = 5.7 - 1.65 - 2.7
     gap = straight.target_offset - (straight.geometry.radius(0.0) - 1.65)
     assert gap == pytest.approx(gap_paper, abs=1e-8)
+
+
+def test_radius_fit_is_the_bounded_optimum():
+    from scipy.optimize import least_squares
+
+    from fluidrod.synthesis import _fit_radii
+
+    def residuals(target):
+        # a smooth nonlinear fit with its optimum at ``target``
+        return lambda q: np.concatenate([np.log(q) - np.log(target), 0.1 * (q - target) ** 2])
+
+    # the optimum inside the bounds: Levenberg-Marquardt's, as the bounded method's
+    inside = residuals(np.array([2.0, 3.0]))
+    found = _fit_radii(inside, np.array([2.5, 2.5]), 1.0)
+    ref = least_squares(inside, np.array([2.5, 2.5]), bounds=(1.0, np.inf)).x
+    np.testing.assert_allclose(found, [2.0, 3.0], rtol=1e-7)
+    np.testing.assert_allclose(found, ref, rtol=1e-7)
+    # the unbounded optimum below the smallest radius: the bounded method's, on the bound
+    below = residuals(np.array([0.5, 3.0]))
+    found = _fit_radii(below, np.array([2.5, 2.5]), 1.0)
+    assert found[0] >= 1.0
+    np.testing.assert_allclose(found, [1.0, 3.0], rtol=1e-6)

@@ -19,11 +19,12 @@ and modulus in MPa, curvature in 1/mm.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import brentq, least_squares
+from scipy.optimize import brentq, least_squares, leastsq
 
 from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
@@ -344,19 +345,18 @@ def synthesize(
     # within the bounds gives a valid carrier (r > h, wall no thinner than the minimum)
     fibre_of = ProfileFibre(cone.geometry, material, pressure, intervals=199)
     smallest = max(fibre_offset * (1 + 1e-6), cavity_radius + min_wall_thickness)
-    best = least_squares(
+    best = _fit_radii(
         lambda q: _shape_residuals(fibre_of, ConicalProfile(q[0], q[1], length), kind, dist),
-        np.array([r1, r2]),
-        x_scale=np.array([r1, r2]) * 0.1,
-        bounds=([smallest, smallest], [np.inf, np.inf]),
+        np.maximum(np.array([r1, r2]), smallest),
+        smallest,
     )
-    optimal = make(ConicalProfile(float(best.x[0]), float(best.x[1]), length), "cone-shape-optimal")
+    optimal = make(ConicalProfile(float(best[0]), float(best[1]), length), "cone-shape-optimal")
     approximations.append(
         Approximation(
             "cone-shape-optimal",
             optimal,
             *_deviation(optimal, dist, pressure),
-            {"tip_radius_mm": float(best.x[0]), "base_radius_mm": float(best.x[1])},
+            {"tip_radius_mm": float(best[0]), "base_radius_mm": float(best[1])},
         )
     )
     if segments > 1:
@@ -366,19 +366,18 @@ def synthesize(
         )
         radii, *_ = np.linalg.lstsq(basis, r, rcond=None)
 
-        fit = least_squares(
+        fit = _fit_radii(
             lambda q: _shape_residuals(fibre_of, TabulatedProfile(knots, q), kind, dist),
             np.maximum(radii, smallest),
-            x_scale=radii * 0.1,
-            bounds=(np.full(segments + 1, smallest), np.inf),
+            smallest,
         )
-        piece = make(TabulatedProfile(knots, fit.x), f"piecewise-{segments}")
+        piece = make(TabulatedProfile(knots, fit), f"piecewise-{segments}")
         approximations.append(
             Approximation(
                 f"piecewise-{segments}",
                 piece,
                 *_deviation(piece, dist, pressure),
-                {"knots_mm": knots.tolist(), "radius_mm": fit.x.tolist()},
+                {"knots_mm": knots.tolist(), "radius_mm": fit.tolist()},
             )
         )
     return SynthesisResult(
@@ -394,6 +393,28 @@ def synthesize(
         fibre_offset=fibre_offset,
         offset=offset,
     )
+
+
+def _fit_radii(
+    residuals: Callable[[FloatArray], FloatArray], start: FloatArray, smallest: float
+) -> FloatArray:
+    """Radii (mm) that minimise the sum of the squared ``residuals`` (mm), none below
+    ``smallest`` (mm), from ``start``.
+
+    MINPACK's Levenberg-Marquardt (:func:`scipy.optimize.leastsq`), which has no bounds
+    but a quarter of the bounded trust-region method's overhead, when its optimum keeps
+    every radius above ``smallest`` (the usual case); else the bounded trust-region
+    least squares (:func:`scipy.optimize.least_squares`). Both stop at relative changes
+    of about 1e-8.
+    """
+    scale = 0.1 * np.asarray(start, dtype=float)
+    # a trial step may take a radius inside the cavity: nan residuals, then rejected
+    with np.errstate(invalid="ignore", divide="ignore"):
+        found, _, _, _, status = leastsq(residuals, start, diag=1.0 / scale, full_output=True)
+    if status in (1, 2, 3, 4) and np.all(np.isfinite(found)) and np.all(found > smallest):
+        return np.asarray(found, dtype=float)
+    fit = least_squares(residuals, start, x_scale=scale, bounds=(smallest, np.inf))
+    return np.asarray(fit.x, dtype=float)
 
 
 def _profile(
