@@ -515,7 +515,8 @@ def outline_clearances(
     the change of the ratio since its last computed row is below that row's distance
     from ``required``, less the table's error unless it is exact; it then holds that
     row's value, on the same side of ``required`` (the default, infinite, computes
-    every row). Each outline (the fibre's arcs integrated, as
+    every row; the signed distance is continuous except beyond a wall's end, where its
+    side jumps). Each outline (the fibre's arcs integrated, as
     :func:`integrate_tangent_arcs`, and outlined, as :func:`rod_outline`) is taken to
     every wall in one compiled pass (the insertion planner's pressure scan and, for a
     single ratio, its root search).
