@@ -24,7 +24,6 @@ MPa (reported also in bar).
 
 from __future__ import annotations
 
-import logging
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
@@ -43,7 +42,6 @@ from .units import BAR
 
 __all__ = ["InsertionPlan", "InsertionStep", "WallClearance", "plan_insertion"]
 
-log = logging.getLogger(__name__)
 FloatArray = NDArray[np.float64]
 
 
@@ -495,18 +493,12 @@ def _wall_distances(
             _FIELD_CACHE.clear()
         lower = np.asarray(origin) - reach
         upper = np.asarray(origin) + reach
-        distances: list[WallDistance | None] = []
-        for make in (anat.inner_distance, anat.outer_distance):
-            if make is anat.outer_distance and anat.outer is None:
-                distances.append(None)
-                continue
-            wall = make(extension=length)
-            wall.build_field(lower, upper, spacing=spacing * length, band=band)
-            distances.append(wall)
-        inner = distances[0]
-        if inner is None:  # pragma: no cover - the inner wall always exists
-            raise RuntimeError("no inner wall")
-        _FIELD_CACHE[key] = (inner, distances[1])
+        inner = anat.inner_distance(extension=length)
+        outer = None if anat.outer is None else anat.outer_distance(extension=length)
+        for wall in (inner, outer):
+            if wall is not None:
+                wall.build_field(lower, upper, spacing=spacing * length, band=band)
+        _FIELD_CACHE[key] = (inner, outer)
     return _FIELD_CACHE[key]
 
 
@@ -572,8 +564,6 @@ def plan_insertion(
         raise InputError(
             f"design {design.name!r} has no target_offset; give the fibre-to-inner-wall offset"
         )
-    if anat.outer is None:
-        log.warning("anatomy %s has no outer wall: only the inner wall is checked", anat.name)
     req = 0.01 * length if clearance is None else float(clearance)
     if not req >= 0:
         raise InputError(f"clearance: {req!r} mm; expected >= 0")
@@ -613,6 +603,8 @@ def plan_insertion(
     else:
         grid_exact = grid
     warnings: list[str] = []
+    if anat.outer is None:
+        warnings.append(f"anatomy {anat.name} has no outer wall: only the inner wall is checked")
     if facing.inner.length < anat.inner.length or target_length < length:
         warnings.append(
             "the walls are used up to "
