@@ -185,3 +185,4 @@ def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(paper_an
         if c.window is not None:
             assert a.window is not None and a.window[0] <= c.window[0] + 1e-9
     assert any("no outer wall" in w for w in plans[0].warnings)
+    fr.insertion._FIELD_CACHE.clear()  # other tests take the cached tables of the full one

@@ -217,6 +217,7 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
     from fluidrod.units import BAR
 
     design = fr.load_design(name)
+    fr.insertion._FIELD_CACHE.clear()
     plan = fr.plan_insertion(design, paper_anatomy, steps=3)  # builds the tables
     assert plan.steps
     inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
