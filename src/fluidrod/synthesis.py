@@ -29,7 +29,7 @@ from scipy.optimize import brentq, least_squares, leastsq
 from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
 from .design import Design
-from .errors import InputError, UnreachableTargetError
+from .errors import DesignError, InputError, UnreachableTargetError
 from .geometry import (
     CarrierGeometry,
     ConicalProfile,
@@ -408,9 +408,13 @@ def _fit_radii(
     of about 1e-8.
     """
     scale = 0.1 * np.asarray(start, dtype=float)
-    # a trial step may take a radius inside the cavity: nan residuals, then rejected
-    with np.errstate(invalid="ignore", divide="ignore"):
-        found, _, _, _, status = leastsq(residuals, start, diag=1.0 / scale, full_output=True)
+    # a trial step may take a radius inside the cavity: nan residuals, then rejected (or
+    # a profile that refuses non-finite radii: then the bounded method)
+    try:
+        with np.errstate(invalid="ignore", divide="ignore"):
+            found, _, _, _, status = leastsq(residuals, start, diag=1.0 / scale, full_output=True)
+    except DesignError:
+        status = 0
     if status in (1, 2, 3, 4) and np.all(np.isfinite(found)) and np.all(found > smallest):
         return np.asarray(found, dtype=float)
     fit = least_squares(residuals, start, x_scale=scale, bounds=(smallest, np.inf))
