@@ -372,3 +372,46 @@ def test_rod_outline_numba_equals_numpy(seed, rows, n, tip_points, side):
     out_np = kernels.rod_outline_numpy(*args)
     assert out_nb.shape == out_np.shape == (rows, 2 * n + tip_points, 2)
     np.testing.assert_allclose(out_nb, out_np, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("a_value", [7.9, 9.23, 10.8])
+def test_population_plans_are_the_same_with_either_kernels(a_value):
+    """The population benchmark's patients (Escudé anatomies from the smallest to the
+    largest A-value): the numba kernels' plan, with its pressure scan inferring most
+    rows, is the NumPy kernels' full scan to the last bit."""
+    import fluidrod as fr
+    from fluidrod.units import BAR
+
+    anatomy = fr.escude_anatomy(a_value, turn=np.radians(300.0))
+    result = fr.synthesize(
+        anatomy,
+        kind="curved",
+        pressure=6 * BAR,
+        cavity_radius=0.95,
+        fibre_offset=1.65,
+        offset=5.7,
+        material=fr.ConstantModulus(0.826),
+        length=min(126.0, 0.9 * anatomy.inner.length * 9.5),
+        scale=9.5,
+    )
+    plans = []
+    for compiled in (True, False):
+        kernels.use_numba(compiled)
+        fr.insertion._FIELD_CACHE.clear()
+        plans.append(fr.plan_insertion(result.cone, anatomy, steps=10))
+    kernels.use_numba(True)
+    fr.insertion._FIELD_CACHE.clear()
+    assert any(s.window is not None for s in plans[0].steps)
+    for a, b in zip(plans[0].steps, plans[1].steps, strict=True):
+        assert (a.pressure_grid, a.window, a.windows, a.window_reason) == (
+            b.pressure_grid,
+            b.window,
+            b.windows,
+            b.window_reason,
+        )
+        assert (a.inner, a.outer, a.inner_at_grid, a.outer_at_grid) == (
+            b.inner,
+            b.outer,
+            b.inner_at_grid,
+            b.outer_at_grid,
+        )
