@@ -93,14 +93,9 @@ def direct_plan(design: fr.Design, anatomy: fr.Anatomy) -> list[float | None]:
     return out
 
 
-def one_patient(seed: int) -> tuple[float, int]:
-    """Synthesis and insertion plan for one virtual patient; returns (seconds, feasible steps)."""
-    from fluidrod.cochlea import ESCUDE_A_MEAN_SD, ESCUDE_A_RANGE
-
-    t0 = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    mean, sd = ESCUDE_A_MEAN_SD
-    a_value = float(np.clip(rng.normal(mean, sd), *ESCUDE_A_RANGE))
+def population_patient(a_value: float) -> tuple[fr.Anatomy, fr.SynthesisResult]:
+    """A virtual patient's anatomy (Escudé, A-value ``a_value`` mm, 300°) and the curved
+    carrier synthesised for it at 9.5:1 with the paper's inputs."""
     anatomy = fr.escude_anatomy(a_value, turn=np.radians(300.0))
     scale = 9.5
     length = min(126.0, 0.9 * anatomy.inner.length * scale)
@@ -115,6 +110,18 @@ def one_patient(seed: int) -> tuple[float, int]:
         length=length,
         scale=scale,
     )
+    return anatomy, result
+
+
+def one_patient(seed: int) -> tuple[float, int]:
+    """Synthesis and insertion plan for one virtual patient; returns (seconds, feasible steps)."""
+    from fluidrod.cochlea import ESCUDE_A_MEAN_SD, ESCUDE_A_RANGE
+
+    t0 = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    mean, sd = ESCUDE_A_MEAN_SD
+    a_value = float(np.clip(rng.normal(mean, sd), *ESCUDE_A_RANGE))
+    anatomy, result = population_patient(a_value)
     plan = fr.plan_insertion(result.cone, anatomy, steps=10)
     feasible = sum(s.window is not None for s in plan.steps)
     return time.perf_counter() - t0, feasible

@@ -4,14 +4,24 @@ import importlib.util
 import sys
 from pathlib import Path
 
+import pytest
+
+import fluidrod as fr
+from fluidrod import kernels
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_benchmarks_quick(tmp_path):
+def _bench():
     spec = importlib.util.spec_from_file_location("bench", ROOT / "benchmarks" / "run.py")
     bench = importlib.util.module_from_spec(spec)
     sys.modules["bench"] = bench  # the population run's worker processes import it by name
     spec.loader.exec_module(bench)
+    return bench
+
+
+def test_benchmarks_quick(tmp_path):
+    bench = _bench()
     out = tmp_path / "results.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
@@ -35,3 +45,32 @@ def test_calibration_benchmark_quick(tmp_path):
     # the symmetric solve agrees with the general one
     row = next(ln for ln in text.splitlines() if ln.startswith("| fluidrod symmetric"))
     assert float(row.split("|")[4]) < 1e-6
+
+
+@pytest.mark.parametrize("a_value", [7.9, 9.23, 10.8])
+def test_population_plans_are_the_same_with_either_kernels(a_value):
+    """The population benchmark's patients (from the smallest to the largest A-value):
+    the numba kernels' plan, with its pressure scan inferring most rows, is the NumPy
+    kernels' full scan to the last bit."""
+    anatomy, result = _bench().population_patient(a_value)
+    plans = []
+    for compiled in (True, False):
+        kernels.use_numba(compiled)
+        fr.insertion._FIELD_CACHE.clear()
+        plans.append(fr.plan_insertion(result.cone, anatomy, steps=10))
+    kernels.use_numba(True)
+    fr.insertion._FIELD_CACHE.clear()
+    assert any(s.window is not None for s in plans[0].steps)
+    for a, b in zip(plans[0].steps, plans[1].steps, strict=True):
+        assert (a.pressure_grid, a.window, a.windows, a.window_reason) == (
+            b.pressure_grid,
+            b.window,
+            b.windows,
+            b.window_reason,
+        )
+        assert (a.inner, a.outer, a.inner_at_grid, a.outer_at_grid) == (
+            b.inner,
+            b.outer,
+            b.inner_at_grid,
+            b.outer_at_grid,
+        )

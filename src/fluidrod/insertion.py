@@ -240,7 +240,7 @@ class _StepModel:
             part.angle_per_load,
             float(origin[0]),
             float(origin[1]),
-            np.ascontiguousarray(np.broadcast_to(part.radius, part.s.shape), dtype=float),
+            part.radius,
             float(g.fibre_offset),
             float(g.fibre_side),
             tip_points,

@@ -526,8 +526,8 @@ class FreePart:
         h, sigma = self.geometry.fibre_offset, self.geometry.fibre_side
         steps = np.diff(self.s) * (0.44 * 0.5 * np.abs(np.diff(a)) + 0.5 * np.abs(a[1:] + a[:-1]))
         fibre = np.concatenate([[0.0], np.cumsum(steps)])
-        radius = np.broadcast_to(self.radius, self.s.shape)
-        offset = np.maximum(np.abs(radius - sigma * h), np.abs(radius + sigma * h))
+        r = self.radius  # per node (mm)
+        offset = np.maximum(np.abs(r - sigma * h), np.abs(r + sigma * h))
         return float(np.max(fibre + offset * np.abs(a)))
 
     def load_ratio(self, pressures: ArrayLike) -> FloatArray:
