@@ -458,11 +458,57 @@ def smallest_clearance(points, *wall):  # pragma: no cover - compiled
 @jit
 def _row_clearance(outline, values, required, exact_all, table):  # pragma: no cover
     """Tabulated smallest clearance of one outline, exact where ``exact_all`` or within
-    the table's error of ``required``; and whether it is exact."""
+    the table's error of ``required``; whether it is exact, and its point (-1 if not)."""
     low = _tabulated(outline, table, values)
     if exact_all or abs(low - required) <= table[_TABLE_ERROR]:
-        return _smallest_row(outline, values, low, table)[0], True
-    return low, False
+        value, k, _ = _smallest_row(outline, values, low, table)
+        return value, True, k
+    return low, False, -1
+
+
+@jit
+def _side_reach(values, value, is_exact, nearest, required, table, point_rate):  # pragma: no cover
+    """How far the load ratio can change (either way) before an outline's exact clearance
+    can reach the other side of ``required`` (mm): its points' exact distances are
+    bounded by their tabulated ``values`` and the table's error (within the band of the
+    table; beyond it by the band), by the row's ``value`` where exact (the smallest, at
+    point ``nearest``), and each point moves at most at ``point_rate`` (mm per unit
+    ratio; a point that does not move, rate 0, keeps its side for ever)."""
+    error = table[_TABLE_ERROR]
+    band = table[_BAND]
+    if value >= required:  # clear: while every point stays clear
+        lower = value if is_exact else -math.inf
+        reach = math.inf
+        for j in range(values.shape[0]):
+            room = max(lower, min(values[j] - error, band)) - required
+            if point_rate[j] > 0.0:
+                reach = min(reach, room / point_rate[j])
+        return reach
+    # not clear: while any one point stays within required
+    reach = 0.0
+    for j in range(-1, values.shape[0]):
+        if j < 0:  # the nearest point, exact
+            if not is_exact:
+                continue
+            room = required - value
+            rate = point_rate[nearest]
+        else:
+            room = required - max(values[j] + error, -band)
+            rate = point_rate[j]
+        if room > 0.0:
+            reach = max(reach, room / rate if rate > 0.0 else math.inf)
+    return reach
+
+
+@jit
+def _outline_at(ratio, rod, theta, x, y, outline):  # pragma: no cover - compiled
+    """The outline (2N + tip points, 2) of the rod ``rod`` (the fields of OutlineArrays)
+    at the load ratio ``ratio``; ``theta, x, y`` (N,): work arrays."""
+    s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points = rod
+    for k in range(s.shape[0]):
+        theta[k] = angle0[k] + ratio * angle_per_load[k]
+    _integrate_row(s, theta, x0, y0, x, y)
+    _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
 
 
 @jit
@@ -479,17 +525,19 @@ def outline_clearances(
     tip_points,
     required,
     exact_all,
-    rate,
+    point_rate,
     *walls,
 ):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
     fields of one wall tuple or of two, one after the other), without storing the
-    outlines; a wall's row is skipped (given the value it is inferred from) while
-    ``rate`` times the change of the ratio since its last computed row is below that
-    row's distance from ``required``, less the table's error unless it is exact."""
+    outlines; a wall's row is skipped (given the value it is inferred from) while the
+    change of the ratio since its last computed row is below that row's reach
+    (:func:`_side_reach`, with the outline points' speeds ``point_rate``); then every
+    row next to a change of the walls' joint side of ``required`` is computed."""
     count = len(walls) // _WALL_FIELDS
     # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked below)
     tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     n = s.shape[0]
     rows = ratio.shape[0]
     theta = np.empty(n)
@@ -501,33 +549,196 @@ def outline_clearances(
     exact = np.zeros((count, rows), dtype=np.bool_)
     computed = np.zeros((count, rows), dtype=np.bool_)
     last = np.full(count, -1, dtype=np.intp)
-    margin = np.zeros(count)
+    reach = np.zeros(count)
     skip = np.zeros(count, dtype=np.bool_)
     for p in range(rows):
         wanted = False
         for w in range(count):
-            # (false for the first row, and where rate is inf: nan or inf compares false)
-            skip[w] = last[w] >= 0 and rate * abs(ratio[p] - ratio[last[w]]) < margin[w]
+            # (false for the first row)
+            skip[w] = last[w] >= 0 and abs(ratio[p] - ratio[last[w]]) < reach[w]
             wanted = wanted or not skip[w]
         if wanted:
-            for k in range(n):
-                theta[k] = angle0[k] + ratio[p] * angle_per_load[k]
-            _integrate_row(s, theta, x0, y0, x, y)
-            _outline_row(x, y, theta, radius, fibre_offset, fibre_side, tip_points, outline)
+            _outline_at(ratio[p], rod, theta, x, y, outline)
         for w in range(count):
             if skip[w]:
-                # the exact clearance moves by at most that much: the same side of
-                # the required clearance as the last computed row
+                # the exact clearance cannot have crossed required: the same side as
+                # the last computed row
                 clearance[w, p] = clearance[w, last[w]]
                 continue
-            value, is_exact = _row_clearance(outline, values, required, exact_all, tables[w])
+            value, is_exact, k = _row_clearance(outline, values, required, exact_all, tables[w])
             clearance[w, p] = value
             exact[w, p] = is_exact
             computed[w, p] = True
             last[w] = p
-            error = 0.0 if is_exact else tables[w][_TABLE_ERROR]
-            margin[w] = abs(value - required) - error
+            reach[w] = _side_reach(values, value, is_exact, k, required, tables[w], point_rate)
+    # the rows next to a change of the joint side (where a plan reads the values)
+    for p in range(rows):
+        edge = p == 0 or p == rows - 1
+        for q in (p - 1, p + 1):
+            if not edge and 0 <= q < rows:
+                for w in range(count):
+                    if (clearance[w, p] >= required) != (clearance[w, q] >= required):
+                        edge = True
+        if not edge:
+            continue
+        drawn = False
+        for w in range(count):
+            if computed[w, p]:
+                continue
+            if not drawn:
+                _outline_at(ratio[p], rod, theta, x, y, outline)
+                drawn = True
+            value, is_exact, _ = _row_clearance(outline, values, required, exact_all, tables[w])
+            clearance[w, p] = value
+            exact[w, p] = is_exact
+            computed[w, p] = True
     return clearance, exact, computed
+
+
+def brent_root_of(f):  # pragma: no cover - compiled
+    """The compiled root search of ``f(x, data)`` (a numba function) by Brent's method."""
+
+    # (a division by zero gives inf or nan, as in C, not an exception)
+    @numba.njit(cache=True, nogil=True, error_model="numpy")
+    def brent_root(data, xa, xb, fa, fb, xtol, rtol, maxiter):  # pragma: no cover
+        """A root of ``f(x, data)`` in ``[xa, xb]`` given ``fa = f(xa)`` and ``fb = f(xb)``
+        of opposite signs, by Brent's method (inverse quadratic or linear interpolation
+        when it makes good progress, else bisection), stopping where the bracket is below
+        ``xtol + rtol |x|``; the steps and tests of SciPy's ``brentq`` (Brent 1973), so
+        that the same values give the same root. Returns (root, status: 0 converged, -1 no
+        sign change, -2 not converged in ``maxiter``, -3 a nan value; evaluations)."""
+        if math.isnan(fa) or math.isnan(fb):
+            return xa, -3, 0
+        if fa * fb > 0:
+            return 0.0, -1, 0
+        if fa == 0:
+            return xa, 0, 0
+        if fb == 0:
+            return xb, 0, 0
+        # x: the best estimate so far, x_prev: the one before, x_far: the other side's end
+        x_prev, f_prev, x, fx = xa, fa, xb, fb
+        x_far, f_far = 0.0, 0.0
+        step_prev = step = 0.0
+        calls = 0
+        for _ in range(maxiter):
+            if f_prev != 0 and fx != 0 and (f_prev < 0) != (fx < 0):
+                x_far, f_far = x_prev, f_prev
+                step_prev = step = x - x_prev
+            if abs(f_far) < abs(fx):  # the better end becomes the estimate
+                x_prev, x, x_far = x, x_far, x
+                f_prev, fx, f_far = fx, f_far, fx
+            half_tol = (xtol + rtol * abs(x)) / 2
+            half_bracket = (x_far - x) / 2
+            if fx == 0 or abs(half_bracket) < half_tol:
+                return x, 0, calls
+            bisect = True
+            if abs(step_prev) > half_tol and abs(fx) < abs(f_prev):
+                if x_prev == x_far:  # secant through the two last estimates
+                    trial = -fx * (x - x_prev) / (fx - f_prev)
+                else:  # inverse quadratic through the three points
+                    slope_prev = (f_prev - fx) / (x_prev - x)
+                    slope_far = (f_far - fx) / (x_far - x)
+                    trial = (
+                        -fx
+                        * (f_far * slope_far - f_prev * slope_prev)
+                        / (slope_far * slope_prev * (f_far - f_prev))
+                    )
+                if 2 * abs(trial) < min(abs(step_prev), 3 * abs(half_bracket) - half_tol):
+                    step_prev, step = step, trial
+                    bisect = False
+            if bisect:
+                step_prev = step = half_bracket
+            x_prev, f_prev = x, fx
+            if abs(step) > half_tol:
+                x += step
+            else:
+                x += half_tol if half_bracket > 0 else -half_tol
+            fx = f(x, data)
+            calls += 1
+            if math.isnan(fx):
+                return x, -3, calls
+        return x, -2, calls
+
+    return brent_root
+
+
+@jit
+def _clearance_minus(pressure, data):  # pragma: no cover - compiled
+    """Exact smallest clearance (mm) of the rod's outline to one wall at ``pressure``
+    (MPa), less the required one; ``data``: (ratio law, rod, wall, required, work)."""
+    law, rod, table, required, theta, x, y, outline, values = data
+    moduli_p, moduli, fibre_side = law
+    modulus = moduli[0] if moduli.shape[0] == 1 else np.interp(pressure, moduli_p, moduli)
+    _outline_at(fibre_side * pressure / modulus, rod, theta, x, y, outline)
+    return _row_clearance(outline, values, required, True, table)[0] - required
+
+
+_clearance_root = brent_root_of(_clearance_minus)
+
+
+@jit
+def clearance_roots(
+    pressures,
+    clearance,
+    exact,
+    required,
+    moduli_p,
+    moduli,
+    load_side,
+    xtol,
+    rtol,
+    maxiter,
+    s,
+    angle0,
+    angle_per_load,
+    x0,
+    y0,
+    radius,
+    fibre_offset,
+    fibre_side,
+    tip_points,
+    *walls,
+):  # pragma: no cover - compiled
+    """Per wall, where its scanned ``clearance`` (W, P) changes side of ``required``
+    between pressures k-1 and k, the pressure (MPa) where the exact clearance equals it
+    (Brent's method, :func:`_brent_root`; the scan's exact values reused), at k of
+    ``roots`` (W, P), nan elsewhere; and the status per root (0: found)."""
+    count = len(walls) // _WALL_FIELDS
+    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
+    law = (moduli_p, moduli, load_side)
+    n = s.shape[0]
+    theta = np.empty(n)
+    x = np.empty(n)
+    y = np.empty(n)
+    outline = np.empty((2 * n + tip_points, 2))
+    values = np.empty(2 * n + tip_points)
+    rows = pressures.shape[0]
+    roots = np.full((count, rows), np.nan)
+    status = np.zeros((count, rows), dtype=np.intp)
+    for w in range(count):
+        data = (law, rod, tables[w], required, theta, x, y, outline, values)
+        for k in range(1, rows):
+            if (clearance[w, k - 1] >= required) == (clearance[w, k] >= required):
+                continue
+            ends = np.empty(2)
+            for e in range(2):
+                q = k - 1 + e
+                if exact[w, q]:
+                    ends[e] = clearance[w, q] - required
+                else:
+                    ends[e] = _clearance_minus(pressures[q], data)
+            roots[w, k], status[w, k], _ = _clearance_root(
+                data,
+                pressures[k - 1],
+                pressures[k],
+                ends[0],
+                ends[1],
+                xtol,
+                rtol,
+                maxiter,
+            )
+    return roots, status
 
 
 @jit

@@ -36,7 +36,8 @@ from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError
-from .kernels import OutlineArrays, outline_clearances
+from .kernels import LoadLaw, OutlineArrays, WallTable, clearance_roots, outline_clearances
+from .material import ConstantModulus, TabulatedModulus
 from .rod import FreePart, Shape, resolutions
 from .units import BAR
 
@@ -245,7 +246,7 @@ class _StepModel:
             float(g.fibre_side),
             tip_points,
         )
-        self._outline_rate = part.outline_rate()
+        self._point_rate = part.outline_point_rates(tip_points)
 
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
@@ -265,7 +266,7 @@ class _StepModel:
         it holds that one's value, which is on the same side.
         """
         walls = [w for w in (self.inner, self.outer) if w is not None]
-        rate = self._outline_rate if infer else math.inf
+        rate = self._point_rate if infer else None
         fused = self._fused(pressures, required, False, walls, rate)
         c_all: list[FloatArray] = []
         near_all: list[NDArray[np.bool_]] = []
@@ -273,6 +274,7 @@ class _StepModel:
         if fused is not None:  # the numba kernel: the same steps, compiled
             c_all, near_all = list(fused[0]), list(fused[1])
             computed = np.asarray(fused[2].all(axis=0), dtype=bool)
+            self._scanned = (pressures, required, fused[0], fused[1])
         else:
             outlines = self.shape(pressures).outline(self.tip_points)
             for wall in walls:
@@ -289,22 +291,79 @@ class _StepModel:
         inf = np.full(len(pressures), np.inf)
         return c_all[0], (c_all[1] if self.outer is not None else inf), computed
 
+    def _tables(self, walls: list[WallDistance]) -> list[WallTable] | None:
+        """The walls' tables as the fused numba kernels take them; ``None`` without them."""
+        tables = [wall.kernel_table() for wall in walls]
+        present = [table for table in tables if table is not None]
+        return present if len(present) == len(tables) else None
+
     def _fused(
         self,
         pressures: FloatArray,
         required: float,
         exact_all: bool,
         walls: list[WallDistance],
-        rate: float = math.inf,
+        point_rate: FloatArray | None = None,
     ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
         """The clearances ``(W, P)`` to ``walls`` by the fused numba kernel (outlines and
         walls in one pass), which are exact and which computed; ``None`` without it."""
-        tables = [wall.kernel_table() for wall in walls]
-        present = [table for table in tables if table is not None]
-        if len(present) < len(tables):
+        tables = self._tables(walls)
+        if tables is None:
             return None
         ratio = self.free_part.load_ratio(pressures)
-        return outline_clearances(ratio, self._rod, required, exact_all, present, rate)
+        return outline_clearances(ratio, self._rod, required, exact_all, tables, point_rate)
+
+    def edges(
+        self, pressures: FloatArray, wall: WallDistance, required: float, xtol: float
+    ) -> Callable[[int], float]:
+        """The window edges of one wall: for a change of side of its scanned clearance
+        between ``pressures`` k-1 and k (MPa), the pressure where its exact clearance
+        equals ``required`` (mm; Brent's method to ``xtol`` MPa), as a function of k.
+
+        With the numba kernels, after :meth:`clearances` of these pressures, every
+        root of the wall at once by the compiled search (the same roots as
+        :func:`scipy.optimize.brentq` on :meth:`clearance`); else ``brentq`` on it."""
+        walls = [w for w in (self.inner, self.outer) if w is not None]
+        tables = self._tables([wall])
+        scanned = getattr(self, "_scanned", None)
+        law = self._load_law()
+        if (
+            tables is not None
+            and law is not None
+            and scanned is not None
+            and scanned[0] is pressures
+            and scanned[1] == required
+        ):
+            w = walls.index(wall)
+            roots = clearance_roots(
+                pressures,
+                scanned[2][w : w + 1],
+                scanned[3][w : w + 1],
+                required,
+                law,
+                xtol,
+                self._rod,
+                tables,
+            )
+            if roots is not None:
+                found = roots[0]
+                return lambda k: float(found[k])
+
+        def excess(p: float) -> float:
+            return self.clearance(p, wall) - required
+
+        return lambda k: float(brentq(excess, pressures[k - 1], pressures[k], xtol=xtol))
+
+    def _load_law(self) -> LoadLaw | None:
+        """The load ratio's law for the compiled root search (``None`` for a material
+        that is neither a constant nor a tabulated modulus)."""
+        material = self.free_part.material
+        side = float(self.free_part.geometry.fibre_side)
+        if isinstance(material, ConstantModulus):
+            return LoadLaw(np.zeros(1), np.array([material.youngs_modulus]), side)
+        if isinstance(material, TabulatedModulus):
+            return LoadLaw(material.pressures, material.moduli, side)
+        return None
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
@@ -367,14 +426,16 @@ def _free_parts(
 
 
 def _feasible_intervals(
-    grid: FloatArray, g: FloatArray, func: Callable[[float], float], top: float, xtol: float
+    g: FloatArray, edge: Callable[[int], float], top: float
 ) -> list[tuple[float, float]]:
-    """Intervals of ``[0, top]`` where ``func >= 0``, from grid values ``g`` refined by Brent."""
+    """Intervals of ``[0, top]`` (MPa) where the clearance is at least the required one,
+    from its excess ``g`` (mm) on the scanned pressures and ``edge(k)``, the pressure
+    where it changes side between pressures k-1 and k."""
     intervals = []
     ok = g >= 0
     start = 0.0 if ok[0] else None
     for k in np.nonzero(ok[1:] != ok[:-1])[0] + 1:  # where the sign changes
-        root = brentq(func, grid[k - 1], grid[k], xtol=xtol)
+        root = edge(int(k))
         if ok[k]:
             start = root
         else:
@@ -631,15 +692,9 @@ def plan_insertion(
             p_grid = float(grid[k_grid])
 
         # 2. exact windows
-        def g_in(p: float, model: _StepModel = model) -> float:
-            return model.clearance(p, model.inner) - req
-
-        def g_out(p: float, model: _StepModel = model) -> float:
-            return model.clearance(p, model.outer) - req  # type: ignore[arg-type]
-
-        set_in = _feasible_intervals(grid_exact, c_in - req, g_in, top, xtol)
+        set_in = _feasible_intervals(c_in - req, model.edges(grid_exact, inner, req, xtol), top)
         set_out = (
-            _feasible_intervals(grid_exact, c_out - req, g_out, top, xtol)
+            _feasible_intervals(c_out - req, model.edges(grid_exact, outer, req, xtol), top)
             if outer is not None
             else [(0.0, top)]
         )

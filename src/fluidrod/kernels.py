@@ -251,6 +251,7 @@ class _Compiled(NamedTuple):
     vertex_boxes: Callable[..., Any]
     smallest_clearance: Callable[..., Any]
     outline_clearances: Callable[..., Any]
+    clearance_roots: Callable[..., Any]
 
 
 @functools.cache
@@ -271,6 +272,7 @@ def _compiled() -> _Compiled | None:
         vertex_boxes=loops.vertex_boxes,
         smallest_clearance=loops.smallest_clearance,
         outline_clearances=loops.outline_clearances,
+        clearance_roots=loops.clearance_roots,
     )
 
 
@@ -501,7 +503,7 @@ def outline_clearances(
     required: float,
     exact_all: bool,
     tables: Sequence[WallTable],
-    rate: float = math.inf,
+    point_rate: FloatArray | None = None,
 ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
     """Smallest signed clearance (mm) of ``rod``'s outline at each of the load ratios
     ``load_ratio`` (P,) to each of one or two walls ``tables``, ``(W, P)``, with flags
@@ -509,17 +511,21 @@ def outline_clearances(
 
     A computed value is tabulated, or exact (as :func:`smallest_clearance`) where
     ``exact_all`` or where the tabulated value is within the table's error of
-    ``required`` (mm). ``rate`` (mm per unit load ratio) bounds how fast the outline's
-    points move with the ratio (:meth:`fluidrod.rod.FreePart.outline_rate`): as the
-    exact clearance moves no faster, a wall's row is not computed while the rate times
-    the change of the ratio since its last computed row is below that row's distance
-    from ``required``, less the table's error unless it is exact; it then holds that
-    row's value, on the same side of ``required`` (the default, infinite, computes
-    every row; the signed distance is continuous except beyond a wall's end, where its
-    side jumps). Each outline (the fibre's arcs integrated, as
-    :func:`integrate_tangent_arcs`, and outlined, as :func:`rod_outline`) is taken to
-    every wall in one compiled pass (the insertion planner's pressure scan and, for a
-    single ratio, its root search).
+    ``required`` (mm). ``point_rate`` (2N + tip points,) mm per unit load ratio bounds
+    how fast each outline point moves with the ratio
+    (:meth:`fluidrod.rod.FreePart.outline_point_rates`). After a computed row, each
+    point's exact distance is bounded: by its tabulated one and the table's error
+    (within the band of the table, by the band beyond it), and from below by the row's
+    value where exact. A wall's row is then not computed while the change of the ratio
+    is too small for any point to bring the exact clearance to the other side of
+    ``required`` (if the row is clear, for every point to stay clear; if not, for one
+    point to stay within): it holds the last computed row's value, on the same side.
+    The rows next to a change of the walls' joint side, and the first and last rows,
+    are computed in the end. Without ``point_rate`` every row is computed. (The
+    signed distance is continuous except beyond a wall's end, where its side jumps.)
+    Each outline (the fibre's arcs integrated, as :func:`integrate_tangent_arcs`, and
+    outlined, as :func:`rod_outline`) is taken to every wall in one compiled pass (the
+    insertion planner's pressure scan and, for a single ratio, its exact clearance).
 
     ``None`` when the numba kernels are not in use (the caller then takes those steps
     with the kernels above).
@@ -529,15 +535,89 @@ def outline_clearances(
         return None
     if len(tables) not in (1, 2):
         raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
+    if point_rate is None:
+        point_rate = np.full(2 * len(rod.s) + rod.tip_points, np.inf)
     result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.outline_clearances(
         np.ascontiguousarray(load_ratio, dtype=np.float64),
         *rod,
         float(required),
         bool(exact_all),
-        float(rate),
+        np.ascontiguousarray(point_rate, dtype=np.float64),
         *tables[0],
         *(tables[1] if len(tables) == 2 else ()),
     )
+    return result
+
+
+class LoadLaw(NamedTuple):
+    """The load ratio ``side · p / E(p)`` as the compiled root search evaluates it: the
+    modulus ``moduli`` (MPa) at ``pressures`` (MPa), linearly interpolated (one entry:
+    constant), and the fibre side ``side`` (±1)."""
+
+    pressures: FloatArray
+    moduli: FloatArray
+    side: float
+
+
+#: SciPy's brentq defaults: the smallest relative tolerance and the iterations
+BRENT_RTOL = 4 * np.finfo(float).eps
+BRENT_MAXITER = 100
+
+
+def clearance_roots(
+    pressures: FloatArray,
+    clearance: FloatArray,
+    exact: NDArray[np.bool_],
+    required: float,
+    law: LoadLaw,
+    xtol: float,
+    rod: OutlineArrays,
+    tables: Sequence[WallTable],
+) -> FloatArray | None:
+    """Where the scanned ``clearance`` (W, P) mm to each of ``tables`` changes side of
+    ``required`` (mm) between ``pressures`` (P,) MPa k-1 and k, the pressure (MPa) where
+    the exact clearance (as :func:`outline_clearances` with ``exact_all``) equals
+    ``required``, at position k of the result (W, P); nan elsewhere.
+
+    Brent's method with the steps and tests of :func:`scipy.optimize.brentq` (absolute
+    tolerance ``xtol`` MPa, its default relative tolerance and iterations), compiled with
+    the clearance, so that the roots are those of ``brentq`` on the same function; the
+    scan's exact values (``exact``) are reused at the ends of the brackets. Raises
+    ValueError where the exact clearances at a bracket's ends are on one side (the
+    table's error bound failed), RuntimeError if the search does not converge.
+
+    ``None`` when the numba kernels are not in use.
+    """
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    roots, status = compiled.clearance_roots(
+        np.ascontiguousarray(pressures, dtype=np.float64),
+        np.ascontiguousarray(clearance, dtype=np.float64),
+        np.ascontiguousarray(exact, dtype=np.bool_),
+        float(required),
+        np.ascontiguousarray(law.pressures, dtype=np.float64),
+        np.ascontiguousarray(law.moduli, dtype=np.float64),
+        float(law.side),
+        float(xtol),
+        float(BRENT_RTOL),
+        BRENT_MAXITER,
+        *rod,
+        *tables[0],
+        *(tables[1] if len(tables) == 2 else ()),
+    )
+    for code, error, what in (
+        (-1, ValueError, "the exact clearances at its ends are on one side of the required one"),
+        (-3, ValueError, "a clearance is not a number"),
+        (-2, RuntimeError, f"no convergence in {BRENT_MAXITER} iterations"),
+    ):
+        if np.any(status == code):
+            w, k = np.argwhere(status == code)[0]
+            raise error(
+                f"window edge between {pressures[k - 1] * 10:.6g} and {pressures[k] * 10:.6g} "
+                f"bar (wall {w}): {what}"
+            )
+    result: FloatArray = roots
     return result
 
 
