@@ -277,6 +277,35 @@ def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma:
 
 
 @jit
+def polyline_distance(
+    points, vertices, lower, upper, depth, leaf_size, segments, segment_length2, vertex_s, free_side
+):  # pragma: no cover - compiled
+    """nearest_vertex and project_on_segments in one pass (the same values)."""
+    n = points.shape[0]
+    signed = np.empty(n)
+    foot_s = np.empty(n)
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    previous = -1
+    for i in range(n):
+        px = points[i, 0]
+        py = points[i, 1]
+        within2 = math.inf
+        if previous >= 0:
+            dx = vertices[previous, 0] - px
+            dy = vertices[previous, 1] - py
+            within2 = dx * dx + dy * dy
+        found = _nearest_vertex_of(
+            px, py, vertices, lower, upper, depth, leaf_size, stack, bound, within2
+        )
+        previous = found if found >= 0 else previous
+        signed[i], foot_s[i] = _project_one(
+            px, py, previous, vertices, segments, segment_length2, vertex_s, free_side
+        )
+    return signed, foot_s
+
+
+@jit
 def _project_one(
     px, py, vertex, vertices, segments, segment_length2, vertex_s, free_side
 ):  # pragma: no cover - compiled
@@ -744,6 +773,7 @@ def clearance_roots(
 @jit
 def fine_table(
     vertex,
+    centre_vertex,
     origin,
     spacing,
     coarse,
@@ -753,10 +783,6 @@ def fine_table(
     s_lo,
     s_hi,
     vertices,
-    lower,
-    upper,
-    depth,
-    leaf_size,
     segments,
     segment_length2,
     vertex_s,
@@ -774,25 +800,19 @@ def fine_table(
                 )[0]
             else:
                 values[i, j] = _bilinear_one(coarse, coarse_origin, coarse_spacing, px, py)[0]
-    # the error at the centres of the cells within the band, each centre's nearest vertex
-    # searched from its corner's
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
+    # the error at the centres of the cells within the band (their nearest vertices,
+    # where within the band and a segment, in centre_vertex; a centre with none lies
+    # farther than the band)
     largest = 0.0
     for i in range(nx - 1):
         for j in range(ny - 1):
-            hint = vertex[i, j]
-            if hint < 0 or min(abs(values[i, j]), abs(values[i + 1, j + 1])) >= band:
+            v = centre_vertex[i, j]
+            if vertex[i, j] < 0 or v < 0:
+                continue
+            if min(abs(values[i, j]), abs(values[i + 1, j + 1])) >= band:
                 continue
             cx = (origin[0] + spacing * i) + 0.5 * spacing
             cy = (origin[1] + spacing * j) + 0.5 * spacing
-            dx = vertices[hint, 0] - cx
-            dy = vertices[hint, 1] - cy
-            v = _nearest_vertex_of(
-                cx, cy, vertices, lower, upper, depth, leaf_size, stack, bound, dx * dx + dy * dy
-            )
-            if v < 0:
-                v = hint
             exact, foot = _project_one(
                 cx, cy, v, vertices, segments, segment_length2, vertex_s, free_side
             )

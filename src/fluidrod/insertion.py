@@ -247,6 +247,9 @@ class _StepModel:
             tip_points,
         )
         self._point_rate = part.outline_point_rates(tip_points)
+        #: the last scan (pressures, required, clearances, exact flags) and its edges
+        self._scanned: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
+        self._roots_of: tuple[float, FloatArray | None] | None = None
 
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
@@ -275,6 +278,7 @@ class _StepModel:
             c_all, near_all = list(fused[0]), list(fused[1])
             computed = np.asarray(fused[2].all(axis=0), dtype=bool)
             self._scanned = (pressures, required, fused[0], fused[1])
+            self._roots_of = None
         else:
             outlines = self.shape(pressures).outline(self.tip_points)
             for wall in walls:
@@ -320,39 +324,45 @@ class _StepModel:
         between ``pressures`` k-1 and k (MPa), the pressure where its exact clearance
         equals ``required`` (mm; Brent's method to ``xtol`` MPa), as a function of k.
 
-        With the numba kernels, after :meth:`clearances` of these pressures, every
-        root of the wall at once by the compiled search (the same roots as
-        :func:`scipy.optimize.brentq` on :meth:`clearance`); else ``brentq`` on it."""
-        walls = [w for w in (self.inner, self.outer) if w is not None]
-        tables = self._tables([wall])
-        scanned = getattr(self, "_scanned", None)
-        law = self._load_law()
-        if (
-            tables is not None
-            and law is not None
-            and scanned is not None
-            and scanned[0] is pressures
-            and scanned[1] == required
-        ):
-            w = walls.index(wall)
-            roots = clearance_roots(
-                pressures,
-                scanned[2][w : w + 1],
-                scanned[3][w : w + 1],
-                required,
-                law,
-                xtol,
-                self._rod,
-                tables,
-            )
-            if roots is not None:
-                found = roots[0]
-                return lambda k: float(found[k])
+        With the numba kernels, after :meth:`clearances` of these pressures, the roots of
+        both walls at once (when the first edge is asked for) by the compiled search: the
+        same roots as :func:`scipy.optimize.brentq` on :meth:`clearance`; else ``brentq``."""
 
         def excess(p: float) -> float:
             return self.clearance(p, wall) - required
 
-        return lambda k: float(brentq(excess, pressures[k - 1], pressures[k], xtol=xtol))
+        def search(k: int) -> float:
+            return float(brentq(excess, pressures[k - 1], pressures[k], xtol=xtol))
+
+        scanned = self._scanned
+        if scanned is None or scanned[0] is not pressures or scanned[1] != required:
+            return search
+        w = [x for x in (self.inner, self.outer) if x is not None].index(wall)
+
+        def compiled(k: int) -> float:
+            roots = self._compiled_roots(xtol)
+            return search(k) if roots is None else float(roots[w, k])
+
+        return compiled
+
+    def _compiled_roots(self, xtol: float) -> FloatArray | None:
+        """Both walls' window edges (W, P) MPa of the last scan by the compiled search,
+        nan where the side does not change (computed once per tolerance); ``None`` for
+        a material whose modulus it cannot evaluate."""
+        if self._roots_of is not None and self._roots_of[0] == xtol:
+            return self._roots_of[1]
+        assert self._scanned is not None  # (edges() hands out this search only after a scan)
+        pressures, required, clearance, exact = self._scanned
+        walls = [x for x in (self.inner, self.outer) if x is not None]
+        tables = self._tables(walls)
+        law = self._load_law()
+        roots = None
+        if tables is not None and law is not None:
+            roots = clearance_roots(
+                pressures, clearance, exact, required, law, xtol, self._rod, tables
+            )
+        self._roots_of = (xtol, roots)
+        return roots
 
     def _load_law(self) -> LoadLaw | None:
         """The load ratio's law for the compiled root search (``None`` for a material

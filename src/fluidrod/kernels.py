@@ -252,6 +252,7 @@ class _Compiled(NamedTuple):
     smallest_clearance: Callable[..., Any]
     outline_clearances: Callable[..., Any]
     clearance_roots: Callable[..., Any]
+    polyline_distance: Callable[..., Any]
 
 
 @functools.cache
@@ -273,6 +274,7 @@ def _compiled() -> _Compiled | None:
         smallest_clearance=loops.smallest_clearance,
         outline_clearances=loops.outline_clearances,
         clearance_roots=loops.clearance_roots,
+        polyline_distance=loops.polyline_distance,
     )
 
 
@@ -387,6 +389,37 @@ def nearest_vertex(
         LEAF_SIZE,
     )
     return index
+
+
+def polyline_distance(
+    points: FloatArray,
+    vertices: FloatArray,
+    boxes: Callable[[], VertexBoxes],
+    segments: FloatArray,
+    segment_length2: FloatArray,
+    vertex_s: FloatArray,
+    free_side: float,
+) -> tuple[FloatArray, FloatArray] | None:
+    """Signed distance (mm) and foot arc length (mm) of ``points`` (N, 2) mm to the
+    polyline: :func:`nearest_vertex` and :func:`project_on_segments` in one compiled pass
+    (the same values); ``None`` when the numba kernels are not in use."""
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    b = boxes()
+    result: tuple[FloatArray, FloatArray] = compiled.polyline_distance(
+        np.ascontiguousarray(points, dtype=np.float64),
+        vertices,
+        b.lower,
+        b.upper,
+        int(b.depth),
+        LEAF_SIZE,
+        segments,
+        segment_length2,
+        vertex_s,
+        float(free_side),
+    )
+    return result
 
 
 def integrate_tangent_arcs(
@@ -606,6 +639,9 @@ def clearance_roots(
         *tables[0],
         *(tables[1] if len(tables) == 2 else ()),
     )
+    if not status.any():
+        result: FloatArray = roots
+        return result
     for code, error, what in (
         (-1, ValueError, "the exact clearances at its ends are on one side of the required one"),
         (-3, ValueError, "a clearance is not a number"),
@@ -617,8 +653,7 @@ def clearance_roots(
                 f"window edge between {pressures[k - 1] * 10:.6g} and {pressures[k] * 10:.6g} "
                 f"bar (wall {w}): {what}"
             )
-    result: FloatArray = roots
-    return result
+    raise AssertionError(f"unknown status of the root search: {status.max()}")  # pragma: no cover
 
 
 def fine_table(
@@ -632,7 +667,7 @@ def fine_table(
     s_lo: float,
     s_hi: float,
     vertices: FloatArray,
-    boxes: Callable[[], VertexBoxes],
+    longest_segment: float,
     segments: FloatArray,
     segment_length2: FloatArray,
     vertex_s: FloatArray,
@@ -643,8 +678,10 @@ def fine_table(
     ``vertex`` (the nodes' nearest vertex in reach, see :func:`nearest_vertex_on_grid`)
     is set, else interpolated from the coarse table; and the largest error (mm) of its
     bilinear interpolation at the centres of the cells within ``band`` (mm) whose
-    nearest wall point lies between arc lengths ``s_lo`` and ``s_hi`` (mm), each centre's
-    nearest vertex searched from its corner's in the box tree ``boxes()``.
+    nearest wall point lies between arc lengths ``s_lo`` and ``s_hi`` (mm). The centres'
+    nearest vertices come from :func:`nearest_vertex_on_grid` on the grid of centres,
+    within ``band`` and a ``longest_segment`` (mm): a centre with none there lies
+    farther than the band from the polyline.
 
     ``None`` when the numba kernels are not in use (the NumPy steps are
     :class:`fluidrod.curves.WallDistance`'s own).
@@ -652,10 +689,15 @@ def fine_table(
     compiled = _kernels()
     if compiled is None:
         return None
-    b = boxes()
+    nx, ny = vertex.shape
+    origin = np.asarray(origin, dtype=np.float64)
+    centre_vertex = compiled.nearest_vertex_on_grid(
+        vertices, origin + 0.5 * spacing, float(spacing), nx - 1, ny - 1, band + longest_segment
+    )
     values, largest = compiled.fine_table(
         np.ascontiguousarray(vertex, dtype=np.intp),
-        np.asarray(origin, dtype=np.float64),
+        centre_vertex,
+        origin,
         float(spacing),
         np.ascontiguousarray(coarse_values, dtype=np.float64),
         np.asarray(coarse_origin, dtype=np.float64),
@@ -664,10 +706,6 @@ def fine_table(
         float(s_lo),
         float(s_hi),
         vertices,
-        b.lower,
-        b.upper,
-        int(b.depth),
-        LEAF_SIZE,
         segments,
         segment_length2,
         vertex_s,
