@@ -277,17 +277,25 @@ def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma:
 
 
 @jit
-def polyline_distance(
-    points, vertices, lower, upper, depth, leaf_size, segments, segment_length2, vertex_s, free_side
+def _polyline_distances(
+    points,
+    signed,
+    foot_s,
+    vertices,
+    lower,
+    upper,
+    depth,
+    leaf_size,
+    segments,
+    segment_length2,
+    vertex_s,
+    free_side,
+    stack,
+    bound,
 ):  # pragma: no cover - compiled
-    """nearest_vertex and project_on_segments in one pass (the same values)."""
-    n = points.shape[0]
-    signed = np.empty(n)
-    foot_s = np.empty(n)
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
+    """nearest_vertex and project_on_segments of ``points`` into ``signed``, ``foot_s``."""
     previous = -1
-    for i in range(n):
+    for i in range(points.shape[0]):
         px = points[i, 0]
         py = points[i, 1]
         within2 = math.inf
@@ -302,6 +310,34 @@ def polyline_distance(
         signed[i], foot_s[i] = _project_one(
             px, py, previous, vertices, segments, segment_length2, vertex_s, free_side
         )
+
+
+@jit
+def polyline_distance(
+    points, vertices, lower, upper, depth, leaf_size, segments, segment_length2, vertex_s, free_side
+):  # pragma: no cover - compiled
+    """nearest_vertex and project_on_segments in one pass (the same values)."""
+    n = points.shape[0]
+    signed = np.empty(n)
+    foot_s = np.empty(n)
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    _polyline_distances(
+        points,
+        signed,
+        foot_s,
+        vertices,
+        lower,
+        upper,
+        depth,
+        leaf_size,
+        segments,
+        segment_length2,
+        vertex_s,
+        free_side,
+        stack,
+        bound,
+    )
     return signed, foot_s
 
 
@@ -768,6 +804,55 @@ def clearance_roots(
                 maxiter,
             )
     return roots, status
+
+
+@jit
+def outline_distances(
+    ratio,
+    s,
+    angle0,
+    angle_per_load,
+    x0,
+    y0,
+    radius,
+    fibre_offset,
+    fibre_side,
+    tip_points,
+    *walls,
+):  # pragma: no cover - compiled
+    """The rod's fibre and outline at one load ratio, and every outline point's exact
+    signed distance and foot arc length to each of ``walls`` (W, M)."""
+    count = len(walls) // _WALL_FIELDS
+    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
+    n = s.shape[0]
+    m = 2 * n + tip_points
+    theta = np.empty(n)
+    x = np.empty(n)
+    y = np.empty(n)
+    outline = np.empty((m, 2))
+    _outline_at(ratio, rod, theta, x, y, outline)
+    signed = np.empty((count, m))
+    foot = np.empty((count, m))
+    for w in range(count):
+        t = tables[w]
+        _polyline_distances(
+            outline,
+            signed[w],
+            foot[w],
+            t[_VERTICES],
+            t[_LOWER],
+            t[_UPPER],
+            t[_DEPTH],
+            t[_LEAF_SIZE],
+            t[_SEGMENTS],
+            t[_SEGMENT_LENGTH2],
+            t[_VERTEX_S],
+            t[_FREE_SIDE],
+            t[_STACK],
+            t[_BOUND],
+        )
+    return x, y, outline, signed, foot
 
 
 @jit

@@ -36,7 +36,14 @@ from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError
-from .kernels import LoadLaw, OutlineArrays, WallTable, clearance_roots, outline_clearances
+from .kernels import (
+    LoadLaw,
+    OutlineArrays,
+    WallTable,
+    clearance_roots,
+    outline_clearances,
+    outline_distances,
+)
 from .material import ConstantModulus, TabulatedModulus
 from .rod import FreePart, Shape, resolutions
 from .units import BAR
@@ -390,27 +397,41 @@ class _StepModel:
 
     def exact(
         self, pressure: float
-    ) -> tuple[Shape, FloatArray, WallClearance, WallClearance | None]:
-        """Shape, outline (M, 2) mm and exact clearances (distance to the wall polylines)
-        at one pressure."""
-        sh = self.shape(np.array([pressure]))
-        outline = sh.outline(self.tip_points)[0]
-        inner = self._nearest(sh, outline, self.inner)
-        outer = None if self.outer is None else self._nearest(sh, outline, self.outer)
-        return sh, outline, inner, outer
-
-    def _nearest(self, sh: Shape, outline: FloatArray, wall: WallDistance) -> WallClearance:
-        # every outline point exactly (not only the table's candidates): the reported
-        # clearance is exact however deep the outline lies beyond the wall
-        signed, foot = wall(outline)
-        k = int(np.argmin(signed))
-        n = len(sh.s)
-        if k < n:
-            side, carrier_s = "left", float(sh.s[k])
-        elif k < n + self.tip_points:
-            side, carrier_s = "tip", float(sh.s[-1])
+    ) -> tuple[FloatArray, FloatArray, WallClearance, WallClearance | None]:
+        """Fibre (N, 2) mm, outline (M, 2) mm and exact clearances (distance to the wall
+        polylines from every outline point: the reported clearance is exact however deep
+        the outline lies beyond the wall) at one pressure."""
+        walls = [w for w in (self.inner, self.outer) if w is not None]
+        tables = self._tables(walls)
+        fused = None
+        if tables is not None:
+            ratio = float(self.free_part.load_ratio(pressure)[0])
+            fused = outline_distances(ratio, self._rod, tables)
+        if fused is not None:  # the numba kernel: the same steps, compiled
+            x, y, outline, signed, foot = fused
+            fibre = np.column_stack([x, y])
+            distances = list(zip(signed, foot, strict=True))
         else:
-            side, carrier_s = "right", float(sh.s[2 * n + self.tip_points - 1 - k])
+            sh = self.shape(np.array([pressure]))
+            outline = sh.outline(self.tip_points)[0]
+            fibre = sh.fibre(0)
+            distances = [wall(outline) for wall in walls]
+        inner = self._nearest(outline, *distances[0])
+        outer = None if self.outer is None else self._nearest(outline, *distances[1])
+        return fibre, outline, inner, outer
+
+    def _nearest(self, outline: FloatArray, signed: FloatArray, foot: FloatArray) -> WallClearance:
+        """The smallest of the outline's signed distances ``signed`` (mm) to a wall, with
+        the foot arc lengths ``foot`` (mm), and where it occurs."""
+        k = int(np.argmin(signed))
+        s = self.free_part.s
+        n = len(s)
+        if k < n:
+            side, carrier_s = "left", float(s[k])
+        elif k < n + self.tip_points:
+            side, carrier_s = "tip", float(s[-1])
+        else:
+            side, carrier_s = "right", float(s[2 * n + self.tip_points - 1 - k])
         return WallClearance(
             float(signed[k]),
             carrier_s,
@@ -733,7 +754,7 @@ def plan_insertion(
                 [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
             )
         # exact clearances at the exact pressure (or at 0 when there is none)
-        sh_e, outline_e, inner_c, outer_c = model.exact(p_exact if p_exact is not None else 0.0)
+        fibre_e, outline_e, inner_c, outer_c = model.exact(p_exact if p_exact is not None else 0.0)
         # at the paper's pressure: the tabulated clearances of the grid scan
         inner_g = outer_g = None
         if k_grid is not None:
@@ -766,7 +787,7 @@ def plan_insertion(
                 inner_at_grid=inner_g,
                 outer_at_grid=outer_g,
                 outline=outline_e,
-                fibre=sh_e.fibre(0),
+                fibre=fibre_e,
             )
         )
         if progress is not None:

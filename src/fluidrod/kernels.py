@@ -253,6 +253,7 @@ class _Compiled(NamedTuple):
     outline_clearances: Callable[..., Any]
     clearance_roots: Callable[..., Any]
     polyline_distance: Callable[..., Any]
+    outline_distances: Callable[..., Any]
 
 
 @functools.cache
@@ -275,6 +276,7 @@ def _compiled() -> _Compiled | None:
         outline_clearances=loops.outline_clearances,
         clearance_roots=loops.clearance_roots,
         polyline_distance=loops.polyline_distance,
+        outline_distances=loops.outline_distances,
     )
 
 
@@ -578,6 +580,27 @@ def outline_clearances(
         np.ascontiguousarray(point_rate, dtype=np.float64),
         *tables[0],
         *(tables[1] if len(tables) == 2 else ()),
+    )
+    return result
+
+
+def outline_distances(
+    load_ratio: float, rod: OutlineArrays, tables: Sequence[WallTable]
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] | None:
+    """At one load ratio, ``rod``'s fibre ``x, y`` (N,) mm and outline (M, 2) mm (as
+    :func:`integrate_tangent_arcs` and :func:`rod_outline`), and each outline point's
+    exact signed distance and foot arc length (mm) to each of one or two walls
+    ``tables``, (W, M) (as :func:`nearest_vertex` and :func:`project_on_segments`), in
+    one compiled pass; ``None`` when the numba kernels are not in use."""
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    if len(tables) not in (1, 2):
+        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
+    result: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] = (
+        compiled.outline_distances(
+            float(load_ratio), *rod, *tables[0], *(tables[1] if len(tables) == 2 else ())
+        )
     )
     return result
 
