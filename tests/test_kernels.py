@@ -494,3 +494,67 @@ def test_plan_with_a_tabulated_modulus_is_the_same_with_either_kernels(paper_ana
         assert a.inner == b.inner and a.outer == b.outer
         edges += sum(0.0 < e < 6 * BAR for w in a.windows for e in w)
     assert edges > 0  # some window edges were searched
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    r_tip=st.floats(1.7, 3.0),
+    r_base=st.floats(1.7, 4.0),
+    kappa0=st.floats(-0.03, 0.03),
+    lf_frac=st.floats(0.05, 1.0),
+    intervals=st.integers(2, 80),
+    tip_points=st.integers(0, 7),
+    curved=st.booleans(),
+)
+def test_outline_point_rates_numba_equal_the_free_parts(
+    r_tip, r_base, kappa0, lf_frac, intervals, tip_points, curved
+):
+    """The scan kernel's outline point speeds are FreePart.outline_point_rates, bit for bit."""
+    import fluidrod as fr
+    from fluidrod import _numba_loops
+    from fluidrod.rod import FreePart
+
+    length = 126.0
+    geo = fr.CarrierGeometry(
+        length,
+        0.95,
+        1.65,
+        fr.ConicalProfile(r_tip, r_base, length),
+        fr.ConstantCurvature(kappa0),
+        kind="curved" if curved else "straight",
+    )
+    part = FreePart(geo, fr.ConstantModulus(0.826), lf_frac * length, intervals)
+    compiled = _numba_loops._outline_point_rates(
+        part.s, part.angle_per_load, part.radius, geo.fibre_offset, geo.fibre_side, tip_points
+    )
+    np.testing.assert_array_equal(compiled, part.outline_point_rates(tip_points))
+
+
+def test_outline_distances_equal_the_separate_kernels(paper_anatomy):
+    """The exact step's fused kernel gives the fibre, outline and distances of the shape,
+    outline and wall-distance kernels, bit for bit."""
+    import fluidrod as fr
+
+    design = fr.load_design("paper-curved")
+    fr.insertion._FIELD_CACHE.clear()
+    fr.plan_insertion(design, paper_anatomy, steps=2)
+    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    a = design.target_offset
+    x0, y0, t0 = paper_anatomy.at_scale(design.scale).inner.at(0.0)
+    origin = (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0)))
+    model = fr.insertion._StepModel(
+        design, 0.7 * design.length, origin, float(t0), inner, outer, 3e-4, 0.6
+    )
+    pressure = 0.37
+    ratio = float(model.free_part.load_ratio(pressure)[0])
+    x, y, outline, signed, foot = kernels.outline_distances(
+        ratio, model._rod, [inner.kernel_table(), outer.kernel_table()]
+    )
+    sh = model.shape(np.array([pressure]))
+    np.testing.assert_array_equal(x, sh.x[0])
+    np.testing.assert_array_equal(y, sh.y[0])
+    np.testing.assert_array_equal(outline, sh.outline(5)[0])
+    for w, wall in enumerate((inner, outer)):
+        d, s = wall(outline)
+        np.testing.assert_array_equal(signed[w], d)
+        np.testing.assert_array_equal(foot[w], s)

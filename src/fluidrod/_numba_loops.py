@@ -577,6 +577,29 @@ def _outline_at(ratio, rod, theta, x, y, outline):  # pragma: no cover - compile
 
 
 @jit
+def _outline_point_rates(
+    s, angle_per_load, radius, fibre_offset, fibre_side, tip_points
+):  # pragma: no cover - compiled
+    """FreePart.outline_point_rates (mm per unit load ratio), compiled."""
+    n = s.shape[0]
+    m = 2 * n + tip_points
+    rates = np.empty(m)
+    fibre = 0.0
+    for k in range(n):
+        if k > 0:
+            a0 = angle_per_load[k - 1]
+            a1 = angle_per_load[k]
+            fibre += (s[k] - s[k - 1]) * (0.44 * 0.5 * abs(a1 - a0) + 0.5 * abs(a1 + a0))
+        a = abs(angle_per_load[k])
+        rates[k] = fibre + abs(radius[k] - fibre_side * fibre_offset) * a
+        rates[m - 1 - k] = fibre + abs(radius[k] + fibre_side * fibre_offset) * a
+    tip = max(rates[n - 1], rates[n + tip_points])
+    for i in range(tip_points):
+        rates[n + i] = tip
+    return rates
+
+
+@jit
 def outline_clearances(
     ratio,
     s,
@@ -590,15 +613,15 @@ def outline_clearances(
     tip_points,
     required,
     exact_all,
-    point_rate,
+    infer,
     *walls,
 ):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
     fields of one wall tuple or of two, one after the other), without storing the
-    outlines; a wall's row is skipped (given the value it is inferred from) while the
-    change of the ratio since its last computed row is below that row's reach
-    (:func:`_side_reach`, with the outline points' speeds ``point_rate``); then every
-    row next to a change of the walls' joint side of ``required`` is computed."""
+    outlines; with ``infer``, a wall's row is skipped (given the value it is inferred
+    from) while the change of the ratio since its last computed row is below that row's
+    reach (:func:`_side_reach`, with the outline points' speeds); then every row next to
+    a change of the walls' joint side of ``required`` is computed."""
     count = len(walls) // _WALL_FIELDS
     # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked below)
     tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
@@ -616,6 +639,11 @@ def outline_clearances(
     last = np.full(count, -1, dtype=np.intp)
     reach = np.zeros(count)
     skip = np.zeros(count, dtype=np.bool_)
+    point_rate = np.full(2 * n + tip_points, np.inf)  # (inf: every row computed)
+    if infer:
+        point_rate = _outline_point_rates(
+            s, angle_per_load, radius, fibre_offset, fibre_side, tip_points
+        )
     for p in range(rows):
         wanted = False
         for w in range(count):

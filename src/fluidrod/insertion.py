@@ -253,7 +253,6 @@ class _StepModel:
             float(g.fibre_side),
             tip_points,
         )
-        self._point_rate = part.outline_point_rates(tip_points)
         #: the last scan (pressures, required, clearances, exact flags) and its edges
         self._scanned: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
         self._roots_of: tuple[float, FloatArray | None] | None = None
@@ -276,8 +275,7 @@ class _StepModel:
         it holds that one's value, which is on the same side.
         """
         walls = [w for w in (self.inner, self.outer) if w is not None]
-        rate = self._point_rate if infer else None
-        fused = self._fused(pressures, required, False, walls, rate)
+        fused = self._fused(pressures, required, False, walls, infer)
         c_all: list[FloatArray] = []
         near_all: list[NDArray[np.bool_]] = []
         computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
@@ -314,7 +312,7 @@ class _StepModel:
         required: float,
         exact_all: bool,
         walls: list[WallDistance],
-        point_rate: FloatArray | None = None,
+        infer: bool = False,
     ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
         """The clearances ``(W, P)`` to ``walls`` by the fused numba kernel (outlines and
         walls in one pass), which are exact and which computed; ``None`` without it."""
@@ -322,7 +320,7 @@ class _StepModel:
         if tables is None:
             return None
         ratio = self.free_part.load_ratio(pressures)
-        return outline_clearances(ratio, self._rod, required, exact_all, tables, point_rate)
+        return outline_clearances(ratio, self._rod, required, exact_all, tables, infer)
 
     def edges(
         self, pressures: FloatArray, wall: WallDistance, required: float, xtol: float

@@ -538,7 +538,7 @@ def outline_clearances(
     required: float,
     exact_all: bool,
     tables: Sequence[WallTable],
-    point_rate: FloatArray | None = None,
+    infer: bool = False,
 ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
     """Smallest signed clearance (mm) of ``rod``'s outline at each of the load ratios
     ``load_ratio`` (P,) to each of one or two walls ``tables``, ``(W, P)``, with flags
@@ -546,9 +546,9 @@ def outline_clearances(
 
     A computed value is tabulated, or exact (as :func:`smallest_clearance`) where
     ``exact_all`` or where the tabulated value is within the table's error of
-    ``required`` (mm). ``point_rate`` (2N + tip points,) mm per unit load ratio bounds
-    how fast each outline point moves with the ratio
-    (:meth:`fluidrod.rod.FreePart.outline_point_rates`). After a computed row, each
+    ``required`` (mm). With ``infer``, the bound of
+    :meth:`fluidrod.rod.FreePart.outline_point_rates` (computed in the kernel) on how
+    fast each outline point moves with the ratio is used: after a computed row, each
     point's exact distance is bounded: by its tabulated one and the table's error
     (within the band of the table, by the band beyond it), and from below by the row's
     value where exact. A wall's row is then not computed while the change of the ratio
@@ -556,7 +556,7 @@ def outline_clearances(
     ``required`` (if the row is clear, for every point to stay clear; if not, for one
     point to stay within): it holds the last computed row's value, on the same side.
     The rows next to a change of the walls' joint side, and the first and last rows,
-    are computed in the end. Without ``point_rate`` every row is computed. (The
+    are computed in the end. Without ``infer`` every row is computed. (The
     signed distance is continuous except beyond a wall's end, where its side jumps.)
     Each outline (the fibre's arcs integrated, as :func:`integrate_tangent_arcs`, and
     outlined, as :func:`rod_outline`) is taken to every wall in one compiled pass (the
@@ -570,14 +570,12 @@ def outline_clearances(
         return None
     if len(tables) not in (1, 2):
         raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
-    if point_rate is None:
-        point_rate = np.full(2 * len(rod.s) + rod.tip_points, np.inf)
     result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.outline_clearances(
         np.ascontiguousarray(load_ratio, dtype=np.float64),
         *rod,
         float(required),
         bool(exact_all),
-        np.ascontiguousarray(point_rate, dtype=np.float64),
+        bool(infer),
         *tables[0],
         *(tables[1] if len(tables) == 2 else ()),
     )
