@@ -163,8 +163,11 @@ def resolutions(
     """:func:`resolution` for each of ``free_lengths`` (mm), in one pass."""
     p = np.atleast_1d(np.asarray(pressures, dtype=float))
     lf = np.asarray(free_lengths, dtype=float)
-    # one row of 257 pilot points per free length
-    pilot = np.linspace(geometry.length - lf, geometry.length, 257, axis=-1)
+    # one row of 257 pilot points per free length (np.linspace's values along the rows,
+    # without its overhead for array bounds)
+    start = geometry.length - lf
+    pilot = np.arange(257.0) * ((geometry.length - start) / 256.0)[:, None] + start[:, None]
+    pilot[:, -1] = geometry.length
     c = pressure_curvature_coefficient(
         geometry.radius(pilot), geometry.cavity_radius, geometry.fibre_offset
     )
@@ -455,10 +458,13 @@ class FreePart:
         length = geometry.length
         start = length - free_length
         s = np.linspace(0.0, free_length, intervals + 1)
-        inner = [b - start for b in geometry.outer_radius.breakpoints() if start < b < length]
-        for a, b in geometry.rigid_segments:
-            inner += [v - start for v in (a, b) if start < v < length]
-        if inner and refine:
+        if not refine:
+            return s
+        ends = np.concatenate(
+            [geometry.outer_radius.breakpoints(), np.ravel(geometry.rigid_segments)]
+        )
+        inner = ends[(ends > start) & (ends < length)] - start
+        if inner.size:
             s = np.unique(np.concatenate([s, inner]))
         return s
 
