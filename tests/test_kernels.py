@@ -265,6 +265,19 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
             brent_edge = steps.edges(grid, wall, req, 1e-5)
             for k in ks:
                 assert compiled_edge(k) == brent_edge(k)
+        # the scan and its edges in one compiled call: the same values and edges
+        one_call = fr.insertion._StepModel(*args)
+        joint = one_call.clearances(grid, req, xtol=1e-5)
+        for c, r in zip(joint[:2], scan[:2], strict=True):
+            np.testing.assert_array_equal(c, r)
+        np.testing.assert_array_equal(joint[2], scan[2])
+        assert one_call._roots_of is not None  # found with the scan
+        for wall, c in zip((inner, outer), scan[:2], strict=True):
+            ks = np.nonzero((c[1:] >= req) != (c[:-1] >= req))[0] + 1
+            for k in ks:
+                assert one_call.edges(grid, wall, req, 1e-5)(k) == fused.edges(
+                    grid, wall, req, 1e-5
+                )(k)
         # the exact values kept for the root search: at pressures the NumPy steps keep
         # too (fewer where inferred), the same values
         assert len(steps._exact) > 6  # scanned values near the required clearance too

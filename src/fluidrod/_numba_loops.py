@@ -617,15 +617,24 @@ def outline_clearances(
     *walls,
 ):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
-    fields of one wall tuple or of two, one after the other), without storing the
-    outlines; with ``infer``, a wall's row is skipped (given the value it is inferred
-    from) while the change of the ratio since its last computed row is below that row's
-    reach (:func:`_side_reach`, with the outline points' speeds); then every row next to
-    a change of the walls' joint side of ``required`` is computed."""
+    fields of one wall tuple or of two, one after the other): :func:`_scan`."""
     count = len(walls) // _WALL_FIELDS
     # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked below)
     tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
+    return _scan(ratio, rod, required, exact_all, infer, tables, count)
+
+
+@jit
+def _scan(ratio, rod, required, exact_all, infer, tables, count):  # pragma: no cover
+    """Per load ratio, the rod's outline and its clearance to each of the first ``count``
+    of ``tables``, without storing the outlines; with ``infer``, a wall's row is skipped
+    (given the value it is inferred from) while the change of the ratio since its last
+    computed row is below that row's reach (:func:`_side_reach`, with the outline
+    points' speeds); then every row next to a change of the walls' joint side of
+    ``required`` is computed. Returns the clearances, which are exact and which
+    computed, (W, P)."""
+    s, _, angle_per_load, _, _, radius, fibre_offset, fibre_side, tip_points = rod
     n = s.shape[0]
     rows = ratio.shape[0]
     theta = np.empty(n)
@@ -792,14 +801,58 @@ def clearance_roots(
     tip_points,
     *walls,
 ):  # pragma: no cover - compiled
-    """Per wall, where its scanned ``clearance`` (W, P) changes side of ``required``
-    between pressures k-1 and k, the pressure (MPa) where the exact clearance equals it
-    (Brent's method, :func:`_brent_root`; the scan's exact values reused), at k of
-    ``roots`` (W, P), nan elsewhere; and the status per root (0: found)."""
+    """The window edges of a scan: :func:`_edges`."""
+    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
+    law = (moduli_p, moduli, load_side)
+    return _edges(pressures, clearance, exact, required, law, xtol, rtol, maxiter, rod, tables)
+
+
+@jit
+def step_scan(
+    pressures,
+    ratio,
+    moduli_p,
+    moduli,
+    load_side,
+    xtol,
+    rtol,
+    maxiter,
+    s,
+    angle0,
+    angle_per_load,
+    x0,
+    y0,
+    radius,
+    fibre_offset,
+    fibre_side,
+    tip_points,
+    required,
+    *walls,
+):  # pragma: no cover - compiled
+    """A planner's step in one call: the inferring scan of ``pressures`` (load ratios
+    ``ratio``; :func:`_scan`) and its window edges (:func:`_edges`)."""
     count = len(walls) // _WALL_FIELDS
     tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     law = (moduli_p, moduli, load_side)
+    clearance, exact, computed = _scan(ratio, rod, required, False, True, tables, count)
+    roots, status = _edges(
+        pressures, clearance, exact, required, law, xtol, rtol, maxiter, rod, tables
+    )
+    return clearance, exact, computed, roots, status
+
+
+@jit
+def _edges(
+    pressures, clearance, exact, required, law, xtol, rtol, maxiter, rod, tables
+):  # pragma: no cover - compiled
+    """Per wall, where its scanned ``clearance`` (W, P) changes side of ``required``
+    between pressures k-1 and k, the pressure (MPa) where the exact clearance equals it
+    (Brent's method, :func:`brent_root_of`; the scan's exact values reused), at k of
+    ``roots`` (W, P), nan elsewhere; and the status per root (0: found)."""
+    s, tip_points = rod[0], rod[8]
+    count = clearance.shape[0]
     n = s.shape[0]
     theta = np.empty(n)
     x = np.empty(n)

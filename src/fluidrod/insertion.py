@@ -43,6 +43,7 @@ from .kernels import (
     clearance_roots,
     outline_clearances,
     outline_distances,
+    step_scan,
 )
 from .material import ConstantModulus, TabulatedModulus
 from .rod import FreePart, Shape, resolutions
@@ -261,7 +262,11 @@ class _StepModel:
         return self.free_part(pressures)
 
     def clearances(
-        self, pressures: FloatArray, required: float, infer: bool = True
+        self,
+        pressures: FloatArray,
+        required: float,
+        infer: bool = True,
+        xtol: float | None = None,
     ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
         """Smallest signed clearance (mm) to the inner and the outer wall per pressure,
         and where both are computed.
@@ -272,10 +277,21 @@ class _StepModel:
         ``infer``, a wall's value is not computed at a pressure where the outline
         cannot have moved far enough since the last computed one to bring it to the
         other side of ``required`` (see :func:`fluidrod.kernels.outline_clearances`):
-        it holds that one's value, which is on the same side.
+        it holds that one's value, which is on the same side. With ``xtol`` (MPa) too,
+        the window edges (:meth:`edges`) are found in the same compiled call.
         """
         walls = [w for w in (self.inner, self.outer) if w is not None]
-        fused = self._fused(pressures, required, False, walls, infer)
+        fused = None
+        roots = None
+        tables = self._tables(walls)
+        law = self._load_law()
+        if infer and xtol is not None and tables is not None and law is not None:
+            ratio = self.free_part.load_ratio(pressures)
+            stepped = step_scan(pressures, ratio, required, law, xtol, self._rod, tables)
+            if stepped is not None:
+                fused, roots = stepped[:3], stepped[3]
+        if fused is None:
+            fused = self._fused(pressures, required, False, walls, infer)
         c_all: list[FloatArray] = []
         near_all: list[NDArray[np.bool_]] = []
         computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
@@ -283,7 +299,7 @@ class _StepModel:
             c_all, near_all = list(fused[0]), list(fused[1])
             computed = np.asarray(fused[2].all(axis=0), dtype=bool)
             self._scanned = (pressures, required, fused[0], fused[1])
-            self._roots_of = None
+            self._roots_of = None if roots is None else (float(xtol), roots)  # type: ignore[arg-type]
         else:
             outlines = self.shape(pressures).outline(self.tip_points)
             for wall in walls:
@@ -705,7 +721,7 @@ def plan_insertion(
     parts = _free_parts(design, lfs, origin, direction, tolerance, top)
     for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
-        c_in, c_out, computed = model.clearances(grid_exact, req)
+        c_in, c_out, computed = model.clearances(grid_exact, req, xtol=xtol)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]
         # 1. the paper's procedure

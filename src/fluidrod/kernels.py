@@ -254,6 +254,7 @@ class _Compiled(NamedTuple):
     clearance_roots: Callable[..., Any]
     polyline_distance: Callable[..., Any]
     outline_distances: Callable[..., Any]
+    step_scan: Callable[..., Any]
 
 
 @functools.cache
@@ -277,6 +278,7 @@ def _compiled() -> _Compiled | None:
         clearance_roots=loops.clearance_roots,
         polyline_distance=loops.polyline_distance,
         outline_distances=loops.outline_distances,
+        step_scan=loops.step_scan,
     )
 
 
@@ -660,9 +662,15 @@ def clearance_roots(
         *tables[0],
         *(tables[1] if len(tables) == 2 else ()),
     )
+    _check_edges(status, pressures)
+    result: FloatArray = roots
+    return result
+
+
+def _check_edges(status: NDArray[np.intp], pressures: FloatArray) -> None:
+    """Raise for a failed root search of the compiled window edges (``status`` (W, P))."""
     if not status.any():
-        result: FloatArray = roots
-        return result
+        return
     for code, error, what in (
         (-1, ValueError, "the exact clearances at its ends are on one side of the required one"),
         (-3, ValueError, "a clearance is not a number"),
@@ -675,6 +683,44 @@ def clearance_roots(
                 f"bar (wall {w}): {what}"
             )
     raise AssertionError(f"unknown status of the root search: {status.max()}")  # pragma: no cover
+
+
+def step_scan(
+    pressures: FloatArray,
+    load_ratio: FloatArray,
+    required: float,
+    law: LoadLaw,
+    xtol: float,
+    rod: OutlineArrays,
+    tables: Sequence[WallTable],
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], FloatArray] | None:
+    """A planner's step in one compiled call: :func:`outline_clearances` of ``pressures``
+    (MPa, at load ratios ``load_ratio``) inferring the rows it need not compute, then
+    :func:`clearance_roots` of that scan. Returns the clearances (W, P) mm, which are
+    exact and which computed, and the window edges (W, P) MPa (nan where none); ``None``
+    when the numba kernels are not in use."""
+    compiled = _kernels()
+    if compiled is None:
+        return None
+    if len(tables) not in (1, 2):
+        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
+    pressures = np.ascontiguousarray(pressures, dtype=np.float64)
+    clearance, exact, computed, roots, status = compiled.step_scan(
+        pressures,
+        np.ascontiguousarray(load_ratio, dtype=np.float64),
+        np.ascontiguousarray(law.pressures, dtype=np.float64),
+        np.ascontiguousarray(law.moduli, dtype=np.float64),
+        float(law.side),
+        float(xtol),
+        float(BRENT_RTOL),
+        BRENT_MAXITER,
+        *rod,
+        float(required),
+        *tables[0],
+        *(tables[1] if len(tables) == 2 else ()),
+    )
+    _check_edges(status, pressures)
+    return clearance, exact, computed, roots
 
 
 def fine_table(
