@@ -309,10 +309,10 @@ class _StepModel:
                     c[near] = wall.smallest(outlines[near])[0]
                 c_all.append(c)
                 near_all.append(near)
-        for wall, c, near in zip(walls, c_all, near_all, strict=True):
-            # kept: Brent's method starts from these pressures
-            for p, value in zip(pressures[near], c[near], strict=True):
-                self._exact[(id(wall), float(p))] = float(value)
+        if roots is None:  # kept: Brent's method (brentq) starts from these pressures
+            for wall, c, near in zip(walls, c_all, near_all, strict=True):
+                for p, value in zip(pressures[near], c[near], strict=True):
+                    self._exact[(id(wall), float(p))] = float(value)
         inf = np.full(len(pressures), np.inf)
         return c_all[0], (c_all[1] if self.outer is not None else inf), computed
 

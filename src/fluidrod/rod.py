@@ -438,14 +438,14 @@ class FreePart:
         material_s = np.concatenate(
             [geometry.length - lf + s for lf, s in zip(free_lengths, grids, strict=True)]
         )
-        arrays = cls._profile_arrays(geometry, material_s)
-        ends = np.cumsum([len(s) for s in grids])[:-1]
+        arrays = (material_s, *cls._profile_arrays(geometry, material_s))
+        stops = np.cumsum([len(s) for s in grids]).tolist()
         parts = []
-        for lf, s, *pieces in zip(
-            free_lengths, grids, *(np.split(a, ends) for a in (material_s, *arrays)), strict=True
-        ):
+        for lf, s, start, stop in zip(free_lengths, grids, [0, *stops[:-1]], stops, strict=True):
             part = cls.__new__(cls)
-            part._set(geometry, material, lf, s, origin, direction, *pieces)
+            part._set(
+                geometry, material, lf, s, origin, direction, *(a[start:stop] for a in arrays)
+            )
             parts.append(part)
         return parts
 
