@@ -135,14 +135,18 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
 
     from fluidrod import kernels
 
+    before = kernels.numba_in_use()
     compiled = kernels.use_numba(numba)
-    one_patient(0)  # compile (or load the compiled kernels) before the workers fork
-    t0 = time.perf_counter()
-    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    initializer = kernels.use_numba if method == "spawn" else None
-    with mp.get_context(method).Pool(workers, initializer, (numba,)) as pool:
-        out = pool.map(one_patient, range(count), chunksize=max(1, count // (4 * workers)))
-    wall = time.perf_counter() - t0
+    try:
+        one_patient(0)  # compile (or load the compiled kernels) before the workers fork
+        t0 = time.perf_counter()
+        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+        initializer = kernels.use_numba if method == "spawn" else None
+        with mp.get_context(method).Pool(workers, initializer, (numba,)) as pool:
+            out = pool.map(one_patient, range(count), chunksize=max(1, count // (4 * workers)))
+        wall = time.perf_counter() - t0
+    finally:  # the kernels in use before (the studies after it run with them)
+        kernels.use_numba(before)
     per = [o[0] for o in out]
     peak_mb = (
         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -346,6 +350,13 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
     return out
 
 
+def kernel_names() -> str:
+    """Which wall-distance kernels are in use."""
+    from fluidrod import kernels
+
+    return "numba" if kernels.numba_in_use() else "NumPy"
+
+
 def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | None = None) -> str:
     lines = [
         "# fluidrod benchmarks",
@@ -400,7 +411,8 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
         "",
         "The wall-distance table the pressure scan reads (paper-curved): its error bound "
         "(twice the largest error measured at cell centres within the band), the time of a "
-        "first plan, which builds it, and whether the plan (grid pressures and windows) is "
+        f"first plan, which builds it ({kernel_names()} kernels), and whether the plan (grid "
+        "pressures and windows) is "
         "identical to the one with the finest table. Values within the error bound of the "
         "required clearance, window edges and reported clearances are computed exactly, "
         "so the spacing changes the time, not the plan. The default is L/100.",

@@ -21,9 +21,15 @@ def _bench():
 
 
 def test_benchmarks_quick(tmp_path):
+    from fluidrod import kernels
+
     bench = _bench()
     out = tmp_path / "results.md"
+    before = kernels.numba_in_use()
     assert bench.main(["--quick", "--out", str(out)]) == 0
+    # the population run's NumPy baseline leaves the kernels as they were (the studies
+    # after it are timed with them)
+    assert kernels.numba_in_use() == before
     text = out.read_text()
     assert "10-step insertion plan" in text and "Resolution study" in text
     # the resolution study reports a clearance error that shrinks with the tolerance
