@@ -326,7 +326,7 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
 
     paper = fr.load_design("paper-curved")
     anatomy = fr.get_anatomy("paper-basal-turn")
-    spacings = (1 / 400, 1 / 100) if quick else (1 / 400, 1 / 200, 1 / 100, 1 / 50)
+    spacings = (1 / 400, 1 / 80) if quick else (1 / 400, 1 / 200, 1 / 100, 1 / 80, 1 / 50)
     out, reference = [], None
     for spacing in spacings:
         times = []
@@ -415,7 +415,7 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
         "pressures and windows) is "
         "identical to the one with the finest table. Values within the error bound of the "
         "required clearance, window edges and reported clearances are computed exactly, "
-        "so the spacing changes the time, not the plan. The default is L/100.",
+        "so the spacing changes the time, not the plan. The default is L/80.",
         "",
         "| spacing | inner wall error bound (% of L) | outer wall error bound (% of L) | "
         "first plan (ms) | same plan |",

@@ -495,7 +495,8 @@ class WallDistance:
         point found may not be the deepest one beyond the wall, but the result is
         negative whenever the row lies more than twice ``table_error`` beyond it (a
         sample on the path crosses the band there): what the insertion planner decides
-        on (its steps are below 0.55 of the band for the built-in carriers); the
+        on (its steps are below 0.45 of the band for the built-in carriers with the default
+        table spacing); the
         clearances it reports are computed from all points exactly.
         """
         p = np.asarray(points, dtype=float)

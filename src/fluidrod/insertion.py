@@ -621,7 +621,7 @@ def plan_insertion(
     stylet_position: float = 0.0,
     offset: float | None = None,
     tolerance: float = 3e-4,
-    field_spacing: float = 1 / 100,
+    field_spacing: float = 1 / 80,
     pressure_tolerance: float | None = None,
     progress: Callable[[int, int], None] | None = None,
 ) -> InsertionPlan:
@@ -652,9 +652,11 @@ def plan_insertion(
         default 3e-4 keeps clearances within 0.01 % of L: benchmarks/results.md).
     field_spacing
         Spacing of the tabulated wall distances the pressure scan uses, relative to
-        ``L`` (default 1/100). It sets the speed, not the result: every scanned
+        ``L`` (default 1/80). It sets the speed, not the decisions: every scanned
         clearance within the table's measured error of the required clearance, every
-        window edge and every reported clearance is computed exactly.
+        window edge and the clearances at the chosen pressure are computed exactly; only
+        the clearances reported at the paper's grid pressure (``inner_at_grid``,
+        ``outer_at_grid``) are the scan's tabulated ones, within the table's error.
     pressure_tolerance
         Accuracy (MPa) of the window edges found by Brent's method; default 1e-4 bar
         (0.1 mbar, finer than a pressure controller sets).
