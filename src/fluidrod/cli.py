@@ -10,6 +10,7 @@ import argparse
 import json
 import logging
 import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -898,8 +899,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    # one command is one plan or a few: loading the compiled kernels (about half a
+    # second) costs more than they save, so the command line uses the NumPy kernels
+    # unless FLUIDROD_NUMBA=1 asks for them (the Python API uses them when installed)
+    from .kernels import numba_kernels
+
     try:
-        return int(args.func(args) or 0)
+        with numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"):
+            return int(args.func(args) or 0)
     except FluidrodError as exc:
         print(f"fluidrod: error: {exc}", file=sys.stderr)
         return 2

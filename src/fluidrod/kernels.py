@@ -35,10 +35,11 @@ planner's pressure scan and root search. The numba loops are in
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -301,6 +302,19 @@ def use_numba(enabled: bool) -> bool:
 def numba_in_use() -> bool:
     """Whether the numba kernels are in use."""
     return _kernels() is not None
+
+
+@contextlib.contextmanager
+def numba_kernels(enabled: bool) -> Iterator[None]:
+    """Within the block, use the numba kernels (if installed) or the NumPy ones; the
+    previous choice after it. Neither imports numba (its kernels load on first use)."""
+    global _USE_NUMBA
+    before = _USE_NUMBA
+    _USE_NUMBA = bool(enabled)
+    try:
+        yield
+    finally:
+        _USE_NUMBA = before
 
 
 def project_on_segments(
