@@ -25,12 +25,15 @@ selects the NumPy versions.
 
 and, in numba only (each returns ``None`` without it, and its caller takes the same
 steps with the kernels above): :func:`fine_table`, the values of a wall distance's fine
-table and their measured error; :func:`smallest_clearance`, the steps of
+table and their measured error; :func:`polyline_distance`, :func:`nearest_vertex` and
+:func:`project_on_segments` in one pass; :func:`smallest_clearance`, the steps of
 :meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
-distances) in one call; and :func:`outline_clearances` (a rod's shape and outline at
-many loads and their clearances to one or two walls in one pass), the insertion
-planner's pressure scan and root search. The numba loops are in
-:mod:`fluidrod._numba_loops`.
+distances) in one call; and for the insertion planner: :func:`outline_clearances` (a
+rod's shape and outline at many loads and their clearances to one or two walls in one
+pass, inferring the rows it need not compute), :func:`clearance_roots` (the window edges
+of such a scan by Brent's method, the roots of :func:`scipy.optimize.brentq`),
+:func:`step_scan` (both in one call) and :func:`outline_distances` (a step's exact
+clearances from every outline point). The numba loops are in :mod:`fluidrod._numba_loops`.
 """
 
 from __future__ import annotations
