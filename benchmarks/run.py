@@ -143,7 +143,10 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
         initializer = kernels.use_numba if method == "spawn" else None
         with mp.get_context(method).Pool(workers, initializer, (numba,)) as pool:
-            out = pool.map(one_patient, range(count), chunksize=max(1, count // (4 * workers)))
+            # chunks of at most 50 patients, so that neither process idles at the end
+            # (with a quarter of a process's share per chunk, one idled for 2.7 s)
+            chunk = max(1, min(50, count // (4 * workers)))
+            out = pool.map(one_patient, range(count), chunksize=chunk)
         wall = time.perf_counter() - t0
     finally:  # the kernels in use before (the studies after it run with them)
         kernels.use_numba(before)
