@@ -46,8 +46,8 @@ _GRID_RUN = 16
 ) = range(20)
 #: fields of a wall tuple (those of WallTable)
 _WALL_FIELDS = _STACK
-if _WALL_FIELDS != 18:  # pragma: no cover - the literal slices of outline_clearances
-    raise ImportError("the wall tuple changed: update outline_clearances's slices")
+if _WALL_FIELDS != 18:  # pragma: no cover - the literal slices of _walls_of
+    raise ImportError("the wall tuple changed: update _walls_of's slices")
 
 
 @jit
@@ -507,6 +507,14 @@ def _with_work(wall):  # pragma: no cover - compiled
 
 
 @jit
+def _walls_of(walls):  # pragma: no cover - compiled
+    """The wall tuples (with their work arrays) from the fields of one or two walls, one
+    after the other, and how many walls they are (with one, both tuples are that wall)."""
+    # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked above)
+    return (_with_work(walls[:18]), _with_work(walls[-18:])), len(walls) // _WALL_FIELDS
+
+
+@jit
 def smallest_clearance(points, *wall):  # pragma: no cover - compiled
     table = _with_work(wall)
     rows, n = points.shape[0], points.shape[1]
@@ -618,9 +626,7 @@ def outline_clearances(
 ):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
     fields of one wall tuple or of two, one after the other): :func:`_scan`."""
-    count = len(walls) // _WALL_FIELDS
-    # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked below)
-    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    tables, count = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     return _scan(ratio, rod, required, exact_all, infer, tables, count)
 
@@ -802,7 +808,7 @@ def clearance_roots(
     *walls,
 ):  # pragma: no cover - compiled
     """The window edges of a scan: :func:`_edges`."""
-    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    tables, _ = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     law = (moduli_p, moduli, load_side)
     return _edges(pressures, clearance, exact, required, law, xtol, rtol, maxiter, rod, tables)
@@ -832,8 +838,7 @@ def step_scan(
 ):  # pragma: no cover - compiled
     """A planner's step in one call: the inferring scan of ``pressures`` (load ratios
     ``ratio``; :func:`_scan`) and its window edges (:func:`_edges`)."""
-    count = len(walls) // _WALL_FIELDS
-    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    tables, count = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     law = (moduli_p, moduli, load_side)
     clearance, exact, computed = _scan(ratio, rod, required, False, True, tables, count)
@@ -903,8 +908,7 @@ def outline_distances(
 ):  # pragma: no cover - compiled
     """The rod's fibre and outline at one load ratio, and every outline point's exact
     signed distance and foot arc length to each of ``walls`` (W, M)."""
-    count = len(walls) // _WALL_FIELDS
-    tables = (_with_work(walls[:18]), _with_work(walls[-18:]))
+    tables, count = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     n = s.shape[0]
     m = 2 * n + tip_points

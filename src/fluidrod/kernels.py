@@ -551,6 +551,14 @@ class OutlineArrays(NamedTuple):
     tip_points: int
 
 
+def _wall_fields(tables: Sequence[WallTable]) -> tuple:
+    """The fields of one or two walls' tables, one after the other, as the fused kernels
+    take them (numba types a flat argument list, not a tuple of tuples, in Python)."""
+    if len(tables) not in (1, 2):
+        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
+    return tuple(field for table in tables for field in table)
+
+
 def outline_clearances(
     load_ratio: FloatArray,
     rod: OutlineArrays,
@@ -587,16 +595,13 @@ def outline_clearances(
     compiled = _kernels()
     if compiled is None:
         return None
-    if len(tables) not in (1, 2):
-        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
     result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.outline_clearances(
         np.ascontiguousarray(load_ratio, dtype=np.float64),
         *rod,
         float(required),
         bool(exact_all),
         bool(infer),
-        *tables[0],
-        *(tables[1] if len(tables) == 2 else ()),
+        *_wall_fields(tables),
     )
     return result
 
@@ -612,12 +617,8 @@ def outline_distances(
     compiled = _kernels()
     if compiled is None:
         return None
-    if len(tables) not in (1, 2):
-        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
     result: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] = (
-        compiled.outline_distances(
-            float(load_ratio), *rod, *tables[0], *(tables[1] if len(tables) == 2 else ())
-        )
+        compiled.outline_distances(float(load_ratio), *rod, *_wall_fields(tables))
     )
     return result
 
@@ -635,6 +636,19 @@ class LoadLaw(NamedTuple):
 #: SciPy's brentq defaults: the smallest relative tolerance and the iterations
 BRENT_RTOL = 4 * np.finfo(float).eps
 BRENT_MAXITER = 100
+
+
+def _root_search(law: LoadLaw, xtol: float) -> tuple:
+    """The compiled root search's arguments: the load law, the absolute tolerance
+    ``xtol`` (MPa), SciPy's relative tolerance and iterations."""
+    return (
+        np.ascontiguousarray(law.pressures, dtype=np.float64),
+        np.ascontiguousarray(law.moduli, dtype=np.float64),
+        float(law.side),
+        float(xtol),
+        float(BRENT_RTOL),
+        BRENT_MAXITER,
+    )
 
 
 def clearance_roots(
@@ -669,15 +683,9 @@ def clearance_roots(
         np.ascontiguousarray(clearance, dtype=np.float64),
         np.ascontiguousarray(exact, dtype=np.bool_),
         float(required),
-        np.ascontiguousarray(law.pressures, dtype=np.float64),
-        np.ascontiguousarray(law.moduli, dtype=np.float64),
-        float(law.side),
-        float(xtol),
-        float(BRENT_RTOL),
-        BRENT_MAXITER,
+        *_root_search(law, xtol),
         *rod,
-        *tables[0],
-        *(tables[1] if len(tables) == 2 else ()),
+        *_wall_fields(tables),
     )
     _check_edges(status, pressures)
     result: FloatArray = roots
@@ -719,22 +727,14 @@ def step_scan(
     compiled = _kernels()
     if compiled is None:
         return None
-    if len(tables) not in (1, 2):
-        raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
     pressures = np.ascontiguousarray(pressures, dtype=np.float64)
     clearance, exact, computed, roots, status = compiled.step_scan(
         pressures,
         np.ascontiguousarray(load_ratio, dtype=np.float64),
-        np.ascontiguousarray(law.pressures, dtype=np.float64),
-        np.ascontiguousarray(law.moduli, dtype=np.float64),
-        float(law.side),
-        float(xtol),
-        float(BRENT_RTOL),
-        BRENT_MAXITER,
+        *_root_search(law, xtol),
         *rod,
         float(required),
-        *tables[0],
-        *(tables[1] if len(tables) == 2 else ()),
+        *_wall_fields(tables),
     )
     _check_edges(status, pressures)
     return clearance, exact, computed, roots
