@@ -470,7 +470,7 @@ def test_compiled_root_search_says_where_the_table_misled_it(paper_anatomy):
     true = [model.clearance(p, inner) for p in pressures]
     req = min(true) - 1.0  # both exact clearances clear of it
     fake = np.array([[req + 1.0, req - 1.0]])  # but the scan says it changes side
-    law = model._load_law()
+    law = model._law
     with pytest.raises(ValueError, match="on one side"):
         kernels.clearance_roots(
             pressures,

@@ -234,6 +234,8 @@ class _StepModel:
     ) -> None:
         self.inner = inner
         self.outer = outer
+        #: the walls present (the inner one, and the outer one if the anatomy has it)
+        self._walls = [w for w in (inner, outer) if w is not None]
         self.tip_points = tip_points
         self._exact: dict[tuple[int, float], float] = {}
         if free_part is None:
@@ -254,6 +256,7 @@ class _StepModel:
             float(g.fibre_side),
             tip_points,
         )
+        self._law = _load_law(part)
         #: the last scan (pressures, required, clearances, exact flags) and its edges
         self._scanned: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
         self._roots_of: tuple[float, FloatArray | None] | None = None
@@ -280,11 +283,11 @@ class _StepModel:
         it holds that one's value, which is on the same side. With ``xtol`` (MPa) too,
         the window edges (:meth:`edges`) are found in the same compiled call.
         """
-        walls = [w for w in (self.inner, self.outer) if w is not None]
+        walls = self._walls
         fused = None
         roots = None
         tables = self._tables(walls)
-        law = self._load_law()
+        law = self._law
         if infer and xtol is not None and tables is not None and law is not None:
             ratio = self.free_part.load_ratio(pressures)
             stepped = step_scan(pressures, ratio, required, law, xtol, self._rod, tables)
@@ -358,7 +361,7 @@ class _StepModel:
         scanned = self._scanned
         if scanned is None or scanned[0] is not pressures or scanned[1] != required:
             return search
-        w = [x for x in (self.inner, self.outer) if x is not None].index(wall)
+        w = self._walls.index(wall)
 
         def compiled(k: int) -> float:
             roots = self._compiled_roots(xtol)
@@ -374,9 +377,8 @@ class _StepModel:
             return self._roots_of[1]
         assert self._scanned is not None  # (edges() hands out this search only after a scan)
         pressures, required, clearance, exact = self._scanned
-        walls = [x for x in (self.inner, self.outer) if x is not None]
-        tables = self._tables(walls)
-        law = self._load_law()
+        tables = self._tables(self._walls)
+        law = self._law
         roots = None
         if tables is not None and law is not None:
             roots = clearance_roots(
@@ -384,17 +386,6 @@ class _StepModel:
             )
         self._roots_of = (xtol, roots)
         return roots
-
-    def _load_law(self) -> LoadLaw | None:
-        """The load ratio's law for the compiled root search (``None`` for a material
-        that is neither a constant nor a tabulated modulus)."""
-        material = self.free_part.material
-        side = float(self.free_part.geometry.fibre_side)
-        if isinstance(material, ConstantModulus):
-            return LoadLaw(np.zeros(1), np.array([material.youngs_modulus]), side)
-        if isinstance(material, TabulatedModulus):
-            return LoadLaw(material.pressures, material.moduli, side)
-        return None
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
@@ -415,7 +406,7 @@ class _StepModel:
         """Fibre (N, 2) mm, outline (M, 2) mm and exact clearances (distance to the wall
         polylines from every outline point: the reported clearance is exact however deep
         the outline lies beyond the wall) at one pressure."""
-        walls = [w for w in (self.inner, self.outer) if w is not None]
+        walls = self._walls
         tables = self._tables(walls)
         fused = None
         if tables is not None:
@@ -453,6 +444,18 @@ class _StepModel:
             (float(outline[k, 0]), float(outline[k, 1])),
             float(foot[k]),
         )
+
+
+def _load_law(part: FreePart) -> LoadLaw | None:
+    """The load ratio's law of a free part for the compiled root search (``None`` for a
+    material that is neither a constant nor a tabulated modulus)."""
+    material = part.material
+    side = float(part.geometry.fibre_side)
+    if isinstance(material, ConstantModulus):
+        return LoadLaw(np.zeros(1), np.array([material.youngs_modulus]), side)
+    if isinstance(material, TabulatedModulus):
+        return LoadLaw(material.pressures, material.moduli, side)
+    return None
 
 
 def _free_parts(
