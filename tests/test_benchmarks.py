@@ -21,8 +21,6 @@ def _bench():
 
 
 def test_benchmarks_quick(tmp_path):
-    from fluidrod import kernels
-
     bench = _bench()
     out = tmp_path / "results.md"
     before = kernels.numba_in_use()
@@ -54,17 +52,12 @@ def test_calibration_benchmark_quick(tmp_path):
 
 
 @pytest.mark.parametrize("a_value", [7.9, 9.23, 10.8])
-def test_population_plans_are_the_same_with_either_kernels(a_value):
+def test_population_plans_are_the_same_with_either_kernels(a_value, plans_with_either_kernels):
     """The population benchmark's patients (from the smallest to the largest A-value):
     the numba kernels' plan, with its pressure scan inferring most rows, is the NumPy
     kernels' full scan to the last bit."""
     anatomy, result = _bench().population_patient(a_value)
-    plans = []
-    for compiled in (True, False):
-        kernels.use_numba(compiled)
-        fr.insertion._FIELD_CACHE.clear()
-        plans.append(fr.plan_insertion(result.cone, anatomy, steps=10))
-    kernels.use_numba(True)
+    plans = plans_with_either_kernels(result.cone, anatomy, steps=10)
     fr.insertion._FIELD_CACHE.clear()
     assert any(s.window is not None for s in plans[0].steps)
     for a, b in zip(plans[0].steps, plans[1].steps, strict=True):

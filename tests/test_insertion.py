@@ -166,17 +166,12 @@ def test_table_error_bounds_the_tabulated_distance(paper_anatomy):
     assert err.max() <= wall.table_error
 
 
-def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(paper_anatomy):
-    from fluidrod import kernels
-
+def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(
+    paper_anatomy, plans_with_either_kernels
+):
     design = fr.load_design("paper-curved")
     inner_only = dataclasses.replace(paper_anatomy, outer=None)
-    plans = []
-    for compiled in (True, False):
-        kernels.use_numba(compiled)
-        fr.insertion._FIELD_CACHE.clear()
-        plans.append(fr.plan_insertion(design, inner_only, steps=4))
-    kernels.use_numba(True)
+    plans = plans_with_either_kernels(design, inner_only, steps=4)
     full = fr.plan_insertion(design, paper_anatomy, steps=4)
     for a, b, c in zip(plans[0].steps, plans[1].steps, full.steps, strict=True):
         assert a.outer is None and a.outer_at_grid is None

@@ -16,6 +16,19 @@ def _spiral(turn: float, n: int) -> PlanarCurve:
     return PlanarCurve.from_angle(s, turn * s / 30.0, np.full(n, turn / 30.0))
 
 
+def _planned_walls(design, anatomy):
+    """The wall distances a plan of ``design`` in ``anatomy`` tabulates (built by a
+    short plan), its stylet tip (mm) and direction (rad)."""
+    import fluidrod as fr
+
+    fr.insertion._FIELD_CACHE.clear()
+    assert fr.plan_insertion(design, anatomy, steps=2).steps  # builds the tables
+    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    a = design.target_offset
+    x0, y0, t0 = anatomy.at_scale(design.scale).inner.at(0.0)
+    return inner, outer, (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0))), float(t0)
+
+
 @pytest.fixture(params=[True, False], ids=["numba", "numpy"])
 def either_kernels(request):
     """Each kernel set in turn (the numba ones are restored afterwards)."""
@@ -217,16 +230,10 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
     from fluidrod.units import BAR
 
     design = fr.load_design(name)
-    fr.insertion._FIELD_CACHE.clear()
-    plan = fr.plan_insertion(design, paper_anatomy, steps=3)  # builds the tables
-    assert plan.steps
-    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    inner, outer, origin, t0 = _planned_walls(design, paper_anatomy)
     grid = np.arange(121) * 0.05 * BAR
-    a = design.target_offset
-    x0, y0, t0 = paper_anatomy.at_scale(design.scale).inner.at(0.0)
-    origin = (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0)))
     for lf in (0.3 * design.length, design.length):
-        args = (design, lf, origin, float(t0), inner, outer, 3e-4, 6 * BAR)
+        args = (design, lf, origin, t0, inner, outer, 3e-4, 6 * BAR)
         # a required clearance that some scanned values are within the table's error of
         kernels.use_numba(False)
         tabulated = fr.insertion._StepModel(*args).clearances(grid, -1e9)[0]
@@ -457,14 +464,9 @@ def test_compiled_root_search_says_where_the_table_misled_it(paper_anatomy):
     from fluidrod.units import BAR
 
     design = fr.load_design("paper-curved")
-    fr.insertion._FIELD_CACHE.clear()
-    fr.plan_insertion(design, paper_anatomy, steps=2)
-    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
-    a = design.target_offset
-    x0, y0, t0 = paper_anatomy.at_scale(design.scale).inner.at(0.0)
-    origin = (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0)))
+    inner, outer, origin, t0 = _planned_walls(design, paper_anatomy)
     model = fr.insertion._StepModel(
-        design, 0.5 * design.length, origin, float(t0), inner, outer, 3e-4, 6 * BAR
+        design, 0.5 * design.length, origin, t0, inner, outer, 3e-4, 6 * BAR
     )
     pressures = np.array([0.0, 0.1 * BAR])
     true = [model.clearance(p, inner) for p in pressures]
@@ -484,7 +486,9 @@ def test_compiled_root_search_says_where_the_table_misled_it(paper_anatomy):
         )
 
 
-def test_plan_with_a_tabulated_modulus_is_the_same_with_either_kernels(paper_anatomy):
+def test_plan_with_a_tabulated_modulus_is_the_same_with_either_kernels(
+    paper_anatomy, plans_with_either_kernels
+):
     """The compiled root search interpolates E(p) as NumPy does: the same plan."""
     from dataclasses import replace
 
@@ -494,12 +498,7 @@ def test_plan_with_a_tabulated_modulus_is_the_same_with_either_kernels(paper_ana
     base = fr.load_design("paper-curved")
     table = fr.TabulatedModulus(np.array([0.0, 2.0, 6.0]) * BAR, np.array([0.9, 0.8, 0.7]))
     design = replace(base, material=table)
-    plans = []
-    for use in (False, True):
-        kernels.use_numba(use)
-        fr.insertion._FIELD_CACHE.clear()
-        plans.append(fr.plan_insertion(design, paper_anatomy, steps=4))
-    kernels.use_numba(True)
+    plans = plans_with_either_kernels(design, paper_anatomy, steps=4)
     edges = 0
     for a, b in zip(plans[0].steps, plans[1].steps, strict=True):
         assert a.windows == b.windows
@@ -549,14 +548,9 @@ def test_outline_distances_equal_the_separate_kernels(paper_anatomy):
     import fluidrod as fr
 
     design = fr.load_design("paper-curved")
-    fr.insertion._FIELD_CACHE.clear()
-    fr.plan_insertion(design, paper_anatomy, steps=2)
-    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
-    a = design.target_offset
-    x0, y0, t0 = paper_anatomy.at_scale(design.scale).inner.at(0.0)
-    origin = (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0)))
+    inner, outer, origin, t0 = _planned_walls(design, paper_anatomy)
     model = fr.insertion._StepModel(
-        design, 0.7 * design.length, origin, float(t0), inner, outer, 3e-4, 0.6
+        design, 0.7 * design.length, origin, t0, inner, outer, 3e-4, 0.6
     )
     pressure = 0.37
     ratio = float(model.free_part.load_ratio(pressure)[0])
