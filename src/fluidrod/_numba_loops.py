@@ -252,17 +252,16 @@ def _nearest_vertex_of(
 
 
 @jit
-def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma: no cover
-    n = points.shape[0]
-    index = np.empty(n, dtype=np.intp)
-    stack = np.empty(depth + 2, dtype=np.intp)
-    bound = np.empty(depth + 2)
+def _nearest_vertices(
+    points, vertices, lower, upper, depth, leaf_size, stack, bound, index
+):  # pragma: no cover - compiled
+    """The nearest vertex of each of ``points`` into ``index``, each search bounded by
+    the previous point's nearest vertex: points in a row along a curve (a fibre, an
+    outline, a grid line) have theirs close together."""
     previous = -1
-    for i in range(n):
+    for i in range(points.shape[0]):
         px = points[i, 0]
         py = points[i, 1]
-        # bounded by the previous point's nearest vertex: points in a row along a curve
-        # (a fibre, a grid line) have theirs close together
         within2 = math.inf
         if previous >= 0:
             dx = vertices[previous, 0] - px
@@ -273,6 +272,14 @@ def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma:
         )
         previous = found if found >= 0 else previous
         index[i] = previous
+
+
+@jit
+def nearest_vertex(points, vertices, lower, upper, depth, leaf_size):  # pragma: no cover
+    index = np.empty(points.shape[0], dtype=np.intp)
+    stack = np.empty(depth + 2, dtype=np.intp)
+    bound = np.empty(depth + 2)
+    _nearest_vertices(points, vertices, lower, upper, depth, leaf_size, stack, bound, index)
     return index
 
 
@@ -294,22 +301,13 @@ def _polyline_distances(
     bound,
 ):  # pragma: no cover - compiled
     """nearest_vertex and project_on_segments of ``points`` into ``signed``, ``foot_s``."""
-    previous = -1
-    for i in range(points.shape[0]):
-        px = points[i, 0]
-        py = points[i, 1]
-        within2 = math.inf
-        if previous >= 0:
-            dx = vertices[previous, 0] - px
-            dy = vertices[previous, 1] - py
-            within2 = dx * dx + dy * dy
-        found = _nearest_vertex_of(
-            px, py, vertices, lower, upper, depth, leaf_size, stack, bound, within2
-        )
-        previous = found if found >= 0 else previous
-        signed[i], foot_s[i] = _project_one(
-            px, py, previous, vertices, segments, segment_length2, vertex_s, free_side
-        )
+    index = np.empty(points.shape[0], dtype=np.intp)
+    _nearest_vertices(points, vertices, lower, upper, depth, leaf_size, stack, bound, index)
+    distance, foot = project_on_segments(
+        points, index, vertices, segments, segment_length2, vertex_s, free_side
+    )
+    signed[:] = distance
+    foot_s[:] = foot
 
 
 @jit
