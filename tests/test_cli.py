@@ -54,7 +54,7 @@ def test_shape_csv_and_plot(capsys, tmp_path):
     [
         (("shape", "paper-curved", "--pressure", "6"), "no unit"),
         (("shape", "nonexistent", "--pressure", "6bar"), "neither a built-in"),
-        (("shape", "paper-curved", "--pressure", "6bar", "--free-length", "2"), "free_length"),
+        (("shape", "paper-curved", "--pressure", "6bar", "--free-length", "2"), "--free-length"),
         (("shape", "paper-curved", "--pressure", "6bar", "--plot", "x.bmp"), "unknown format"),
         (("scale", "paper-curved", "--factor", "-1", "--out", "x.toml"), "factor"),
         (("insert", "paper-curved", "--clearance", "lots"), "clearance"),

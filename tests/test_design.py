@@ -38,7 +38,9 @@ def test_units():
     assert parse_pressure_list("0,3,4.6,6bar", "p") == pytest.approx([0, 0.3, 0.46, 0.6])
     assert parse_pressure_list("0:6:1bar", "p") == pytest.approx([0.1 * i for i in range(7)])
     assert parse_fraction_or_length("1%", "c", 126.0) == pytest.approx(1.26)
-    assert parse_fraction_or_length("0.5", "c", 126.0) == pytest.approx(63.0)
+    assert parse_fraction_or_length("0.5", "c", 126.0, bare_fraction=True) == pytest.approx(63.0)
+    with pytest.raises(fr.InputError, match=r"1 % of L \(1.26 mm\) or 1 mm\?"):
+        parse_fraction_or_length("1", "c", 126.0)
     assert parse_fraction_or_length("2 mm", "c", 126.0) == pytest.approx(2.0)
     for bad, kind in ((6, "pressure"), ("6", "pressure"), ("6 mm", "pressure"), ("abc", "length")):
         with pytest.raises(fr.InputError, match="x:"):

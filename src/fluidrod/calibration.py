@@ -316,10 +316,11 @@ class CalibrationResult:
 
     def write(self, folder: str | Path) -> list[Path]:
         """``calibration.json``, ``modulus.csv`` (a table design files can reference) and a plot."""
+        from .outputs import ensure_folder, write_manifest
         from .plots import _figure, save_figure
         from .tables import write_csv, write_json
 
-        folder = Path(folder)
+        folder = ensure_folder(folder)
         files = [write_json(folder / "calibration.json", self.to_dict())]
         mat = self.material()
         files.append(
@@ -359,6 +360,13 @@ class CalibrationResult:
         bx.set_ylabel("effective modulus (MPa)")
         bx.legend()
         files.append(save_figure(fig, folder / "calibration.png"))
+        files.append(
+            write_manifest(
+                folder,
+                {f.name: "test-cylinder calibration" for f in files},
+                extra={"what": "fluidrod calibrate"},
+            )
+        )
         return files
 
 

@@ -11,12 +11,16 @@ import json
 import logging
 import math
 import os
+import signal
 import sys
+import threading
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from ._version import __version__
-from .errors import FluidrodError, InputError
+from .errors import FluidrodError, InputError, OutputError
 from .units import BAR, parse_fraction_or_length, parse_pressure_list, parse_quantity
 
 __all__ = ["main"]
@@ -104,7 +108,9 @@ def cmd_shape(args: argparse.Namespace) -> int:
     pressures = parse_pressure_list(args.pressure, "--pressure")
     lf = None
     if args.free_length is not None:
-        lf = parse_fraction_or_length(args.free_length, "--free-length", design.length)
+        lf = parse_fraction_or_length(
+            args.free_length, "--free-length", design.length, bare_fraction=True
+        )
     sh = shape(design.geometry, design.material, pressures, lf, tolerance=args.tolerance)
     if args.csv:
         header = [
@@ -428,7 +434,9 @@ def cmd_template(args: argparse.Namespace) -> int:
         return _template_insertion(args, design)
     lf = None
     if args.free_length is not None:
-        lf = parse_fraction_or_length(args.free_length, "--free-length", design.length)
+        lf = parse_fraction_or_length(
+            args.free_length, "--free-length", design.length, bare_fraction=True
+        )
     if (args.pressures is None) == (args.count is None):
         raise InputError("template: give either --pressures, --count or --insertion")
     if args.pressures is not None:
@@ -485,11 +493,22 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
         result = replace(result, shape_deviations=deviations)
     if args.out:
-        out = Path(args.out)
+        from .outputs import ensure_folder, write_manifest
+
+        out = ensure_folder(args.out)
         header, rows = result.csv_rows()
         write_csv(out / "comparison.csv", header, rows)
         write_json(out / "comparison.json", result.to_dict())
         result.plot(out / "comparison.png")
+        write_manifest(
+            out,
+            {
+                "comparison.csv": "model and measured pressures per line",
+                "comparison.json": "the comparison with its statistics",
+                "comparison.png": "measured against model pressures",
+            },
+            inputs=[args.measurements],
+        )
     if args.json:
         _print_json(result.to_dict())
     else:
@@ -644,8 +663,22 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
 
 
 # --------------------------------------------------------------------------- parser
+class _Parser(argparse.ArgumentParser):
+    """argparse without guessed options (no abbreviations: ``--out`` is never read as
+    ``--outer``) and with usage errors on one line plus a hint to ``--help``. Subparsers
+    are of the same class."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs["allow_abbrev"] = False
+        super().__init__(*args, **kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        text = " ".join(message.split())
+        self.exit(2, f"{self.prog}: error: {text} (see '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="fluidrod",
         description="Fluid-mechanical compliant bending actuators: shape, synthesis, scaling "
         "and insertion planning of cochlear-implant electrode carriers "
@@ -889,7 +922,13 @@ _EXTRA_COMMANDS: list = []
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit code."""
+    """Run the command line; returns the exit code.
+
+    0 success; 2 a user error, a file that cannot be written or an argument argparse
+    refuses (one line on stderr); 130 interrupted (Ctrl-C), 143 terminated (SIGTERM);
+    1 an unexpected failure (with its traceback).
+    """
+    _plain_streams()
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -899,19 +938,172 @@ def main(argv: Sequence[str] | None = None) -> int:
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+    backend = _check_backend()
+    if backend is not None:
+        _error(backend)
+        return 2
     # one command is one plan or a few: loading the compiled kernels (about half a
     # second) costs more than they save, so the command line uses the NumPy kernels
     # unless FLUIDROD_NUMBA=1 asks for them (the Python API uses them when installed)
     from .kernels import numba_kernels
 
+    previous = _on_sigterm()
     try:
-        with numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"):
-            return int(args.func(args) or 0)
+        with warnings.catch_warnings(), numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"):
+            # numpy's RuntimeWarnings (overflow in a trial step, ...) are not for users
+            warnings.simplefilter("ignore", RuntimeWarning)
+            code = int(args.func(args) or 0)
+            _flush_stdout()
+            return code
     except FluidrodError as exc:
-        print(f"fluidrod: error: {exc}", file=sys.stderr)
+        _error(str(exc))
         return 2
-    except BrokenPipeError:
-        return 0
+    except OSError as exc:  # reading an input: permissions, a folder for a file, ...
+        where = exc.filename if exc.filename is not None else "stdout"
+        _error(f"{where}: {exc.strerror or exc}")
+        return 2
+    except KeyboardInterrupt:
+        _error(_interrupted(args))
+        return 130
+    except _Terminated:
+        _error(_interrupted(args))
+        return 143
+    finally:
+        _restore_sigterm(previous)
+
+
+def _check_backend() -> str | None:
+    """A message if ``MPLBACKEND`` names no matplotlib backend (checked only when set)."""
+    name = os.environ.get("MPLBACKEND")
+    if not name:
+        return None
+    try:
+        import matplotlib  # noqa: F401  (reads and checks MPLBACKEND)
+    except ValueError:
+        return (
+            f"MPLBACKEND={name!r} is not a matplotlib backend; unset it or use e.g. MPLBACKEND=Agg"
+        )
+    return None
+
+
+class _Terminated(BaseException):
+    """Raised by the SIGTERM handler, so that a terminated run unwinds (and removes its
+    temporary files) like an interrupted one."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+def _on_sigterm() -> object:
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _raise_terminated)
+
+
+def _restore_sigterm(previous: object) -> None:
+    if previous is not None:
+        signal.signal(signal.SIGTERM, previous)  # type: ignore[arg-type]
+
+
+def _interrupted(args: argparse.Namespace) -> str:
+    for name in ("out", "csv", "plot", "animate"):
+        target = getattr(args, name, None)
+        if target:
+            if Path(target).suffix:
+                return f"interrupted; {target} was not written"
+            return f"interrupted; {target} is incomplete"
+    return "interrupted"
+
+
+def _error(message: str) -> None:
+    text = " ".join(message.split("\n")).strip()
+    try:
+        sys.stderr.write(f"fluidrod: error: {text}\n")
+        sys.stderr.flush()
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+def _flush_stdout() -> None:
+    """Flush stdout now, so that a full or closed stdout is an error of this run."""
+    try:
+        sys.stdout.flush()
+    except OSError as exc:
+        _silence_stdout()
+        raise OutputError(f"stdout: cannot write ({exc.strerror or exc})") from None
+
+
+def _silence_stdout() -> None:
+    # what could not be written stays in the buffer; drop it, so that Python's own flush
+    # at exit does not print a second error
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+
+
+class _ClosedStream:
+    """Stands in for a stdout that was closed before fluidrod started."""
+
+    encoding = "utf-8"
+
+    def write(self, text: str) -> int:
+        raise OutputError("stdout: cannot write (it is closed)")
+
+    def flush(self) -> None:
+        return None
+
+
+_ASCII = {
+    "—": "-",
+    "–": "-",
+    "−": "-",
+    "°": " deg",
+    "µ": "u",
+    "≤": "<=",
+    "≥": ">=",
+    "×": "x",
+    "±": "+/-",
+    "²": "^2",
+    "³": "^3",
+    "⁴": "^4",
+    "·": "*",
+    "→": "->",
+    "≈": "~",
+    "√": "sqrt",
+    "’": "'",
+    "ü": "ue",
+    "é": "e",
+}
+
+
+def _ascii_fallback(exc: UnicodeError) -> tuple[str, int]:
+    if not isinstance(exc, UnicodeEncodeError):
+        raise exc
+    text = exc.object[exc.start : exc.end]
+    return "".join(_ASCII.get(c, "?") for c in text), exc.end
+
+
+def _plain_streams() -> None:
+    """A terminal that cannot show a character gets a plain one ('-' for '—'), and a
+    closed stdout an error when written to."""
+    import codecs
+
+    try:
+        codecs.lookup_error("fluidrod-plain")
+    except LookupError:
+        codecs.register_error("fluidrod-plain", _ascii_fallback)
+    if sys.stdout is None:
+        sys.stdout = _ClosedStream()
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            try:
+                reconfigure(errors="fluidrod-plain")
+            except (ValueError, OSError):
+                pass
 
 
 if __name__ == "__main__":  # pragma: no cover

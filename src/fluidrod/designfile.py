@@ -54,6 +54,7 @@ from .geometry import (
     ZeroCurvature,
 )
 from .material import ConstantModulus, TabulatedModulus
+from .schema import check_keys, check_table
 from .tables import atomic_write_text, read_columns
 from .units import BAR, parse_quantity
 
@@ -97,6 +98,20 @@ _TOP_KEYS = {
 }
 
 
+#: keys of [outer_radius] and [intrinsic_curvature] by their shape
+_PROFILE_KEYS = {
+    "conical": {"shape", "tip", "base"},
+    "table": {"shape", "arc_length_mm", "radius_mm"},
+}
+_CURVATURE_KEYS = {
+    "zero": {"shape"},
+    "constant": {"shape", "value"},
+    "polynomial": {"shape", "coefficients_per_mm"},
+    "table": {"shape", "arc_length_mm", "curvature_per_mm"},
+    "target": {"shape"},
+}
+
+
 def _need(d: dict, key: str, where: str) -> Any:
     if key not in d:
         raise DesignError(f"{where}{key}: missing")
@@ -129,11 +144,7 @@ def design_from_dict(data: dict, source: str = "design", base_dir: Path | None =
 
 
 def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
-    unknown = sorted(set(d) - _TOP_KEYS)
-    if unknown:
-        raise DesignError(
-            f"unknown key(s) {', '.join(unknown)}; expected some of {', '.join(sorted(_TOP_KEYS))}"
-        )
+    check_keys(d, _TOP_KEYS, "top level", DesignError)
     name = str(d.get("name", "design"))
     kind = d.get("kind", "straight")
     if kind not in ("straight", "curved"):
@@ -157,10 +168,10 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
     )
     anatomy = d.get("anatomy")
     # outer radius
-    outer = _need(d, "outer_radius", "")
-    if not isinstance(outer, dict):
-        raise DesignError("outer_radius: expected a table ([outer_radius])")
+    outer = check_table(_need(d, "outer_radius", ""), "[outer_radius]", DesignError)
     shape = outer.get("shape", "conical")
+    if shape in _PROFILE_KEYS:
+        check_keys(outer, _PROFILE_KEYS[shape], f"[outer_radius] (shape {shape!r})", DesignError)
     profile: ConicalProfile | TabulatedProfile
     if shape == "conical":
         profile = ConicalProfile(
@@ -177,10 +188,16 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
     else:
         raise DesignError(f"outer_radius.shape: {shape!r}; expected 'conical' or 'table'")
     # intrinsic curvature
-    ic = d.get("intrinsic_curvature", {"shape": "zero"})
-    if not isinstance(ic, dict):
-        raise DesignError("intrinsic_curvature: expected a table ([intrinsic_curvature])")
+    ic = check_table(
+        d.get("intrinsic_curvature", {"shape": "zero"}), "[intrinsic_curvature]", DesignError
+    )
+    if "shape" not in ic and ic:
+        check_keys(ic, {"shape"}, "[intrinsic_curvature]", DesignError)
     ishape = ic.get("shape", "zero")
+    if ishape in _CURVATURE_KEYS:
+        check_keys(
+            ic, _CURVATURE_KEYS[ishape], f"[intrinsic_curvature] (shape {ishape!r})", DesignError
+        )
     law: Any
     if ishape == "zero":
         law = ZeroCurvature()
@@ -222,9 +239,10 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
             "table or target"
         )
     # material
-    mat = _need(d, "material", "")
-    if not isinstance(mat, dict):
-        raise DesignError("material: expected a table ([material])")
+    mat = check_table(_need(d, "material", ""), "[material]", DesignError)
+    check_keys(mat, {"name", "modulus", "table", "table_file"}, "[material]", DesignError)
+    if sum(k in mat for k in ("modulus", "table", "table_file")) > 1:
+        raise DesignError("[material]: give one of modulus, table and table_file")
     material: ConstantModulus | TabulatedModulus
     mname = str(mat.get("name", ""))
     if "modulus" in mat:
@@ -232,9 +250,8 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
             parse_quantity(mat["modulus"], "modulus", "material.modulus"), mname
         )
     elif "table" in mat:
-        t = mat["table"]
-        if not isinstance(t, dict):
-            raise DesignError("material.table: expected pressure_bar and modulus_MPa lists")
+        t = check_table(mat["table"], "[material.table]", DesignError)
+        check_keys(t, {"pressure_bar", "modulus_MPa"}, "[material.table]", DesignError)
         material = TabulatedModulus(
             _number_list(_need(t, "pressure_bar", "material.table."), "material.table.pressure_bar")
             * BAR,
@@ -250,9 +267,12 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
             "material: expected modulus = '0.826 MPa', a [material.table] or table_file"
         )
     rigid = []
-    for i, seg in enumerate(d.get("rigid_segments", [])):
-        if not isinstance(seg, dict):
-            raise DesignError(f"rigid_segments[{i}]: expected start and end")
+    segments = d.get("rigid_segments", [])
+    if not isinstance(segments, list):
+        raise DesignError("rigid_segments: expected [[rigid_segments]] tables")
+    for i, seg in enumerate(segments):
+        seg = check_table(seg, f"[[rigid_segments]] {i + 1}", DesignError)
+        check_keys(seg, {"start", "end"}, f"[[rigid_segments]] {i + 1}", DesignError)
         rigid.append(
             (
                 parse_quantity(

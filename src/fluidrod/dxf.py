@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import InputError
+from .outputs import atomic_write
 
 __all__ = ["new_drawing", "save_drawing"]
 
@@ -22,9 +23,5 @@ def new_drawing() -> tuple[Any, Any]:
 
 
 def save_drawing(doc: Any, path: Path) -> Path:
-    """Save through a temporary file and a rename."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.dxf")
-    doc.saveas(tmp)
-    tmp.replace(path)
-    return path
+    """Save atomically (:func:`fluidrod.outputs.atomic_write`)."""
+    return atomic_write(path, lambda tmp: doc.saveas(tmp))

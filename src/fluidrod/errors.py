@@ -12,6 +12,7 @@ __all__ = [
     "DesignError",
     "FluidrodError",
     "InputError",
+    "OutputError",
     "UnreachableTargetError",
 ]
 
@@ -34,3 +35,7 @@ class AnatomyError(FluidrodError, ValueError):
 
 class UnreachableTargetError(DesignError):
     """A synthesis target cannot be reached with the given cavity, fibre and pressure."""
+
+
+class OutputError(FluidrodError, OSError):
+    """An output file or folder cannot be written (the message names the path)."""

@@ -29,6 +29,7 @@ from scipy.optimize import brentq
 from .design import Design
 from .errors import InputError
 from .material import ConstantModulus
+from .outputs import atomic_write, write_manifest
 from .rod import shape
 from .tables import atomic_write_text, read_columns
 from .units import BAR, parse_quantity
@@ -168,7 +169,16 @@ class Template:
         if ext == ".pdf":
             return [_write_pdf(self, path)]
         if ext == ".svg":
-            return _write_svg(self, path)
+            pages = _write_svg(self, path)
+            if len(pages) == 1:
+                return pages
+            manifest = write_manifest(
+                path.parent,
+                {p.name: f"template page {k + 1} of {len(pages)}" for k, p in enumerate(pages)},
+                extra={"title": self.title, "page_mm": list(self.page)},
+                name=f"{path.stem}.manifest.json",
+            )
+            return [*pages, manifest]
         if ext == ".dxf":
             return [_write_dxf(self, path)]
         raise InputError(f"template: {path.name}: unknown format {ext!r}; use .pdf, .svg or .dxf")
@@ -508,17 +518,12 @@ def _xml(s: str) -> str:
 
 
 def _write_pdf(t: Template, path: Path) -> Path:
-    import os
-    import tempfile
-
     from matplotlib.backends.backend_pdf import PdfPages
     from matplotlib.figure import Figure
 
     pw, ph = t.page
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=".pdf", dir=path.parent)
-    os.close(fd)
-    try:
+
+    def write(tmp: Path) -> None:
         with PdfPages(tmp) as pdf:
             for k, (x0, y0) in enumerate(t.tiles):
                 fig = Figure(figsize=(pw / 25.4, ph / 25.4))
@@ -546,11 +551,8 @@ def _write_pdf(t: Template, path: Path) -> Path:
                 if len(t.tiles) > 1:
                     ax.text(x0 + MARGIN, y0 + 3, f"page {k + 1} of {len(t.tiles)}", fontsize=3 * pt)
                 pdf.savefig(fig)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+
+    return atomic_write(path, write)
 
 
 def _write_dxf(t: Template, path: Path) -> Path:

@@ -22,8 +22,10 @@ ezdxf; both are the ``cad`` extra. Lengths in mm.
 
 from __future__ import annotations
 
+import json
 import math
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -31,8 +33,9 @@ from numpy.typing import NDArray
 
 from .design import Design
 from .errors import InputError
+from .outputs import atomic_write, ensure_folder, write_manifest
 from .rod import shape
-from .tables import atomic_write_text, write_json
+from .tables import atomic_write_text
 
 __all__ = [
     "MouldOptions",
@@ -342,6 +345,10 @@ def _drawing(path: Path, polylines: dict[str, list[FloatArray]], note: str) -> P
     raise InputError(f"{path.name}: expected .dxf or .svg")
 
 
+def _export_mesh(mesh, file_type: str, path: Path) -> None:
+    mesh.export(path, file_type=file_type)
+
+
 def export(
     design: Design,
     what: str,
@@ -355,8 +362,7 @@ def export(
     ``manifest.json``; returns the manifest."""
     if what not in ("carrier", "mould", "core", "film", "all"):
         raise InputError(f"what: {what!r}; expected carrier, mould, core, film or all")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = ensure_folder(out)
     g = design.geometry
     manifest: dict = {
         "design": design.name,
@@ -368,8 +374,7 @@ def export(
     if what in ("carrier", "all"):
         mesh = carrier_mesh(design, tolerance=tolerance, slot_width=slot_width)
         for ext in ("stl", "ply", "obj"):
-            path = out / f"carrier.{ext}"
-            mesh.export(path)
+            atomic_write(out / f"carrier.{ext}", partial(_export_mesh, mesh, ext))
             manifest["files"][f"carrier.{ext}"] = "carrier solid (unpressurised)"
         manifest["carrier"] = {
             "volume_mm3": float(mesh.volume),
@@ -382,8 +387,8 @@ def export(
         }
     if what in ("mould", "all"):
         upper, lower, _, _ = mould_halves(design, options, tolerance=tolerance)
-        upper.export(out / "mould-upper.stl")
-        lower.export(out / "mould-lower.stl")
+        atomic_write(out / "mould-upper.stl", partial(_export_mesh, upper, "stl"))
+        atomic_write(out / "mould-lower.stl", partial(_export_mesh, lower, "stl"))
         o = options or MouldOptions()
         manifest["files"]["mould-upper.stl"] = "mould half z >= 0"
         manifest["files"]["mould-lower.stl"] = "mould half z <= 0"
@@ -413,5 +418,6 @@ def export(
             _drawing(out / f"slot-film.{ext}", {"FILM": [outline]}, note)
             manifest["files"][f"slot-film.{ext}"] = "slot film outline, 1:1"
         manifest["film"] = {"thickness_mm": slot_width}
-    write_json(out / "manifest.json", manifest)
-    return manifest
+    files = manifest.pop("files")
+    written = json.loads(write_manifest(out, files, extra=manifest).read_text(encoding="utf-8"))
+    return {**written, "files": files}

@@ -7,7 +7,6 @@ drawn in mm, pressures in bar.
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -15,6 +14,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .errors import InputError
+from .outputs import atomic_write
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes
@@ -52,16 +52,7 @@ def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
     ext = path.suffix.lower()
     if ext not in _FORMATS:
         raise InputError(f"plot: {path.name}: unknown format {ext!r}; use .png, .svg or .pdf")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=ext, dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=150, format=ext[1:])
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=150, format=ext[1:]))
 
 
 def _walls(ax: Axes, anatomy: Anatomy | None, label: bool = True) -> None:
@@ -318,8 +309,4 @@ def animate_insertion(
         ax.set_aspect("equal")
 
     anim = FuncAnimation(fig, draw, frames=len(plan.steps))
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.gif")
-    anim.save(tmp, writer=PillowWriter(fps=fps))
-    os.replace(tmp, path)
-    return path
+    return atomic_write(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))

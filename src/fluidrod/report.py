@@ -16,6 +16,7 @@ import numpy as np
 from .cochlea import get_anatomy
 from .designfile import builtin_synthesis, load_design, save_design
 from .insertion import InsertionPlan, plan_insertion
+from .outputs import ensure_folder, write_manifest
 from .rod import shape
 from .tables import atomic_write_text, write_csv, write_json
 from .units import BAR
@@ -62,8 +63,8 @@ def reproduce(
     """
     from . import plots
 
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = ensure_folder(out)
+    ensure_folder(out / "designs")
     say = progress or (lambda msg: log.info(msg))
     total = 10
     k = 0
@@ -117,6 +118,7 @@ def reproduce(
     summary = _summary(designs, syn_c, syn_s, plans, paper_straightness)
     write_json(out / "summary.json", summary)
     atomic_write_text(out / "report.md", _report(summary))
+    write_manifest(out, {name: "fluidrod reproduce" for name in REPORT_FILES})
     return summary
 
 

@@ -9,6 +9,8 @@ needed.
 
 from __future__ import annotations
 
+import math
+import re
 from functools import lru_cache
 from typing import Any
 
@@ -16,6 +18,8 @@ from .errors import InputError
 
 __all__ = [
     "BAR",
+    "MAX_PRESSURES",
+    "as_internal",
     "format_pressure",
     "parse_fraction_or_length",
     "parse_pressure_list",
@@ -24,6 +28,9 @@ __all__ = [
 
 #: One bar in the internal pressure unit (MPa).
 BAR = 0.1
+
+#: Most pressures a list or range on the command line may hold.
+MAX_PRESSURES = 10_000
 
 #: Dimension name -> (internal unit, example for error messages)
 _KINDS = {
@@ -40,6 +47,11 @@ def _registry() -> Any:
     import pint
 
     return pint.UnitRegistry()
+
+
+def _is_quantity(value: object) -> bool:
+    """A pint Quantity (of any registry)."""
+    return hasattr(value, "to") and hasattr(value, "magnitude") and hasattr(value, "units")
 
 
 def parse_quantity(value: object, kind: str, field: str) -> float:
@@ -59,7 +71,7 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
     Returns
     -------
     float
-        The magnitude in the internal unit.
+        The magnitude in the internal unit; always finite.
     """
     unit, example = _KINDS[kind]
     if isinstance(value, bool) or isinstance(value, (int, float)):
@@ -71,13 +83,17 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
         text = value.strip()
         if not text:
             raise InputError(f"{field}: empty value; expected a {kind}, e.g. {example!r}")
+        if not _NUMBER_FIRST.match(text):
+            raise InputError(
+                f"{field}: {value!r} has no number; expected a {kind} with a unit, e.g. {example!r}"
+            )
         try:
             quantity = ureg.Quantity(text)
         except Exception as exc:  # pint raises several unrelated types
             raise InputError(
                 f"{field}: cannot read {value!r} as a {kind} ({exc}); e.g. {example!r}"
             ) from None
-    elif hasattr(value, "to") and hasattr(value, "magnitude"):
+    elif _is_quantity(value):
         quantity = value
     else:
         raise InputError(f"{field}: {value!r} is not a {kind}; expected e.g. {example!r}")
@@ -92,37 +108,90 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
             f"{field}: {value!r} is not a {kind} (its unit is {quantity.units}); "
             f"expected e.g. {example!r}"
         ) from None
-    if magnitude != magnitude or magnitude in (float("inf"), float("-inf")):
+    if not math.isfinite(magnitude):
         raise InputError(f"{field}: {value!r} is not a finite number")
     return magnitude
 
 
-def parse_fraction_or_length(value: object, field: str, reference_length: float) -> float:
-    """Read a length that may be given relative to a reference length.
+#: a quantity's text starts with a number (``"6 bar"``, ``"-1.5e-2 mm"``, ``".5mm"``)
+_NUMBER_FIRST = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?(?![\d.])")
 
-    ``"1%"`` and ``"0.5"`` (a bare fraction) are taken relative to
-    ``reference_length`` (mm); ``"1.2 mm"`` is absolute. Returns mm.
+
+def as_internal(value: object, kind: str, field: str) -> Any:
+    """A value of the Python API in fluidrod's internal unit (mm, MPa, 1/mm, N).
+
+    Plain numbers and arrays are taken as already in the internal unit; a pint
+    Quantity (scalar or array, of any registry) is converted, never stripped of its
+    unit; a string is parsed as by :func:`parse_quantity`. Returns a float, or an
+    ndarray for an array.
     """
-    if isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value) * reference_length
-    text = str(value).strip()
+    if _is_quantity(value):
+        unit, example = _KINDS[kind]
+        try:
+            converted = value.to(unit)  # type: ignore[attr-defined]
+        except Exception:
+            raise InputError(
+                f"{field}: {value!r} is not a {kind} (its unit is "
+                f"{value.units}); expected e.g. {example!r}"  # type: ignore[attr-defined]
+            ) from None
+        magnitude = converted.magnitude
+        if isinstance(magnitude, (int, float)):
+            return float(magnitude)
+        import numpy as np
+
+        return np.asarray(magnitude, dtype=float)
+    if isinstance(value, str):
+        return parse_quantity(value, kind, field)
+    return value
+
+
+def parse_fraction_or_length(
+    value: object, field: str, reference_length: float, *, bare_fraction: bool = False
+) -> float:
+    """Read a length that may be given relative to a reference length (mm).
+
+    ``"1%"`` is taken relative to ``reference_length``; ``"1.2 mm"`` is absolute. A
+    bare number is refused (``"1"``: 1 % or 1 mm?), unless ``bare_fraction``: then it
+    is a fraction of the reference in (0, 1] (``"0.5"`` is half of it). Returns mm.
+    """
+    if isinstance(value, bool):
+        raise InputError(f"{field}: {value!r}; expected a percentage or a length")
+    text: str
+    if isinstance(value, (int, float)):
+        text = repr(value)
+    elif _is_quantity(value):
+        return parse_quantity(value, "length", field)
+    else:
+        text = str(value).strip()
     if text.endswith("%"):
         try:
-            return float(text[:-1]) / 100.0 * reference_length
+            percent = float(text[:-1])
         except ValueError:
             raise InputError(f"{field}: cannot read {value!r} as a percentage") from None
+        if not math.isfinite(percent):
+            raise InputError(f"{field}: {value!r} is not a finite percentage")
+        return percent / 100.0 * reference_length
     try:
-        return float(text) * reference_length
+        bare = float(text)
     except ValueError:
-        pass
-    return parse_quantity(text, "length", field)
+        return parse_quantity(text, "length", field)
+    if bare_fraction and math.isfinite(bare) and 0.0 < bare <= 1.0:
+        return bare * reference_length
+    as_percent = f"{bare:g} %"
+    absolute = f"{bare * reference_length / 100.0:.4g} mm"
+    hint = "a fraction of L in (0, 1], " if bare_fraction else ""
+    raise InputError(
+        f"{field}: {text!r} has no unit: {as_percent} of L ({absolute}) or {bare:g} mm? "
+        f"Give {hint}'{bare:g}%' or '{bare:g} mm'"
+    )
 
 
 def parse_pressure_list(value: str, field: str) -> list[float]:
     """Read a list of pressures with one unit, e.g. ``"0,3,4.6,6bar"`` or ``"0:6:1bar"``.
 
     The unit may follow the last number only (it applies to all) or each number. A
-    range ``start:stop:step`` includes ``stop``. Returns MPa.
+    range ``start:stop:step`` includes ``stop`` and has at most
+    :data:`MAX_PRESSURES` values. Returns MPa.
     """
     text = value.strip()
     if ":" in text:
@@ -134,17 +203,28 @@ def parse_pressure_list(value: str, field: str) -> list[float]:
             start, stop, step = (float(p.replace(unit, "").strip() or "nan") for p in parts)
         except ValueError:
             raise InputError(f"{field}: cannot read {value!r} as start:stop:step") from None
+        if not all(math.isfinite(v) for v in (start, stop, step)):
+            raise InputError(f"{field}: {value!r}; expected finite numbers")
         if not step > 0 or stop < start:
             raise InputError(f"{field}: {value!r} needs step > 0 and stop >= start")
         count = round((stop - start) / step) + 1
+        if count > MAX_PRESSURES:
+            raise InputError(f"{field}: {value!r} has {count} pressures; at most {MAX_PRESSURES}")
         factor = parse_quantity(f"1 {unit}", "pressure", field)
-        return [(start + i * step) * factor for i in range(count)]
-    items = [p.strip() for p in text.split(",") if p.strip()]
-    if not items:
-        raise InputError(f"{field}: no pressures in {value!r}")
+        # to 12 digits, so that 0:6:0.1bar gives 0.3 bar and not 0.30000000000000004
+        return [float(f"{(start + i * step) * factor:.12g}") for i in range(count)]
+    items = [p.strip() for p in text.split(",")]
+    if not text or any(not item for item in items):
+        raise InputError(
+            f"{field}: {value!r}; expected pressures separated by commas, e.g. '0,3,6bar'"
+        )
+    if len(items) > MAX_PRESSURES:
+        raise InputError(f"{field}: {len(items)} pressures; at most {MAX_PRESSURES}")
     unit = _trailing_unit(items[-1], field, value)
     out = []
     for item in items:
+        if not _NUMBER_FIRST.match(item):
+            raise InputError(f"{field}: {item!r} in {value!r} is not a number with a unit")
         has_unit = any(c.isalpha() for c in item)
         out.append(parse_quantity(item if has_unit else f"{item} {unit}", "pressure", field))
     return out
