@@ -43,7 +43,7 @@ def test_log_spiral_fitted_with_degree_reported_and_tight_tolerance_fails():
     pts = np.column_stack([r * np.cos(phi), r * np.sin(phi)])
     fit = fr.fit_wall(pts, 0.1)
     assert fit.max_deviation <= 0.1 and fit.degree >= 1
-    with pytest.raises(fr.AnatomyError, match="no curvature polynomial"):
+    with pytest.raises(fr.AnatomyError, match="no wall model"):
         fr.fit_wall(pts, 1e-5, max_degree=3)
 
 

@@ -88,8 +88,12 @@ def test_small_page_is_tiled_with_alignment_marks(design, tmp_path):
     t = make_template(design, [0.0, 0.6], page="150x150mm")
     assert len(t.tiles) > 1
     files = t.write(tmp_path / "tiles.svg")
-    assert len(files) == len(t.tiles)
-    assert all('class="align"' in f.read_text() for f in files)
+    pages, manifest = files[:-1], files[-1]
+    assert len(pages) == len(t.tiles)
+    assert all('class="align"' in f.read_text() for f in pages)
+    # the pages' manifest is written last and lists every page with its hash
+    listed = json.loads(manifest.read_text())["files"]
+    assert manifest.name == "tiles.manifest.json" and set(listed) == {p.name for p in pages}
     assert len(pdfium.PdfDocument(str(t.write(tmp_path / "tiles.pdf")[0]))) == len(t.tiles)
 
 

@@ -15,16 +15,8 @@ Units: mm, N, MPa (pressures in the API are MPa; 1 bar = 0.1 MPa = ``fluidrod.BA
 """
 
 from ._version import __version__
-from .cochlea import (
-    Anatomy,
-    WallFit,
-    anatomy_from_points,
-    escude_anatomy,
-    fit_wall,
-    get_anatomy,
-    polynomial_wall,
-    read_wall_points,
-)
+from .anatomy_file import get_anatomy, load_anatomy_file, save_anatomy
+from .cochlea import Anatomy, escude_anatomy, polynomial_wall
 from .curves import PlanarCurve, WallDistance, integrate_tangent
 from .design import Design
 from .designfile import builtin_designs, design_to_toml, load_design, save_design
@@ -51,6 +43,7 @@ from .material import ConstantModulus, TabulatedModulus
 from .rod import Shape, conical_pressure_angle, shape
 from .synthesis import SynthesisResult, exact_radius, synthesize
 from .units import BAR, parse_quantity
+from .wallfit import WallFit, anatomy_from_points, fit_wall, read_wall_points
 
 __all__ = [
     "BAR",
@@ -87,12 +80,14 @@ __all__ = [
     "fit_wall",
     "get_anatomy",
     "integrate_tangent",
+    "load_anatomy_file",
     "load_design",
     "parse_quantity",
     "plan_insertion",
     "polynomial_wall",
     "pressure_moment",
     "read_wall_points",
+    "save_anatomy",
     "save_design",
     "second_moment_of_area",
     "shape",

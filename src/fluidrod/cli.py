@@ -177,7 +177,7 @@ def cmd_cochlea_list(args: argparse.Namespace) -> int:
 
 
 def cmd_cochlea_show(args: argparse.Namespace) -> int:
-    from .cochlea import get_anatomy
+    from .anatomy_file import get_anatomy
 
     anatomy = get_anatomy(args.anatomy)
     if args.scale is not None:
@@ -207,7 +207,7 @@ def cmd_cochlea_show(args: argparse.Namespace) -> int:
 
 
 def cmd_cochlea_fit(args: argparse.Namespace) -> int:
-    from .cochlea import anatomy_from_points, fit_wall, read_wall_points
+    from .wallfit import anatomy_from_points, fit_wall, read_wall_points
 
     tol = parse_quantity(args.tolerance, "length", "--tolerance")
     inner = read_wall_points(args.inner)
@@ -239,7 +239,7 @@ def cmd_cochlea_fit(args: argparse.Namespace) -> int:
 
 
 def cmd_synthesize(args: argparse.Namespace) -> int:
-    from .cochlea import get_anatomy
+    from .anatomy_file import get_anatomy
     from .designfile import save_design
     from .material import ConstantModulus
     from .synthesis import synthesize
@@ -306,7 +306,7 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
 
 
 def cmd_insert(args: argparse.Namespace) -> int:
-    from .cochlea import get_anatomy
+    from .anatomy_file import get_anatomy
     from .designfile import load_design
     from .insertion import plan_insertion
     from .tables import write_csv
@@ -390,7 +390,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
 def _template_insertion(args: argparse.Namespace, design) -> int:
     """A template of an insertion sequence: each step's fibre at its exact pressure, with
     the walls, in the stylet's frame (clamp at the origin along +x)."""
-    from .cochlea import get_anatomy
+    from .anatomy_file import get_anatomy
     from .experiment import make_template
     from .insertion import plan_insertion
 

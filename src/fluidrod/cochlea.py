@@ -30,29 +30,22 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
-from scipy.signal import savgol_filter
 
-from .curves import PlanarCurve, WallDistance, integrate_tangent, point_to_polyline_distance
+from .curves import PlanarCurve, WallDistance
 from .errors import AnatomyError, InputError
 from .geometry import TabulatedCurvature
-from .tables import read_columns
 
 __all__ = [
     "PAPER_EQ3_COEFFICIENTS",
     "Anatomy",
-    "WallFit",
-    "anatomy_from_points",
     "builtin_anatomies",
+    "builtin_anatomy",
     "escude_anatomy",
-    "fit_wall",
-    "get_anatomy",
+    "is_builtin_anatomy",
     "polynomial_wall",
-    "read_wall_points",
     "scala_tympani_width",
 ]
 
@@ -97,7 +90,7 @@ def polynomial_wall(
     return PlanarCurve.from_angle(s, theta, P.polyval(s, c))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Anatomy:
     """Walls of the scala tympani in the anatomy frame (see module docstring).
 
@@ -115,6 +108,12 @@ class Anatomy:
     description, source : str
     inner_polynomial : tuple or None
         Curvature coefficients of the inner wall at this scale (mm^-(k+1)), if known.
+    entry_length : float
+        Length (mm, at this scale) of the straight entry of the segmented inner wall
+        before the origin (the hook region the stylet holds straight; 0 if not known).
+        The walls are extended straight back from the origin in every clearance check.
+    extra : dict
+        The record of how the anatomy was made (its fit, source files, notes).
     """
 
     name: str
@@ -125,7 +124,16 @@ class Anatomy:
     description: str = ""
     source: str = ""
     inner_polynomial: tuple[float, ...] | None = None
+    entry_length: float = 0.0
     extra: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        outer = "no outer wall" if self.outer is None else f"outer {self.outer.length:.4g} mm"
+        turn = math.degrees(float(self.inner.theta[-1] - self.inner.theta[0]))
+        return (
+            f"Anatomy({self.name!r}, scale {self.scale:g}:1, inner {self.inner.length:.4g} mm "
+            f"turning {turn:.0f}°, {outer})"
+        )
 
     def scaled(self, factor: float) -> Anatomy:
         """The anatomy with all lengths times ``factor`` (SPEC §3)."""
@@ -141,6 +149,7 @@ class Anatomy:
             scale=self.scale * factor,
             valid_length=self.valid_length * factor,
             inner_polynomial=poly,
+            entry_length=self.entry_length * factor,
         )
 
     def at_scale(self, scale: float) -> Anatomy:
@@ -192,6 +201,7 @@ class Anatomy:
             "inner_polynomial_per_mm": None
             if self.inner_polynomial is None
             else list(self.inner_polynomial),
+            "entry_length_mm": self.entry_length,
             "inner": {"x_mm": self.inner.x.tolist(), "y_mm": self.inner.y.tolist()},
         }
         if self.outer is not None:
@@ -284,364 +294,21 @@ def builtin_anatomies() -> dict[str, str]:
     }
 
 
-def get_anatomy(name_or_path: str) -> Anatomy:
-    """A built-in anatomy by name, or one read from a TOML anatomy file or a wall CSV."""
-    if name_or_path == "paper-basal-turn":
+def is_builtin_anatomy(name: str) -> bool:
+    """Whether ``name`` names a built-in anatomy (not a file)."""
+    return name == "paper-basal-turn" or name.startswith("escude-A")
+
+
+def builtin_anatomy(name: str) -> Anatomy:
+    """A built-in anatomy by name (``paper-basal-turn``, ``escude-A<value>``)."""
+    if name == "paper-basal-turn":
         return paper_basal_turn()
-    if name_or_path.startswith("escude-A"):
+    if name.startswith("escude-A"):
         try:
-            a_value = float(name_or_path[len("escude-A") :])
+            a_value = float(name[len("escude-A") :])
         except ValueError:
-            raise InputError(f"anatomy: {name_or_path!r}; expected e.g. 'escude-A9.23'") from None
+            raise InputError(f"anatomy: {name!r}; expected e.g. 'escude-A9.23'") from None
         return escude_anatomy(a_value)
-    path = Path(name_or_path)
-    if path.suffix.lower() == ".toml" and path.is_file():
-        from .anatomy_file import load_anatomy_file
-
-        return load_anatomy_file(path)
-    if path.suffix.lower() == ".csv" and path.is_file():
-        return anatomy_from_points(read_wall_points(path), name=path.stem)
     raise InputError(
-        f"anatomy: {name_or_path!r} is neither a built-in anatomy "
-        f"({', '.join(builtin_anatomies())}) nor an existing .toml or .csv file"
-    )
-
-
-# --------------------------------------------------------------------------- segmented walls
-def read_wall_points(path: str | Path) -> FloatArray:
-    """Wall points ``(N, 2)`` in mm from a CSV with columns ``x, y`` (unit in the header)."""
-    cols = read_columns(path, ["x", "y"], length_columns=["x", "y"])
-    return np.column_stack([cols["x"], cols["y"]])
-
-
-def _check_points(points: ArrayLike, what: str, min_points: int) -> FloatArray:
-    p = np.asarray(points, dtype=float)
-    if p.ndim != 2 or p.shape[1] != 2:
-        raise AnatomyError(f"{what}: expected points as an (N, 2) array of x, y in mm")
-    if not np.all(np.isfinite(p)):
-        i = int(np.argmax(~np.all(np.isfinite(p), axis=1)))
-        raise AnatomyError(f"{what}: point {i + 1} is not finite (NaN or inf)")
-    keep = np.concatenate([[True], np.hypot(*np.diff(p, axis=0).T) > 0])
-    p = p[keep]
-    if len(p) < min_points:
-        raise AnatomyError(
-            f"{what}: {len(p)} distinct points; at least {min_points} are needed for a fit"
-        )
-    # back-tracking is judged on chords spanning several points, so that segmentation
-    # noise between close points is not mistaken for a wall that turns back
-    w = max(1, len(p) // 25)
-    chords = p[w:] - p[:-w]
-    lengths = np.maximum(np.hypot(chords[:, 0], chords[:, 1]), 1e-300)
-    cos = np.einsum("ij,ij->i", chords[:-w], chords[w:]) / (lengths[:-w] * lengths[w:])
-    if np.any(cos < 0.0):
-        i = int(np.argmax(cos < 0.0)) + w
-        raise AnatomyError(
-            f"{what}: the wall back-tracks near point {i + 1} (x = {p[i, 0]:.4g}, "
-            f"y = {p[i, 1]:.4g} mm); points must be ordered from base to apex"
-        )
-    _check_self_intersection(p, what)
-    return p
-
-
-def _check_self_intersection(p: FloatArray, what: str) -> None:
-    # judged on a decimated polyline (as back-tracking), so noise is not a crossing
-    step = max(1, len(p) // 25)
-    q = p[::step]
-    if len(p) - 1 - (len(q) - 1) * step:
-        q = np.vstack([q, p[-1]])
-    a, b = q[:-1], q[1:]
-    d = b - a
-    n = len(a)
-    if n < 3:
-        return
-
-    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
-        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-    r = a[None, :, :] - a[:, None, :]
-    denom = cross(d[:, None, :], d[None, :, :])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t = cross(r, d[None, :, :]) / denom
-        u = cross(r, d[:, None, :]) / denom
-    hit = (t > 0) & (t < 1) & (u > 0) & (u < 1)
-    hit &= np.abs(np.arange(n)[:, None] - np.arange(n)[None, :]) > 1
-    if np.any(hit):
-        i, j = np.argwhere(hit)[0]
-        raise AnatomyError(
-            f"{what}: the wall crosses itself (segments near points {i * step + 1} and "
-            f"{j * step + 1})"
-        )
-
-
-@dataclass(frozen=True)
-class WallFit:
-    """A curvature polynomial fitted to segmented wall points.
-
-    Attributes
-    ----------
-    degree : int
-        Lowest degree that met the tolerance.
-    coefficients : tuple
-        ``kappa(s) = sum c_k s^k`` (mm^-(k+1), s in mm from the first point).
-    max_deviation : float
-        Largest distance of a point from the fitted curve (mm).
-    rms_deviation : float
-        Root-mean-square distance (mm).
-    tolerance : float
-        The tolerance asked for (mm).
-    curve : PlanarCurve
-        The fitted wall in the canonical frame (start at origin, tangent +x, turning left).
-    points : ndarray
-        The input points moved to the canonical frame (mm).
-    rotation, translation, mirrored
-        The pose: canonical = mirror? (R(rotation) · input + translation).
-    smoothed : PlanarCurve
-        The Savitzky–Golay-smoothed resampled points (canonical frame).
-    deviations_by_degree : dict
-        Max deviation (mm) reached at each degree tried.
-    """
-
-    degree: int
-    coefficients: tuple[float, ...]
-    max_deviation: float
-    rms_deviation: float
-    tolerance: float
-    curve: PlanarCurve
-    points: FloatArray
-    rotation: float
-    translation: tuple[float, float]
-    mirrored: bool
-    smoothed: PlanarCurve
-    deviations_by_degree: dict[int, float]
-
-    def to_canonical(self, points: ArrayLike) -> FloatArray:
-        """Move other points (e.g. the outer wall) into this fit's canonical frame (mm)."""
-        return _apply_pose(
-            np.asarray(points, dtype=float), self.rotation, self.translation, self.mirrored
-        )
-
-    def to_dict(self) -> dict:
-        return {
-            "degree": self.degree,
-            "coefficients_per_mm": list(self.coefficients),
-            "max_deviation_mm": self.max_deviation,
-            "rms_deviation_mm": self.rms_deviation,
-            "tolerance_mm": self.tolerance,
-            "length_mm": self.curve.length,
-            "pose": {
-                "rotation_rad": self.rotation,
-                "translation_mm": list(self.translation),
-                "mirrored": self.mirrored,
-            },
-            "max_deviation_by_degree_mm": {str(k): v for k, v in self.deviations_by_degree.items()},
-        }
-
-
-def _apply_pose(
-    p: FloatArray, rotation: float, translation: tuple[float, float], mirrored: bool
-) -> FloatArray:
-    c, s = math.cos(rotation), math.sin(rotation)
-    q = np.column_stack([c * p[:, 0] - s * p[:, 1], s * p[:, 0] + c * p[:, 1]]) + translation
-    if mirrored:
-        q[:, 1] = -q[:, 1]
-    return q
-
-
-def _smooth(p: FloatArray, spacing: float) -> tuple[PlanarCurve, FloatArray]:
-    seg = np.hypot(*np.diff(p, axis=0).T)
-    s_raw = np.concatenate([[0.0], np.cumsum(seg)])
-    n = max(math.ceil(s_raw[-1] / spacing), 16) + 1
-    s = np.linspace(0.0, s_raw[-1], n)
-    x = np.interp(s, s_raw, p[:, 0])
-    y = np.interp(s, s_raw, p[:, 1])
-    window = min(max(round(n / 15) | 1, 7), n - (1 - n % 2))
-    x = savgol_filter(x, window, 3, mode="interp")
-    y = savgol_filter(y, window, 3, mode="interp")
-    smoothed = PlanarCurve.from_points(x, y)
-    return smoothed, s_raw
-
-
-def fit_wall(
-    points: ArrayLike, tolerance: float = 0.1, *, max_degree: int = 8, what: str = "wall"
-) -> WallFit:
-    """Fit the lowest-degree curvature polynomial whose curve stays within ``tolerance`` (mm).
-
-    Method: the points are resampled uniformly by arc length and smoothed with a cubic
-    Savitzky–Golay filter (window ≈ 1/15 of the points), which gives the pose, a first
-    curvature estimate and each point's arc length. For degree 0, 1, … the pose, the
-    coefficients and an arc-length stretch are fitted by nonlinear least squares to the
-    points (scipy ``least_squares``); the first degree whose largest point-to-curve
-    distance is within ``tolerance`` is returned.
-
-    Raises
-    ------
-    AnatomyError
-        Bad points (NaN, too few, back-tracking, self-intersecting), or no degree up to
-        ``max_degree`` meets the tolerance (the message gives the best reached).
-    """
-    if not tolerance > 0:
-        raise InputError(f"tolerance: {tolerance!r} mm; expected > 0")
-    p = _check_points(points, what, min_points=max(8, 3))
-    smoothed, _s_raw = _smooth(p, spacing=max(np.hypot(*np.diff(p, axis=0).T).mean() / 2, 1e-6))
-    # canonical pose from the smoothed start
-    rotation = -float(smoothed.theta[0])
-    c, s = math.cos(rotation), math.sin(rotation)
-    x0, y0 = smoothed.x[0], smoothed.y[0]
-    translation = (-(c * x0 - s * y0), -(s * x0 + c * y0))
-    q = _apply_pose(p, rotation, translation, False)
-    turn = float(smoothed.theta[-1] - smoothed.theta[0])
-    mirrored = turn < 0
-    if mirrored:
-        q[:, 1] = -q[:, 1]
-    smooth_q = PlanarCurve.from_points(
-        *_apply_pose(smoothed.points, rotation, translation, mirrored).T
-    )
-    _, _, s_points = point_to_polyline_distance(q, smooth_q.points)
-    length = float(s_points.max())
-    order = np.argsort(s_points, kind="stable")
-    s_sorted, q_sorted = s_points[order], q[order]
-    deviations: dict[int, float] = {}
-    best: WallFit | None = None
-    for degree in range(0, max_degree + 1):
-        guess_c = np.polynomial.polynomial.polyfit(smooth_q.s, smooth_q.curvature, degree)
-        scale_s = np.array([length ** -(k + 1) for k in range(degree + 1)])
-
-        def curve_of(
-            params: FloatArray, n: int, scale_s: FloatArray = scale_s
-        ) -> tuple[FloatArray, FloatArray]:
-            px, py, pt, stretch = params[:4]
-            coeffs = params[4:] * scale_s
-            sg = np.linspace(0.0, length * (1 + stretch) * 1.02, n)
-            P = np.polynomial.polynomial
-            theta = pt + P.polyval(sg, P.polyint(coeffs))
-            x, y = integrate_tangent(sg, theta, px, py)
-            return sg, np.column_stack([x, y])
-
-        def residual(params: FloatArray, scale_s: FloatArray = scale_s) -> FloatArray:
-            # the model is integrated on the points' own arc lengths (no interpolation),
-            # so the residual is smooth in the parameters
-            px, py, pt, stretch = params[:4]
-            coeffs = params[4:] * scale_s
-            nodes = np.concatenate([[0.0], s_sorted * (1 + stretch)])
-            P = np.polynomial.polynomial
-            x, y = integrate_tangent(nodes, pt + P.polyval(nodes, P.polyint(coeffs)), px, py)
-            return np.concatenate([x[1:] - q_sorted[:, 0], y[1:] - q_sorted[:, 1]])
-
-        x_start = np.concatenate([[0.0, 0.0, 0.0, 0.0], guess_c / scale_s])
-        result = least_squares(
-            residual, x_start, method="lm", x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12
-        )
-        params = result.x
-        sg, xy = curve_of(params, 2000)
-        dist, _, _ = point_to_polyline_distance(q, xy)
-        deviations[degree] = float(dist.max())
-        if dist.max() <= tolerance:
-            coeffs = params[4:] * scale_s
-            # express in the canonical frame: arc length from the fitted curve's start point
-            fitted = PlanarCurve.from_angle(
-                sg,
-                params[2]
-                + np.polynomial.polynomial.polyval(sg, np.polynomial.polynomial.polyint(coeffs)),
-                np.polynomial.polynomial.polyval(sg, coeffs),
-                origin=(params[0], params[1]),
-            )
-            # re-pose so the fitted curve starts at the origin along +x
-            rot2 = -float(fitted.theta[0])
-            c2, s2 = math.cos(rot2), math.sin(rot2)
-            t2 = (-(c2 * fitted.x[0] - s2 * fitted.y[0]), -(s2 * fitted.x[0] + c2 * fitted.y[0]))
-            fitted = fitted.transformed(rot2, t2)
-            keep = fitted.s <= length * (1 + params[3])
-            fitted = PlanarCurve(
-                *(getattr(fitted, a)[keep] for a in ("s", "x", "y", "theta", "curvature"))
-            )
-            q2 = _apply_pose(q, rot2, t2, False)
-            # the pose that maps the input points to q2 is fitted by _with_pose below
-            best = WallFit(
-                degree=degree,
-                coefficients=tuple(float(v) for v in coeffs),
-                max_deviation=float(dist.max()),
-                rms_deviation=float(np.sqrt(np.mean(dist**2))),
-                tolerance=tolerance,
-                curve=fitted,
-                points=q2,
-                rotation=0.0,
-                translation=(0.0, 0.0),
-                mirrored=mirrored,
-                smoothed=PlanarCurve.from_points(*_apply_pose(smooth_q.points, rot2, t2, False).T),
-                deviations_by_degree=deviations,
-            )
-            best = _with_pose(best, p)
-            break
-    if best is None:
-        reached = ", ".join(f"degree {k}: {v:.3g} mm" for k, v in deviations.items())
-        raise AnatomyError(
-            f"{what}: no curvature polynomial up to degree {max_degree} stays within "
-            f"{tolerance:g} mm of the points (best: {reached}); loosen the tolerance, raise "
-            "the degree or check the segmentation"
-        )
-    return best
-
-
-def _with_pose(fit: WallFit, original: FloatArray) -> WallFit:
-    """Store the exact rigid pose that maps the original points to fit.points."""
-    src = original.copy()
-    if fit.mirrored:
-        src[:, 1] = -src[:, 1]
-    dst = fit.points
-    # Procrustes without scaling: rotation angle and translation
-    cs, cd = src.mean(axis=0), dst.mean(axis=0)
-    a, b = src - cs, dst - cd
-    angle = math.atan2(
-        float(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0])),
-        float(np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1])),
-    )
-    c, s = math.cos(angle), math.sin(angle)
-    t = cd - np.array([c * cs[0] - s * cs[1], s * cs[0] + c * cs[1]])
-    if fit.mirrored:
-        # canonical = R(angle) M p + t = M (R(-angle) p + M t)
-        return replace(fit, rotation=-angle, translation=(float(t[0]), float(-t[1])))
-    return replace(fit, rotation=angle, translation=(float(t[0]), float(t[1])))
-
-
-def anatomy_from_points(
-    inner_points: ArrayLike,
-    outer_points: ArrayLike | None = None,
-    *,
-    tolerance: float = 0.1,
-    name: str = "segmented",
-    scale: float = 1.0,
-    max_degree: int = 8,
-) -> Anatomy:
-    """An anatomy from segmented wall points (mm): the inner wall fitted, the outer resampled.
-
-    Both walls are moved into the inner wall's canonical frame. The outer wall is used
-    as its Savitzky–Golay-smoothed polyline (it needs no polynomial), clipped to start on
-    the inner wall's normal at the origin.
-    """
-    fit = fit_wall(inner_points, tolerance, max_degree=max_degree, what="inner wall")
-    outer = None
-    if outer_points is not None:
-        po = _check_points(outer_points, "outer wall", min_points=8)
-        smoothed, _ = _smooth(po, spacing=max(np.hypot(*np.diff(po, axis=0).T).mean() / 2, 1e-6))
-        q = fit.to_canonical(smoothed.points)
-        if q[len(q) // 2, 1] > np.interp(q[len(q) // 2, 0], fit.curve.x, fit.curve.y):
-            raise AnatomyError("outer wall: lies on the modiolar side of the inner wall")
-        keep = q[:, 0] >= 0.0
-        if keep.sum() < 8:
-            raise AnatomyError("outer wall: fewer than 8 points beyond the inner wall's start")
-        q = q[np.argmax(keep) :]
-        outer = PlanarCurve.from_points(q[:, 0], q[:, 1])
-    return Anatomy(
-        name=name,
-        inner=fit.curve,
-        outer=outer,
-        scale=scale,
-        valid_length=fit.curve.length,
-        description=(
-            f"segmented inner wall fitted by a degree-{fit.degree} curvature polynomial "
-            f"(max deviation {fit.max_deviation:.3g} mm)"
-        ),
-        source="segmented points",
-        inner_polynomial=fit.coefficients,
-        extra={"fit": fit.to_dict()},
+        f"anatomy: {name!r} is not a built-in anatomy ({', '.join(builtin_anatomies())})"
     )

@@ -41,7 +41,7 @@ from typing import Any
 
 import numpy as np
 
-from .cochlea import get_anatomy
+from .anatomy_file import get_anatomy
 from .design import Design
 from .errors import DesignError, FluidrodError, InputError
 from .geometry import (

@@ -183,11 +183,11 @@ def write_manifest(
     description) with its size and SHA-256, and the provenance (:func:`provenance`)."""
     root = Path(folder)
     listing = {}
-    for name, description in files.items():
-        path = root / name
+    for file, description in files.items():
+        path = root / file
         if not path.is_file():
             raise OutputError(f"{path}: missing from the output folder")
-        listing[name] = {
+        listing[file] = {
             "description": description,
             "bytes": path.stat().st_size,
             "sha256": _sha256(path),

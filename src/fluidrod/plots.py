@@ -20,10 +20,11 @@ if TYPE_CHECKING:
     from matplotlib.axes import Axes
     from matplotlib.figure import Figure
 
-    from .cochlea import Anatomy, WallFit
+    from .cochlea import Anatomy
     from .insertion import InsertionPlan
     from .rod import Shape
     from .synthesis import SynthesisResult
+    from .wallfit import WallFit
 
 __all__ = [
     "animate_insertion",

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .cochlea import get_anatomy
+from .anatomy_file import get_anatomy
 from .designfile import builtin_synthesis, load_design, save_design
 from .insertion import InsertionPlan, plan_insertion
 from .outputs import ensure_folder, write_manifest
