@@ -47,9 +47,22 @@ from .kernels import (
 )
 from .material import ConstantModulus, TabulatedModulus
 from .rod import FreePart, Shape, resolutions
-from .units import BAR
+from .schema import check_count
+from .units import BAR, as_internal
 
-__all__ = ["InsertionPlan", "InsertionStep", "WallClearance", "plan_insertion"]
+__all__ = [
+    "MAX_GRID",
+    "MAX_STEPS",
+    "InsertionPlan",
+    "InsertionStep",
+    "WallClearance",
+    "plan_insertion",
+]
+
+#: Most steps of a plan.
+MAX_STEPS = 1000
+#: Most pressures of a step's scan (the pressure limit over the pressure step).
+MAX_GRID = 100_000
 
 FloatArray = NDArray[np.float64]
 
@@ -106,6 +119,12 @@ class InsertionStep:
     outer_at_grid: float | None
     outline: FloatArray = field(repr=False)
     fibre: FloatArray = field(repr=False)
+    #: smallest clearance to both walls less the required one (mm) at ``pressure_exact``
+    #: (with the centred rule where there is no window: at the least bad pressure)
+    margin: float | None = None
+    #: the pressure (MPa) of ``margin``: ``pressure_exact``, or with the centred rule and
+    #: no window the pressure of the largest (negative) margin
+    margin_pressure: float | None = None
 
     def to_dict(self, with_contour: bool = False) -> dict:
         def bar(p: float | None) -> float | None:
@@ -126,6 +145,8 @@ class InsertionStep:
             "outer": None if self.outer is None else self.outer.to_dict(),
             "clearance_inner_at_grid_pressure_mm": self.inner_at_grid,
             "clearance_outer_at_grid_pressure_mm": self.outer_at_grid,
+            "margin_mm": self.margin,
+            "margin_pressure_bar": bar(self.margin_pressure),
         }
         if with_contour:
             out["outline_mm"] = self.outline.tolist()
@@ -149,6 +170,20 @@ class InsertionPlan:
     scale: float
     steps: tuple[InsertionStep, ...]
     warnings: tuple[str, ...] = ()
+    #: how each step's pressure is chosen: ``"paper"`` (the window's edge) or
+    #: ``"centred"`` (the largest smallest margin to both walls)
+    rule: str = "paper"
+
+    @property
+    def feasible(self) -> bool:
+        """Whether every step has an admissible pressure."""
+        return all(s.pressure_exact is not None for s in self.steps)
+
+    @property
+    def min_margin(self) -> float | None:
+        """Smallest margin (mm) over the steps (``None`` if some step has none)."""
+        margins = [s.margin for s in self.steps]
+        return None if any(m is None for m in margins) else min(margins)  # type: ignore[type-var]
 
     @property
     def pressures_grid(self) -> FloatArray:
@@ -175,6 +210,10 @@ class InsertionPlan:
             "max_pressure_bar": self.max_pressure / BAR,
             "stylet_position_mm": self.stylet_position,
             "scale": self.scale,
+            "rule": self.rule,
+            "feasible": self.feasible,
+            "feasible_steps": sum(s.pressure_exact is not None for s in self.steps),
+            "min_margin_mm": self.min_margin,
             "warnings": list(self.warnings),
             "steps": [s.to_dict(with_contour) for s in self.steps],
         }
@@ -192,6 +231,7 @@ class InsertionPlan:
             "inner_at_s_mm",
             "clearance_outer_mm",
             "outer_at_s_mm",
+            "margin_mm",
             "window_reason",
         ]
         rows = []
@@ -210,6 +250,7 @@ class InsertionPlan:
                     s.inner.carrier_s,
                     None if s.outer is None else s.outer.clearance,
                     None if s.outer is None else s.outer.carrier_s,
+                    s.margin,
                     s.window_reason,
                 ]
             )
@@ -386,6 +427,19 @@ class _StepModel:
             )
         self._roots_of = (xtol, roots)
         return roots
+
+    def tabulated(self, pressures: FloatArray) -> FloatArray:
+        """The smallest clearance (mm) to each wall (W, P) at ``pressures`` (MPa) from the
+        walls' tables (within their ``table_error``), none recomputed."""
+        fused = self._fused(pressures, -math.inf, False, self._walls)
+        if fused is not None:  # the numba kernel: the same steps, compiled
+            return np.asarray(fused[0], dtype=float)
+        outlines = self.shape(pressures).outline(self.tip_points)
+        return np.array([wall.signed(outlines).min(axis=1) for wall in self._walls])
+
+    def smallest_exact(self, pressure: float) -> float:
+        """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
+        return min(self.clearance(pressure, wall) for wall in self._walls)
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
@@ -627,6 +681,7 @@ def plan_insertion(
     field_spacing: float = 1 / 80,
     pressure_tolerance: float | None = None,
     progress: Callable[[int, int], None] | None = None,
+    rule: str = "paper",
 ) -> InsertionPlan:
     """Plan a stylet-assisted insertion (SPEC §7).
 
@@ -665,9 +720,40 @@ def plan_insertion(
         (0.1 mbar, finer than a pressure controller sets).
     progress
         Called as ``progress(done, total)`` after each step.
+    rule
+        How a step's pressure is chosen within its admissible window: ``"paper"`` (the
+        paper's: the highest for a straight carrier, the lowest for a curved one; on the
+        window's edge, so one wall is exactly at the required clearance) or
+        ``"centred"`` (the pressure with the largest smallest margin to both walls:
+        every clearance as far above the required one as the window allows; where there
+        is no window, the step's ``margin`` is the largest negative one and
+        ``margin_pressure`` where it is reached). The scan then computes every grid
+        pressure (no inferred rows).
+
+    Quantities may be given as pint Quantities (converted); plain numbers are in mm
+    and MPa.
     """
     if stylet not in ("inner", "outer"):
         raise InputError(f"stylet: {stylet!r}; expected 'inner' or 'outer'")
+    if rule not in ("paper", "centred"):
+        raise InputError(f"rule: {rule!r}; expected 'paper' or 'centred'")
+    pressure_step = _finite(
+        as_internal(pressure_step, "pressure", "pressure_step"), "pressure_step"
+    )
+    clearance = (
+        None
+        if clearance is None
+        else _finite(as_internal(clearance, "length", "clearance"), "clearance")
+    )
+    max_pressure = (
+        None
+        if max_pressure is None
+        else _finite(as_internal(max_pressure, "pressure", "max_pressure"), "max_pressure")
+    )
+    stylet_position = _finite(
+        as_internal(stylet_position, "length", "stylet_position"), "stylet_position"
+    )
+    offset = None if offset is None else _finite(as_internal(offset, "length", "offset"), "offset")
     length = design.length
     anat = anatomy.at_scale(design.scale)
     a = design.target_offset if offset is None else offset
@@ -689,13 +775,17 @@ def plan_insertion(
     if not xtol > 0:
         raise InputError(f"pressure_tolerance: {pressure_tolerance!r}; expected > 0")
     if free_lengths is None:
-        if steps < 1:
-            raise InputError(f"steps: {steps}; expected >= 1")
+        steps = check_count(steps, "steps", 1, MAX_STEPS)
         lfs = [length * (i + 1) / steps for i in range(steps)]
     else:
-        lfs = [float(v) for v in free_lengths]
-        if not lfs or any(not (0 < v <= length) for v in lfs):
-            raise InputError(f"free_lengths: expected values in (0, {length:g}] mm")
+        lfs = [float(v) for v in np.atleast_1d(as_internal(free_lengths, "length", "free_lengths"))]
+        if not 0 < len(lfs) <= MAX_STEPS or any(not (0 < v <= length) for v in lfs):
+            raise InputError(f"free_lengths: expected 1-{MAX_STEPS} values in (0, {length:g}] mm")
+    if top / pressure_step > MAX_GRID:
+        raise InputError(
+            f"pressure_step: {pressure_step / BAR:g} bar up to {top / BAR:g} bar is "
+            f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
+        )
     if not (anat.inner.s[0] <= stylet_position < anat.inner.s[-1]):
         raise InputError(f"stylet_position: {stylet_position:g} mm is outside the inner wall")
     x0, y0, t0 = anat.inner.at(stylet_position)
@@ -726,7 +816,7 @@ def plan_insertion(
     parts = _free_parts(design, lfs, origin, direction, tolerance, top)
     for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
-        c_in, c_out, computed = model.clearances(grid_exact, req, xtol=xtol)
+        c_in, c_out, computed = model.clearances(grid_exact, req, infer=rule == "paper", xtol=xtol)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]
         # 1. the paper's procedure
@@ -772,8 +862,22 @@ def plan_insertion(
             reason = "no admissible pressure: " + "; ".join(
                 [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
             )
-        # exact clearances at the exact pressure (or at 0 when there is none)
-        fibre_e, outline_e, inner_c, outer_c = model.exact(p_exact if p_exact is not None else 0.0)
+        at = p_exact if p_exact is not None else 0.0
+        if rule == "centred":
+            at, best = _centred_pressure(model, grid_exact, c_in, c_out, windows, req)
+            if windows and best >= req:
+                window = next((w for w in windows if w[0] <= at <= w[1]), window)
+                p_exact = at
+                reason += "; centred: the largest smallest margin"
+                inside = grid[(grid >= window[0]) & (grid <= window[1])]  # type: ignore[index]
+                p_grid = float(inside[np.argmin(np.abs(inside - at))]) if inside.size else None
+                k_grid = None if p_grid is None else round(p_grid / pressure_step)
+            else:
+                p_exact, window, p_grid, k_grid = None, None, None, None
+        # exact clearances at the chosen pressure (or at 0 when there is none; with the
+        # centred rule at the least bad one)
+        fibre_e, outline_e, inner_c, outer_c = model.exact(at)
+        margin = min(inner_c.clearance, math.inf if outer_c is None else outer_c.clearance) - req
         # at the paper's pressure: the tabulated clearances of the grid scan
         inner_g = outer_g = None
         if k_grid is not None:
@@ -807,6 +911,8 @@ def plan_insertion(
                 outer_at_grid=outer_g,
                 outline=outline_e,
                 fibre=fibre_e,
+                margin=margin,
+                margin_pressure=at,
             )
         )
         if progress is not None:
@@ -824,4 +930,68 @@ def plan_insertion(
         scale=design.scale,
         steps=tuple(results),
         warnings=tuple(warnings),
+        rule=rule,
     )
+
+
+def _finite(value: object, field: str) -> float:
+    number = float(value)  # type: ignore[arg-type]
+    if not math.isfinite(number):
+        raise InputError(f"{field}: {value!r}; expected a finite number")
+    return number
+
+
+def _centred_pressure(
+    model: _StepModel,
+    pressures: FloatArray,
+    c_in: FloatArray,
+    c_out: FloatArray,
+    windows: list[tuple[float, float]],
+    required: float,
+) -> tuple[float, float]:
+    """The pressure (MPa) of a step's largest smallest clearance to both walls, and that
+    clearance (mm, exact).
+
+    Searched on the walls' tables (the scan's clearances ``c_in``, ``c_out`` on
+    ``pressures``, then 41 pressures between the best one's neighbours); where the
+    smallest clearance stays within 10 % of its best margin over ``required`` (mm) on a
+    range of scanned pressures (it is often flat: a point near the clamp, which
+    pressure hardly moves, is the nearest), the middle of that range, which is as far
+    from both window edges as that allows. The clearance returned is computed exactly;
+    should it fall short of ``required`` although a window exists (one narrower than
+    the tables resolve), the middle of the best window is taken instead.
+    """
+    m = np.minimum(c_in, c_out)
+    k = int(np.argmax(m))
+    lo, hi = float(pressures[max(k - 1, 0)]), float(pressures[min(k + 1, len(pressures) - 1)])
+    fine = np.linspace(lo, hi, 41)
+    values = model.tabulated(fine).min(axis=0)
+    j = int(np.argmax(values))
+    p_best, v_best = float(fine[j]), float(values[j])
+    window = next((w for w in windows if w[0] <= p_best <= w[1]), None)
+    chosen = p_best
+    if window is not None and v_best > required:
+        target = v_best - 0.1 * (v_best - required)
+        inside = (m >= target) & (pressures >= window[0]) & (pressures <= window[1])
+        first = last = k
+        while first > 0 and inside[first - 1]:
+            first -= 1
+        while last < len(m) - 1 and inside[last + 1]:
+            last += 1
+        ends = []
+        for end, beyond in ((first, first - 1), (last, last + 1)):
+            if beyond < 0 or beyond >= len(m) or not inside[end]:
+                ends.append(float(pressures[end]))
+                continue
+            # where the scanned margin crosses the target between the two pressures
+            w = (m[end] - target) / (m[end] - m[beyond]) if m[end] != m[beyond] else 0.0
+            ends.append(float(pressures[end] + w * (pressures[beyond] - pressures[end])))
+        chosen = min(max(0.5 * (ends[0] + ends[1]), window[0]), window[1])
+    value = model.smallest_exact(chosen)
+    if windows and value < required:
+        middles = [0.5 * (a + b) for a, b in windows]
+        exact = [model.smallest_exact(p) for p in middles]
+        best = int(np.argmax(exact))
+        if exact[best] > value:
+            return middles[best], exact[best]
+    return chosen, value
