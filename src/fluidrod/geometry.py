@@ -24,6 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import DesignError
+from .units import as_internal
 
 __all__ = [
     "CarrierGeometry",
@@ -100,6 +101,13 @@ class ConicalProfile:
     tip_radius: float
     base_radius: float
     length: float
+
+    def __post_init__(self) -> None:
+        for name in ("tip_radius", "base_radius", "length"):
+            value = as_internal(getattr(self, name), "length", f"outer_radius.{name}")
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+                raise DesignError(f"outer_radius.{name}: {value!r}; expected a length in mm")
+            object.__setattr__(self, name, float(value))
 
     def radius(self, s: ArrayLike) -> FloatArray:
         """Outer radius (mm) at material coordinate ``s`` from the base (mm)."""
@@ -354,6 +362,8 @@ class CarrierGeometry:
     min_wall_thickness: float = 0.0
 
     def __post_init__(self) -> None:
+        for name in ("length", "cavity_radius", "fibre_offset", "min_wall_thickness"):
+            object.__setattr__(self, name, as_internal(getattr(self, name), "length", name))
         object.__setattr__(
             self, "rigid_segments", tuple((float(a), float(b)) for a, b in self.rigid_segments)
         )
@@ -403,6 +413,16 @@ class CarrierGeometry:
         k = self.intrinsic_curvature.curvature(s)
         if not np.all(np.isfinite(k)):
             raise DesignError("intrinsic_curvature: non-finite values")
+        # a thin rod: its section must not overlap itself where it is curved (the outer
+        # surface on the concave side lies at r + h from the fibre at most)
+        reach = np.abs(k) * (r + h)
+        if np.any(reach >= 1.0):
+            i = int(np.argmax(reach))
+            raise DesignError(
+                f"intrinsic_curvature: {k[i]:.4g} 1/mm at s = {s[i]:.4g} mm from the base is a "
+                f"radius of curvature of {1 / abs(k[i]):.4g} mm, inside the rod's section "
+                f"(r + h = {r[i] + h:.4g} mm): curvature x (r + h) must stay below 1"
+            )
         for a, b in self.rigid_segments:
             if not (0.0 <= a < b <= self.length):
                 raise DesignError(

@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .errors import DesignError, InputError
+from .units import as_internal
 
 __all__ = ["ConstantModulus", "Material", "TabulatedModulus"]
 
@@ -35,6 +36,10 @@ class ConstantModulus:
     name: str = ""
 
     def __post_init__(self) -> None:
+        value = as_internal(self.youngs_modulus, "modulus", "material.modulus")
+        if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
+            raise DesignError(f"material.modulus: {value!r}; expected a modulus in MPa")
+        object.__setattr__(self, "youngs_modulus", float(value))
         if not (np.isfinite(self.youngs_modulus) and self.youngs_modulus > 0):
             raise DesignError(
                 f"material.modulus: {self.youngs_modulus!r} MPa; expected a positive modulus"

@@ -36,6 +36,7 @@ from .geometry import (
 )
 from .kernels import rod_outline
 from .material import Material
+from .units import as_internal
 
 __all__ = [
     "FreePart",
@@ -312,9 +313,10 @@ def shape(
     material
         Gives ``E(p)`` (MPa).
     pressures
-        A pressure or an array of pressures (MPa); evaluated in one vectorised pass.
+        A pressure or an array of pressures (MPa, or a pint Quantity); evaluated in one
+        vectorised pass.
     free_length
-        Free length ``Lf`` (mm), ``0 < Lf <= L``; default the whole carrier.
+        Free length ``Lf`` (mm or a Quantity), ``0 < Lf <= L``; default the whole carrier.
     tolerance
         Target position accuracy relative to ``Lf``; sets the resolution.
     origin, direction
@@ -326,13 +328,15 @@ def shape(
     -------
     Shape
     """
-    p = np.atleast_1d(np.asarray(pressures, dtype=float))
+    p = np.atleast_1d(np.asarray(as_internal(pressures, "pressure", "pressures"), dtype=float))
     if p.ndim != 1 or not np.all(np.isfinite(p)):
         raise InputError("pressures: expected finite numbers (MPa)")
     if np.any(p < 0):
         raise InputError(f"pressure: {p.min() * 10:g} bar; expected >= 0")
+    if p.size > 100_000:
+        raise InputError(f"pressures: {p.size} values; at most 100000 in one call")
     length = geometry.length
-    lf = length if free_length is None else float(free_length)
+    lf = length if free_length is None else float(as_internal(free_length, "length", "free_length"))
     if not (0.0 < lf <= length * (1 + 1e-12)):
         raise InputError(
             f"free_length: {lf:g} mm; expected 0 < free length <= carrier length {length:g} mm"

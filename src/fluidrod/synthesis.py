@@ -60,8 +60,28 @@ def exact_radius(
     pressure: float,
     modulus: float,
 ) -> FloatArray:
-    """Outer radius (mm) that gives ``|target_curvature|`` (1/mm) at ``pressure`` (paper Eq. 6)."""
-    k = np.abs(np.asarray(target_curvature, dtype=float))
+    """Outer radius (mm) that gives the curvature ``target_curvature`` (1/mm) at
+    ``pressure`` (MPa) with the modulus ``modulus`` (MPa) (paper Eq. 6).
+
+    The curvature is that of the pressure's bending, towards the fibre: it must be
+    positive. A zero or negative curvature (a straight target, or one turning the other
+    way, which no pressure can give) is refused, never passed through ``abs()``.
+
+    Raises
+    ------
+    UnreachableTargetError
+        Some curvature is not positive (the message says which and its value).
+    """
+    k = np.asarray(target_curvature, dtype=float)
+    if not np.all(np.isfinite(k)):
+        raise InputError("target_curvature: expected finite numbers (1/mm)")
+    if np.any(k <= 0):
+        i = int(np.argmin(k))
+        raise UnreachableTargetError(
+            f"target unreachable: curvature {k.flat[i]:.4g} 1/mm (value {i + 1}) is not "
+            "positive; pressure bends the carrier towards its fibre only, so Eq. 6 has no "
+            "radius for a straight target or one that turns the other way"
+        )
     ri, h = cavity_radius, fibre_offset
     with np.errstate(divide="ignore"):
         inner = 4.0 * h * pressure * ri**2 / (k * modulus) + (ri**2 + 2.0 * h**2) ** 2
@@ -424,8 +444,21 @@ def _fit_radii(
 def _profile(
     target: PlanarCurve, s: FloatArray, ri: float, h: float, pressure: float, modulus: float
 ) -> tuple[FloatArray, FloatArray]:
-    """Target curvature (1/mm) and exact radius (mm, Eq. 6) at material coordinates ``s``."""
+    """Target curvature (1/mm) and exact radius (mm, Eq. 6) at material coordinates ``s``.
+
+    Raises UnreachableTargetError where the target's curvature is not positive (a
+    straight stretch, or one that turns the other way), with the arc-length range."""
     kappa = np.interp(s, target.s, target.curvature)
+    bad = kappa <= 0.0
+    if np.any(bad):
+        where = np.flatnonzero(bad)
+        raise UnreachableTargetError(
+            f"target unreachable: the fibre target's curvature is not positive from "
+            f"s = {s[where[0]]:.4g} to {s[where[-1]]:.4g} mm from the base (lowest "
+            f"{kappa.min():.4g} 1/mm at s = {s[int(np.argmin(kappa))]:.4g} mm); pressure "
+            "bends towards the fibre only, so Eq. 6 has no radius there. Check the wall "
+            "(its fit, its straight entry) or shorten the carrier"
+        )
     return kappa, exact_radius(kappa, ri, h, pressure, modulus)
 
 
