@@ -40,6 +40,7 @@ from .geometry import (
 )
 from .material import Material
 from .rod import ProfileFibre, shape
+from .units import as_internal
 
 __all__ = [
     "Approximation",
@@ -206,7 +207,7 @@ class SynthesisResult:
         }
 
 
-def _deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[float, float]:
+def _shape_deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[float, float]:
     """(at design pressure, unpressurised) largest fibre deviations (mm) from the target
     whose distance is ``dist`` and from the straight line."""
     g = design.geometry
@@ -248,6 +249,7 @@ def synthesize(
     segments: int = 0,
     name: str = "synthesized",
     points: int = 401,
+    deviations: bool = True,
 ) -> SynthesisResult:
     """Synthesise a carrier for a target (SPEC §5).
 
@@ -274,7 +276,13 @@ def synthesize(
     radius_range
         Manufacturable ``(min, max)`` outer radius (mm); radii outside are flagged.
     segments
-        If > 1, also a piecewise-conical approximation with this many segments.
+        If > 1, also a piecewise-conical approximation with this many segments (at
+        most 200).
+    points
+        Points of the exact profile (16-100,000).
+    deviations
+        Compute each approximation's shape error (two shapes each); without, they are
+        nan (for searches that only need the designs).
 
     Raises
     ------
@@ -284,6 +292,12 @@ def synthesize(
     """
     if kind not in ("straight", "curved"):
         raise InputError(f"kind: {kind!r}; expected 'straight' or 'curved'")
+    pressure = float(as_internal(pressure, "pressure", "pressure"))
+    cavity_radius = float(as_internal(cavity_radius, "length", "cavity_radius"))
+    fibre_offset = float(as_internal(fibre_offset, "length", "fibre_offset"))
+    offset = float(as_internal(offset, "length", "offset"))
+    length = float(as_internal(length, "length", "length"))
+    min_wall_thickness = float(as_internal(min_wall_thickness, "length", "min_wall_thickness"))
     for label, value in (
         ("pressure", pressure),
         ("cavity_radius", cavity_radius),
@@ -296,6 +310,22 @@ def synthesize(
         raise InputError(
             f"fibre_offset: {fibre_offset:g} mm must exceed cavity_radius {cavity_radius:g} mm"
         )
+    if isinstance(segments, bool) or not isinstance(segments, int) or not 0 <= segments <= 200:
+        raise InputError(f"segments: {segments!r}; expected 0 (none) or 2-200")
+    if segments == 1:
+        raise InputError("segments: 1 is the cone itself; expected 0 (none) or 2-200")
+    if isinstance(points, bool) or not isinstance(points, int) or not 16 <= points <= 100_000:
+        raise InputError(f"points: {points!r}; expected 16-100000")
+    if radius_range is not None:
+        lo_r, hi_r = radius_range
+        if not (math.isfinite(lo_r) and math.isfinite(hi_r) and 0 <= lo_r < hi_r):
+            raise InputError(
+                f"radius_range: {lo_r:g}, {hi_r:g} mm; expected MIN < MAX, both finite and >= 0"
+            )
+    if not (math.isfinite(min_wall_thickness) and min_wall_thickness >= 0):
+        raise InputError(f"min_wall_thickness: {min_wall_thickness!r} mm; expected >= 0")
+    if not (math.isfinite(offset) and offset >= 0):
+        raise InputError(f"offset: {offset!r} mm; expected a non-negative length")
     scale = anatomy.scale if scale is None else scale
     anatomy = anatomy.at_scale(scale)
     target = _clamp_frame(anatomy.fibre_target(offset))
@@ -346,6 +376,12 @@ def synthesize(
 
     approximations = []
     dist = WallDistance(target.extended(0.0, after=length), free_side=1.0)
+
+    def _deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[float, float]:
+        if not deviations:
+            return math.nan, math.nan
+        return _shape_deviation(design, dist, pressure)
+
     exact = make(TabulatedProfile(s, r), "exact")
     approximations.append(
         Approximation("exact", exact, *_deviation(exact, dist, pressure), {"points": points})

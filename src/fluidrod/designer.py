@@ -1,0 +1,504 @@
+r"""Design for insertability: a patient's carrier that inserts without touching (SPEC §9).
+
+The paper chooses the offset ``a`` between the inner wall and the fibre by hand. Here
+it is chosen so that the insertion plan (SPEC §7) has an admissible pressure at every
+step with the **largest smallest margin**: over all steps and both walls, the smallest
+clearance less the required one, each step at its centred pressure (the pressure with
+the largest smallest margin, :func:`fluidrod.insertion.plan_insertion` with
+``rule="centred"``),
+
+.. math:: F(a) = \min_{\text{steps}}\ \max_{p \in [0, p_{max}]}\ \min(c_{in}(p), c_{out}(p)) - c.
+
+The carrier for each ``a`` is the synthesis of SPEC §5 (paper Eq. 6 and its mouldable
+approximation, the shape-optimal cone by default). Two bounds follow from the base,
+where the stylet holds the carrier parallel to the wall: for a curved carrier (fibre on
+the convex side, the axis at ``a - h`` from the inner wall)
+
+.. math:: a - h - r(0) \ge c, \qquad w - (a - h + r(0)) \ge c
+
+(``+h`` for a straight carrier, whose fibre faces the inner wall), with ``r(0)`` from
+Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
+interval: three offsets across it, then secant steps on the two branches of its kink
+(or golden-section steps) until the bracket is within the tolerance (:func:`_search`).
+Where no offset makes every step admissible the result is ``feasible = False`` with the
+binding constraint in one sentence, not an error.
+
+Lengths in mm, pressures and moduli in MPa.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from scipy.optimize import brentq
+
+from .cochlea import Anatomy
+from .curves import PlanarCurve, WallDistance
+from .design import Design
+from .errors import InputError, UnreachableTargetError
+from .insertion import InsertionPlan, InsertionStep, plan_insertion
+from .material import ConstantModulus, Material
+from .synthesis import SynthesisResult, exact_radius, synthesize
+from .units import BAR, as_internal
+
+__all__ = ["PAPER_INPUTS", "DesignResult", "design_carrier"]
+
+#: The paper's inputs at its 9.5:1 scale (lengths mm, pressure MPa, modulus MPa).
+PAPER_INPUTS = {
+    "scale": 9.5,
+    "length": 126.0,
+    "cavity_radius": 0.95,
+    "fibre_offset": 1.65,
+    "modulus": 0.826,
+    "pressure": 6 * BAR,
+}
+
+#: The mouldable profiles a design can take.
+PROFILES = ("cone-shape-optimal", "cone-least-squares", "exact")
+
+
+@dataclass(frozen=True, repr=False)
+class DesignResult:
+    """A carrier designed for insertability, its plan and how it was found.
+
+    Attributes
+    ----------
+    design : Design
+        The carrier (``target_offset`` = the chosen offset ``a``).
+    plan : InsertionPlan
+        Its insertion plan with the centred rule.
+    synthesis : SynthesisResult
+        The synthesis at the chosen offset.
+    feasible : bool
+        Every step has an admissible pressure.
+    offset : float
+        The chosen ``a`` (mm).
+    min_margin : float
+        Smallest clearance less the required one over all steps and both walls at the
+        chosen pressures (mm); negative when infeasible.
+    binding_constraint : str or None
+        None when feasible; else what makes it impossible, and by how much.
+    offset_range : tuple of float
+        The interval of ``a`` the base bounds allow (mm); ``(lo, hi)`` with lo > hi
+        when the base alone is too narrow.
+    evaluations : tuple of (float, float)
+        Every offset tried (mm) with its smallest margin (mm).
+    inputs : dict
+        The design's inputs (lengths mm, pressure bar, modulus MPa).
+    """
+
+    design: Design
+    plan: InsertionPlan
+    synthesis: SynthesisResult
+    feasible: bool
+    offset: float
+    min_margin: float
+    binding_constraint: str | None
+    offset_range: tuple[float, float]
+    evaluations: tuple[tuple[float, float], ...]
+    inputs: dict = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        state = "feasible" if self.feasible else "NOT feasible"
+        return (
+            f"DesignResult({self.design.name!r}, {self.design.kind}, a = {self.offset:.4g} mm, "
+            f"{state}, smallest margin {self.min_margin:.3g} mm)"
+        )
+
+    def to_dict(self) -> dict:
+        """JSON-ready summary (see ``fluidrod design --json``)."""
+        g = self.design.geometry
+        plan = self.plan
+        return {
+            "design": self.design.name,
+            "anatomy": plan.anatomy,
+            "kind": self.design.kind,
+            "feasible": self.feasible,
+            "steps": len(plan.steps),
+            "feasible_steps": sum(s.pressure_exact is not None for s in plan.steps),
+            "offset_mm": self.offset,
+            "min_margin_mm": self.min_margin,
+            "binding_constraint": self.binding_constraint,
+            "offset_range_mm": list(self.offset_range),
+            "required_clearance_mm": plan.required_clearance,
+            "scale": self.design.scale,
+            "length_mm": g.length,
+            "cavity_radius_mm": g.cavity_radius,
+            "fibre_offset_mm": g.fibre_offset,
+            "base_radius_mm": float(g.radius(0.0)),
+            "tip_radius_mm": float(g.radius(g.length)),
+            "profile": self.inputs.get("profile"),
+            "design_pressure_bar": (self.design.design_pressure or 0.0) / BAR,
+            "pressures_bar": [
+                None if s.pressure_exact is None else s.pressure_exact / BAR for s in plan.steps
+            ],
+            "margins_mm": [s.margin for s in plan.steps],
+            "evaluations": [{"offset_mm": a, "min_margin_mm": m} for a, m in self.evaluations],
+            "inputs": self.inputs,
+        }
+
+
+def _base_width(anatomy: Anatomy) -> float | None:
+    """Width of the scala (mm) at the origin: the distance to the outer wall's first
+    quarter turn (a wall drawn over a whole turn passes the origin again)."""
+    outer = anatomy.outer
+    if outer is None:
+        return None
+    near = outer.theta <= outer.theta[0] + math.pi / 2
+    points = outer.points[near]
+    if len(points) < 2:
+        points = outer.points[:2]
+    wall = WallDistance(PlanarCurve.from_points(*points.T).extended(anatomy.inner.length), 1.0)
+    return float(wall(np.zeros((1, 2)))[0][0])
+
+
+def design_carrier(
+    anatomy: Anatomy,
+    *,
+    kind: str = "curved",
+    scale: float = PAPER_INPUTS["scale"],
+    length: float | None = None,
+    clearance: float | None = None,
+    pressure: float = PAPER_INPUTS["pressure"],
+    cavity_radius: float | None = None,
+    fibre_offset: float | None = None,
+    material: Material | None = None,
+    profile: str = "cone-shape-optimal",
+    steps: int = 10,
+    stylet: str = "inner",
+    min_wall_thickness: float = 0.0,
+    radius_range: tuple[float, float] | None = None,
+    name: str | None = None,
+    offset_tolerance: float | None = None,
+) -> DesignResult:
+    """Design a carrier for ``anatomy`` that inserts at every step (see module docstring).
+
+    Parameters
+    ----------
+    anatomy
+        The patient's walls (brought to ``scale``); it needs an outer wall for the
+        outer bound (without one only the inner wall is checked).
+    kind
+        ``"curved"`` or ``"straight"``.
+    scale
+        Model scale of the carrier (9.5 for the paper's demonstrator, 1 for the implant).
+    length
+        Carrier length ``L`` (mm); default 126 mm at 9.5:1 scaled to ``scale``, or the
+        inner wall's length where that is shorter.
+    clearance
+        Required clearance (mm); default 1 % of ``L``.
+    pressure
+        Design pressure (MPa), also the pressure limit of the plan; default 6 bar.
+    cavity_radius, fibre_offset
+        ``ri`` and ``h`` (mm); default the paper's 0.95 and 1.65 mm at 9.5:1, scaled.
+    material
+        Default the paper's E = 0.826 MPa.
+    profile
+        The mouldable profile: ``cone-shape-optimal`` (default), ``cone-least-squares``
+        or ``exact``.
+    steps, stylet
+        The plan's steps and stylet (as :func:`fluidrod.plan_insertion`).
+    min_wall_thickness, radius_range
+        Manufacturing bounds (mm): the smallest ``r - ri`` and the outer radii that can
+        be moulded; a carrier outside them is not admissible.
+    name
+        Name of the design (default ``designed-<kind>``).
+    offset_tolerance
+        Accuracy of the offset (mm); default 1e-3 of ``L``.
+    """
+    if kind not in ("curved", "straight"):
+        raise InputError(f"kind: {kind!r}; expected 'curved' or 'straight'")
+    if profile not in PROFILES:
+        raise InputError(f"profile: {profile!r}; expected one of {', '.join(PROFILES)}")
+    scale = float(scale)
+    if not (math.isfinite(scale) and scale > 0):
+        raise InputError(f"scale: {scale!r}; expected a positive number")
+    factor = scale / PAPER_INPUTS["scale"]
+    anat = anatomy.at_scale(scale)
+    pressure = float(as_internal(pressure, "pressure", "pressure"))
+    if not (math.isfinite(pressure) and pressure > 0):
+        raise InputError(f"pressure: {pressure!r} MPa; expected a positive pressure")
+    ri = PAPER_INPUTS["cavity_radius"] * factor if cavity_radius is None else cavity_radius
+    h = PAPER_INPUTS["fibre_offset"] * factor if fibre_offset is None else fibre_offset
+    ri = float(as_internal(ri, "length", "cavity_radius"))
+    h = float(as_internal(h, "length", "fibre_offset"))
+    wall_length = anat.inner.length
+    if length is None:
+        length = min(PAPER_INPUTS["length"] * factor, wall_length)
+    length = float(as_internal(length, "length", "length"))
+    if not (math.isfinite(length) and length > 0):
+        raise InputError(f"length: {length!r} mm; expected a positive length")
+    if length > wall_length * (1 + 1e-9):
+        raise InputError(
+            f"length: {length:.4g} mm is longer than the inner wall of {anat.name} "
+            f"({wall_length:.4g} mm at {scale:g}:1); give a shorter --length"
+        )
+    req = (
+        0.01 * length if clearance is None else float(as_internal(clearance, "length", "clearance"))
+    )
+    if not (math.isfinite(req) and req >= 0):
+        raise InputError(f"clearance: {req!r} mm; expected a non-negative length")
+    material = material or ConstantModulus(PAPER_INPUTS["modulus"], "E = 0.826 MPa (paper)")
+    modulus = float(material.modulus(np.array([pressure]))[0])
+    xatol = 1e-3 * length if offset_tolerance is None else float(offset_tolerance)
+    name = name or f"designed-{kind}"
+    sigma = -1.0 if kind == "curved" else 1.0  # the axis lies at a + sigma h from the wall
+    width = _base_width(anat)
+    if width is not None and not width > 2 * req:
+        raise InputError(
+            f"anatomy {anat.name}: the scala is {width:.4g} mm wide at the stylet tip, "
+            f"not more than twice the clearance ({2 * req:.4g} mm)"
+        )
+
+    def base_radius(a: float) -> float:
+        """Eq. 6's radius (mm) at the carrier's base for offset ``a`` (mm)."""
+        kappa = float(anat.fibre_target(a).curvature[0])
+        return float(exact_radius([kappa], ri, h, pressure, modulus)[0])
+
+    def inner_gap(a: float) -> float:
+        return a + sigma * h - base_radius(a) - req
+
+    def outer_gap(a: float) -> float:
+        assert width is not None
+        return width - (a + sigma * h + base_radius(a)) - req
+
+    lowest = max(h * 1.001 if kind == "curved" else 1e-6 * length, 1e-9)
+    highest = (width if width is not None else 4.0 * length) + h
+    a_lo = _root_or_end(inner_gap, lowest, highest)
+    a_hi = highest if width is None else _root_or_end(outer_gap, lowest, highest)
+    inputs = {
+        "kind": kind,
+        "scale": scale,
+        "length_mm": length,
+        "clearance_mm": req,
+        "pressure_bar": pressure / BAR,
+        "cavity_radius_mm": ri,
+        "fibre_offset_mm": h,
+        "modulus": material.to_dict(),
+        "profile": profile,
+        "steps": steps,
+        "stylet": stylet,
+        "min_wall_thickness_mm": min_wall_thickness,
+        "radius_range_mm": None if radius_range is None else list(radius_range),
+        "scala_width_at_base_mm": width,
+    }
+    cache: dict[float, tuple[float, tuple | None, str | None]] = {}
+
+    def evaluate(a: float) -> float:
+        a = float(a)
+        if a not in cache:
+            cache[a] = _evaluate(
+                anat,
+                a,
+                kind,
+                pressure,
+                ri,
+                h,
+                material,
+                length,
+                scale,
+                profile,
+                steps,
+                req,
+                stylet,
+                min_wall_thickness,
+                radius_range,
+                name,
+            )
+        return cache[a][0]
+
+    if a_lo <= a_hi:
+        lo, hi = a_lo, a_hi
+    else:  # the base alone is too narrow: search around where the two gaps are equal
+        middle = _root_or_end(lambda a: inner_gap(a) - outer_gap(a), lowest, highest)
+        half = max(0.05 * middle, 10 * xatol)
+        lo, hi = max(lowest, middle - half), middle + half
+    _search(evaluate, lo, hi, xatol)
+    a_best = max(cache, key=lambda a: cache[a][0])
+    margin, built, reason = cache[a_best]
+    if built is None:
+        raise UnreachableTargetError(
+            f"design: no carrier can be synthesised for {anat.name} at any offset "
+            f"({lo:.4g}-{hi:.4g} mm): {reason}"
+        )
+    design, plan, synthesis = built
+    feasible = plan.feasible and margin >= 0.0
+    binding = None
+    if not feasible:
+        binding = reason or _binding(plan, design, width, sigma, a_best)
+        if a_lo > a_hi and width is not None:
+            r0 = float(design.geometry.radius(0.0))
+            binding = (
+                f"at the stylet tip the scala is {width:.3g} mm wide, "
+                f"{2 * r0 + 2 * req - width:.3g} mm narrower than the carrier's base "
+                f"({2 * r0:.3g} mm) plus twice the clearance ({2 * req:.3g} mm); " + binding
+            )
+    return DesignResult(
+        design=design,
+        plan=plan,
+        synthesis=synthesis,
+        feasible=feasible,
+        offset=a_best,
+        min_margin=margin,
+        binding_constraint=binding,
+        offset_range=(a_lo, a_hi),
+        evaluations=tuple(sorted((a, v[0]) for a, v in cache.items())),
+        inputs=inputs,
+    )
+
+
+def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> None:
+    """Maximise the smallest margin ``evaluate(a)`` over ``[lo, hi]`` (mm) to ``xatol``.
+
+    The smallest margin is the least of many margins, each smooth and nearly linear in
+    the offset, so near its maximum it is a kink between a rising and a falling branch
+    (the inner and the outer wall, say). From three offsets across the interval, each
+    round brackets the best offset by its evaluated neighbours and takes the
+    intersection of the two branches' secants (through the two offsets on each side)
+    where it falls inside the bracket, else a golden-section point of the larger part;
+    it stops when the bracket is narrower than ``2 xatol``. On a kink of two linear
+    branches the secants meet at the maximum at once.
+    """
+    values: dict[float, float] = {}
+
+    def f(a: float) -> None:
+        a = float(min(max(a, lo), hi))
+        if a not in values:
+            values[a] = evaluate(a)
+
+    for t in (0.25, 0.5, 0.75):
+        f(lo + t * (hi - lo))
+    golden = 0.381966011250105
+    for _ in range(rounds):
+        xs = sorted(values)
+        ys = [values[x] if math.isfinite(values[x]) else -1e300 for x in xs]
+        b = int(np.argmax(ys))
+        left = xs[b - 1] if b > 0 else lo
+        right = xs[b + 1] if b < len(xs) - 1 else hi
+        if right - left < 2 * xatol:
+            return
+        candidates = []
+        # the best offset on the rising branch: the kink lies to its right
+        if b >= 1 and b + 2 < len(xs):
+            x = _intersection(xs[b - 1 : b + 3], ys[b - 1 : b + 3])
+            if x is not None and xs[b] < x < xs[b + 1]:
+                candidates.append(x)
+        # ... or on the falling branch: the kink lies to its left
+        if b >= 2 and b + 1 < len(xs):
+            x = _intersection(xs[b - 2 : b + 2], ys[b - 2 : b + 2])
+            if x is not None and xs[b - 1] < x < xs[b]:
+                candidates.append(x)
+        candidates = [x for x in candidates if min(abs(x - v) for v in xs) > 0.5 * xatol]
+        if candidates:
+            f(candidates[0])
+            continue
+        # golden section into the larger part of the bracket
+        x_b = xs[b]
+        x = (
+            x_b + golden * (right - x_b)
+            if right - x_b > x_b - left
+            else x_b - golden * (x_b - left)
+        )
+        if min(abs(x - v) for v in xs) <= 0.5 * xatol:
+            return
+        f(x)
+
+
+def _intersection(xs: list[float], ys: list[float]) -> float | None:
+    """Where the line through the first two points meets the one through the last two."""
+    s1 = (ys[1] - ys[0]) / (xs[1] - xs[0])
+    s2 = (ys[3] - ys[2]) / (xs[3] - xs[2])
+    if not (math.isfinite(s1) and math.isfinite(s2)) or s1 == s2:
+        return None
+    return (ys[2] - ys[0] + s1 * xs[0] - s2 * xs[2]) / (s1 - s2)
+
+
+def _root_or_end(f, lo: float, hi: float) -> float:
+    """The root of ``f`` in ``[lo, hi]``, or the end nearer one where it has no sign change."""
+    f_lo, f_hi = f(lo), f(hi)
+    if f_lo * f_hi > 0:
+        return lo if abs(f_lo) < abs(f_hi) else hi
+    return float(brentq(f, lo, hi, xtol=1e-9 * max(hi, 1.0)))
+
+
+def _evaluate(
+    anat: Anatomy,
+    a: float,
+    kind: str,
+    pressure: float,
+    ri: float,
+    h: float,
+    material: Material,
+    length: float,
+    scale: float,
+    profile: str,
+    steps: int,
+    req: float,
+    stylet: str,
+    min_wall: float,
+    radius_range: tuple[float, float] | None,
+    name: str,
+) -> tuple[float, tuple | None, str | None]:
+    """The smallest margin (mm) of the carrier synthesised for offset ``a``, the
+    carrier (design, centred plan, synthesis) and a reason when it cannot be made."""
+    try:
+        synthesis = synthesize(
+            anat,
+            kind=kind,
+            pressure=pressure,
+            cavity_radius=ri,
+            fibre_offset=h,
+            offset=a,
+            material=material,
+            length=length,
+            scale=scale,
+            min_wall_thickness=min_wall,
+            name=name,
+            deviations=False,
+        )
+    except UnreachableTargetError as exc:
+        return -math.inf, None, str(exc)
+    design = replace(
+        synthesis.get(profile).design,
+        name=name,
+        description=f"{kind} carrier designed for insertability in {anat.name} "
+        f"(a = {a:.4g} mm, {profile})",
+    )
+    plan = plan_insertion(design, anat, steps=steps, clearance=req, rule="centred", stylet=stylet)
+    margin = float(min(s.margin for s in plan.steps if s.margin is not None))
+    reason = None
+    if radius_range is not None:
+        r = design.geometry.radius(design.geometry.sample_points(257))
+        lo, hi = radius_range
+        outside = min(float(r.min()) - lo, hi - float(r.max()))
+        if outside < 0:
+            reason = (
+                f"the carrier's radius {r.min():.3g}-{r.max():.3g} mm leaves the mouldable "
+                f"range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
+            )
+            margin = min(margin, outside)
+    return margin, (design, plan, synthesis), reason
+
+
+def _binding(
+    plan: InsertionPlan, design: Design, width: float | None, sigma: float, a: float
+) -> str:
+    """One sentence: the step and wall that make the plan impossible, and by how much."""
+    worst: InsertionStep = min(plan.steps, key=lambda s: s.margin if s.margin is not None else 0.0)
+    clearances = [("inner", worst.inner)] + ([("outer", worst.outer)] if worst.outer else [])
+    wall, nearest = min(clearances, key=lambda c: c[1].clearance)
+    p = worst.margin_pressure if worst.margin_pressure is not None else 0.0
+    short = plan.required_clearance - nearest.clearance
+    where = (
+        "at the stylet tip"
+        if nearest.carrier_s <= 1e-9
+        else f"{nearest.carrier_s:.3g} mm from the stylet tip"
+    )
+    return (
+        f"step {worst.index} (free length {worst.free_length:.4g} mm) has no admissible "
+        f"pressure: at the best one, {p / BAR:.3g} bar, the carrier comes within "
+        f"{nearest.clearance:.3g} mm of the {wall} wall {where}, {short:.3g} mm less "
+        f"than the required {plan.required_clearance:.3g} mm"
+    )
