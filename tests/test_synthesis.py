@@ -98,9 +98,10 @@ def test_radius_range_is_flagged(paper_anatomy):
 
 
 def test_builtin_synth_designs():
-    curved = fr.load_design("synth-curved")
-    straight = fr.load_design("synth-straight")
+    curved = fr.load_design("synth-curved-a5.7")
+    straight = fr.load_design("synth-straight-gap")
     assert curved.kind == "curved" and straight.kind == "straight"
+    assert curved.target_offset == 5.7
     # SPEC §5: the straight stand-in's base gap equals the paper-curved one's (a - h - r2)
     gap_paper = 5.7 - 1.65 - 2.7
     gap = straight.target_offset - (straight.geometry.radius(0.0) - 1.65)

@@ -21,6 +21,7 @@ from typing import NoReturn
 
 from ._version import __version__
 from .errors import FluidrodError, InputError, OutputError
+from .schema import check_count
 from .units import BAR, parse_fraction_or_length, parse_pressure_list, parse_quantity
 
 __all__ = ["main"]
@@ -207,35 +208,154 @@ def cmd_cochlea_show(args: argparse.Namespace) -> int:
 
 
 def cmd_cochlea_fit(args: argparse.Namespace) -> int:
-    from .wallfit import anatomy_from_points, fit_wall, read_wall_points
+    from .anatomy_file import file_sha256, save_anatomy
+    from .wallfit import anatomy_from_points, read_wall_points
 
     tol = parse_quantity(args.tolerance, "length", "--tolerance")
+    if not tol > 0:
+        raise InputError(f"--tolerance: {args.tolerance!r}; expected a positive length")
+    scale = 1.0 if args.scale is None else _factor(args.scale)
     inner = read_wall_points(args.inner)
-    fit = fit_wall(inner, tol, max_degree=args.max_degree, what=str(args.inner))
-    result = fit.to_dict()
+    sources = {"inner": {"file": Path(args.inner).name, "sha256": file_sha256(args.inner)}}
+    outer = None
     if args.outer:
-        anatomy = anatomy_from_points(
-            inner,
-            read_wall_points(args.outer),
-            tolerance=tol,
-            max_degree=args.max_degree,
-            name=Path(args.inner).stem,
-        )
-        result["outer_length_mm"] = None if anatomy.outer is None else anatomy.outer.length
+        outer = read_wall_points(args.outer)
+        sources["outer"] = {"file": Path(args.outer).name, "sha256": file_sha256(args.outer)}
+    anatomy = anatomy_from_points(
+        inner,
+        outer,
+        tolerance=tol,
+        max_degree=args.max_degree,
+        name=args.name or Path(args.inner).stem,
+        scale=scale,
+        sources=sources,
+    )
+    fit = anatomy.extra["fit"]
+    notes = anatomy.extra.get("notes", [])
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
+    if args.out:
+        save_anatomy(anatomy, args.out)
     if args.plot:
         from .plots import plot_fit
+        from .wallfit import fit_wall
 
-        plot_fit(fit, args.plot)
+        plot_fit(fit_wall(inner, tol, max_degree=args.max_degree), args.plot)
+    result = {
+        **fit,
+        "name": anatomy.name,
+        "scale": anatomy.scale,
+        "outer_length_mm": None if anatomy.outer is None else anatomy.outer.length,
+        "anatomy_file": args.out,
+        "notes": notes,
+    }
     if args.json:
         _print_json(result)
     else:
-        print(
-            f"degree {fit.degree}: max deviation {fit.max_deviation:.4g} mm "
-            f"(tolerance {tol:g} mm), rms {fit.rms_deviation:.3g} mm, length "
-            f"{fit.curve.length:.4g} mm"
+        entry = (
+            f" after a straight entry of {fit['entry_length_mm']:.4g} mm"
+            if fit["entry_length_mm"]
+            else ""
         )
-        print("coefficients (1/mm^(k+1)): " + ", ".join(f"{c:.6g}" for c in fit.coefficients))
+        print(
+            f"degree {fit['degree']}{entry}: max deviation {fit['max_deviation_mm']:.4g} mm "
+            f"(tolerance {tol:g} mm), rms {fit['rms_deviation_mm']:.3g} mm, length "
+            f"{fit['length_mm']:.4g} mm"
+        )
+        print(
+            "coefficients (1/mm^(k+1)): "
+            + ", ".join(f"{c:.6g}" for c in fit["coefficients_per_mm"])
+        )
+        if anatomy.outer is not None:
+            print(f"outer wall: {anatomy.outer.length:.4g} mm")
+        if args.out:
+            print(f"wrote {args.out}")
     return 0
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    from .anatomy_file import get_anatomy
+    from .designer import PAPER_INPUTS, design_carrier
+    from .material import ConstantModulus
+
+    anatomy = get_anatomy(args.anatomy)
+    scale = _factor(args.scale)
+    factor = scale / PAPER_INPUTS["scale"]
+    length = None if args.length is None else parse_quantity(args.length, "length", "--length")
+    reference = length if length is not None else PAPER_INPUTS["length"] * factor
+    reference = min(reference, anatomy.at_scale(scale).inner.length)
+    clearance = parse_fraction_or_length(args.clearance, "--clearance", reference)
+    pressure = parse_quantity(args.pressure, "pressure", "--pressure")
+    radius_range = _length_range(args.radius_range, "--radius-range")
+    result = design_carrier(
+        anatomy,
+        kind=args.kind,
+        scale=scale,
+        length=length,
+        clearance=clearance,
+        pressure=pressure,
+        cavity_radius=None
+        if args.cavity_radius is None
+        else parse_quantity(args.cavity_radius, "length", "--cavity-radius"),
+        fibre_offset=None
+        if args.fibre_offset is None
+        else parse_quantity(args.fibre_offset, "length", "--fibre-offset"),
+        material=ConstantModulus(parse_quantity(args.modulus, "modulus", "--modulus")),
+        profile=args.profile,
+        steps=check_count(args.steps, "--steps", 1, 1000),
+        stylet=args.stylet,
+        min_wall_thickness=parse_quantity(args.min_wall, "length", "--min-wall"),
+        radius_range=radius_range,
+        name=args.name,
+    )
+    summary = result.to_dict()
+    summary["design_file"] = None
+    if args.out:
+        from .report import write_design_folder
+
+        files = write_design_folder(result, anatomy, args.anatomy, args.out)
+        summary["design_file"] = str(Path(args.out) / "design.toml")
+        summary["files"] = files
+    if args.json:
+        _print_json(summary)
+    else:
+        state = "feasible" if result.feasible else "NOT feasible"
+        print(
+            f"{result.design.name} ({result.design.kind}) for {result.plan.anatomy}: {state}, "
+            f"{summary['feasible_steps']}/{summary['steps']} steps, offset a = "
+            f"{result.offset:.4g} mm, smallest margin {result.min_margin:.3g} mm "
+            f"(required clearance {result.plan.required_clearance:.3g} mm)"
+        )
+        g = result.design.geometry
+        print(
+            f"  outer radius {float(g.radius(0.0)):.4g} mm (base) to "
+            f"{float(g.radius(g.length)):.4g} mm (tip), {args.profile}; length {g.length:.4g} mm"
+        )
+        print(
+            "  pressures (bar): "
+            + ", ".join("-" if p is None else f"{p:.2f}" for p in summary["pressures_bar"])
+        )
+        if result.binding_constraint:
+            print(f"  binding constraint: {result.binding_constraint}")
+        if args.out:
+            print(f"wrote {args.out}/ (design.toml, plan.json, plan.csv, report.md, insertion.png)")
+    if args.strict and not result.feasible:
+        return 3
+    return 0
+
+
+def _length_range(text: str | None, field: str) -> tuple[float, float] | None:
+    """``MIN,MAX`` with units, MIN < MAX (mm)."""
+    if not text:
+        return None
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise InputError(f"{field}: {text!r}; expected MIN,MAX with units, e.g. '1mm,5mm'")
+    low = parse_quantity(parts[0], "length", field)
+    high = parse_quantity(parts[1], "length", field)
+    if not 0 <= low < high:
+        raise InputError(f"{field}: {text!r}; expected 0 <= MIN < MAX")
+    return low, high
 
 
 def cmd_synthesize(args: argparse.Namespace) -> int:
@@ -245,15 +365,7 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
     from .synthesis import synthesize
 
     anatomy = get_anatomy(args.anatomy)
-    radius_range = None
-    if args.radius_range:
-        parts = args.radius_range.split(",")
-        if len(parts) != 2:
-            raise InputError("--radius-range: expected MIN,MAX with units, e.g. '1mm,5mm'")
-        radius_range = (
-            parse_quantity(parts[0], "length", "--radius-range"),
-            parse_quantity(parts[1], "length", "--radius-range"),
-        )
+    radius_range = _length_range(args.radius_range, "--radius-range")
     result = synthesize(
         anatomy,
         kind=args.kind,
@@ -328,6 +440,7 @@ def cmd_insert(args: argparse.Namespace) -> int:
         stylet_position=parse_quantity(args.stylet_position, "length", "--stylet-position"),
         offset=None if args.offset is None else parse_quantity(args.offset, "length", "--offset"),
         progress=_progress(args),
+        rule=args.rule,
     )
     if args.csv:
         header, rows = plan.csv_rows()
@@ -350,16 +463,20 @@ def cmd_insert(args: argparse.Namespace) -> int:
             f"{plan.required_clearance:.4g} mm, step {plan.pressure_step / BAR:g} bar, "
             f"limit {plan.max_pressure / BAR:g} bar"
         )
-        print(" step  Lf (mm)  Lf/L   p paper  p exact  window (bar)      c_in (mm)  c_out (mm)")
+        print(
+            " step  Lf (mm)  Lf/L   p paper  p exact  window (bar)      c_in (mm)  c_out (mm)"
+            "  margin (mm)"
+        )
         for s in plan.steps:
             d = s.to_dict()
             w = "—" if s.window is None else f"[{s.window[0] / BAR:.3f}, {s.window[1] / BAR:.3f}]"
             pg = "—" if d["pressure_bar"] is None else f"{d['pressure_bar']:.2f}"
             pe = "—" if d["pressure_exact_bar"] is None else f"{d['pressure_exact_bar']:.3f}"
             co = "—" if s.outer is None else f"{s.outer.clearance:.3f}"
+            margin = "—" if s.margin is None else f"{s.margin:.3f}"
             print(
                 f" {s.index:4d} {s.free_length:8.3f} {s.free_length_fraction:5.2f} {pg:>8} "
-                f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10}"
+                f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10} {margin:>12}"
             )
             if s.window is None:
                 print(f"       {s.window_reason}")
@@ -677,6 +794,23 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {text} (see '{self.prog} --help')\n")
 
 
+def _count(low: int, high: int):
+    """An argparse type: a whole number in ``[low, high]``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a whole number ({low}-{high})"
+            ) from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{value}; expected {low}-{high}")
+        return value
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="fluidrod",
@@ -736,14 +870,54 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--json", action="store_true")
     q.add_argument("--points", action="store_true", help="with --json: include wall points")
     q.set_defaults(func=cmd_cochlea_show)
-    q = csub.add_parser("fit", help="fit a curvature polynomial to segmented wall points")
-    q.add_argument("inner", help="CSV with columns x, y (mm, or unit in the header)")
-    q.add_argument("--outer", help="CSV of the outer wall")
-    q.add_argument("--tolerance", default="0.1mm", help="largest deviation (default 0.1mm)")
-    q.add_argument("--max-degree", type=int, default=8)
+    q = csub.add_parser(
+        "fit",
+        help="fit segmented wall points (straight entry + curvature polynomial) and write "
+        "an anatomy file",
+    )
+    q.add_argument("inner", help="CSV of the inner wall: columns x, y (mm, or unit in the header)")
+    q.add_argument("--outer", help="CSV of the outer wall (same frame)")
+    q.add_argument("--tolerance", default="0.1mm", help="largest deviation of a point")
+    q.add_argument("--max-degree", type=_count(0, 12), default=8)
+    q.add_argument("--name", help="name of the anatomy (default: the file's stem)")
+    q.add_argument("--scale", help="model scale of the points (default 1, i.e. 1:1)")
+    q.add_argument("--out", metavar="FILE.toml", help="write the anatomy file")
     q.add_argument("--json", action="store_true")
     q.add_argument("--plot", metavar="FILE")
     q.set_defaults(func=cmd_cochlea_fit)
+
+    p = sub.add_parser(
+        "design",
+        help="design a patient's carrier that inserts at every step (offset, profile)",
+        description="Choose the offset a (and the mouldable profile) so that the insertion "
+        "plan has an admissible pressure at every step with the largest smallest margin to "
+        "both walls (SPEC §9). Defaults are the paper's, scaled with --scale. Exit code 0 "
+        "also for an infeasible design (feasible: false and the binding constraint), 3 "
+        "with --strict.",
+    )
+    p.add_argument("anatomy", help="anatomy file (.toml), wall CSV or built-in name")
+    p.add_argument("--kind", choices=["curved", "straight"], default="curved")
+    p.add_argument("--scale", default="9.5", help="model scale of the carrier")
+    p.add_argument("--length", help="carrier length (default 126 mm at 9.5:1, or the wall's)")
+    p.add_argument("--clearance", default="1%", help="'1%%' of L or a length ('1.2mm')")
+    p.add_argument("--pressure", default="6bar", help="design pressure and pressure limit")
+    p.add_argument("--cavity-radius", help="ri (default 0.95 mm at 9.5:1, scaled)")
+    p.add_argument("--fibre-offset", help="h (default 1.65 mm at 9.5:1, scaled)")
+    p.add_argument("--modulus", default="0.826MPa", help="effective Young's modulus E")
+    p.add_argument(
+        "--profile",
+        default="cone-shape-optimal",
+        choices=["cone-shape-optimal", "cone-least-squares", "exact"],
+    )
+    p.add_argument("--steps", type=_count(1, 1000), default=10)
+    p.add_argument("--stylet", choices=["inner", "outer"], default="inner")
+    p.add_argument("--min-wall", default="0mm", help="smallest wall thickness r - ri")
+    p.add_argument("--radius-range", help="mouldable MIN,MAX outer radius, e.g. '1mm,5mm'")
+    p.add_argument("--name", help="name of the design (default designed-KIND)")
+    p.add_argument("--out", metavar="DIR", help="write design.toml, the plan, a report")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--strict", action="store_true", help="exit 3 if not feasible")
+    p.set_defaults(func=cmd_design)
 
     p = sub.add_parser(
         "synthesize",
@@ -761,7 +935,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scale", help="model scale of the carrier (the anatomy is brought to it)")
     p.add_argument("--min-wall", default="0mm", help="smallest wall thickness r - ri")
     p.add_argument("--radius-range", help="manufacturable MIN,MAX outer radius")
-    p.add_argument("--segments", type=int, default=0, help="also a piecewise cone")
+    p.add_argument(
+        "--segments", type=_count(0, 200), default=0, help="also a piecewise cone (2-200)"
+    )
     p.add_argument(
         "--approximation",
         default="cone-least-squares",
@@ -777,13 +953,20 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("insert", help="plan a stylet-assisted insertion")
     p.add_argument("design")
     p.add_argument("--anatomy", help="default: the design's, else paper-basal-turn")
-    p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--steps", type=_count(1, 1000), default=10)
     p.add_argument("--pressure-step", default="0.05bar")
     p.add_argument("--clearance", default="1%", help="'1%%' of L or a length ('1.2mm')")
     p.add_argument("--max-pressure", help="pressure limit (default: design pressure)")
     p.add_argument("--stylet", choices=["inner", "outer"], default="inner")
     p.add_argument("--stylet-position", default="0mm", help="along the inner wall")
     p.add_argument("--offset", help="fibre to inner wall at the stylet tip (default: design's)")
+    p.add_argument(
+        "--rule",
+        choices=["paper", "centred"],
+        default="paper",
+        help="a step's pressure: the window's edge (paper) or the largest smallest margin "
+        "to both walls (centred)",
+    )
     p.add_argument("--json", action="store_true")
     p.add_argument("--contours", action="store_true", help="with --json: include outlines")
     p.add_argument("--csv", metavar="FILE")
@@ -794,7 +977,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("reproduce", help="the paper's method end to end; writes a report")
     p.add_argument("--out", default="fluidrod-report", help="report folder")
-    p.add_argument("--steps", type=int, default=10)
+    p.add_argument("--steps", type=_count(1, 1000), default=10)
     p.add_argument("--json", action="store_true")
     p.add_argument("-q", "--quiet", action="store_true")
     p.set_defaults(func=cmd_reproduce)
@@ -802,7 +985,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("template", help="true-scale template of the fibre lines (PDF/SVG/DXF)")
     p.add_argument("design")
     p.add_argument("--pressures", help="e.g. '0,3,4,4.6,5.1,5.6,6bar'")
-    p.add_argument("--count", type=int, help="choose this many evenly spaced pressures")
+    p.add_argument("--count", type=_count(2, 100), help="choose this many evenly spaced pressures")
     p.add_argument(
         "--range", help="with --count: 'LOW,HIGH' with a unit (default 0 to the design pressure)"
     )
@@ -813,7 +996,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="draw an insertion sequence (each step at its exact pressure)",
     )
     p.add_argument("--anatomy", help="with --insertion (default: the design's)")
-    p.add_argument("--steps", type=int, default=10, help="with --insertion")
+    p.add_argument("--steps", type=_count(1, 1000), default=10, help="with --insertion")
     p.add_argument("--page", default="a4", help="a4, a3, a2, letter or WxHmm")
     p.add_argument("--out", required=True, metavar="FILE", help=".pdf, .svg or .dxf")
     p.add_argument("--json", action="store_true")

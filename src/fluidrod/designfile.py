@@ -34,6 +34,7 @@ Arc lengths run from the carrier's base. ``target`` takes the fibre target of
 from __future__ import annotations
 
 import json
+import os
 import sys
 from functools import cache
 from pathlib import Path
@@ -42,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from .anatomy_file import get_anatomy
+from .cochlea import is_builtin_anatomy
 from .design import Design
 from .errors import DesignError, FluidrodError, InputError
 from .geometry import (
@@ -167,6 +169,12 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
         else None
     )
     anatomy = d.get("anatomy")
+    if anatomy is not None:
+        if not isinstance(anatomy, str) or not anatomy.strip():
+            raise DesignError(f"anatomy: {anatomy!r}; expected a built-in name or a file path")
+        if not is_builtin_anatomy(anatomy):
+            # a path is relative to the design file
+            anatomy = str((base_dir / anatomy).resolve())
     # outer radius
     outer = check_table(_need(d, "outer_radius", ""), "[outer_radius]", DesignError)
     shape = outer.get("shape", "conical")
@@ -232,7 +240,7 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
             raise DesignError(
                 "intrinsic_curvature.shape: 'target' needs the keys anatomy and target_offset"
             )
-        law = get_anatomy(str(anatomy)).at_scale(float(scale)).target_curvature(offset)
+        law = get_anatomy(anatomy).at_scale(float(scale)).target_curvature(offset)
     else:
         raise DesignError(
             f"intrinsic_curvature.shape: {ishape!r}; expected zero, constant, polynomial, "
@@ -319,8 +327,9 @@ def _toml_value(v: Any) -> str:
     raise TypeError(type(v))
 
 
-def design_to_toml(design: Design) -> str:
-    """The design as a self-contained TOML design file (tables written out)."""
+def design_to_toml(design: Design, folder: str | Path | None = None) -> str:
+    """The design as a self-contained TOML design file (tables written out). An anatomy
+    given by path is written relative to ``folder`` (the file's folder) if given."""
     g = design.geometry
     lines = [
         "# fluidrod design file",
@@ -337,7 +346,10 @@ def design_to_toml(design: Design) -> str:
     if design.target_offset is not None:
         lines.append(f"target_offset = {_toml_value(f'{design.target_offset:.12g} mm')}")
     if design.anatomy is not None:
-        lines.append(f"anatomy = {_toml_value(design.anatomy)}")
+        anatomy = design.anatomy
+        if folder is not None and not is_builtin_anatomy(anatomy) and os.path.isabs(anatomy):
+            anatomy = os.path.relpath(anatomy, Path(folder).resolve())
+        lines.append(f"anatomy = {_toml_value(anatomy)}")
     if design.description:
         lines.append(f"description = {_toml_value(design.description)}")
 
@@ -364,8 +376,8 @@ def design_to_toml(design: Design) -> str:
 
 
 def save_design(design: Design, path: str | Path) -> Path:
-    """Write a design file atomically."""
-    return atomic_write_text(path, design_to_toml(design))
+    """Write a design file atomically (an anatomy path relative to its folder)."""
+    return atomic_write_text(path, design_to_toml(design, Path(path).parent))
 
 
 # --------------------------------------------------------------------------- built-ins
@@ -392,13 +404,28 @@ def _paper_curved() -> Design:
     )
 
 
-def _synth(kind: str):
+#: The offsets a (mm, 9.5:1) that ``fluidrod design paper-basal-turn --profile
+#: cone-least-squares`` chooses for the paper's inputs (the largest smallest margin over
+#: the 10 steps; designer.design_carrier, to its tolerance of 0.126 mm): the built-in
+#: ``synth-curved`` and ``synth-straight``. Stored so that loading them costs one
+#: synthesis, not a design search; tests/test_patient.py runs the search and checks it
+#: gives these offsets.
+DESIGNED_OFFSETS = {"curved": 9.960093126768317, "straight": 6.382372877550829}
+
+
+def _synth(kind: str, offset_rule: str):
+    """The synthesis of a built-in carrier: ``offset_rule`` "designed" (the offset for
+    insertability), "paper" (curved: the paper's a = 5.7 mm) or "gap" (straight: the
+    SPEC §5 stand-in, the base gap of the paper's stated curved carrier)."""
     from .synthesis import straight_offset_for_gap, synthesize
 
     anatomy = get_anatomy("paper-basal-turn")
     material = ConstantModulus(PAPER_MODULUS, "Elastosil M4644 (paper)")
-    offset = PAPER_OFFSET
-    if kind == "straight":
+    if offset_rule == "designed":
+        offset = DESIGNED_OFFSETS[kind]
+    elif offset_rule == "paper":
+        offset = PAPER_OFFSET
+    else:
         # SPEC §5: the gap at the base equals the curved design's a - h - r2; we take the
         # paper's stated curved carrier (r2 = 2.7 mm): 1.35 mm = 1.07 % of L.
         gap = PAPER_OFFSET - PAPER_H - 2.7
@@ -423,26 +450,48 @@ def _synth(kind: str):
         material=material,
         length=PAPER_LENGTH,
         scale=PAPER_SCALE,
-        name=f"synth-{kind}",
+        name=_BASE_NAMES[(kind, offset_rule)],
         points=1601,
     )
 
 
-@cache
-def builtin_synthesis(kind: str):
-    """The synthesis behind ``synth-curved``/``synth-straight`` (cached)."""
-    return _synth(kind)
+#: the built-in synthesised carriers: (kind, offset rule) -> name
+_BASE_NAMES = {
+    ("curved", "designed"): "synth-curved",
+    ("straight", "designed"): "synth-straight",
+    ("curved", "paper"): "synth-curved-a5.7",
+    ("straight", "gap"): "synth-straight-gap",
+}
 
+
+@cache
+def builtin_synthesis(kind: str, offset_rule: str = "designed"):
+    """The synthesis behind a built-in synthesised carrier (cached): ``kind`` curved or
+    straight, ``offset_rule`` "designed" (``synth-curved``, ``synth-straight``), "paper"
+    (``synth-curved-a5.7``) or "gap" (``synth-straight-gap``)."""
+    return _synth(kind, offset_rule)
+
+
+_VARIANTS = {"": "cone-least-squares", "-exact": "exact", "-optimal": "cone-shape-optimal"}
 
 _BUILTIN_HELP = {
     "paper-curved": "the paper's 9.5:1 curved carrier as stated (cone 2.0/2.7 mm), E = 0.826 MPa",
-    "synth-curved": "our synthesis (paper Eq. 6) for the paper's curved inputs; "
-    "least-squares cone (the paper's method)",
+    "synth-curved": "our synthesis (paper Eq. 6) for the paper's curved inputs, the offset "
+    "a = 9.96 mm chosen for insertability (fluidrod design); least-squares cone",
     "synth-curved-exact": "synth-curved with the exact, non-conical profile r(s)",
     "synth-curved-optimal": "synth-curved with the shape-optimal cone",
-    "synth-straight": "stand-in for the paper's straight carrier (SPEC §5), least-squares cone",
+    "synth-straight": "stand-in for the paper's straight carrier (SPEC §5), the offset "
+    "a = 6.38 mm chosen for insertability; least-squares cone",
     "synth-straight-exact": "synth-straight with the exact profile r(s)",
     "synth-straight-optimal": "synth-straight with the shape-optimal cone",
+    "synth-curved-a5.7": "our synthesis with the paper's a = 5.7 mm: 0.22 mm from the inner "
+    "wall at the base, below the 1.26 mm clearance, so not insertable contact-free",
+    "synth-curved-a5.7-exact": "synth-curved-a5.7 with the exact profile r(s)",
+    "synth-curved-a5.7-optimal": "synth-curved-a5.7 with the shape-optimal cone",
+    "synth-straight-gap": "the straight stand-in with the offset of SPEC §5 (the base gap of "
+    "the paper's stated curved carrier, 1.35 mm)",
+    "synth-straight-gap-exact": "synth-straight-gap with the exact profile r(s)",
+    "synth-straight-gap-optimal": "synth-straight-gap with the shape-optimal cone",
 }
 
 
@@ -453,16 +502,15 @@ def builtin_designs() -> dict[str, str]:
 
 @cache
 def _builtin(name: str) -> Design:
-    if name == "paper-curved":
-        return _paper_curved()
-    kind = "curved" if name.startswith("synth-curved") else "straight"
-    result = builtin_synthesis(kind)
-    label = {"": "cone-least-squares", "-exact": "exact", "-optimal": "cone-shape-optimal"}[
-        name[len(f"synth-{kind}") :]
-    ]
     from dataclasses import replace
 
-    return replace(result.get(label).design, name=name)
+    if name == "paper-curved":
+        return _paper_curved()
+    for (kind, rule), base in sorted(_BASE_NAMES.items(), key=lambda kv: -len(kv[1])):
+        if name.startswith(base) and name[len(base) :] in _VARIANTS:
+            result = builtin_synthesis(kind, rule)
+            return replace(result.get(_VARIANTS[name[len(base) :]]).design, name=name)
+    raise InputError(f"design: {name!r} is not a built-in design")  # pragma: no cover
 
 
 def load_design(name_or_path: str | Path) -> Design:

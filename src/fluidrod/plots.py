@@ -131,24 +131,35 @@ def plot_cochlea(anatomy: Anatomy, path: str | os.PathLike, *, offset: float | N
 
 def plot_fit(fit: WallFit, path: str | os.PathLike) -> Path:
     """Fitted wall over the points, with the deviation and the curvature."""
+    from .curves import WallDistance
+
     fig = _figure(11, 4.2)
     ax, bx, cx = fig.subplots(1, 3)
+    wall = fit.curve.extended(fit.entry_length)
     ax.plot(fit.points[:, 0], fit.points[:, 1], ".", ms=2, color="0.5", label="points")
-    ax.plot(fit.curve.x, fit.curve.y, "C0", lw=1.2, label=f"degree {fit.degree} fit")
+    entry = f" after a {fit.entry_length:.3g} mm entry" if fit.entry_length else ""
+    ax.plot(wall.x, wall.y, "C0", lw=1.2, label=f"degree {fit.degree} fit{entry}")
+    ax.plot([0.0], [0.0], "k+", ms=8, label="origin (stylet tip)")
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.legend(fontsize=8)
-    from .curves import point_to_polyline_distance
-
-    dist, _, s = point_to_polyline_distance(fit.points, fit.curve.points)
-    bx.plot(s, dist, ".", ms=2)
+    signed, s = WallDistance(wall, free_side=1.0)(fit.points)
+    bx.plot(s, abs(signed), ".", ms=2)
     bx.axhline(fit.tolerance, color="C3", ls="--", label="tolerance")
     bx.set_xlabel("arc length (mm)")
     bx.set_ylabel("distance to fit (mm)")
     bx.legend(fontsize=8)
-    cx.plot(fit.smoothed.s, fit.smoothed.curvature, color="0.6", lw=0.8, label="smoothed points")
-    cx.plot(fit.curve.s, fit.curve.curvature, "C0", label="fitted polynomial")
+    # the points' curvature as the turn of the smoothed points over 30 stretches (the
+    # pointwise curvature of noisy points is mostly noise)
+    edges = np.linspace(fit.smoothed.s[0], fit.smoothed.s[-1], 31)
+    turn = np.interp(edges, fit.smoothed.s, fit.smoothed.theta)
+    mean = np.diff(turn) / np.diff(edges)
+    if fit.mirrored:
+        mean = -mean
+    cx.step(edges[:-1] - fit.entry_length, mean, where="post", color="0.5", label="points (mean)")
+    bx.set_title("deviation", fontsize=9)
+    cx.plot(wall.s, wall.curvature, "C0", label="fitted wall model")
     cx.set_xlabel("arc length (mm)")
     cx.set_ylabel("curvature (1/mm)")
     cx.legend(fontsize=8)

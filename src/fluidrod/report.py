@@ -14,6 +14,8 @@ from pathlib import Path
 import numpy as np
 
 from .anatomy_file import get_anatomy
+from .cochlea import Anatomy
+from .designer import DesignResult
 from .designfile import builtin_synthesis, load_design, save_design
 from .insertion import InsertionPlan, plan_insertion
 from .outputs import ensure_folder, write_manifest
@@ -25,7 +27,7 @@ __all__ = ["REPORT_FILES", "reproduce"]
 
 log = logging.getLogger(__name__)
 
-CASES = ("paper-curved", "synth-curved", "synth-straight")
+CASES = ("paper-curved", "synth-curved", "synth-straight", "synth-curved-a5.7")
 
 #: Every file ``reproduce`` writes (relative to the output folder).
 REPORT_FILES = (
@@ -39,6 +41,7 @@ REPORT_FILES = (
     "fig10_insertion_synth-straight.png",
     "fig11_insertion_paper-curved.png",
     "fig11_insertion_synth-curved.png",
+    "fig11_insertion_synth-curved-a5.7.png",
     "fig12_13_pressures.png",
     "insertion_paper-curved.gif",
     "plan_paper-curved.csv",
@@ -47,6 +50,7 @@ REPORT_FILES = (
     "designs/paper-curved.toml",
     "designs/synth-curved.toml",
     "designs/synth-straight.toml",
+    "designs/synth-curved-a5.7.toml",
 )
 
 
@@ -80,16 +84,22 @@ def reproduce(
     plots.plot_cochlea(
         anatomy.at_scale(paper.scale), out / "cochlea.png", offset=paper.target_offset
     )
-    tick("synthesis: curved carrier (paper Eq. 6) and its cones")
-    syn_c = builtin_synthesis("curved")
-    tick("synthesis: straight carrier (SPEC §5 stand-in)")
+    tick("synthesis: curved carrier (paper Eq. 6) for the paper's inputs and its cones")
+    syn_c = builtin_synthesis("curved", "paper")
+    tick("synthesis: the carriers designed for insertability (SPEC §9)")
     syn_s = builtin_synthesis("straight")
+    syn_d = builtin_synthesis("curved")
     designs = {name: load_design(name) for name in CASES}
     for name, d in designs.items():
         save_design(d, out / "designs" / f"{name}.toml")
     tick("figures 7-8: radius profiles and shapes")
     plots.plot_synthesis_profile(
-        syn_c, out / "fig07_radius_curved.png", extra=[("paper's stated cone (2.0/2.7 mm)", paper)]
+        syn_c,
+        out / "fig07_radius_curved.png",
+        extra=[
+            ("paper's stated cone (2.0/2.7 mm)", paper),
+            (f"synth-curved (a = {syn_d.offset:.3g} mm)", designs["synth-curved"]),
+        ],
     )
     plots.plot_synthesis_profile(syn_s, out / "fig07_radius_straight.png")
     plots.plot_synthesis_shapes(
@@ -111,11 +121,18 @@ def reproduce(
     )
     plots.plot_insertion(plans["paper-curved"], anatomy, out / "fig11_insertion_paper-curved.png")
     plots.plot_insertion(plans["synth-curved"], anatomy, out / "fig11_insertion_synth-curved.png")
+    plots.plot_insertion(
+        plans["synth-curved-a5.7"], anatomy, out / "fig11_insertion_synth-curved-a5.7.png"
+    )
     plots.plot_pressures(list(plans.values()), out / "fig12_13_pressures.png")
     tick("animation of the paper-curved insertion")
     plots.animate_insertion(plans["paper-curved"], anatomy, out / "insertion_paper-curved.gif")
     tick("summary and report")
     summary = _summary(designs, syn_c, syn_s, plans, paper_straightness)
+    summary["centred_min_margin_mm"] = {
+        name: plan_insertion(designs[name], anatomy, steps=steps, rule="centred").min_margin
+        for name in ("synth-curved", "synth-straight")
+    }
     write_json(out / "summary.json", summary)
     atomic_write_text(out / "report.md", _report(summary))
     write_manifest(out, {name: "fluidrod reproduce" for name in REPORT_FILES})
@@ -128,6 +145,7 @@ def _plan_stats(plan: InsertionPlan) -> dict:
     return {
         "steps_with_admissible_pressure": int(feasible.sum()),
         "steps": len(p),
+        "min_margin_mm": min(s.margin for s in plan.steps if s.margin is not None),
         "max_pressure_bar": float(np.nanmax(p)) if feasible.any() else None,
         "mean_pressure_bar": float(np.nanmean(p)) if feasible.any() else None,
         "final_pressure_bar": None if np.isnan(p[-1]) else float(p[-1]),
@@ -270,13 +288,16 @@ def _report(summary: dict) -> str:
         "## The questions of SPEC §7, answered in our numbers",
         "",
     ]
-    pc, sc, ss = stats["paper-curved"], stats["synth-curved"], stats["synth-straight"]
+    pc, ss = stats["paper-curved"], stats["synth-straight"]
+    sc, s57 = stats["synth-curved"], stats["synth-curved-a5.7"]
     lines.append(
         "* *Which carrier needs less pressure.* Straight stand-in (synth-straight): up to "
         f"{_fmt(ss['max_pressure_bar'])} bar, mean {_fmt(ss['mean_pressure_bar'])} bar over "
         f"{ss['steps_with_admissible_pressure']}/{ss['steps']} feasible steps; paper-curved: up to "
         f"{_fmt(pc['max_pressure_bar'])} bar, mean {_fmt(pc['mean_pressure_bar'])} bar over "
-        f"{pc['steps_with_admissible_pressure']}/{pc['steps']} steps."
+        f"{pc['steps_with_admissible_pressure']}/{pc['steps']} steps; synth-curved: up to "
+        f"{_fmt(sc['max_pressure_bar'])} bar over {sc['steps_with_admissible_pressure']}/"
+        f"{sc['steps']} steps."
     )
     lines.append(
         "* *How the pressure develops* (exact pressure against Lf/L): "
@@ -286,21 +307,135 @@ def _report(summary: dict) -> str:
     lines.append(
         "* *Does the curved carrier need pressure at the end?* The paper's design claim "
         "(SPEC §5): unpressurised it rests in the target. paper-curved at full insertion: "
-        f"{_fmt(pc['final_pressure_bar'])} bar."
-    )
-    lines.append(
-        f"* synth-curved has an admissible pressure at {sc['steps_with_admissible_pressure']} of "
-        f"{sc['steps']} steps: our synthesis makes it thicker (base radius "
-        f"{summary['designs']['synth-curved']['base_radius_mm']:.2f} mm), so with a = 5.7 mm "
-        "its gap to the inner wall at the stylet tip, a - h - r2, is "
-        f"{5.7 - 1.65 - summary['designs']['synth-curved']['base_radius_mm']:.2f} mm, below "
-        "the 1 % clearance (1.26 mm) at every pressure. Under the project's reading of Eq. 3 "
-        "the paper's inputs (a, h, ri) and its 1 % clearance are not compatible with the "
-        "synthesised radius."
+        f"{_fmt(pc['final_pressure_bar'])} bar; synth-curved: {_fmt(sc['final_pressure_bar'])} bar."
     )
     lines.append(
         "* The two procedures agree to within one pressure step: largest |grid − exact| "
         + ", ".join(f"{k}: {_fmt(v['max_grid_minus_exact_bar'], 3)} bar" for k, v in stats.items())
         + "."
     )
+    d57 = summary["designs"]["synth-curved-a5.7"]
+    dd = summary["designs"]["synth-curved"]
+    lines += [
+        "",
+        "## Design for insertability (SPEC §9)",
+        "",
+        "The paper chooses the offset a by hand (5.7 mm). With our synthesis the carrier is "
+        f"thicker (base radius {d57['base_radius_mm']:.2f} mm), so with a = 5.7 mm its gap to "
+        f"the inner wall at the stylet tip, a - h - r2, is "
+        f"{5.7 - 1.65 - d57['base_radius_mm']:.2f} mm, below the 1 % clearance (1.26 mm) at "
+        f"every pressure: synth-curved-a5.7 has an admissible pressure at "
+        f"{s57['steps_with_admissible_pressure']} of {s57['steps']} steps. `fluidrod design` "
+        f"chooses a = {dd['target_offset_mm']:.2f} mm for the same inputs (the largest "
+        "smallest margin over all steps and both walls): synth-curved has an admissible "
+        f"pressure at {sc['steps_with_admissible_pressure']} of {sc['steps']} steps, its base "
+        f"radius {dd['base_radius_mm']:.2f} mm; at the centred pressures (the largest smallest "
+        "margin at each step, `fluidrod insert --rule centred`) every clearance is at least "
+        f"{summary['centred_min_margin_mm']['synth-curved']:.2f} mm above the required one. "
+        "The straight stand-in synth-straight likewise: a = "
+        f"{summary['designs']['synth-straight']['target_offset_mm']:.2f} mm, "
+        f"{ss['steps_with_admissible_pressure']}/{ss['steps']} steps, smallest margin "
+        f"{summary['centred_min_margin_mm']['synth-straight']:.2f} mm. With the paper's "
+        "procedure the pressures lie on a window's edge, where one wall is at exactly the "
+        "required clearance.",
+        "",
+        "![curved](fig11_insertion_synth-curved-a5.7.png)",
+        "",
+    ]
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- a patient's design
+def write_design_folder(
+    result: DesignResult, anatomy: Anatomy, anatomy_ref: str, out: str | Path
+) -> dict[str, str]:
+    """Write a designed carrier to ``out``: ``design.toml`` (its anatomy by path,
+    relative to the folder, or by built-in name), ``plan.json``, ``plan.csv``,
+    ``insertion.png``, ``report.md`` and, last, ``manifest.json``. Returns the files
+    with their descriptions."""
+    from dataclasses import replace
+
+    from . import plots
+    from .cochlea import is_builtin_anatomy
+
+    folder = ensure_folder(out)
+    reference = anatomy_ref if is_builtin_anatomy(anatomy_ref) else str(Path(anatomy_ref).resolve())
+    design = replace(result.design, anatomy=reference)
+    save_design(design, folder / "design.toml")
+    plan = result.plan
+    write_json(folder / "plan.json", {**plan.to_dict(), "design_summary": result.to_dict()})
+    header, rows = plan.csv_rows()
+    write_csv(folder / "plan.csv", header, rows)
+    plots.plot_insertion(plan, anatomy, folder / "insertion.png")
+    atomic_write_text(folder / "report.md", _design_report(result))
+    files = {
+        "design.toml": "the carrier (design file; its anatomy by path)",
+        "plan.json": "the insertion plan (centred pressures) and the design summary",
+        "plan.csv": "the insertion plan, one row per step",
+        "insertion.png": "the carrier at every step inside the walls",
+        "report.md": "the design report",
+    }
+    inputs = [] if is_builtin_anatomy(anatomy_ref) else [anatomy_ref]
+    write_manifest(folder, files, inputs=inputs, extra={"what": "fluidrod design"})
+    return files
+
+
+def _design_report(result: DesignResult) -> str:
+    d = result.to_dict()
+    plan = result.plan
+    state = (
+        "**feasible**: every step has an admissible pressure"
+        if result.feasible
+        else ("**not feasible**: " + (result.binding_constraint or ""))
+    )
+    lines = [
+        f"# {d['design']}: a {d['kind']} carrier for {d['anatomy']}",
+        "",
+        state + ".",
+        "",
+        "| quantity | value |",
+        "|---|---|",
+        f"| scale | {d['scale']:g}:1 |",
+        f"| length L | {d['length_mm']:.4g} mm |",
+        f"| offset a (fibre to inner wall at the stylet tip) | {d['offset_mm']:.4g} mm |",
+        f"| allowed by the base (SPEC §9) | {d['offset_range_mm'][0]:.4g} to "
+        f"{d['offset_range_mm'][1]:.4g} mm |",
+        f"| outer radius, base to tip ({d['profile']}) | {d['base_radius_mm']:.4g} to "
+        f"{d['tip_radius_mm']:.4g} mm |",
+        f"| cavity radius ri, fibre offset h | {d['cavity_radius_mm']:.4g} mm, "
+        f"{d['fibre_offset_mm']:.4g} mm |",
+        f"| required clearance | {d['required_clearance_mm']:.4g} mm |",
+        f"| smallest margin (clearance less the required, all steps, both walls) | "
+        f"{d['min_margin_mm']:.3g} mm |",
+        f"| design pressure and limit | {d['design_pressure_bar']:g} bar |",
+        "",
+        "Each step's pressure is the centred one: the pressure with the largest smallest "
+        "margin to both walls (the middle of a flat range), not the window's edge the "
+        "paper's procedure takes.",
+        "",
+        "| step | free length (mm) | pressure (bar) | window (bar) | inner clearance (mm) "
+        "| outer clearance (mm) | margin (mm) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for s in plan.steps:
+        window = "-" if s.window is None else f"{s.window[0] / BAR:.2f}-{s.window[1] / BAR:.2f}"
+        outer = "-" if s.outer is None else f"{s.outer.clearance:.3f}"
+        lines.append(
+            f"| {s.index} | {s.free_length:.4g} | {_fmt(None if s.pressure_exact is None else s.pressure_exact / BAR)} "
+            f"| {window} | {s.inner.clearance:.3f} | {outer} | {_fmt(s.margin, 3)} |"
+        )
+    lines += [
+        "",
+        "![insertion](insertion.png)",
+        "",
+        f"Offsets tried: {len(result.evaluations)} (from "
+        f"{min(a for a, _ in result.evaluations):.4g} to "
+        f"{max(a for a, _ in result.evaluations):.4g} mm).",
+        "",
+        "Next: `fluidrod export design.toml --out moulds/` writes the carrier, the mould "
+        "halves, the core form and the slot film; `fluidrod template design.toml "
+        "--insertion --out template.pdf` a true-scale template of the steps.",
+    ]
+    if plan.warnings:
+        lines += ["", "Warnings:", *[f"- {w}" for w in plan.warnings]]
     return "\n".join(lines) + "\n"
