@@ -1138,6 +1138,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             code = int(args.func(args) or 0)
             _flush_stdout()
             return code
+    except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): not an error
+        _silence_stdout()
+        return 0
     except FluidrodError as exc:
         _error(str(exc))
         return 2
@@ -1212,6 +1215,8 @@ def _flush_stdout() -> None:
     """Flush stdout now, so that a full or closed stdout is an error of this run."""
     try:
         sys.stdout.flush()
+    except BrokenPipeError:
+        raise
     except OSError as exc:
         _silence_stdout()
         raise OutputError(f"stdout: cannot write ({exc.strerror or exc})") from None
