@@ -635,7 +635,8 @@ def _wall_distances(
     """Distance to both walls, tabulated once per anatomy, scale, carrier and stylet tip.
 
     The grid covers every place the carrier can reach (``reach`` mm around the stylet
-    tip) at a spacing of ``spacing`` × L within ``band`` mm of the walls; there the
+    tip, widened to a lattice of ten spacings) at a spacing of ``spacing`` × L within
+    ``band`` mm of the walls; there the
     tabulated distance is within √2 spacing of the exact one (bilinear
     interpolation of a 1-Lipschitz function), and about spacing²/(8R) for a smooth wall
     (R: distance to the wall's centre of curvature; measured in benchmarks/results.md).
@@ -654,8 +655,11 @@ def _wall_distances(
     if key not in _FIELD_CACHE:
         if len(_FIELD_CACHE) > 16:
             _FIELD_CACHE.clear()
-        lower = np.asarray(origin) - reach
-        upper = np.asarray(origin) + reach
+        # the tables' corners on a lattice of their coarse step: a stylet tip moved by a
+        # rounding error (an offset read back from a file) gives the same tables
+        step = 10.0 * spacing * length
+        lower = np.floor((np.asarray(origin) - reach) / step) * step
+        upper = np.ceil((np.asarray(origin) + reach) / step) * step
         inner = anat.inner_distance(extension=length)
         outer = None if anat.outer is None else anat.outer_distance(extension=length)
         for wall in (inner, outer):
@@ -798,7 +802,8 @@ def plan_insertion(
     band = max(0.03 * length, req + 4.0 * field_spacing * length)
     inner, outer = _wall_distances(facing, length, origin, reach, field_spacing, band)
     count = math.floor(top / pressure_step + 1e-9)
-    grid = np.arange(count + 1) * pressure_step
+    # (not above the limit by a rounding error: 120 x 0.005 is 0.6000000000000001)
+    grid = np.minimum(np.arange(count + 1) * pressure_step, top)
     if grid[-1] < top - 1e-12:
         grid_exact = np.append(grid, top)
     else:
@@ -956,8 +961,9 @@ def _centred_pressure(
     ``pressures``, then 41 pressures between the best one's neighbours); where the
     smallest clearance stays within 10 % of its best margin over ``required`` (mm) on a
     range of scanned pressures (it is often flat: a point near the clamp, which
-    pressure hardly moves, is the nearest), the middle of that range, which is as far
-    from both window edges as that allows. The clearance returned is computed exactly;
+    pressure hardly moves, is the nearest), the middle between the lowest and the
+    highest such pressure, which is as far from both window edges as that allows and
+    does not jump between two nearly equal peaks. The clearance returned is computed exactly;
     should it fall short of ``required`` although a window exists (one narrower than
     the tables resolve), the middle of the best window is taken instead.
     """
@@ -972,21 +978,23 @@ def _centred_pressure(
     chosen = p_best
     if window is not None and v_best > required:
         target = v_best - 0.1 * (v_best - required)
-        inside = (m >= target) & (pressures >= window[0]) & (pressures <= window[1])
-        first = last = k
-        while first > 0 and inside[first - 1]:
-            first -= 1
-        while last < len(m) - 1 and inside[last + 1]:
-            last += 1
-        ends = []
-        for end, beyond in ((first, first - 1), (last, last + 1)):
-            if beyond < 0 or beyond >= len(m) or not inside[end]:
-                ends.append(float(pressures[end]))
-                continue
-            # where the scanned margin crosses the target between the two pressures
-            w = (m[end] - target) / (m[end] - m[beyond]) if m[end] != m[beyond] else 0.0
-            ends.append(float(pressures[end] + w * (pressures[beyond] - pressures[end])))
-        chosen = min(max(0.5 * (ends[0] + ends[1]), window[0]), window[1])
+        slack = 1e-9 * max(window[1], 1.0)
+        within = (pressures >= window[0] - slack) & (pressures <= window[1] + slack)
+        inside = np.flatnonzero((m >= target) & within)
+        if inside.size:
+            ends = []
+            for end, beyond in ((inside[0], inside[0] - 1), (inside[-1], inside[-1] + 1)):
+                if beyond < 0 or beyond >= len(m) or not within[beyond] or m[beyond] >= target:
+                    ends.append(float(pressures[end]))
+                    continue
+                # where the scanned margin crosses the target between the two pressures
+                w = (m[end] - target) / (m[end] - m[beyond])
+                ends.append(float(pressures[end] + w * (pressures[beyond] - pressures[end])))
+            middle = min(max(0.5 * (ends[0] + ends[1]), window[0]), window[1])
+            # the middle of the pressures within 10 % of the best margin, if it is one of
+            # them (they need not be one range)
+            if float(np.interp(middle, pressures, m)) >= target:
+                chosen = middle
     value = model.smallest_exact(chosen)
     if windows and value < required:
         middles = [0.5 * (a + b) for a, b in windows]
