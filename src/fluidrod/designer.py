@@ -77,7 +77,11 @@ class DesignResult:
         The chosen ``a`` (mm).
     min_margin : float
         Smallest clearance less the required one over all steps and both walls at the
-        chosen pressures (mm); negative when infeasible.
+        chosen (centred) pressures (mm); negative when infeasible.
+    best_margin : float
+        What the search maximised: the smallest over the steps of each step's largest
+        smallest margin over all pressures (mm; the centred pressures keep each step
+        within 10 % of its own).
     binding_constraint : str or None
         None when feasible; else what makes it impossible, and by how much.
     offset_range : tuple of float
@@ -95,6 +99,7 @@ class DesignResult:
     feasible: bool
     offset: float
     min_margin: float
+    best_margin: float
     binding_constraint: str | None
     offset_range: tuple[float, float]
     evaluations: tuple[tuple[float, float], ...]
@@ -120,6 +125,7 @@ class DesignResult:
             "feasible_steps": sum(s.pressure_exact is not None for s in plan.steps),
             "offset_mm": self.offset,
             "min_margin_mm": self.min_margin,
+            "best_margin_mm": self.best_margin,
             "binding_constraint": self.binding_constraint,
             "offset_range_mm": list(self.offset_range),
             "required_clearance_mm": plan.required_clearance,
@@ -286,10 +292,11 @@ def design_carrier(
     }
     cache: dict[float, tuple[float, tuple | None, str | None]] = {}
 
-    def evaluate(a: float) -> float:
+    def evaluate(a: float, pressure_step: float = SEARCH_PRESSURE_STEP) -> float:
         a = float(a)
         if a not in cache:
             cache[a] = _evaluate(
+                pressure_step,
                 anat,
                 a,
                 kind,
@@ -317,14 +324,34 @@ def design_carrier(
         lo, hi = max(lowest, middle - half), middle + half
     _search(evaluate, lo, hi, xatol)
     a_best = max(cache, key=lambda a: cache[a][0])
-    margin, built, reason = cache[a_best]
+    # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
+    margin, built, reason = _evaluate(
+        0.05 * BAR,
+        anat,
+        a_best,
+        kind,
+        pressure,
+        ri,
+        h,
+        material,
+        length,
+        scale,
+        profile,
+        steps,
+        req,
+        stylet,
+        min_wall_thickness,
+        radius_range,
+        name,
+    )
+    cache[a_best] = (margin, built, reason)
     if built is None:
         raise UnreachableTargetError(
             f"design: no carrier can be synthesised for {anat.name} at any offset "
             f"({lo:.4g}-{hi:.4g} mm): {reason}"
         )
     design, plan, synthesis = built
-    feasible = plan.feasible and margin >= 0.0
+    feasible = plan.feasible and margin >= 0.0 and reason is None
     binding = None
     if not feasible:
         binding = reason or _binding(plan, design, width, sigma, a_best)
@@ -341,7 +368,8 @@ def design_carrier(
         synthesis=synthesis,
         feasible=feasible,
         offset=a_best,
-        min_margin=margin,
+        min_margin=min(margin, plan.min_margin if plan.min_margin is not None else margin),
+        best_margin=margin,
         binding_constraint=binding,
         offset_range=(a_lo, a_hi),
         evaluations=tuple(sorted((a, v[0]) for a, v in cache.items())),
@@ -423,7 +451,15 @@ def _root_or_end(f, lo: float, hi: float) -> float:
     return float(brentq(f, lo, hi, xtol=1e-9 * max(hi, 1.0)))
 
 
+#: The pressure step (MPa) of the plans evaluated while searching the offset; the chosen
+#: offset's plan has the paper's 0.05 bar. Where a step's smallest margin is largest
+#: is found to the same accuracy either way (the centred search refines between grid
+#: pressures); a window narrower than this step can be missed by the search only.
+SEARCH_PRESSURE_STEP = 0.25 * BAR
+
+
 def _evaluate(
+    pressure_step: float,
     anat: Anatomy,
     a: float,
     kind: str,
@@ -466,8 +502,19 @@ def _evaluate(
         description=f"{kind} carrier designed for insertability in {anat.name} "
         f"(a = {a:.4g} mm, {profile})",
     )
-    plan = plan_insertion(design, anat, steps=steps, clearance=req, rule="centred", stylet=stylet)
-    margin = float(min(s.margin for s in plan.steps if s.margin is not None))
+    plan = plan_insertion(
+        design,
+        anat,
+        steps=steps,
+        clearance=req,
+        rule="centred",
+        stylet=stylet,
+        pressure_step=pressure_step,
+    )
+    # the search maximises the smallest of the steps' best margins (each step's largest
+    # smallest margin over all pressures): unlike the margins at the centred pressures
+    # (within 10 % of those), it does not depend on the pressure grid
+    margin = float(min(s.best_margin for s in plan.steps if s.best_margin is not None))
     reason = None
     if radius_range is not None:
         r = design.geometry.radius(design.geometry.sample_points(257))

@@ -125,6 +125,9 @@ class InsertionStep:
     #: the pressure (MPa) of ``margin``: ``pressure_exact``, or with the centred rule and
     #: no window the pressure of the largest (negative) margin
     margin_pressure: float | None = None
+    #: with the centred rule: the largest smallest margin (mm) over all pressures (the
+    #: centred pressure's ``margin`` is within 10 % of it)
+    best_margin: float | None = None
 
     def to_dict(self, with_contour: bool = False) -> dict:
         def bar(p: float | None) -> float | None:
@@ -147,6 +150,7 @@ class InsertionStep:
             "clearance_outer_at_grid_pressure_mm": self.outer_at_grid,
             "margin_mm": self.margin,
             "margin_pressure_bar": bar(self.margin_pressure),
+            "best_margin_mm": self.best_margin,
         }
         if with_contour:
             out["outline_mm"] = self.outline.tolist()
@@ -439,7 +443,15 @@ class _StepModel:
 
     def smallest_exact(self, pressure: float) -> float:
         """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
-        return min(self.clearance(pressure, wall) for wall in self._walls)
+        p = float(pressure)
+        keys = [(id(wall), p) for wall in self._walls]
+        if any(key not in self._exact for key in keys):
+            fused = self._fused(np.array([p]), 0.0, True, self._walls)
+            if fused is None:
+                return min(self.clearance(p, wall) for wall in self._walls)
+            for key, value in zip(keys, fused[0][:, 0], strict=True):
+                self._exact[key] = float(value)
+        return min(self._exact[key] for key in keys)
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
         """Smallest exact signed clearance (mm) to one wall at one pressure."""
@@ -585,8 +597,8 @@ def _facing_walls(
     one, and the nearest wall point to a carrier point could lie on it, on the wrong side
     of the lumen. The carrier can only face the part of each wall it reaches: following
     its target from the stylet tip over its length, it turns by ``θ_reach``; the walls
-    are used up to ``θ_reach + FACING_MARGIN`` of turn, and never more than three
-    quarters of a turn past the stylet. Returns the clipped anatomy and the length (mm)
+    are used up to ``θ_reach + FACING_MARGIN`` of turn (rounded up to 10°), and never
+    more than three quarters of a turn past the stylet. Returns the clipped anatomy and the length (mm)
     of the fibre target.
     """
     key = (
@@ -609,7 +621,9 @@ def _facing_walls(
     # over the region the carrier starts in (the turns of a real cochlea are stacked in
     # height, not in the plane), so it is never used beyond that
     theta0 = float(np.interp(stylet_position, anat.inner.s, anat.inner.theta))
-    limit = min(reach + FACING_MARGIN, theta0 + 1.5 * math.pi)
+    # (up to the next 10 degrees: nearby offsets of a design search face the same walls)
+    step = math.pi / 18
+    limit = min(math.ceil((reach + FACING_MARGIN) / step) * step, theta0 + 1.5 * math.pi)
 
     def clip(curve):
         if curve is None or curve.theta[-1] <= limit:
@@ -642,12 +656,18 @@ def _wall_distances(
     (R: distance to the wall's centre of curvature; measured in benchmarks/results.md).
     """
     walls = [anat.inner] + ([anat.outer] if anat.outer is not None else [])
+    # the tables' corners on a lattice of their coarse step: a stylet tip moved by a
+    # rounding error (an offset read back from a file) gives the same tables, and so do
+    # the nearby offsets of a design search (the key is the box, not the stylet tip)
+    step = 10.0 * spacing * length
+    lower = np.floor((np.asarray(origin) - reach) / step) * step
+    upper = np.ceil((np.asarray(origin) + reach) / step) * step
     key = (
         anat.name,
         anat.scale,
         length,
-        origin,
-        reach,
+        tuple(lower.tolist()),
+        tuple(upper.tolist()),
         spacing,
         band,
         *(hash(np.ascontiguousarray(w.points).tobytes()) for w in walls),
@@ -655,11 +675,6 @@ def _wall_distances(
     if key not in _FIELD_CACHE:
         if len(_FIELD_CACHE) > 16:
             _FIELD_CACHE.clear()
-        # the tables' corners on a lattice of their coarse step: a stylet tip moved by a
-        # rounding error (an offset read back from a file) gives the same tables
-        step = 10.0 * spacing * length
-        lower = np.floor((np.asarray(origin) - reach) / step) * step
-        upper = np.ceil((np.asarray(origin) + reach) / step) * step
         inner = anat.inner_distance(extension=length)
         outer = None if anat.outer is None else anat.outer_distance(extension=length)
         for wall in (inner, outer):
@@ -868,8 +883,10 @@ def plan_insertion(
                 [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
             )
         at = p_exact if p_exact is not None else 0.0
+        best_margin = None
         if rule == "centred":
-            at, best = _centred_pressure(model, grid_exact, c_in, c_out, windows, req)
+            at, best, peak = _centred_pressure(model, grid_exact, c_in, c_out, windows, req)
+            best_margin = peak - req
             if windows and best >= req:
                 window = next((w for w in windows if w[0] <= at <= w[1]), window)
                 p_exact = at
@@ -918,6 +935,7 @@ def plan_insertion(
                 fibre=fibre_e,
                 margin=margin,
                 margin_pressure=at,
+                best_margin=best_margin,
             )
         )
         if progress is not None:
@@ -953,9 +971,10 @@ def _centred_pressure(
     c_out: FloatArray,
     windows: list[tuple[float, float]],
     required: float,
-) -> tuple[float, float]:
-    """The pressure (MPa) of a step's largest smallest clearance to both walls, and that
-    clearance (mm, exact).
+) -> tuple[float, float, float]:
+    """The centred pressure (MPa) of a step, its smallest clearance to both walls (mm,
+    exact), and the largest smallest clearance over all pressures (mm, exact at the
+    best pressure the tables show).
 
     Searched on the walls' tables (the scan's clearances ``c_in``, ``c_out`` on
     ``pressures``, then 41 pressures between the best one's neighbours); where the
@@ -996,10 +1015,11 @@ def _centred_pressure(
             if float(np.interp(middle, pressures, m)) >= target:
                 chosen = middle
     value = model.smallest_exact(chosen)
+    peak = value if chosen == p_best else max(value, model.smallest_exact(p_best))
     if windows and value < required:
         middles = [0.5 * (a + b) for a, b in windows]
         exact = [model.smallest_exact(p) for p in middles]
         best = int(np.argmax(exact))
         if exact[best] > value:
-            return middles[best], exact[best]
-    return chosen, value
+            return middles[best], exact[best], max(peak, exact[best])
+    return chosen, value, peak
