@@ -151,30 +151,10 @@ def test_designed_offset_is_the_smallest_margin_optimum():
     result = design_carrier(anatomy, kind="curved")
     assert result.feasible
     tolerance = 1e-3 * result.design.length  # the optimiser's tolerance on a (mm)
-    from fluidrod.designer import _evaluate
-
-    inputs = result.inputs
     for factor in (0.98, 1.02):
-        margin, _, _ = _evaluate(
-            anatomy.at_scale(9.5),
-            result.offset * factor,
-            "curved",
-            inputs["pressure_bar"] * fr.BAR,
-            inputs["cavity_radius_mm"],
-            inputs["fibre_offset_mm"],
-            result.design.material,
-            inputs["length_mm"],
-            9.5,
-            inputs["profile"],
-            inputs["steps"],
-            inputs["clearance_mm"],
-            "inner",
-            0.0,
-            None,
-            "probe",
-        )
+        margin = result.best_margin_at(result.offset * factor)
         # the margin changes at most at the rate of the offset (slope <= ~1)
-        assert margin <= result.min_margin + 2 * tolerance
+        assert margin <= result.best_margin + 2 * tolerance
 
 
 @pytest.mark.parametrize("value", [7.9, 8.5, 9.23, 10.0, 10.8])

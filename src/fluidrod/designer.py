@@ -104,6 +104,14 @@ class DesignResult:
     offset_range: tuple[float, float]
     evaluations: tuple[tuple[float, float], ...]
     inputs: dict = field(default_factory=dict)
+    problem: _Problem | None = field(default=None, repr=False, compare=False)
+
+    def best_margin_at(self, offset: float) -> float:
+        """The search's objective (mm) at another offset (mm): the smallest of the steps'
+        best margins of the carrier synthesised with the same inputs."""
+        if self.problem is None:
+            raise InputError("best_margin_at: this result does not keep its inputs")
+        return self.problem.evaluate(float(offset))[0]
 
     def __repr__(self) -> str:
         state = "feasible" if self.feasible else "NOT feasible"
@@ -290,45 +298,8 @@ def design_carrier(
         "radius_range_mm": None if radius_range is None else list(radius_range),
         "scala_width_at_base_mm": width,
     }
-    cache: dict[float, tuple[float, tuple | None, str | None]] = {}
-
-    def evaluate(a: float, pressure_step: float = SEARCH_PRESSURE_STEP) -> float:
-        a = float(a)
-        if a not in cache:
-            cache[a] = _evaluate(
-                pressure_step,
-                anat,
-                a,
-                kind,
-                pressure,
-                ri,
-                h,
-                material,
-                length,
-                scale,
-                profile,
-                steps,
-                req,
-                stylet,
-                min_wall_thickness,
-                radius_range,
-                name,
-            )
-        return cache[a][0]
-
-    if a_lo <= a_hi:
-        lo, hi = a_lo, a_hi
-    else:  # the base alone is too narrow: search around where the two gaps are equal
-        middle = _root_or_end(lambda a: inner_gap(a) - outer_gap(a), lowest, highest)
-        half = max(0.05 * middle, 10 * xatol)
-        lo, hi = max(lowest, middle - half), middle + half
-    _search(evaluate, lo, hi, xatol)
-    a_best = max(cache, key=lambda a: cache[a][0])
-    # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
-    margin, built, reason = _evaluate(
-        0.05 * BAR,
+    problem = _Problem(
         anat,
-        a_best,
         kind,
         pressure,
         ri,
@@ -344,6 +315,24 @@ def design_carrier(
         radius_range,
         name,
     )
+    cache: dict[float, tuple[float, tuple | None, str | None]] = {}
+
+    def evaluate(a: float) -> float:
+        a = float(a)
+        if a not in cache:
+            cache[a] = problem.evaluate(a, SEARCH_PRESSURE_STEP)
+        return cache[a][0]
+
+    if a_lo <= a_hi:
+        lo, hi = a_lo, a_hi
+    else:  # the base alone is too narrow: search around where the two gaps are equal
+        middle = _root_or_end(lambda a: inner_gap(a) - outer_gap(a), lowest, highest)
+        half = max(0.05 * middle, 10 * xatol)
+        lo, hi = max(lowest, middle - half), middle + half
+    _search(evaluate, lo, hi, xatol)
+    a_best = max(cache, key=lambda a: cache[a][0])
+    # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
+    margin, built, reason = problem.evaluate(a_best)
     cache[a_best] = (margin, built, reason)
     if built is None:
         raise UnreachableTargetError(
@@ -374,6 +363,7 @@ def design_carrier(
         offset_range=(a_lo, a_hi),
         evaluations=tuple(sorted((a, v[0]) for a, v in cache.items())),
         inputs=inputs,
+        problem=problem,
     )
 
 
@@ -458,75 +448,81 @@ def _root_or_end(f, lo: float, hi: float) -> float:
 SEARCH_PRESSURE_STEP = 0.25 * BAR
 
 
-def _evaluate(
-    pressure_step: float,
-    anat: Anatomy,
-    a: float,
-    kind: str,
-    pressure: float,
-    ri: float,
-    h: float,
-    material: Material,
-    length: float,
-    scale: float,
-    profile: str,
-    steps: int,
-    req: float,
-    stylet: str,
-    min_wall: float,
-    radius_range: tuple[float, float] | None,
-    name: str,
-) -> tuple[float, tuple | None, str | None]:
-    """The smallest margin (mm) of the carrier synthesised for offset ``a``, the
-    carrier (design, centred plan, synthesis) and a reason when it cannot be made."""
-    try:
-        synthesis = synthesize(
-            anat,
-            kind=kind,
-            pressure=pressure,
-            cavity_radius=ri,
-            fibre_offset=h,
-            offset=a,
-            material=material,
-            length=length,
-            scale=scale,
-            min_wall_thickness=min_wall,
-            name=name,
-            deviations=False,
-        )
-    except UnreachableTargetError as exc:
-        return -math.inf, None, str(exc)
-    design = replace(
-        synthesis.get(profile).design,
-        name=name,
-        description=f"{kind} carrier designed for insertability in {anat.name} "
-        f"(a = {a:.4g} mm, {profile})",
-    )
-    plan = plan_insertion(
-        design,
-        anat,
-        steps=steps,
-        clearance=req,
-        rule="centred",
-        stylet=stylet,
-        pressure_step=pressure_step,
-    )
-    # the search maximises the smallest of the steps' best margins (each step's largest
-    # smallest margin over all pressures): unlike the margins at the centred pressures
-    # (within 10 % of those), it does not depend on the pressure grid
-    margin = float(min(s.best_margin for s in plan.steps if s.best_margin is not None))
-    reason = None
-    if radius_range is not None:
-        r = design.geometry.radius(design.geometry.sample_points(257))
-        lo, hi = radius_range
-        outside = min(float(r.min()) - lo, hi - float(r.max()))
-        if outside < 0:
-            reason = (
-                f"the carrier's radius {r.min():.3g}-{r.max():.3g} mm leaves the mouldable "
-                f"range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
+@dataclass(frozen=True)
+class _Problem:
+    """The fixed inputs of a design search (lengths mm, pressures MPa)."""
+
+    anatomy: Anatomy
+    kind: str
+    pressure: float
+    cavity_radius: float
+    fibre_offset: float
+    material: Material
+    length: float
+    scale: float
+    profile: str
+    steps: int
+    clearance: float
+    stylet: str
+    min_wall_thickness: float
+    radius_range: tuple[float, float] | None
+    name: str
+
+    def evaluate(
+        self, a: float, pressure_step: float = 0.05 * BAR
+    ) -> tuple[float, tuple | None, str | None]:
+        """The smallest best margin (mm) of the carrier synthesised for offset ``a`` (mm),
+        the carrier (design, centred plan, synthesis) and a reason when it cannot be
+        made or leaves the mouldable radii."""
+        anat = self.anatomy
+        try:
+            synthesis = synthesize(
+                anat,
+                kind=self.kind,
+                pressure=self.pressure,
+                cavity_radius=self.cavity_radius,
+                fibre_offset=self.fibre_offset,
+                offset=a,
+                material=self.material,
+                length=self.length,
+                scale=self.scale,
+                min_wall_thickness=self.min_wall_thickness,
+                name=self.name,
+                deviations=False,
             )
-            margin = min(margin, outside)
-    return margin, (design, plan, synthesis), reason
+        except UnreachableTargetError as exc:
+            return -math.inf, None, str(exc)
+        design = replace(
+            synthesis.get(self.profile).design,
+            name=self.name,
+            description=f"{self.kind} carrier designed for insertability in {anat.name} "
+            f"(a = {a:.4g} mm, {self.profile})",
+        )
+        plan = plan_insertion(
+            design,
+            anat,
+            steps=self.steps,
+            clearance=self.clearance,
+            rule="centred",
+            stylet=self.stylet,
+            pressure_step=pressure_step,
+        )
+        # the search maximises the smallest of the steps' best margins (each step's
+        # largest smallest margin over all pressures): unlike the margins at the centred
+        # pressures (within 10 % of those), it does not depend on the pressure grid
+        margin = float(min(s.best_margin for s in plan.steps if s.best_margin is not None))
+        reason = None
+        if self.radius_range is not None:
+            r = design.geometry.radius(design.geometry.sample_points(257))
+            lo, hi = self.radius_range
+            outside = min(float(r.min()) - lo, hi - float(r.max()))
+            if outside < 0:
+                reason = (
+                    f"the carrier's radius {r.min():.3g}-{r.max():.3g} mm leaves the "
+                    f"mouldable range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
+                )
+                margin = min(margin, outside)
+        return margin, (design, plan, synthesis), reason
 
 
 def _binding(

@@ -410,7 +410,7 @@ def _paper_curved() -> Design:
 #: ``synth-curved`` and ``synth-straight``. Stored so that loading them costs one
 #: synthesis, not a design search; tests/test_patient.py runs the search and checks it
 #: gives these offsets.
-DESIGNED_OFFSETS = {"curved": 9.960093126768317, "straight": 6.382372877550829}
+DESIGNED_OFFSETS = {"curved": 10.043943329136741, "straight": 6.483155213826626}
 
 
 def _synth(kind: str, offset_rule: str):
@@ -477,11 +477,11 @@ _VARIANTS = {"": "cone-least-squares", "-exact": "exact", "-optimal": "cone-shap
 _BUILTIN_HELP = {
     "paper-curved": "the paper's 9.5:1 curved carrier as stated (cone 2.0/2.7 mm), E = 0.826 MPa",
     "synth-curved": "our synthesis (paper Eq. 6) for the paper's curved inputs, the offset "
-    "a = 9.96 mm chosen for insertability (fluidrod design); least-squares cone",
+    "a = 10.04 mm chosen for insertability (fluidrod design); least-squares cone",
     "synth-curved-exact": "synth-curved with the exact, non-conical profile r(s)",
     "synth-curved-optimal": "synth-curved with the shape-optimal cone",
     "synth-straight": "stand-in for the paper's straight carrier (SPEC §5), the offset "
-    "a = 6.38 mm chosen for insertability; least-squares cone",
+    "a = 6.48 mm chosen for insertability; least-squares cone",
     "synth-straight-exact": "synth-straight with the exact profile r(s)",
     "synth-straight-optimal": "synth-straight with the shape-optimal cone",
     "synth-curved-a5.7": "our synthesis with the paper's a = 5.7 mm: 0.22 mm from the inner "
