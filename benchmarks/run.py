@@ -12,7 +12,9 @@ Workloads
    profile alone;
 4. a pressure sweep of 121 pressures x 10 free lengths: vectorised vs one call per pressure;
 5. a population run: virtual patients from Escudé's A-value distribution, a synthesis and
-   a 10-step plan each, on 2 processes (throughput, projection to 10,000, peak memory).
+   a 10-step plan each, on 2 processes (throughput, projection to 10,000, peak memory);
+   5b. the same with each carrier designed for insertability (fluidrod design);
+6. designing one patient's carrier (the offset search) against one synthesis and plan.
 Plus the resolution study of the insertion planner (clearance error against tolerance)
 and the study of its wall-distance table (error bound, cost, identical plans).
 """
@@ -96,9 +98,8 @@ def direct_plan(design: fr.Design, anatomy: fr.Anatomy) -> list[float | None]:
 def population_patient(a_value: float) -> tuple[fr.Anatomy, fr.SynthesisResult]:
     """A virtual patient's anatomy (Escudé, A-value ``a_value`` mm, 300°) and the curved
     carrier synthesised for it at 9.5:1 with the paper's inputs."""
-    anatomy = fr.escude_anatomy(a_value, turn=np.radians(300.0))
+    anatomy, length = population_anatomy(a_value)
     scale = 9.5
-    length = min(126.0, 0.9 * anatomy.inner.length * scale)
     result = fr.synthesize(
         anatomy,
         kind="curved",
@@ -113,23 +114,47 @@ def population_patient(a_value: float) -> tuple[fr.Anatomy, fr.SynthesisResult]:
     return anatomy, result
 
 
-def one_patient(seed: int) -> tuple[float, int]:
-    """Synthesis and insertion plan for one virtual patient; returns (seconds, feasible steps)."""
+def population_anatomy(a_value: float) -> tuple[fr.Anatomy, float]:
+    """A virtual patient's anatomy (Escudé, 300°) and the carrier length at 9.5:1 (mm)."""
+    anatomy = fr.escude_anatomy(a_value, turn=np.radians(300.0))
+    return anatomy, min(126.0, 0.9 * anatomy.inner.length * 9.5)
+
+
+def a_value_of(seed: int) -> float:
+    """A patient's A-value (mm): Escudé's N(9.23, 0.53) truncated to 7.9-10.8 mm."""
     from fluidrod.cochlea import ESCUDE_A_MEAN_SD, ESCUDE_A_RANGE
 
-    t0 = time.perf_counter()
     rng = np.random.default_rng(seed)
     mean, sd = ESCUDE_A_MEAN_SD
-    a_value = float(np.clip(rng.normal(mean, sd), *ESCUDE_A_RANGE))
-    anatomy, result = population_patient(a_value)
+    return float(np.clip(rng.normal(mean, sd), *ESCUDE_A_RANGE))
+
+
+def one_designed_patient(seed: int) -> tuple[float, int, float, float, float]:
+    """Design (fluidrod design, curved) and plan for one virtual patient; returns
+    (seconds, feasible steps, smallest margin mm, offset mm, A-value mm)."""
+    from fluidrod.designer import design_carrier
+
+    t0 = time.perf_counter()
+    a_value = a_value_of(seed)
+    anatomy, length = population_anatomy(a_value)
+    result = design_carrier(anatomy, kind="curved", length=length)
+    feasible = sum(s.pressure_exact is not None for s in result.plan.steps)
+    return time.perf_counter() - t0, feasible, result.min_margin, result.offset, a_value
+
+
+def one_patient(seed: int) -> tuple[float, int]:
+    """Synthesis and insertion plan for one virtual patient; returns (seconds, feasible steps)."""
+    t0 = time.perf_counter()
+    anatomy, result = population_patient(a_value_of(seed))
     plan = fr.plan_insertion(result.cone, anatomy, steps=10)
     feasible = sum(s.window is not None for s in plan.steps)
     return time.perf_counter() - t0, feasible
 
 
-def population(count: int, workers: int, numba: bool = True) -> dict:
+def population(count: int, workers: int, numba: bool = True, designed: bool = False) -> dict:
     """A population run over ``workers`` processes (Escudé's A-value distribution), with
-    the wall-distance kernels compiled by numba (if installed) or in NumPy."""
+    the wall-distance kernels compiled by numba (if installed) or in NumPy; each patient's
+    carrier synthesised with the paper's a = 5.7 mm, or ``designed`` for insertability."""
     import multiprocessing as mp
     import resource
 
@@ -138,7 +163,8 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
     before = kernels.numba_in_use()
     compiled = kernels.use_numba(numba)
     try:
-        one_patient(0)  # compile (or load the compiled kernels) before the workers fork
+        work = one_designed_patient if designed else one_patient
+        work(0)  # compile (or load the compiled kernels) before the workers fork
         t0 = time.perf_counter()
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
         initializer = kernels.use_numba if method == "spawn" else None
@@ -146,7 +172,7 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
             # chunks of at most 50 patients, so that neither process idles at the end
             # (with a quarter of a process's share per chunk, one idled for 2.7 s)
             chunk = max(1, min(50, count // (4 * workers)))
-            out = pool.map(one_patient, range(count), chunksize=chunk)
+            out = pool.map(work, range(count), chunksize=chunk)
         wall = time.perf_counter() - t0
     finally:  # the kernels in use before (the studies after it run with them)
         kernels.use_numba(before)
@@ -155,7 +181,8 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     ) / 1024
-    return {
+    summary = {
+        "designed": designed,
         "count": count,
         "workers": workers,
         "numba": compiled,
@@ -166,6 +193,15 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
         "peak_mb": peak_mb,
         "feasible_steps_mean": float(np.mean([o[1] for o in out])),
     }
+    if designed:
+        margins = np.array([o[2] for o in out])
+        summary["all_steps_fraction"] = float(np.mean([o[1] == 10 for o in out]))
+        summary["margin_percentiles_mm"] = [
+            float(v) for v in np.percentile(margins, [0, 5, 50, 95, 100])
+        ]
+        summary["offset_range_mm"] = [float(min(o[3] for o in out)), float(max(o[3] for o in out))]
+        summary["a_value_range_mm"] = [float(min(o[4] for o in out)), float(max(o[4] for o in out))]
+    return summary
 
 
 def run(quick: bool, repeat: int) -> list[dict]:
@@ -258,6 +294,30 @@ def run(quick: bool, repeat: int) -> list[dict]:
             peer=t_exact,
             peer_name="exact profile (Eq. 6) alone",
             note="",
+        )
+    )
+    # 6. design one patient (fit excluded), against one synthesis and plan at a fixed a
+    from fluidrod.designer import design_carrier
+
+    patient, patient_length = population_anatomy(9.23)
+    designed = design_carrier(patient, kind="curved", length=patient_length)
+
+    def fixed_offset():
+        result = fr.synthesize(patient, **{**inputs, "length": patient_length})
+        return fr.plan_insertion(result.best_cone, patient, rule="centred")
+
+    rows.append(
+        dict(
+            workload="6. design one patient: the offset for insertability (escude-A9.23, "
+            "300°, curved)",
+            fluidrod=median_time(
+                lambda: design_carrier(patient, kind="curved", length=patient_length),
+                max(1, repeat // 2),
+            ),
+            peer=median_time(fixed_offset, max(1, repeat // 2)),
+            peer_name="one synthesis and centred plan at a fixed offset",
+            note=f"{len(designed.evaluations)} offsets evaluated; a = {designed.offset:.3g} mm, "
+            f"smallest margin {designed.min_margin:.3g} mm (target: under 100 ms)",
         )
     )
     # 4. sweep
@@ -377,6 +437,8 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
             f"{1e3 * r['peer']:.3g} | {ratio:.3g} | {r['note']} |"
         )
     if pop is not None:
+        designed_runs = [r for r in pop if r.get("designed")]
+        pop = [r for r in pop if not r.get("designed")]
         main_run, *baseline = pop
         kernel = "numba kernels" if main_run["numba"] else "NumPy kernels (numba not installed)"
         lines += [
@@ -398,6 +460,21 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
                 f"{b['projected_10000']:.0f} s: the numba kernels are "
                 f"{b['wall'] / main_run['wall']:.2f} times as fast (same mean feasible steps: "
                 f"{'yes' if b['feasible_steps_mean'] == main_run['feasible_steps_mean'] else 'NO'})."
+            )
+        for d in designed_runs:
+            low, p5, med, p95, high = d["margin_percentiles_mm"]
+            lines.append(
+                f"\n5b. The same population with each carrier designed for insertability "
+                f"(fluidrod design: the offset with the largest smallest margin; shape-optimal "
+                f"cone): {d['count']} patients (A = {d['a_value_range_mm'][0]:.2f}-"
+                f"{d['a_value_range_mm'][1]:.2f} mm) on {d['workers']} processes: "
+                f"{d['wall']:.1f} s, median {1e3 * d['median_patient']:.0f} ms per patient, "
+                f"projected for 10,000: {d['projected_10000']:.0f} s (target 120 s); "
+                f"{100 * d['all_steps_fraction']:.1f} % insertable at every step (mean "
+                f"feasible steps {d['feasible_steps_mean']:.2f}/10); smallest margin (mm) "
+                f"min {low:.2f}, 5 % {p5:.2f}, median {med:.2f}, 95 % {p95:.2f}, max "
+                f"{high:.2f}; offsets {d['offset_range_mm'][0]:.2f}-"
+                f"{d['offset_range_mm'][1]:.2f} mm."
             )
     lines += [
         "",
@@ -443,6 +520,12 @@ def main(argv: list[str] | None = None) -> int:
         default=None,
         help="virtual patients in the population run (default 200; quick 4)",
     )
+    parser.add_argument(
+        "--designed",
+        type=int,
+        default=None,
+        help="virtual patients in the population run with designed carriers (default 200; quick 4)",
+    )
     args = parser.parse_args(argv)
     repeat = args.repeat or (2 if args.quick else 21)
     rows = run(args.quick, repeat)
@@ -450,6 +533,8 @@ def main(argv: list[str] | None = None) -> int:
     pop = [population(count, workers=2)]
     if pop[0]["numba"]:  # the baseline, measured in the same run
         pop.append(population(count, workers=2, numba=False))
+    designed_count = args.designed or (4 if args.quick else 200)
+    pop.append(population(designed_count, workers=2, designed=True))
     text = markdown(rows, resolution_study(args.quick), table_study(args.quick), args.quick, pop)
     if args.out:
         args.out.write_text(text)

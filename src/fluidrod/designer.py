@@ -375,7 +375,9 @@ def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> N
     (the inner and the outer wall, say). From three offsets across the interval, each
     round brackets the best offset by its evaluated neighbours and takes the
     intersection of the two branches' secants (through the two offsets on each side)
-    where it falls inside the bracket, else a golden-section point of the larger part;
+    where it falls inside the bracket (with one offset on each side, the far branch
+    taken with the near one's slope reversed), else a golden-section point of the larger
+    part;
     it stops when the bracket is narrower than ``2 xatol``. On a kink of two linear
     branches the secants meet at the maximum at once.
     """
@@ -408,6 +410,18 @@ def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> N
             x = _intersection(xs[b - 2 : b + 2], ys[b - 2 : b + 2])
             if x is not None and xs[b - 1] < x < xs[b]:
                 candidates.append(x)
+        if not candidates and 0 < b < len(xs) - 1:
+            # one point on each side: take the far branch's slope as the near one's,
+            # reversed (the inner and the outer gap change alike with the offset)
+            for near, far in ((b - 1, b + 1), (b + 1, b - 1)):
+                slope = (ys[b] - ys[near]) / (xs[b] - xs[near])
+                if slope != 0 and math.isfinite(slope):
+                    x = _intersection(
+                        [xs[near], xs[b], xs[far], xs[far] + 1.0],
+                        [ys[near], ys[b], ys[far], ys[far] - slope],
+                    )
+                    if x is not None and min(xs[b], xs[far]) < x < max(xs[b], xs[far]):
+                        candidates.append(x)
         candidates = [x for x in candidates if min(abs(x - v) for v in xs) > 0.5 * xatol]
         if candidates:
             f(candidates[0])
