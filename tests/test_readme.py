@@ -48,3 +48,24 @@ def test_demo_runs_and_writes_every_file(tmp_path):
     for name in REPORT_FILES:
         if name.endswith(".png"):
             assert name in report or name.startswith("cochlea"), name
+
+
+def test_readme_patient_workflow_runs(tmp_path, monkeypatch):
+    """The README's patient workflow (CT points to moulds), command by command."""
+    import shlex
+
+    block = re.search(r"A patient, from CT points to moulds.*?```sh\n(.*?)```", README, flags=re.S)
+    commands = [ln.strip() for ln in block.group(1).splitlines() if ln.strip()]
+    assert [c.split()[:2] for c in commands] == [
+        ["fluidrod", "cochlea"],
+        ["fluidrod", "design"],
+        ["fluidrod", "insert"],
+        ["fluidrod", "export"],
+    ]
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    for command in commands:
+        assert main(shlex.split(command)[1:]) == 0, command
+    assert (tmp_path / "out" / "patient.toml").is_file()
+    assert (tmp_path / "out" / "patient-carrier" / "manifest.json").is_file()
+    assert (tmp_path / "out" / "patient-moulds" / "carrier.stl").stat().st_size > 1000

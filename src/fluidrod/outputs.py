@@ -73,14 +73,15 @@ def _target(path: str | os.PathLike) -> Path:
 
 
 def atomic_write(
-    path: str | os.PathLike, content: str | bytes | Writer, *, make_folder: bool = False
+    path: str | os.PathLike, content: str | bytes | Writer, *, make_folder: bool = True
 ) -> Path:
     """Write ``content`` to ``path`` atomically and return the path written.
 
     Parameters
     ----------
     path
-        The target file. Its folder must exist, unless ``make_folder``.
+        The target file. Its folder is created if missing (``make_folder``; else it
+        must exist).
     content
         Text (written as UTF-8), bytes, or a function that writes the file at the path
         it is given (a temporary path with the target's suffix, e.g. for a library that
