@@ -61,7 +61,8 @@ def _factor(text: str) -> float:
 
 
 def _progress(args: argparse.Namespace):
-    if getattr(args, "quiet", False):
+    """Progress on a terminal (none in a log or a pipe, none with -q)."""
+    if getattr(args, "quiet", False) or not _is_terminal(sys.stderr):
         return None
 
     def report(done: int, total: int) -> None:
@@ -71,6 +72,46 @@ def _progress(args: argparse.Namespace):
         sys.stderr.flush()
 
     return report
+
+
+def _is_terminal(stream: object) -> bool:
+    try:
+        return bool(stream.isatty())  # type: ignore[attr-defined]
+    except (AttributeError, ValueError, OSError):
+        return False
+
+
+#: the file outputs' suffixes, checked before any work
+_FILE_OUTPUTS = {"plot": (".png", ".svg", ".pdf"), "csv": (), "animate": (".gif",)}
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse, before the work, output paths that cannot be written: a folder or a device
+    for a file, a file for a folder, an unknown format."""
+    from .outputs import check_output
+
+    for name, suffixes in _FILE_OUTPUTS.items():
+        check_output(getattr(args, name, None), suffixes)
+    out = getattr(args, "out", None)
+    kind = getattr(args, "out_is", None)
+    if not out or kind is None:
+        return
+    if kind == "folder":
+        path = Path(out)
+        if path.exists() and not path.is_dir():
+            raise OutputError(f"{out}: exists and is not a folder")
+    else:
+        check_output(out, kind)
+
+
+def _load_design(name: str):
+    """A design by name or file, its validity warnings on stderr."""
+    from .designfile import load_design
+
+    design = load_design(name)
+    for warning in design.validity_warnings():
+        print(f"warning: {warning}", file=sys.stderr)
+    return design
 
 
 # --------------------------------------------------------------------------- commands
@@ -88,9 +129,8 @@ def cmd_designs(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    from .designfile import load_design
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     summary = design.summary()
     if args.json:
         _print_json(summary)
@@ -101,11 +141,10 @@ def cmd_show(args: argparse.Namespace) -> int:
 
 
 def cmd_shape(args: argparse.Namespace) -> int:
-    from .designfile import load_design
     from .rod import shape
     from .tables import write_csv
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     pressures = parse_pressure_list(args.pressure, "--pressure")
     lf = None
     if args.free_length is not None:
@@ -156,9 +195,9 @@ def cmd_shape(args: argparse.Namespace) -> int:
 
 
 def cmd_scale(args: argparse.Namespace) -> int:
-    from .designfile import load_design, save_design
+    from .designfile import save_design
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     factor = _factor(args.factor)
     scaled = design.scaled(factor, name=args.name or f"{design.name}-x{factor:.6g}")
     save_design(scaled, args.out)
@@ -419,11 +458,10 @@ def cmd_synthesize(args: argparse.Namespace) -> int:
 
 def cmd_insert(args: argparse.Namespace) -> int:
     from .anatomy_file import get_anatomy
-    from .designfile import load_design
     from .insertion import plan_insertion
     from .tables import write_csv
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     anatomy_name = args.anatomy or design.anatomy or "paper-basal-turn"
     anatomy = get_anatomy(anatomy_name)
     clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
@@ -543,10 +581,9 @@ def _template_insertion(args: argparse.Namespace, design) -> int:
 
 
 def cmd_template(args: argparse.Namespace) -> int:
-    from .designfile import load_design
     from .experiment import evenly_spaced_pressures, make_template
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     if args.insertion:
         return _template_insertion(args, design)
     lf = None
@@ -588,11 +625,10 @@ def cmd_template(args: argparse.Namespace) -> int:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .designfile import load_design
     from .experiment import compare_measurements, read_measurements, read_points, shape_deviation
     from .tables import write_csv, write_json
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     template = (
         None if args.pressures is None else parse_pressure_list(args.pressures, "--pressures")
     )
@@ -645,10 +681,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from .designfile import load_design
     from .export import MouldOptions, export
 
-    design = load_design(args.design)
+    design = _load_design(args.design)
     options = MouldOptions(
         wall=parse_quantity(args.mould_wall, "length", "--mould-wall"),
         shrinkage=args.shrinkage,
@@ -855,7 +890,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--factor", required=True, help="e.g. 1/9.5, 3/9.5 or 2")
     p.add_argument("--out", required=True, metavar="FILE", help="design file to write (.toml)")
     p.add_argument("--name", help="name of the scaled design")
-    p.set_defaults(func=cmd_scale)
+    p.set_defaults(func=cmd_scale, out_is=(".toml",))
 
     p = sub.add_parser("cochlea", help="anatomy: show built-ins, fit segmented walls")
     csub = p.add_subparsers(dest="cochlea_command", metavar="ACTION")
@@ -884,7 +919,7 @@ def build_parser() -> argparse.ArgumentParser:
     q.add_argument("--out", metavar="FILE.toml", help="write the anatomy file")
     q.add_argument("--json", action="store_true")
     q.add_argument("--plot", metavar="FILE")
-    q.set_defaults(func=cmd_cochlea_fit)
+    q.set_defaults(func=cmd_cochlea_fit, out_is=(".toml",))
 
     p = sub.add_parser(
         "design",
@@ -917,7 +952,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR", help="write design.toml, the plan, a report")
     p.add_argument("--json", action="store_true")
     p.add_argument("--strict", action="store_true", help="exit 3 if not feasible")
-    p.set_defaults(func=cmd_design)
+    p.set_defaults(func=cmd_design, out_is="folder")
 
     p = sub.add_parser(
         "synthesize",
@@ -948,7 +983,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="FILE", help="design file to write (.toml)")
     p.add_argument("--json", action="store_true")
     p.add_argument("--plot", metavar="FILE")
-    p.set_defaults(func=cmd_synthesize)
+    p.set_defaults(func=cmd_synthesize, out_is=(".toml",))
 
     p = sub.add_parser("insert", help="plan a stylet-assisted insertion")
     p.add_argument("design")
@@ -980,7 +1015,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=_count(1, 1000), default=10)
     p.add_argument("--json", action="store_true")
     p.add_argument("-q", "--quiet", action="store_true")
-    p.set_defaults(func=cmd_reproduce)
+    p.set_defaults(func=cmd_reproduce, out_is="folder")
 
     p = sub.add_parser("template", help="true-scale template of the fibre lines (PDF/SVG/DXF)")
     p.add_argument("design")
@@ -1000,7 +1035,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--page", default="a4", help="a4, a3, a2, letter or WxHmm")
     p.add_argument("--out", required=True, metavar="FILE", help=".pdf, .svg or .dxf")
     p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_template)
+    p.set_defaults(func=cmd_template, out_is=(".pdf", ".svg", ".dxf"))
 
     p = sub.add_parser("compare", help="measured against model pressures")
     p.add_argument("design")
@@ -1016,7 +1051,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", metavar="DIR", help="write comparison.csv, .json and .png")
     p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_compare)
+    p.set_defaults(func=cmd_compare, out_is="folder")
 
     p = sub.add_parser("export", help="manufacturing geometry: carrier, mould, core form, film")
     p.add_argument("design")
@@ -1027,7 +1062,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mould-wall", default="8mm", help="mould wall around the carrier")
     p.add_argument("--shrinkage", type=float, default=0.0, help="allowance, e.g. 0.01 for 1 %%")
     p.add_argument("--json", action="store_true")
-    p.set_defaults(func=cmd_export)
+    p.set_defaults(func=cmd_export, out_is="folder")
 
     p = sub.add_parser("calibrate", help="fit a hyperelastic law; FEM of the test cylinder; E(p)")
     p.add_argument(
@@ -1094,7 +1129,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", metavar="DIR")
     p.add_argument("--json", action="store_true")
     p.add_argument("-q", "--quiet", action="store_true")
-    p.set_defaults(func=cmd_calibrate)
+    p.set_defaults(func=cmd_calibrate, out_is="folder")
 
     for extra in _EXTRA_COMMANDS:
         extra(sub)
@@ -1135,6 +1170,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         with warnings.catch_warnings(), numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"):
             # numpy's RuntimeWarnings (overflow in a trial step, ...) are not for users
             warnings.simplefilter("ignore", RuntimeWarning)
+            _check_outputs(args)
             code = int(args.func(args) or 0)
             _flush_stdout()
             return code

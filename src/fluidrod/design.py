@@ -53,6 +53,19 @@ class Design:
         if self.target_offset is not None and not self.target_offset >= 0:
             raise DesignError(f"target_offset: {self.target_offset:g} mm; expected >= 0")
 
+    def validity_warnings(self) -> list[str]:
+        """Where the design lies outside what the model is meant for (each a sentence):
+        a carrier longer than 60 mm at 1:1 (a cochlea's two turns are about 40 mm of
+        lateral wall, Escudé 2006)."""
+        out = []
+        limit = 60.0 * self.scale
+        if self.length > limit:
+            out.append(
+                f"{self.name}: length {self.length:g} mm is more than 60 mm at 1:1 "
+                f"({limit:g} mm at {self.scale:g}:1), beyond a cochlea's two turns"
+            )
+        return out
+
     @property
     def kind(self) -> str:
         return self.geometry.kind

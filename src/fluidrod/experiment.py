@@ -665,7 +665,10 @@ def read_measurements(path: str | Path, model_pressures: Sequence[float] | None 
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
-    text = path.read_text(encoding="utf-8")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
     rows = [
         r
         for r in csv.reader(ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#"))
@@ -734,6 +737,8 @@ def read_measurements(path: str | Path, model_pressures: Sequence[float] | None 
             raise InputError(f"{path}: line {n}: expected numbers in every column") from None
     if any(m < 0 for m in measured) or any(not math.isfinite(m) for m in measured):
         raise InputError(f"{path}: measured pressures must be finite and >= 0")
+    if any(m < 0 for m in models) or any(not math.isfinite(m) for m in models):
+        raise InputError(f"{path}: model pressures must be finite and >= 0")
     return ids, np.array(models), np.array(measured)
 
 

@@ -225,6 +225,19 @@ class MouldOptions:
     core_print: float = 10.0
     features: bool = True
 
+    def __post_init__(self) -> None:
+        for name in ("wall", "sprue_radius", "vent_radius", "dowel_radius", "core_print"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value > 0):
+                raise InputError(f"mould {name}: {value!r} mm; expected a positive length")
+        if not (math.isfinite(self.dowel_clearance) and self.dowel_clearance >= 0):
+            raise InputError(f"mould dowel_clearance: {self.dowel_clearance!r} mm; expected >= 0")
+        if not (math.isfinite(self.shrinkage) and 0 <= self.shrinkage < 0.2):
+            raise InputError(
+                f"shrinkage: {self.shrinkage!r}; expected a fraction 0 <= shrinkage < 0.2 "
+                "(e.g. 0.01 for 1 %)"
+            )
+
 
 def mould_halves(design: Design, options: MouldOptions | None = None, *, tolerance: float = 0.05):
     """Two mould halves (z >= 0 and z <= 0) as watertight meshes, and the moulded shape."""
@@ -362,6 +375,13 @@ def export(
     ``manifest.json``; returns the manifest."""
     if what not in ("carrier", "mould", "core", "film", "all"):
         raise InputError(f"what: {what!r}; expected carrier, mould, core, film or all")
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance: {tolerance!r} mm; expected a positive chordal tolerance")
+    if not (math.isfinite(slot_width) and 0 < slot_width < design.geometry.fibre_offset):
+        raise InputError(
+            f"film thickness: {slot_width!r} mm; expected more than 0 and less than the fibre "
+            f"offset ({design.geometry.fibre_offset:g} mm)"
+        )
     out = ensure_folder(out)
     g = design.geometry
     manifest: dict = {

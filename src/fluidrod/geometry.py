@@ -44,6 +44,10 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 Kind = Literal["straight", "curved"]
 
+#: Longest rod (mm) and largest length over outer radius that fluidrod accepts.
+MAX_LENGTH = 10_000.0
+MAX_SLENDERNESS = 10_000.0
+
 
 def second_moment_of_area(outer_radius: ArrayLike, cavity_radius: float, fibre_offset: float):
     r"""Second moment of area of the annulus about the fibre (paper Eq. 8), mm⁴.
@@ -378,6 +382,10 @@ class CarrierGeometry:
         for name in ("length", "cavity_radius", "fibre_offset"):
             if getattr(self, name) <= 0:
                 raise DesignError(f"{name}: {getattr(self, name):g} mm; expected a positive length")
+        if self.length > MAX_LENGTH:
+            raise DesignError(
+                f"length: {self.length:g} mm; fluidrod's rods are at most {MAX_LENGTH:g} mm long"
+            )
         if self.min_wall_thickness < 0:
             raise DesignError(f"min_wall_thickness: {self.min_wall_thickness:g} mm; expected >= 0")
         if self.kind not in ("straight", "curved"):
@@ -397,6 +405,11 @@ class CarrierGeometry:
         r = self.outer_radius.radius(s)
         if not np.all(np.isfinite(r)):
             raise DesignError("outer_radius: the profile has non-finite values")
+        if self.length > MAX_SLENDERNESS * float(r.max()):
+            raise DesignError(
+                f"length: {self.length:g} mm is more than {MAX_SLENDERNESS:g} times the outer "
+                f"radius ({float(r.max()):.4g} mm); not a rod this model is for"
+            )
         for test, what in (
             (r <= 0, "is not positive"),
             (r <= h, f"is not larger than fibre_offset = {h:g} mm (fibre outside the wall)"),

@@ -289,12 +289,16 @@ def read_test_data(path: str, test: str) -> tuple[FloatArray, FloatArray]:
     p = Path(path)
     if not p.is_file():
         raise InputError(f"{p}: no such file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{p}: not a text (UTF-8) CSV file") from None
     rows = [
         r
-        for r in csv.reader(
-            ln for ln in p.read_text().splitlines() if ln.strip() and not ln.startswith("#")
-        )
+        for r in csv.reader(ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#"))
     ]
+    if len(rows) < 3:
+        raise InputError(f"{p}: expected a header and at least two rows of stretch, stress")
     header = [h.strip() for h in rows[0]]
     low = [h.lower() for h in header]
     try:
@@ -311,6 +315,10 @@ def read_test_data(path: str, test: str) -> tuple[FloatArray, FloatArray]:
         stress = np.array([float(r[i_s]) for r in rows[1:]]) * factor
     except (ValueError, IndexError):
         raise InputError(f"{p}: non-numeric values") from None
+    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(stress))):
+        raise InputError(f"{p}: values that are not finite (NaN or inf)")
+    if np.any(lam <= 0):
+        raise InputError(f"{p}: a stretch must be positive")
     if test not in TESTS:
         raise InputError(f"test: {test!r}; expected {', '.join(TESTS)}")
     return lam, stress

@@ -25,7 +25,7 @@ from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["atomic_write", "ensure_folder", "provenance", "write_manifest"]
+__all__ = ["atomic_write", "check_output", "ensure_folder", "provenance", "write_manifest"]
 
 Writer = Callable[[Path], None]
 
@@ -70,6 +70,19 @@ def _target(path: str | os.PathLike) -> Path:
         what = "a folder" if stat.S_ISDIR(mode) else "not a regular file"
         raise OutputError(f"{given}: is {what}; fluidrod replaces regular files only")
     return target
+
+
+def check_output(path: str | os.PathLike | None, suffixes: tuple[str, ...] = ()) -> None:
+    """Check before the work that ``path`` can be an output file: not a folder or a
+    device, with one of ``suffixes`` (lower case, e.g. ``(".png", ".svg")``) if given.
+    ``None`` passes."""
+    if path is None:
+        return
+    target = _target(path)
+    if suffixes and target.suffix.lower() not in suffixes:
+        raise OutputError(
+            f"{path}: unknown format {target.suffix or '(none)'!r}; use " + ", ".join(suffixes)
+        )
 
 
 def atomic_write(

@@ -22,6 +22,8 @@ from .outputs import atomic_write
 __all__ = ["atomic_write_text", "read_columns", "write_csv", "write_json"]
 
 _HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_ ]*?)\s*(?:[\[(]\s*([^\])]+?)\s*[\])])?\s*$")
+#: Largest table fluidrod reads (characters; a CT segmentation of 10^6 points is ~30 MB).
+MAX_BYTES = 200_000_000
 _LENGTH_UNITS = {"mm": 1.0, "um": 1e-3, "µm": 1e-3, "micron": 1e-3, "cm": 10.0, "m": 1000.0}
 
 
@@ -77,6 +79,8 @@ def read_columns(
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
+    if len(text) > MAX_BYTES:
+        raise InputError(f"{path}: {len(text)} characters; at most {MAX_BYTES} in a table")
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: empty file")
@@ -99,11 +103,14 @@ def read_columns(
                 raise InputError(f"{path}: line {i} has too few columns")
             cell = row[j].strip()
             try:
-                values.append(float(cell))
+                value = float(cell)
             except ValueError:
                 raise InputError(
                     f"{path}: line {i}, column {w}: {cell!r} is not a number"
                 ) from None
+            if not np.isfinite(value):
+                raise InputError(f"{path}: line {i}, column {w}: {cell!r} is not finite")
+            values.append(value)
         array = np.asarray(values, dtype=float)
         if w in length_columns:
             factor = _LENGTH_UNITS.get((unit or "mm").lower())
