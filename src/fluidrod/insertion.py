@@ -26,14 +26,14 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from .cochlea import Anatomy
-from .curves import PlanarCurve, WallDistance
+from .curves import WallDistance
 from .design import Design
 from .errors import InputError
 from .kernels import (
@@ -48,6 +48,7 @@ from .kernels import (
 from .material import ConstantModulus, TabulatedModulus
 from .rod import FreePart, Shape, resolutions
 from .schema import check_count
+from .stylet import facing_walls, stylet_tip
 from .units import BAR, as_internal
 
 __all__ = [
@@ -581,62 +582,6 @@ def _describe_sets(name: str, intervals: list[tuple[float, float]], top: float) 
 
 _FIELD_CACHE: dict[tuple, tuple[WallDistance, WallDistance | None]] = {}
 
-#: How far (rad) the walls are followed beyond the turn a carrier reaches on its target.
-FACING_MARGIN = math.pi / 2
-
-
-_FACING_CACHE: dict[tuple, tuple[Anatomy, float]] = {}
-
-
-def _facing_walls(
-    anat: Anatomy, offset: float, stylet_position: float, length: float
-) -> tuple[Anatomy, float]:
-    """The walls up to ``FACING_MARGIN`` beyond the turn the carrier reaches on its target.
-
-    On a wall drawn over (nearly) a full turn, the next turn passes close to the first
-    one, and the nearest wall point to a carrier point could lie on it, on the wrong side
-    of the lumen. The carrier can only face the part of each wall it reaches: following
-    its target from the stylet tip over its length, it turns by ``θ_reach``; the walls
-    are used up to ``θ_reach + FACING_MARGIN`` of turn (rounded up to 10°), and never
-    more than three quarters of a turn past the stylet. Returns the clipped anatomy and the length (mm)
-    of the fibre target.
-    """
-    key = (
-        anat.name,
-        anat.scale,
-        offset,
-        stylet_position,
-        length,
-        hash(np.ascontiguousarray(anat.inner.points).tobytes()),
-        None if anat.outer is None else hash(np.ascontiguousarray(anat.outer.points).tobytes()),
-    )
-    if key in _FACING_CACHE:
-        return _FACING_CACHE[key]
-    if len(_FACING_CACHE) > 64:
-        _FACING_CACHE.clear()
-    target = anat.fibre_target(offset)
-    start = float(np.interp(stylet_position, anat.inner.s, target.s))
-    reach = float(np.interp(start + length, target.s, target.theta))
-    # in the plane, a wall more than three quarters of a turn past the stylet comes back
-    # over the region the carrier starts in (the turns of a real cochlea are stacked in
-    # height, not in the plane), so it is never used beyond that
-    theta0 = float(np.interp(stylet_position, anat.inner.s, anat.inner.theta))
-    # (up to the next 10 degrees: nearby offsets of a design search face the same walls)
-    step = math.pi / 18
-    limit = min(math.ceil((reach + FACING_MARGIN) / step) * step, theta0 + 1.5 * math.pi)
-
-    def clip(curve):
-        if curve is None or curve.theta[-1] <= limit:
-            return curve
-        keep = curve.theta <= limit
-        return PlanarCurve(
-            *(getattr(curve, k)[keep] for k in ("s", "x", "y", "theta", "curvature"))
-        )
-
-    result = replace(anat, inner=clip(anat.inner), outer=clip(anat.outer)), target.length
-    _FACING_CACHE[key] = result
-    return result
-
 
 def _wall_distances(
     anat: Anatomy,
@@ -805,13 +750,9 @@ def plan_insertion(
             f"pressure_step: {pressure_step / BAR:g} bar up to {top / BAR:g} bar is "
             f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
         )
-    if not (anat.inner.s[0] <= stylet_position < anat.inner.s[-1]):
-        raise InputError(f"stylet_position: {stylet_position:g} mm is outside the inner wall")
-    x0, y0, t0 = anat.inner.at(stylet_position)
-    origin = (float(x0 + a * math.sin(t0)), float(y0 - a * math.cos(t0)))
-    direction = float(t0)
+    origin, direction = stylet_tip(anat, a, stylet_position)
     reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
-    facing, target_length = _facing_walls(anat, a, stylet_position, length)
+    facing, target_length = facing_walls(anat, a, stylet_position, length)
     # the table is exact-noded to well past the required clearance; any scanned value
     # within the table's error of the required clearance is recomputed exactly
     band = max(0.03 * length, req + 4.0 * field_spacing * length)
