@@ -33,6 +33,13 @@ from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from .cochlea import Anatomy
+from .contact import (
+    DEFAULT_FRICTION,
+    ContactEquilibrium,
+    ContactWall,
+    contact_equilibrium,
+    forces_at_scale,
+)
 from .curves import WallDistance
 from .design import Design
 from .errors import InputError
@@ -129,12 +136,31 @@ class InsertionStep:
     #: with the centred rule: the largest smallest margin (mm) over all pressures (the
     #: centred pressure's ``margin`` is within 10 % of it)
     best_margin: float | None = None
+    #: with contact: the equilibrium against the walls at ``contact_pressure`` (None for a
+    #: step with a window, whose force is 0, or without contact at that pressure)
+    contact: ContactEquilibrium | None = field(default=None, repr=False)
+    #: with contact: the pressure (MPa) of the step: ``pressure_exact`` where there is a
+    #: window, else the one with the smallest largest contact force
+    contact_pressure: float | None = None
+    contact_checked: bool = False
 
-    def to_dict(self, with_contour: bool = False) -> dict:
+    @property
+    def contact_force(self) -> float:
+        """Sum of the normal contact forces (N, model scale); 0 without contact."""
+        return 0.0 if self.contact is None else self.contact.normal_force
+
+    @property
+    def max_contact_force(self) -> float:
+        """The largest contact force (N, model scale); 0 without contact."""
+        return 0.0 if self.contact is None else self.contact.max_force
+
+    def to_dict(self, with_contour: bool = False, scale: float = 1.0) -> dict:
+        """JSON-ready (``scale``: the plan's model scale, for the forces at 1:1)."""
+
         def bar(p: float | None) -> float | None:
             return None if p is None else p / BAR
 
-        out = {
+        out: dict = {
             "step": self.index,
             "free_length_mm": self.free_length,
             "free_length_fraction": self.free_length_fraction,
@@ -153,6 +179,18 @@ class InsertionStep:
             "margin_pressure_bar": bar(self.margin_pressure),
             "best_margin_mm": self.best_margin,
         }
+        if self.contact_checked:
+            out["contact_pressure_bar"] = bar(self.contact_pressure)
+            out["contact_force_N"] = self.contact_force
+            out["max_contact_force_N"] = self.max_contact_force
+            out["contact_force_at_1to1_mN"] = 1e3 * forces_at_scale(self.contact_force, scale)
+            out["max_contact_force_at_1to1_mN"] = 1e3 * forces_at_scale(
+                self.max_contact_force, scale
+            )
+            out["insertion_force_N"] = 0.0 if self.contact is None else self.contact.insertion_force
+            out["contacts"] = (
+                [] if self.contact is None else [c.to_dict(scale) for c in self.contact.contacts]
+            )
         if with_contour:
             out["outline_mm"] = self.outline.tolist()
             out["fibre_mm"] = self.fibre.tolist()
@@ -220,7 +258,7 @@ class InsertionPlan:
             "feasible_steps": sum(s.pressure_exact is not None for s in self.steps),
             "min_margin_mm": self.min_margin,
             "warnings": list(self.warnings),
-            "steps": [s.to_dict(with_contour) for s in self.steps],
+            "steps": [s.to_dict(with_contour, self.scale) for s in self.steps],
         }
 
     def csv_rows(self) -> tuple[list[str], list[list[object]]]:
@@ -646,6 +684,8 @@ def plan_insertion(
     pressure_tolerance: float | None = None,
     progress: Callable[[int, int], None] | None = None,
     rule: str = "paper",
+    contact: bool = False,
+    friction: float = DEFAULT_FRICTION,
 ) -> InsertionPlan:
     """Plan a stylet-assisted insertion (SPEC §7).
 
@@ -693,6 +733,13 @@ def plan_insertion(
         is no window, the step's ``margin`` is the largest negative one and
         ``margin_pressure`` where it is reached). The scan then computes every grid
         pressure (no inferred rows).
+    contact
+        Also the contact forces (:mod:`fluidrod.contact`): a step with an admissible
+        window has none (0 N); a step without one gets the pressure with the smallest
+        largest contact force (``contact_pressure``; among pressures without contact,
+        the one with the largest clearance), its equilibrium and forces.
+    friction
+        Coulomb's coefficient for the contact's insertion force (default 0.3).
 
     Quantities may be given as pint Quantities (converted); plain numbers are in mm
     and MPa.
@@ -837,6 +884,24 @@ def plan_insertion(
                 k_grid = None if p_grid is None else round(p_grid / pressure_step)
             else:
                 p_exact, window, p_grid, k_grid = None, None, None, None
+        contact_eq = None
+        contact_p = None
+        if contact:
+            if windows:
+                contact_p = p_exact
+            else:
+                contact_p, contact_eq = _least_force(
+                    model,
+                    part,
+                    grid_exact,
+                    c_in,
+                    c_out,
+                    req,
+                    xtol,
+                    friction,
+                    design.scale,
+                    (inner, outer),
+                )
         # exact clearances at the chosen pressure (or at 0 when there is none; with the
         # centred rule at the least bad one)
         fibre_e, outline_e, inner_c, outer_c = model.exact(at)
@@ -877,6 +942,9 @@ def plan_insertion(
                 margin=margin,
                 margin_pressure=at,
                 best_margin=best_margin,
+                contact=contact_eq,
+                contact_pressure=contact_p,
+                contact_checked=contact,
             )
         )
         if progress is not None:
@@ -896,6 +964,75 @@ def plan_insertion(
         warnings=tuple(warnings),
         rule=rule,
     )
+
+
+def _least_force(
+    model: _StepModel,
+    part: FreePart,
+    pressures: FloatArray,
+    c_in: FloatArray,
+    c_out: FloatArray,
+    required: float,
+    xtol: float,
+    friction: float,
+    scale: float,
+    walls: tuple[WallDistance, WallDistance | None],
+) -> tuple[float, ContactEquilibrium | None]:
+    """A step without a window: the pressure (MPa) with the smallest largest contact force
+    and the equilibrium there (None if it does not touch). First the pressure of the
+    largest smallest clearance: if the carrier does not touch there, that one (0 N, the
+    most clearance there is). Else the grid pressures from there towards the smaller
+    largest force, then Brent's bounded search between the best one's neighbours (none
+    where the best is an end of the grid)."""
+    from scipy.optimize import minimize_scalar
+
+    at, smallest, _ = _centred_pressure(model, pressures, c_in, c_out, [], required)
+    if smallest >= 0.0:
+        return at, None
+    contact_walls = [ContactWall("inner", walls[0])]
+    if walls[1] is not None:
+        contact_walls.append(ContactWall("outer", walls[1]))
+    cache: dict[float, ContactEquilibrium] = {}
+
+    def solve(p: float) -> ContactEquilibrium:
+        p = float(min(max(p, 0.0), pressures[-1]))
+        if p not in cache:
+            # from the equilibrium at the nearest pressure solved (fewer iterations)
+            near = min(cache, key=lambda q: abs(q - p)) if cache else None
+            cache[p] = contact_equilibrium(
+                part,
+                p,
+                contact_walls,
+                friction=friction,
+                scale=scale,
+                start=None if near is None else cache[near],
+            )
+        return cache[p]
+
+    k = int(np.argmin(np.abs(pressures - at)))
+    best = k
+    for direction in (-1, 1):
+        j = k
+        while 0 <= j + direction < len(pressures):
+            if solve(pressures[j + direction]).max_force < solve(pressures[j]).max_force:
+                j += direction
+            else:
+                break
+        if solve(pressures[j]).max_force < solve(pressures[best]).max_force:
+            best = j
+    # refined between the best grid pressure's neighbours; at an end of the grid (the
+    # force falling towards 0 bar or the pressure limit) the end is the best
+    if 0 < best < len(pressures) - 1:
+        lo, hi = float(pressures[best - 1]), float(pressures[best + 1])
+        minimize_scalar(
+            lambda p: solve(p).max_force,
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": xtol},
+        )
+    p_best = min(cache, key=lambda p: (cache[p].max_force, p))
+    eq = cache[p_best]
+    return p_best, (eq if eq.contacts else None)
 
 
 def _finite(value: object, field: str) -> float:

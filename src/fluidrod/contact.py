@@ -1,0 +1,694 @@
+r"""Contact of the carrier's free part with the walls: the forces when contact cannot be
+avoided (SPEC §10).
+
+The free part is the rod of the model (SPEC §2): clamped at the stylet tip, its
+pressure a constant bending moment about the fibre, i.e. a change of its natural
+curvature. Without friction its equilibrium against rigid walls is the minimum of the
+bending energy over the shapes whose outline stays inside the lumen,
+
+.. math:: U = \tfrac12 \int_0^{L_f} E I_3 (\kappa - \kappa_{nat})^2\,ds, \qquad
+          \kappa_{nat} = \kappa_0 + \sigma\,\frac{h\,p\,\pi r_i^2}{E I_3},
+          \qquad d_w(Q_j) \ge 0,
+
+and the contact forces are the Lagrange multipliers of the non-penetration constraints
+``d_w(Q_j) >= 0`` (the signed distance of each outline point ``Q_j`` to each wall ``w``):
+normal to the wall, ``>= 0``, zero where there is a gap.
+
+Discretisation: the tangent angles at the free part's nodes (those of
+:class:`fluidrod.rod.FreePart`, at the planner's resolution) are the unknowns, the clamp
+angle fixed; each interval is a circular arc (the rod model's own rule, so that without
+contact the shape is the contact-free model's to round-off) with bending stiffness
+``E I3`` at its middle; the energy of an interval is ``B (Δθ - Δθ_nat)^2 / (2 Δs)``.
+The constrained minimum is found by sequential quadratic programming with the energy's
+exact Hessian (constant and tridiagonal, factorised once) and analytic gradients of
+every constraint, each quadratic programme by a primal active set (its multipliers are
+the forces). Only outline points near a wall are constraints; after each step every
+point is checked and any that comes near a wall joins them.
+
+Limits (also in docs/model.md): planar, quasi-static, rigid walls, the carrier's section
+rigid (the outline is the undeformed section's), frictionless equilibrium with the
+friction of advancing the carrier bounded by Coulomb's law, ``mu * sum(N)`` (the capstan
+effect of a carrier wrapped round the modiolus is larger).
+
+Units: mm, N, MPa; forces in N at the model's scale. Geometrically similar carriers of
+the same material at the same pressure have the same strains, so forces scale with the
+square of the scale: at 1:1 a 9.5:1 model's forces are divided by 90.25.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .cochlea import Anatomy
+from .curves import WallDistance
+from .design import Design
+from .errors import InputError
+from .geometry import second_moment_of_area
+from .rod import FreePart
+from .units import as_internal
+
+__all__ = [
+    "DEFAULT_FRICTION",
+    "ContactEquilibrium",
+    "ContactForce",
+    "ContactWall",
+    "anatomy_walls",
+    "carrier_contact",
+    "contact_equilibrium",
+    "forces_at_scale",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Friction coefficient of an electrode carrier on the cochlea's lining: Dohr et al.,
+#: Appl. Sci. 11 (2021) 5162, measured mu = 0.24-0.59 on tissue-mimicking lining
+#: depending on the speed; 0.3 within that range, towards slow insertion.
+DEFAULT_FRICTION = 0.3
+
+
+@dataclass(frozen=True)
+class ContactWall:
+    """A wall the free part can touch: its name (``"inner"``, ``"outer"``) and its
+    signed distance (positive on the lumen side), mm."""
+
+    name: str
+    distance: WallDistance
+
+
+@dataclass(frozen=True)
+class ContactForce:
+    """One contact: where on the carrier, where in the plane, which wall, how much.
+
+    Attributes
+    ----------
+    s : float
+        Free coordinate of the carrier point (mm from the stylet tip).
+    side : str
+        ``"left"``, ``"right"`` or ``"tip"`` of the outline.
+    point : tuple
+        The carrier's outline point (mm).
+    wall : str
+    force : float
+        Normal force on the carrier (N, at the model's scale).
+    direction : tuple
+        Unit vector of that force (into the lumen, away from the wall).
+    """
+
+    s: float
+    side: str
+    point: tuple[float, float]
+    wall: str
+    force: float
+    direction: tuple[float, float]
+
+    def to_dict(self, scale: float = 1.0) -> dict:
+        return {
+            "s_mm": self.s,
+            "side": self.side,
+            "x_mm": self.point[0],
+            "y_mm": self.point[1],
+            "wall": self.wall,
+            "force_N": self.force,
+            "force_at_1to1_mN": 1e3 * forces_at_scale(self.force, scale),
+            "direction": list(self.direction),
+        }
+
+
+@dataclass(frozen=True, repr=False)
+class ContactEquilibrium:
+    """The free part in equilibrium against the walls at one pressure.
+
+    Attributes
+    ----------
+    pressure : float
+        MPa.
+    free_length : float
+        mm.
+    s, x, y, theta : ndarray
+        The fibre (mm, rad) at the free part's nodes.
+    outline : ndarray
+        The closed outline (M, 2) mm.
+    contacts : tuple of ContactForce
+        Every contact with a force (empty without contact).
+    normal_force : float
+        Sum of the normal forces (N); exactly 0 without contact.
+    max_force : float
+        The largest one (N).
+    friction : float
+        Coulomb's coefficient used for ``insertion_force``.
+    insertion_force : float
+        ``friction * normal_force`` (N): the extra axial force to advance the carrier.
+    max_penetration : float
+        Deepest outline point beyond a wall (mm, >= 0).
+    penetration_tolerance : float
+        What the solve must meet (mm).
+    clamp_reaction : tuple
+        The force of the stylet on the free part (N): the multipliers of the clamp.
+    energy : float
+        Bending energy ``U`` relative to the natural shape (N mm).
+    scale : float
+        Model scale of the carrier (for the forces at 1:1).
+    iterations : int
+        SLSQP iterations (0 without contact).
+    """
+
+    pressure: float
+    free_length: float
+    s: FloatArray = field(repr=False)
+    x: FloatArray = field(repr=False)
+    y: FloatArray = field(repr=False)
+    theta: FloatArray = field(repr=False)
+    outline: FloatArray = field(repr=False)
+    contacts: tuple[ContactForce, ...]
+    normal_force: float
+    max_force: float
+    friction: float
+    insertion_force: float
+    max_penetration: float
+    penetration_tolerance: float
+    clamp_reaction: tuple[float, float]
+    energy: float
+    scale: float = 1.0
+    iterations: int = 0
+    #: the active constraints (wall index x outline points + point index), for a warm start
+    active_keys: tuple[int, ...] = field(default=(), repr=False)
+
+    def __repr__(self) -> str:
+        return (
+            f"ContactEquilibrium({self.pressure * 10:.3g} bar, Lf = {self.free_length:.4g} mm, "
+            f"{len(self.contacts)} contacts, total {self.normal_force:.4g} N, largest "
+            f"{self.max_force:.4g} N)"
+        )
+
+    @property
+    def tip(self) -> tuple[float, float]:
+        return float(self.x[-1]), float(self.y[-1])
+
+    def to_dict(self) -> dict:
+        """JSON-ready (the keys of ``fluidrod contact --json``)."""
+        to_1to1 = 1e3 / self.scale**2
+        return {
+            "pressure_bar": self.pressure * 10.0,
+            "free_length_mm": self.free_length,
+            "scale": self.scale,
+            "normal_force_N": self.normal_force,
+            "max_force_N": self.max_force,
+            "friction": self.friction,
+            "insertion_force_N": self.insertion_force,
+            "normal_force_at_1to1_mN": self.normal_force * to_1to1,
+            "max_force_at_1to1_mN": self.max_force * to_1to1,
+            "insertion_force_at_1to1_mN": self.insertion_force * to_1to1,
+            "max_penetration_mm": self.max_penetration,
+            "penetration_tolerance_mm": self.penetration_tolerance,
+            "clamp_reaction_N": list(self.clamp_reaction),
+            "energy_Nmm": self.energy,
+            "iterations": self.iterations,
+            "tip_mm": list(self.tip),
+            "contacts": [c.to_dict(self.scale) for c in self.contacts],
+        }
+
+
+def forces_at_scale(force: float, scale: float) -> float:
+    r"""A force (N) of a model at scale ``scale`` brought to 1:1 (N): similar carriers of
+    the same material at the same pressure have the same strains and stresses, so a
+    force, a stress times an area, scales with the square of the length:
+    :math:`F_{1:1} = F / \lambda^2`."""
+    return force / scale**2
+
+
+def anatomy_walls(anatomy: Anatomy, length: float) -> list[ContactWall]:
+    """The anatomy's walls for contact, extended straight back by ``length`` mm (as the
+    planner's)."""
+    walls = [ContactWall("inner", anatomy.inner_distance(extension=length))]
+    if anatomy.outer is not None:
+        walls.append(ContactWall("outer", anatomy.outer_distance(extension=length)))
+    return walls
+
+
+def carrier_contact(
+    design: Design,
+    anatomy: Anatomy,
+    free_length: float,
+    pressure: float,
+    *,
+    offset: float | None = None,
+    stylet_position: float = 0.0,
+    friction: float = DEFAULT_FRICTION,
+    tolerance: float = 3e-4,
+    penetration_tolerance: float | None = None,
+) -> ContactEquilibrium:
+    """A carrier's free part of ``free_length`` (mm) at ``pressure`` (MPa) in equilibrium
+    against the walls of ``anatomy`` (brought to the design's scale), clamped at the
+    stylet tip as in the insertion plan (SPEC §7; ``offset`` default the design's,
+    ``stylet_position`` along the inner wall, mm). ``tolerance`` sets the free part's
+    resolution as the planner's does."""
+    from .rod import resolutions
+    from .stylet import facing_walls, stylet_tip
+
+    pressure = float(as_internal(pressure, "pressure", "pressure"))
+    free_length = float(as_internal(free_length, "length", "free_length"))
+    length = design.length
+    if not 0 < free_length <= length * (1 + 1e-12):
+        raise InputError(
+            f"free_length: {free_length:g} mm; expected 0 < free length <= {length:g} mm"
+        )
+    free_length = min(free_length, length)
+    anat = anatomy.at_scale(design.scale)
+    a = design.target_offset if offset is None else float(as_internal(offset, "length", "offset"))
+    if a is None:
+        raise InputError(f"design {design.name!r} has no target_offset; give the offset")
+    origin, direction = stylet_tip(anat, a, stylet_position)
+    facing, _ = facing_walls(anat, a, stylet_position, length)
+    top = max(pressure, design.design_pressure or 0.0)
+    intervals = resolutions(design.geometry, design.material, [0.0, top], [free_length], tolerance)
+    part = FreePart.of_lengths(
+        design.geometry, design.material, [free_length], intervals, origin, direction
+    )[0]
+    return contact_equilibrium(
+        part,
+        pressure,
+        anatomy_walls(facing, length),
+        friction=friction,
+        penetration_tolerance=penetration_tolerance,
+        scale=design.scale,
+    )
+
+
+# --------------------------------------------------------------------------- the discrete rod
+class _Chain:
+    """The free part as a chain of circular arcs: outline and its derivatives."""
+
+    def __init__(self, part: FreePart, pressure: float, tip_points: int) -> None:
+        g = part.geometry
+        self.s = part.s
+        self.ds = np.diff(part.s)
+        ratio = float(part.load_ratio(np.array([pressure]))[0])
+        #: natural tangent angles at the nodes (rad), the clamp's first
+        self.theta_nat = part.angle0 + ratio * part.angle_per_load
+        self.origin = np.array(part.origin, dtype=float)
+        self.radius = part.radius
+        self.h = float(g.fibre_offset)
+        self.sigma = float(g.fibre_side)
+        self.tip_points = tip_points
+        # bending stiffness of each interval at its middle (N mm^2); rigid parts stiff
+        middle = 0.5 * (part.material_s[1:] + part.material_s[:-1])
+        modulus = float(part.material.modulus(np.array([pressure]))[0])
+        i3 = second_moment_of_area(g.radius(middle), g.cavity_radius, g.fibre_offset)
+        stiffness = modulus * np.asarray(i3, dtype=float)
+        stiffness = np.where(g.rigid_mask(middle), 1e6 * stiffness.max(), stiffness)
+        self.weight = stiffness / self.ds  # U = 1/2 sum weight (Δθ - Δθ_nat)^2
+        n = len(self.s)
+        # each outline point: its node and its distance from the fibre along the normal
+        d_left = self.radius - self.sigma * self.h
+        d_right = -(self.radius + self.sigma * self.h)
+        u = np.linspace(0.0, 1.0, tip_points + 2)[1:-1]
+        self.point_node = np.concatenate(
+            [np.arange(n), np.full(tip_points, n - 1), np.arange(n)[::-1]]
+        )
+        self.point_offset = np.concatenate(
+            [d_left, d_left[-1] + u * (d_right[-1] - d_left[-1]), d_right[::-1]]
+        )
+        self.point_side = np.array(["left"] * n + ["tip"] * tip_points + ["right"] * n)
+
+    # the unknowns: deviations of the free angles (nodes 1..N) from the natural ones and
+    # the clamp's position; the clamp angle is fixed
+    def angles(self, u: FloatArray) -> FloatArray:
+        theta = self.theta_nat.copy()
+        theta[1:] += u
+        return theta
+
+    def energy(self, u: FloatArray) -> tuple[float, FloatArray]:
+        """U (N mm) and its gradient with respect to u."""
+        du = np.diff(np.concatenate([[0.0], u]))
+        w = self.weight * du
+        grad = w.copy()
+        grad[:-1] -= w[1:]
+        return 0.5 * float(np.dot(self.weight, du * du)), grad
+
+    def fibre(self, theta: FloatArray, origin: FloatArray) -> FloatArray:
+        """Node positions (N+1, 2) mm: each interval a circular arc (the rod's rule)."""
+        t0, t1 = theta[:-1], theta[1:]
+        mean = 0.5 * (t0 + t1)
+        factor = self.ds * np.sinc((t1 - t0) / (2.0 * np.pi))
+        steps = np.column_stack([np.cos(mean) * factor, np.sin(mean) * factor])
+        return np.vstack([origin, origin + np.cumsum(steps, axis=0)])
+
+    def points(self, theta: FloatArray, origin: FloatArray, which: NDArray[np.intp]) -> FloatArray:
+        """Outline points ``which`` (K, 2) mm."""
+        nodes = self.fibre(theta, origin)
+        k = self.point_node[which]
+        t = theta[k]
+        normal = np.column_stack([-np.sin(t), np.cos(t)])
+        return nodes[k] + self.point_offset[which, None] * normal
+
+    def gap_jacobian(
+        self, theta: FloatArray, which: NDArray[np.intp], normal: FloatArray
+    ) -> FloatArray:
+        """d(gap)/d(free angles) (K, N) of the outline points ``which``, whose gaps
+        change along the walls' normals ``normal`` (K, 2)."""
+        t0, t1 = theta[:-1], theta[1:]
+        half = 0.5 * (t1 - t0)
+        mean = 0.5 * (t0 + t1)
+        sinc = np.sinc(half / np.pi)
+        # derivative of sin(x)/x, with its series near 0
+        with np.errstate(invalid="ignore", divide="ignore"):
+            dsinc = np.where(
+                np.abs(half) > 1e-4,
+                (half * np.cos(half) - np.sin(half)) / half**2,
+                -half / 3.0 + half**3 / 30.0,
+            )
+        cos_m, sin_m = np.cos(mean), np.sin(mean)
+        # interval i's step v_i = ds sinc(half) e(mean) depends on θ_i and θ_{i+1}:
+        # dv_i/dθ_i = ds/2 (-dsinc e + sinc e_perp), dv_i/dθ_{i+1} = ds/2 (dsinc e + sinc
+        # e_perp), e = (cos, sin), e_perp = (-sin, cos)
+        a_e = 0.5 * self.ds * dsinc
+        a_p = 0.5 * self.ds * sinc
+        start = np.column_stack([-a_e * cos_m - a_p * sin_m, -a_e * sin_m + a_p * cos_m])
+        end = np.column_stack([a_e * cos_m - a_p * sin_m, a_e * sin_m + a_p * cos_m])
+        nodes = len(self.s)
+        # node m = origin + sum_{i<m} v_i: dP_m/dθ_j = start_j + end_{j-1} for j < m, and
+        # end_{m-1} for j = m
+        both = np.zeros((nodes, 2))
+        both[:-1] += start
+        both[1:] += end
+        k = self.point_node[which]
+        rows = np.outer(normal[:, 0], both[:, 0]) + np.outer(normal[:, 1], both[:, 1])
+        rows *= np.arange(nodes)[None, :] < k[:, None]
+        last = np.vstack([np.zeros((1, 2)), end])[k]  # end_{m-1} (0 at the clamp)
+        t = theta[k]
+        # ... and the offset along the normal turns with the node's angle: d(d n)/dθ = -d t
+        turn = -self.point_offset[which] * (normal[:, 0] * np.cos(t) + normal[:, 1] * np.sin(t))
+        rows[np.arange(len(which)), k] += np.einsum("kd,kd->k", normal, last) + turn
+        return rows[:, 1:]  # the clamp angle is fixed
+
+
+def _wall_normals(wall: WallDistance, foot: FloatArray) -> FloatArray:
+    """Unit normals (K, 2) into the lumen of a wall polyline at foot arc lengths (mm)."""
+    vertices = wall.curve.points
+    s = wall.curve.s
+    k = np.clip(np.searchsorted(s, foot, side="right") - 1, 0, len(s) - 2)
+    d = vertices[k + 1] - vertices[k]
+    d /= np.hypot(d[:, 0], d[:, 1])[:, None]
+    return wall.free_side * np.column_stack([-d[:, 1], d[:, 0]])
+
+
+def contact_equilibrium(
+    part: FreePart,
+    pressure: float,
+    walls: Sequence[ContactWall],
+    *,
+    friction: float = DEFAULT_FRICTION,
+    penetration_tolerance: float | None = None,
+    scale: float = 1.0,
+    tip_points: int = 5,
+    start: ContactEquilibrium | None = None,
+) -> ContactEquilibrium:
+    """The free part's equilibrium against ``walls`` at ``pressure`` (see module docstring).
+
+    Parameters
+    ----------
+    part
+        The free part (its nodes, clamp and natural shape; :class:`fluidrod.rod.FreePart`).
+    pressure
+        MPa.
+    walls
+        The walls it can touch.
+    friction
+        Coulomb's coefficient for ``insertion_force`` (default 0.3, Dohr et al. 2021).
+    penetration_tolerance
+        Largest penetration left (mm); default 1e-6 of the free length.
+    scale
+        Model scale of the carrier (reported forces at 1:1 divide by its square).
+    tip_points
+        Points of the outline's tip face.
+    start
+        An equilibrium of the same free part (e.g. at a nearby pressure) to start from:
+        its shape and its contacts (the solve is the same, it takes fewer iterations).
+
+    Raises
+    ------
+    InputError
+        Bad arguments, or the solver did not reach an equilibrium within the tolerance
+        (the message says how far it got).
+    """
+    if not (math.isfinite(pressure) and pressure >= 0):
+        raise InputError(f"pressure: {pressure!r} MPa; expected >= 0")
+    if not (math.isfinite(friction) and friction >= 0):
+        raise InputError(f"friction: {friction!r}; expected a coefficient >= 0")
+    tol = 1e-6 * part.free_length if penetration_tolerance is None else penetration_tolerance
+    if not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"penetration_tolerance: {tol!r} mm; expected > 0")
+    chain = _Chain(part, pressure, tip_points)
+    count = len(chain.point_node)
+    everything = np.arange(count)
+    natural = chain.points(chain.theta_nat, chain.origin, everything)
+    gaps = [w.distance(natural)[0] for w in walls]
+    if all(float(g.min()) >= 0.0 for g in gaps):
+        return _result(
+            chain,
+            part,
+            pressure,
+            chain.theta_nat,
+            chain.origin,
+            [],
+            walls,
+            friction,
+            tol,
+            scale,
+            0,
+        )
+    # the constraints: points within a band of a wall in the natural shape; more join if
+    # they come near a wall during the solve
+    depth = max(-float(g.min()) for g in gaps)
+    band = 2.0 * depth + 0.02 * part.free_length
+    candidates = [np.flatnonzero(g < band) for g in gaps]
+    u0 = None
+    keys0 = np.zeros(0, dtype=np.intp)
+    if start is not None and len(start.theta) == len(chain.s):
+        u0 = start.theta[1:] - chain.theta_nat[1:]
+        keys0 = np.asarray(start.active_keys, dtype=np.intp)
+        for key in keys0:
+            i, k = divmod(int(key), count)
+            if i < len(candidates):
+                candidates[i] = np.union1d(candidates[i], [k])
+    u, forces, iterations, penetration, keys = _solve(
+        chain, walls, candidates, band, tol, u0, keys0
+    )
+    theta = chain.angles(u)
+    if penetration > tol:
+        raise InputError(
+            f"contact: no equilibrium within the tolerance after {iterations} iterations "
+            f"(penetration {penetration:.3g} mm against {tol:.3g} mm)"
+        )
+    return _result(
+        chain,
+        part,
+        pressure,
+        theta,
+        chain.origin,
+        forces,
+        walls,
+        friction,
+        tol,
+        scale,
+        iterations,
+        tuple(int(k) for k in keys),
+    )
+
+
+def _solve(
+    chain: _Chain,
+    walls: Sequence[ContactWall],
+    candidates: list[NDArray[np.intp]],
+    band: float,
+    tol: float,
+    u0: FloatArray | None = None,
+    keys0: NDArray[np.intp] | None = None,
+    rounds: int = 60,
+) -> tuple[FloatArray, list, int, float, NDArray[np.intp]]:
+    """Sequential quadratic programming with the energy's exact (constant, tridiagonal)
+    Hessian and the constraints linearised; each quadratic programme by a primal active
+    set on its constraints. Returns the angle deviations, the forces (wall, points,
+    multipliers), the iterations and the penetration left (mm)."""
+    from scipy.linalg import cho_solve_banded, cholesky_banded
+
+    n = len(chain.s) - 1
+    w = chain.weight
+    # U = 1/2 sum_k w_k (u_{k+1} - u_k)^2 with u_0 = 0: H tridiagonal
+    diag = w + np.append(w[1:], 0.0)
+    upper = np.zeros((2, n))
+    upper[0, 1:] = -w[1:]
+    upper[1] = diag
+    factor = cholesky_banded(upper)
+
+    def h_solve(rhs: FloatArray) -> FloatArray:
+        return cho_solve_banded((factor, False), rhs)
+
+    u = np.zeros(n) if u0 is None else np.array(u0, dtype=float)
+    everything = np.arange(len(chain.point_node))
+    # the active (wall, point) keys of the last round: wall * points + point
+    working = np.zeros(0, dtype=np.intp) if keys0 is None else keys0
+    forces: list = []
+    penetration = math.inf
+    iteration = 0
+    while iteration < rounds:
+        iteration += 1
+        theta = chain.angles(u)
+        blocks = []
+        for i, wall in enumerate(walls):
+            which = candidates[i]
+            if not which.size:
+                continue
+            pts = chain.points(theta, chain.origin, which)
+            gap, foot = wall.distance(pts)
+            normal = _wall_normals(wall.distance, foot)
+            blocks.append((i, which, gap, chain.gap_jacobian(theta, which, normal)))
+        gap_all = np.concatenate([b[2] for b in blocks])
+        jac_all = np.vstack([b[3] for b in blocks])
+        owner = np.concatenate([np.full(len(b[1]), b[0]) for b in blocks])
+        rows = np.concatenate([b[1] for b in blocks])
+        gradient = _h_times(w, u)
+        keys = owner * len(everything) + rows
+        start = np.flatnonzero(np.isin(keys, working)).tolist()
+        step, lam, active = _qp(h_solve, gradient, gap_all, jac_all, start, tol)
+        working = keys[np.array(active, dtype=np.intp)]
+        u = u + step
+        # every outline point checked: those that come near a wall become candidates
+        outline = chain.points(chain.angles(u), chain.origin, everything)
+        penetration = 0.0
+        grown = False
+        for i, wall in enumerate(walls):
+            gap = wall.distance(outline)[0]
+            penetration = max(penetration, -float(gap.min()))
+            near = np.setdiff1d(np.flatnonzero(gap < 0.5 * band), candidates[i])
+            if near.size:
+                candidates[i] = np.union1d(candidates[i], near)
+                grown = True
+        forces = []
+        for i, wall in enumerate(walls):
+            mine = [k for k in range(len(active)) if owner[active[k]] == i]
+            forces.append(
+                (
+                    wall,
+                    rows[np.array([active[k] for k in mine], dtype=np.intp)],
+                    np.array([lam[k] for k in mine]),
+                )
+            )
+        # converged: the last step turned no angle by more than 1e-11 rad
+        if not grown and float(np.max(np.abs(step), initial=0.0)) < 1e-11 and penetration <= tol:
+            break
+    return u, forces, iteration, penetration, working
+
+
+def _h_times(w: FloatArray, u: FloatArray) -> FloatArray:
+    """H u for U = 1/2 sum_k w_k (u_{k+1} - u_k)^2, u_0 = 0: the energy's gradient."""
+    du = np.diff(np.concatenate([[0.0], u]))
+    t = w * du
+    out = t.copy()
+    out[:-1] -= t[1:]
+    return out
+
+
+def _qp(h_solve, gradient, gap, jac, start: list[int], tol: float):
+    """min 1/2 d^T H d + gradient^T d subject to gap + jac d >= 0, by a primal active set
+    from the constraints ``start`` (the last round's): a violated constraint joins, one
+    with a negative multiplier leaves. Returns the step, the multipliers of the active
+    constraints (N) and their rows."""
+    active = list(start)
+    base = h_solve(-gradient)  # the unconstrained step
+    for _ in range(4 * len(gap) + 10):
+        if active:
+            j = jac[active]
+            y = h_solve(j.T)  # H^-1 J^T
+            schur = j @ y
+            rhs = -(gap[active] + j @ base)
+            lam = np.linalg.lstsq(schur, rhs, rcond=None)[0]
+            if lam.size and lam.min() < 0:
+                active.pop(int(np.argmin(lam)))
+                continue
+            step = base + y @ lam
+        else:
+            lam = np.zeros(0)
+            step = base
+        residual = gap + jac @ step
+        worst = int(np.argmin(residual))
+        if residual[worst] >= -1e-3 * tol or worst in active:
+            return step, lam, active
+        active.append(worst)
+    return step, lam, active
+
+
+def _result(
+    chain: _Chain,
+    part: FreePart,
+    pressure: float,
+    theta: FloatArray,
+    origin: FloatArray,
+    forces: list,
+    walls: Sequence[ContactWall],
+    friction: float,
+    tol: float,
+    scale: float,
+    iterations: int,
+    active_keys: tuple[int, ...] = (),
+) -> ContactEquilibrium:
+    count = len(chain.point_node)
+    everything = np.arange(count)
+    nodes = chain.fibre(theta, origin)
+    outline = chain.points(theta, origin, everything)
+    contacts: list[ContactForce] = []
+    total = 0.0
+    for wall, which, lam in forces:
+        pts = chain.points(theta, origin, which)
+        _, foot = wall.distance(pts)
+        normal = _wall_normals(wall.distance, foot)
+        floor = 1e-9 * max(float(np.max(lam, initial=0.0)), 1e-300)
+        for k, force, q, nvec in zip(which, lam, pts, normal, strict=True):
+            if force > floor and force > 0.0:
+                node = int(chain.point_node[k])
+                contacts.append(
+                    ContactForce(
+                        s=float(chain.s[node]),
+                        side=str(chain.point_side[k]),
+                        point=(float(q[0]), float(q[1])),
+                        wall=wall.name,
+                        force=float(force),
+                        direction=(float(nvec[0]), float(nvec[1])),
+                    )
+                )
+                total += float(force)
+    contacts.sort(key=lambda c: (c.s, c.wall))
+    # the stylet holds the free part against the walls' push: its reaction balances them
+    reaction = (
+        -sum(c.force * c.direction[0] for c in contacts),
+        -sum(c.force * c.direction[1] for c in contacts),
+    )
+    gaps = [w.distance(outline)[0] for w in walls] if walls else [np.zeros(1)]
+    penetration = max(0.0, -min(float(g.min()) for g in gaps))
+    energy = chain.energy(theta[1:] - chain.theta_nat[1:])[0]
+    return ContactEquilibrium(
+        pressure=pressure,
+        free_length=part.free_length,
+        s=chain.s,
+        x=nodes[:, 0],
+        y=nodes[:, 1],
+        theta=theta,
+        outline=outline,
+        contacts=tuple(contacts),
+        normal_force=total,
+        max_force=max((c.force for c in contacts), default=0.0),
+        friction=friction,
+        insertion_force=friction * total,
+        max_penetration=penetration,
+        penetration_tolerance=tol,
+        clamp_reaction=(float(reaction[0]), float(reaction[1])),
+        energy=energy,
+        scale=scale,
+        iterations=iterations,
+        active_keys=active_keys,
+    )
