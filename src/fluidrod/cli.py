@@ -479,6 +479,8 @@ def cmd_insert(args: argparse.Namespace) -> int:
         offset=None if args.offset is None else parse_quantity(args.offset, "length", "--offset"),
         progress=_progress(args),
         rule=args.rule,
+        contact=args.contact,
+        friction=args.friction,
     )
     if args.csv:
         header, rows = plan.csv_rows()
@@ -518,6 +520,57 @@ def cmd_insert(args: argparse.Namespace) -> int:
             )
             if s.window is None:
                 print(f"       {s.window_reason}")
+            if s.contact_checked and s.window is None:
+                cp = "—" if s.contact_pressure is None else f"{s.contact_pressure / BAR:.3f} bar"
+                print(
+                    f"       least contact force at {cp}: total {s.contact_force:.4g} N, "
+                    f"largest {s.max_contact_force:.4g} N "
+                    f"({1e3 * s.max_contact_force / plan.scale**2:.4g} mN at 1:1)"
+                )
+    return 0
+
+
+def cmd_contact(args: argparse.Namespace) -> int:
+    from .anatomy_file import get_anatomy
+    from .contact import carrier_contact
+
+    design = _load_design(args.design)
+    anatomy = get_anatomy(args.anatomy or design.anatomy or "paper-basal-turn")
+    free_length = parse_fraction_or_length(
+        args.free_length, "--free-length", design.length, bare_fraction=True
+    )
+    pressure = parse_quantity(args.pressure, "pressure", "--pressure")
+    if not args.friction >= 0 or not math.isfinite(args.friction):
+        raise InputError(f"--friction: {args.friction!r}; expected a coefficient >= 0")
+    eq = carrier_contact(
+        design,
+        anatomy,
+        free_length,
+        pressure,
+        offset=None if args.offset is None else parse_quantity(args.offset, "length", "--offset"),
+        stylet_position=parse_quantity(args.stylet_position, "length", "--stylet-position"),
+        friction=args.friction,
+    )
+    if args.plot:
+        from .plots import plot_contact
+
+        plot_contact(eq, anatomy.at_scale(design.scale), args.plot, title=design.name)
+    if args.json:
+        _print_json({"design": design.name, "anatomy": anatomy.name, **eq.to_dict()})
+    else:
+        d = eq.to_dict()
+        print(
+            f"{design.name} in {anatomy.name}: free length {eq.free_length:.4g} mm at "
+            f"{pressure / BAR:g} bar: {len(eq.contacts)} contact(s), total "
+            f"{eq.normal_force:.4g} N ({d['normal_force_at_1to1_mN']:.4g} mN at 1:1), largest "
+            f"{eq.max_force:.4g} N; insertion force (friction {eq.friction:g}) "
+            f"{eq.insertion_force:.4g} N; penetration left {eq.max_penetration:.2g} mm"
+        )
+        for c in eq.contacts:
+            print(
+                f"  s = {c.s:8.3f} mm ({c.side:<5}) on the {c.wall:<5} wall at "
+                f"({c.point[0]:.3f}, {c.point[1]:.3f}) mm: {c.force:.4g} N"
+            )
     return 0
 
 
@@ -1002,6 +1055,19 @@ def build_parser() -> argparse.ArgumentParser:
         help="a step's pressure: the window's edge (paper) or the largest smallest margin "
         "to both walls (centred)",
     )
+    p.add_argument(
+        "--contact",
+        action="store_true",
+        help="also the contact forces: a step without an admissible window gets the "
+        "pressure with the smallest largest contact force",
+    )
+    p.add_argument(
+        "--friction",
+        type=float,
+        default=0.3,
+        help="with --contact: Coulomb's coefficient for the insertion force (default 0.3, "
+        "Dohr et al. 2021)",
+    )
     p.add_argument("--json", action="store_true")
     p.add_argument("--contours", action="store_true", help="with --json: include outlines")
     p.add_argument("--csv", metavar="FILE")
@@ -1009,6 +1075,33 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--animate", metavar="FILE.gif")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
     p.set_defaults(func=cmd_insert)
+
+    p = sub.add_parser(
+        "contact",
+        help="the free part's equilibrium against the walls: contact points and forces",
+        description="The carrier's free part, clamped at the stylet tip, in frictionless "
+        "equilibrium against rigid walls at one pressure (SPEC §10): contact points, normal "
+        "forces (N at the model's scale, mN at 1:1), their Coulomb bound on the insertion "
+        "force. Planar, quasi-static, rigid walls.",
+    )
+    p.add_argument("design")
+    p.add_argument("--anatomy", help="default: the design's, else paper-basal-turn")
+    p.add_argument(
+        "--free-length", required=True, help="fraction of L (0.5, 50%%) or a length (63mm)"
+    )
+    p.add_argument("--pressure", required=True, help="e.g. 2bar")
+    p.add_argument(
+        "--friction",
+        type=float,
+        default=0.3,
+        help="Coulomb's coefficient (default 0.3: Dohr et al., Appl. Sci. 11 (2021) 5162, "
+        "mu = 0.24-0.59)",
+    )
+    p.add_argument("--offset", help="fibre to inner wall at the stylet tip (default: design's)")
+    p.add_argument("--stylet-position", default="0mm", help="along the inner wall")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--plot", metavar="FILE")
+    p.set_defaults(func=cmd_contact)
 
     p = sub.add_parser("reproduce", help="the paper's method end to end; writes a report")
     p.add_argument("--out", default="fluidrod-report", help="report folder")

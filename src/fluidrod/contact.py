@@ -241,12 +241,14 @@ def carrier_contact(
     friction: float = DEFAULT_FRICTION,
     tolerance: float = 3e-4,
     penetration_tolerance: float | None = None,
+    max_pressure: float | None = None,
 ) -> ContactEquilibrium:
     """A carrier's free part of ``free_length`` (mm) at ``pressure`` (MPa) in equilibrium
     against the walls of ``anatomy`` (brought to the design's scale), clamped at the
     stylet tip as in the insertion plan (SPEC §7; ``offset`` default the design's,
     ``stylet_position`` along the inner wall, mm). ``tolerance`` sets the free part's
-    resolution as the planner's does."""
+    resolution as the planner's does for pressures up to ``max_pressure`` (MPa; default
+    the design pressure): the same nodes as the plan's step."""
     from .rod import resolutions
     from .stylet import facing_walls, stylet_tip
 
@@ -264,7 +266,7 @@ def carrier_contact(
         raise InputError(f"design {design.name!r} has no target_offset; give the offset")
     origin, direction = stylet_tip(anat, a, stylet_position)
     facing, _ = facing_walls(anat, a, stylet_position, length)
-    top = max(pressure, design.design_pressure or 0.0)
+    top = max(pressure, (design.design_pressure or 0.0) if max_pressure is None else max_pressure)
     intervals = resolutions(design.geometry, design.material, [0.0, top], [free_length], tolerance)
     part = FreePart.of_lengths(
         design.geometry, design.material, [free_length], intervals, origin, direction
@@ -531,11 +533,13 @@ def _solve(
 
     u = np.zeros(n) if u0 is None else np.array(u0, dtype=float)
     everything = np.arange(len(chain.point_node))
+    # 1. from a deep penetration, first near the constrained minimum by exterior penalties
+    u, iteration = _penalty_approach(chain, walls, u, diag, w, tol)
     # the active (wall, point) keys of the last round: wall * points + point
     working = np.zeros(0, dtype=np.intp) if keys0 is None else keys0
     forces: list = []
     penetration = math.inf
-    iteration = 0
+    # 2. sequential quadratic programming: the exact equilibrium and its multipliers
     while iteration < rounds:
         iteration += 1
         theta = chain.angles(u)
@@ -554,8 +558,13 @@ def _solve(
         rows = np.concatenate([b[1] for b in blocks])
         gradient = _h_times(w, u)
         keys = owner * len(everything) + rows
-        start = np.flatnonzero(np.isin(keys, working)).tolist()
-        step, lam, active = _qp(h_solve, gradient, gap_all, jac_all, start, tol)
+        # the quadratic programme's constraints: the points near a wall, and the last
+        # round's active ones
+        close = max(0.01 * chain.s[-1], 4.0 * max(-float(gap_all.min()), 0.0))
+        near = np.flatnonzero((gap_all < close) | np.isin(keys, working))
+        start = np.flatnonzero(np.isin(keys[near], working)).tolist()
+        step, lam, chosen = _qp(h_solve, gradient, gap_all[near], jac_all[near], start, tol)
+        active = [int(near[k]) for k in chosen]
         working = keys[np.array(active, dtype=np.intp)]
         u = u + step
         # every outline point checked: those that come near a wall become candidates
@@ -585,6 +594,84 @@ def _solve(
     return u, forces, iteration, penetration, working
 
 
+def _penalty_approach(
+    chain: _Chain,
+    walls: Sequence[ContactWall],
+    u: FloatArray,
+    diag: FloatArray,
+    w: FloatArray,
+    tol: float,
+) -> tuple[FloatArray, int]:
+    """Minimise U + k/2 sum(min(0, gap)^2) over every outline point for growing penalty
+    stiffnesses ``k`` (Gauss-Newton steps with a backtracking line search), until the
+    deepest penetration is below 1e-3 of the free length (then the quadratic programmes
+    of the exact solve are small and well linearised). Returns the angle deviations and
+    the Gauss-Newton iterations. Starts only from a penetration deeper than that."""
+    everything = np.arange(len(chain.point_node))
+    length = float(chain.s[-1])
+    target = max(1e-3 * length, tol)
+
+    def violations(v: FloatArray):
+        theta = chain.angles(v)
+        pts = chain.points(theta, chain.origin, everything)
+        out = []
+        for wall in walls:
+            gap, foot = wall.distance(pts)
+            out.append((wall, gap, foot))
+        return theta, pts, out
+
+    def merit(v: FloatArray, k: float) -> float:
+        _, _, found = violations(v)
+        du = np.diff(np.concatenate([[0.0], v]))
+        value = 0.5 * float(np.dot(w, du * du))
+        for _, gap, _ in found:
+            value += 0.5 * k * float(np.sum(np.minimum(gap, 0.0) ** 2))
+        return value
+
+    _, _, found = violations(u)
+    depth = max(-float(g.min()) for _, g, _ in found)
+    if depth <= target:
+        return u, 0
+    # the tip stiffness of the free part as a cantilever: 3 B / L^3 (N/mm)
+    k = 3.0 * float(np.max(w * chain.ds)) / length**3 * 10.0
+    hessian = np.diag(diag) - np.diag(w[1:], 1) - np.diag(w[1:], -1)
+    iterations = 0
+    for _ in range(12):
+        for _ in range(30):
+            iterations += 1
+            theta, _, found = violations(u)
+            rows, gaps = [], []
+            for wall, gap, foot in found:
+                bad = np.flatnonzero(gap < 0.0)
+                if bad.size:
+                    normal = _wall_normals(wall.distance, foot[bad])
+                    rows.append(chain.gap_jacobian(theta, bad, normal))
+                    gaps.append(gap[bad])
+            gradient = _h_times(w, u)
+            system = hessian.copy()
+            if rows:
+                jac = np.vstack(rows)
+                g = np.concatenate(gaps)
+                system += k * jac.T @ jac
+                gradient = gradient + k * jac.T @ g
+            step = np.linalg.solve(system, -gradient)
+            current = merit(u, k)
+            alpha = 1.0
+            while alpha > 1e-6 and merit(u + alpha * step, k) > current + 1e-4 * alpha * float(
+                gradient @ step
+            ):
+                alpha *= 0.5
+            u = u + alpha * step
+            if alpha * float(np.max(np.abs(step))) < 1e-10:
+                break
+        _, _, found = violations(u)
+        depth = max(-float(g.min()) for _, g, _ in found)
+        if depth <= target:
+            break
+        k *= 10.0
+    return u, iterations
+
+
 def _h_times(w: FloatArray, u: FloatArray) -> FloatArray:
     """H u for U = 1/2 sum_k w_k (u_{k+1} - u_k)^2, u_0 = 0: the energy's gradient."""
     du = np.diff(np.concatenate([[0.0], u]))
@@ -595,32 +682,64 @@ def _h_times(w: FloatArray, u: FloatArray) -> FloatArray:
 
 
 def _qp(h_solve, gradient, gap, jac, start: list[int], tol: float):
-    """min 1/2 d^T H d + gradient^T d subject to gap + jac d >= 0, by a primal active set
-    from the constraints ``start`` (the last round's): a violated constraint joins, one
-    with a negative multiplier leaves. Returns the step, the multipliers of the active
-    constraints (N) and their rows."""
-    active = list(start)
+    """min 1/2 d^T H d + gradient^T d subject to gap + jac d >= 0 through its dual,
+    min 1/2 l^T S l + q^T l over l >= 0 with S = J H^-1 J^T and q = gap + J d0 (d0 the
+    unconstrained step), by Lawson and Hanson's active set (finite, and indifferent to
+    nearly dependent constraints: the points of an outline lying along a wall), started
+    from the constraints ``start``. Returns the step ``d0 + H^-1 J^T l``, the positive
+    multipliers (N) and their rows."""
     base = h_solve(-gradient)  # the unconstrained step
-    for _ in range(4 * len(gap) + 10):
-        if active:
-            j = jac[active]
-            y = h_solve(j.T)  # H^-1 J^T
-            schur = j @ y
-            rhs = -(gap[active] + j @ base)
-            lam = np.linalg.lstsq(schur, rhs, rcond=None)[0]
-            if lam.size and lam.min() < 0:
-                active.pop(int(np.argmin(lam)))
-                continue
-            step = base + y @ lam
-        else:
-            lam = np.zeros(0)
-            step = base
-        residual = gap + jac @ step
-        worst = int(np.argmin(residual))
-        if residual[worst] >= -1e-3 * tol or worst in active:
-            return step, lam, active
-        active.append(worst)
-    return step, lam, active
+    if not len(gap):
+        return base, np.zeros(0), []
+    y = h_solve(jac.T)  # H^-1 J^T
+    schur = jac @ y
+    q = gap + jac @ base
+    m = len(q)
+    lam = np.zeros(m)
+    free = np.zeros(m, dtype=bool)
+
+    def solve_on(mask: NDArray[np.bool_]) -> FloatArray:
+        z = np.zeros(m)
+        rows = np.flatnonzero(mask)
+        if rows.size:
+            sub = schur[np.ix_(rows, rows)]
+            z[rows] = np.linalg.lstsq(sub, -q[rows], rcond=1e-13)[0]
+        return z
+
+    if start:
+        first = np.zeros(m, dtype=bool)
+        first[np.asarray(start, dtype=np.intp)] = True
+        lam = np.maximum(solve_on(first), 0.0)
+        free = lam > 0
+    small = 1e-3 * tol
+    for _ in range(3 * m + 10):
+        for _ in range(3 * m + 10):
+            if not free.any():
+                break
+            z = solve_on(free)
+            if np.all(z[free] > 0):
+                lam = z
+                break
+            # back along the segment to the first multiplier that reaches 0
+            negative = free & (z <= 0)
+            ratio = np.where(
+                lam[negative] > z[negative],
+                lam[negative] / np.maximum(lam[negative] - z[negative], 1e-300),
+                0.0,
+            )
+            alpha = float(ratio.min())
+            lam = np.where(free, lam + alpha * (z - lam), 0.0)
+            free = free & (lam > 0)
+        slope = schur @ lam + q  # the dual's gradient: the linearised gaps after the step
+        candidates = np.where(free, np.inf, slope)
+        j = int(np.argmin(candidates))
+        if not np.isfinite(candidates[j]) or candidates[j] >= -small:
+            break
+        free[j] = True
+    lam = np.where(free, lam, 0.0)
+    step = base + y @ lam
+    active = [int(i) for i in np.flatnonzero(free & (lam > 0))]
+    return step, lam[active], active
 
 
 def _result(

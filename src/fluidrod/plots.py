@@ -237,16 +237,108 @@ def plot_insertion(plan: InsertionPlan, anatomy: Anatomy, path: str | os.PathLik
     _walls(ax, anat)
     cmap = mpl.colormaps["plasma"]
     n = len(plan.steps)
+    largest = max((s.max_contact_force for s in plan.steps), default=0.0)
+    arrow = 0.08 * plan.length
     for i, step in enumerate(plan.steps):
         color = cmap(i / max(n - 1, 1))
         p = step.pressure_exact
         label = f"{step.free_length_fraction:.0%}: " + ("—" if p is None else f"{p * 10:.2f} bar")
-        _outline(ax, step.outline, color, label=label)
+        if step.contact_checked and step.window is None and step.contact_pressure is not None:
+            cp = step.contact_pressure
+            label = (
+                f"{step.free_length_fraction:.0%}: {cp * 10:.2f} bar, "
+                f"{step.max_contact_force:.3g} N"
+            )
+        if step.contact is not None:
+            _outline(ax, step.contact.outline, color, label=label)
+            _contact_arrows(ax, step.contact, arrow / max(largest, 1e-300))
+        else:
+            _outline(ax, step.outline, color, label=label)
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(f"{plan.design}: insertion in {plan.anatomy}")
+    title = f"{plan.design}: insertion in {plan.anatomy}"
+    if largest > 0:
+        title += f"\ncontact forces (arrows; largest {largest:.3g} N)"
+    ax.set_title(title)
     ax.legend(fontsize=7, loc="best")
+    return save_figure(fig, path)
+
+
+def _contact_arrows(ax: Axes, eq, per_newton: float) -> None:
+    """The contact forces as arrows onto the carrier, length ``per_newton`` mm per N."""
+    for c in eq.contacts:
+        dx, dy = c.direction
+        length = c.force * per_newton
+        ax.annotate(
+            "",
+            xy=c.point,
+            xytext=(c.point[0] - dx * length, c.point[1] - dy * length),
+            arrowprops={"arrowstyle": "->", "color": "C3", "lw": 1.2},
+        )
+        ax.plot(*c.point, "o", color="C3", ms=3)
+
+
+def plot_contact(eq, anatomy: Anatomy, path: str | os.PathLike, *, title: str = "") -> Path:
+    """The free part in equilibrium against the walls, its contact forces as arrows."""
+    fig = _figure(7, 6)
+    ax = fig.add_subplot()
+    _walls(ax, anatomy)
+    _outline(
+        ax, eq.outline, "C0", label=f"{eq.pressure * 10:.3g} bar, Lf = {eq.free_length:.4g} mm"
+    )
+    ax.plot(eq.x, eq.y, color="C0", lw=0.6, ls="--", label="fibre")
+    if eq.contacts:
+        _contact_arrows(ax, eq, 0.15 * eq.free_length / max(eq.max_force, 1e-300))
+        for c in eq.contacts:
+            ax.annotate(
+                f"{c.force:.3g} N",
+                c.point,
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+                color="C3",
+            )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    d = eq.to_dict()
+    ax.set_title(
+        (f"{title}: " if title else "")
+        + f"{len(eq.contacts)} contact(s), total {eq.normal_force:.3g} N "
+        f"({d['normal_force_at_1to1_mN']:.3g} mN at 1:1)",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="best")
+    return save_figure(fig, path)
+
+
+def plot_contact_forces(
+    plans: Sequence[tuple[str, InsertionPlan]], path: str | os.PathLike
+) -> Path:
+    """The largest contact force per step of least-force plans (N at the model's scale,
+    mN at 1:1 on the right)."""
+    fig = _figure(7, 4.5)
+    ax = fig.add_subplot()
+    scale = plans[0][1].scale if plans else 1.0
+    for label, plan in plans:
+        lf = [s.free_length_fraction for s in plan.steps]
+        ax.plot(lf, [s.max_contact_force for s in plan.steps], "o-", label=label)
+    ax.set_xlabel("free length / L")
+    ax.set_ylabel(f"largest contact force (N, {scale:g}:1)")
+    factor = 1e3 / scale**2
+
+    def to_mn(force):
+        return np.asarray(force, dtype=float) * factor
+
+    def to_n(millinewton):
+        return np.asarray(millinewton, dtype=float) / factor
+
+    right = ax.secondary_yaxis("right", functions=(to_mn, to_n))
+    right.set_ylabel("at 1:1 (mN)")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
+    ax.set_title("least-force insertion: the largest contact force per step", fontsize=9)
     return save_figure(fig, path)
 
 
