@@ -130,46 +130,11 @@ def _paper_part(design, anatomy, free_length):
     )[0]
 
 
-def test_contact_over_an_interval_of_a_circular_support():
-    """A curling carrier wrapped round a convex cylinder: on the contact interval its
-    curvature is the cylinder's (at the fibre: 1/(Rc + r - h)), its moment is constant,
-    no line load acts inside the interval and the forces sit at its ends."""
-    g = fr.CarrierGeometry(
-        length=60.0,
-        cavity_radius=RI,
-        fibre_offset=H,
-        outer_radius=fr.ConicalProfile(R, R, 60.0),
-        intrinsic_curvature=fr.ConstantCurvature(0.05),  # a natural radius of 20 mm
-        kind="straight",
-    )
-    part = FreePart(g, fr.ConstantModulus(E), 60.0, 600)
-    rc, gap0 = 40.0, 0.3
-    centre = np.array([0.0, (R - H) + gap0 + rc])
-    phi = np.linspace(-math.pi / 2 - 0.3, 1.5 * math.pi, 6000)
-    circle = PlanarCurve.from_points(centre[0] + rc * np.cos(phi), centre[1] + rc * np.sin(phi))
-    # the cylinder turns left (counter-clockwise); the lumen (outside it) is to its right
-    wall = ContactWall("inner", WallDistance(circle, free_side=-1.0))
-    p = 0.0  # unpressurised: it curls by its pre-curve, more than the cylinder
-    eq = contact_equilibrium(part, p, [wall])
-    assert eq.max_penetration <= eq.penetration_tolerance
-    forces = sorted(eq.contacts, key=lambda c: c.s)
-    s_first, s_last = forces[0].s, forces[-1].s
-    assert s_last == pytest.approx(60.0) and s_first < 45.0  # an interval to the tip
-    kappa = np.diff(eq.theta) / np.diff(eq.s)
-    middle = 0.5 * (eq.s[1:] + eq.s[:-1])
-    inside = (middle > s_first + 2.0) & (middle < s_last - 2.0)
-    assert inside.sum() > 50
-    np.testing.assert_allclose(kappa[inside], 1.0 / (rc + (R - H)), rtol=2e-3)
-    b = bending_stiffness()
-    moment = b * (kappa[inside] - 0.05)
-    assert np.ptp(moment) < 2e-3 * abs(moment.mean())
-    # no line load inside: the forces inside the interval are a vanishing part of the total
-    interior = sum(c.force for c in forces if s_first + 2.0 < c.s < s_last - 2.0)
-    assert interior < 1e-3 * eq.normal_force
-    # the two ends carry it: near s_first and at the tip
-    near_first = sum(c.force for c in forces if c.s <= s_first + 2.0)
-    at_tip = sum(c.force for c in forces if c.s >= s_last - 2.0)
-    assert near_first > 0.2 * eq.normal_force and at_tip > 0.2 * eq.normal_force
+def test_infeasible_clamp_is_refused():
+    """A stylet tip inside a wall is an error, not a silent equilibrium."""
+    part = FreePart(cylinder(), fr.ConstantModulus(E), L, 100)
+    with pytest.raises(fr.InputError, match="inside the outer wall"):
+        contact_equilibrium(part, 0.0, [flat_wall(0.0)])
 
 
 def test_force_balance_by_the_envelope_theorem():

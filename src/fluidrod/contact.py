@@ -450,6 +450,14 @@ def contact_equilibrium(
     everything = np.arange(count)
     natural = chain.points(chain.theta_nat, chain.origin, everything)
     gaps = [w.distance(natural)[0] for w in walls]
+    # the points at the clamp cannot move: inside a wall there, nothing can be done
+    at_clamp = chain.point_node == 0
+    for wall, gap in zip(walls, gaps, strict=True):
+        if float(gap[at_clamp].min()) < -tol:
+            raise InputError(
+                f"contact: the carrier at the stylet tip lies {-float(gap[at_clamp].min()):.3g} "
+                f"mm inside the {wall.name} wall; no pressure or contact can change that"
+            )
     if all(float(g.min()) >= 0.0 for g in gaps):
         return _result(
             chain,
@@ -534,12 +542,13 @@ def _solve(
     u = np.zeros(n) if u0 is None else np.array(u0, dtype=float)
     everything = np.arange(len(chain.point_node))
     # 1. from a deep penetration, first near the constrained minimum by exterior penalties
-    u, iteration = _penalty_approach(chain, walls, u, diag, w, tol)
+    u, approach = _penalty_approach(chain, walls, u, diag, w, tol)
     # the active (wall, point) keys of the last round: wall * points + point
     working = np.zeros(0, dtype=np.intp) if keys0 is None else keys0
     forces: list = []
     penetration = math.inf
     # 2. sequential quadratic programming: the exact equilibrium and its multipliers
+    iteration = 0
     while iteration < rounds:
         iteration += 1
         theta = chain.angles(u)
@@ -566,6 +575,11 @@ def _solve(
         step, lam, chosen = _qp(h_solve, gradient, gap_all[near], jac_all[near], start, tol)
         active = [int(near[k]) for k in chosen]
         working = keys[np.array(active, dtype=np.intp)]
+        # a trust region: no angle turns by more than 0.05 rad in one step (the
+        # linearised constraints hold near the current shape only)
+        largest = float(np.max(np.abs(step), initial=0.0))
+        if largest > 0.05:
+            step = step * (0.05 / largest)
         u = u + step
         # every outline point checked: those that come near a wall become candidates
         outline = chain.points(chain.angles(u), chain.origin, everything)
@@ -591,7 +605,7 @@ def _solve(
         # converged: the last step turned no angle by more than 1e-11 rad
         if not grown and float(np.max(np.abs(step), initial=0.0)) < 1e-11 and penetration <= tol:
             break
-    return u, forces, iteration, penetration, working
+    return u, forces, approach + iteration, penetration, working
 
 
 def _penalty_approach(
@@ -712,8 +726,8 @@ def _qp(h_solve, gradient, gap, jac, start: list[int], tol: float):
         lam = np.maximum(solve_on(first), 0.0)
         free = lam > 0
     small = 1e-3 * tol
-    for _ in range(3 * m + 10):
-        for _ in range(3 * m + 10):
+    for _ in range(2 * m + 10):
+        for _ in range(50):
             if not free.any():
                 break
             z = solve_on(free)
