@@ -43,6 +43,8 @@ REPORT_FILES = (
     "fig11_insertion_synth-curved.png",
     "fig11_insertion_synth-curved-a5.7.png",
     "fig12_13_pressures.png",
+    "contact_forces_synth-curved-a5.7.png",
+    "contact_synth-curved-a5.7.png",
     "insertion_paper-curved.gif",
     "plan_paper-curved.csv",
     "plan_synth-curved.csv",
@@ -70,7 +72,7 @@ def reproduce(
     out = ensure_folder(out)
     ensure_folder(out / "designs")
     say = progress or (lambda msg: log.info(msg))
-    total = 10
+    total = 11
     k = 0
 
     def tick(msg: str) -> None:
@@ -125,10 +127,38 @@ def reproduce(
         plans["synth-curved-a5.7"], anatomy, out / "fig11_insertion_synth-curved-a5.7.png"
     )
     plots.plot_pressures(list(plans.values()), out / "fig12_13_pressures.png")
+    tick("contact: least-force plans of synth-curved-a5.7 with a weak pump")
+    weak = {
+        limit: plan_insertion(
+            designs["synth-curved-a5.7"],
+            anatomy,
+            steps=steps,
+            contact=True,
+            max_pressure=limit * BAR,
+        )
+        for limit in (1.0, 0.5)
+    }
+    plots.plot_contact_forces(
+        [(f"synth-curved-a5.7, pump limit {limit:g} bar", plan) for limit, plan in weak.items()],
+        out / "contact_forces_synth-curved-a5.7.png",
+    )
+    plots.plot_insertion(weak[1.0], anatomy, out / "contact_synth-curved-a5.7.png")
     tick("animation of the paper-curved insertion")
     plots.animate_insertion(plans["paper-curved"], anatomy, out / "insertion_paper-curved.gif")
     tick("summary and report")
     summary = _summary(designs, syn_c, syn_s, plans, paper_straightness)
+    summary["contact"] = {
+        f"pump_limit_{limit:g}_bar": {
+            "max_contact_force_N": [s.max_contact_force for s in plan.steps],
+            "contact_force_N": [s.contact_force for s in plan.steps],
+            "contact_pressure_bar": [
+                None if s.contact_pressure is None else s.contact_pressure / BAR for s in plan.steps
+            ],
+            "largest_N": max(s.max_contact_force for s in plan.steps),
+            "largest_at_1to1_mN": 1e3 * max(s.max_contact_force for s in plan.steps) / 9.5**2,
+        }
+        for limit, plan in weak.items()
+    }
     summary["centred_min_margin_mm"] = {
         name: plan_insertion(designs[name], anatomy, steps=steps, rule="centred").min_margin
         for name in ("synth-curved", "synth-straight")
@@ -340,6 +370,27 @@ def _report(summary: dict) -> str:
         "required clearance.",
         "",
         "![curved](fig11_insertion_synth-curved-a5.7.png)",
+        "",
+        "## Contact (SPEC §10)",
+        "",
+        "synth-curved-a5.7 does not meet the 1 % clearance, but it does not touch either: at "
+        "every step some pressure keeps it off both walls (`insert --contact` reports 0 N). "
+        "With a weaker pump it does touch, and `fluidrod insert --contact` gives each step "
+        "the pressure with the smallest largest contact force (the frictionless "
+        "equilibrium of the free part against rigid walls):",
+        "",
+    ]
+    for name, c in summary["contact"].items():
+        lines.append(
+            f"* {name.replace('_', ' ').replace('pump limit', 'pump limit').replace(' bar', ' bar')}"
+            f": largest force {c['largest_N']:.3g} N at 9.5:1, "
+            f"{c['largest_at_1to1_mN']:.3g} mN for the 1:1 carrier (forces scale with the "
+            "square of the scale); conventional electrode arrays reach 17-44 mN in vivo "
+            "(Front. Neurol. 2024)."
+        )
+    lines += [
+        "",
+        "![forces](contact_forces_synth-curved-a5.7.png) ![contact](contact_synth-curved-a5.7.png)",
         "",
     ]
     return "\n".join(lines) + "\n"
