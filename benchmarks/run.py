@@ -14,7 +14,8 @@ Workloads
 5. a population run: virtual patients from Escudé's A-value distribution, a synthesis and
    a 10-step plan each, on 2 processes (throughput, projection to 10,000, peak memory);
    5b. the same with each carrier designed for insertability (fluidrod design);
-6. designing one patient's carrier (the offset search) against one synthesis and plan.
+6. designing one patient's carrier (the offset search) against one synthesis and plan;
+7. one contact equilibrium; 8. a 10-step least-force plan.
 Plus the resolution study of the insertion planner (clearance error against tolerance)
 and the study of its wall-distance table (error bound, cost, identical plans).
 """
@@ -318,6 +319,35 @@ def run(quick: bool, repeat: int) -> list[dict]:
             peer_name="one synthesis and centred plan at a fixed offset",
             note=f"{len(designed.evaluations)} offsets evaluated; a = {designed.offset:.3g} mm, "
             f"smallest margin {designed.min_margin:.3g} mm (target: under 100 ms)",
+        )
+    )
+    # 7. contact: one equilibrium, and a 10-step least-force plan
+    from fluidrod.contact import carrier_contact
+
+    a57 = fr.load_design("synth-curved-a5.7")
+    one = carrier_contact(a57, anatomy, 63.0, 0.0)
+    rows.append(
+        dict(
+            workload="7. one contact equilibrium (synth-curved-a5.7, Lf = 63 mm, 0 bar)",
+            fluidrod=median_time(lambda: carrier_contact(a57, anatomy, 63.0, 0.0), repeat),
+            peer=median_time(lambda: fr.shape(a57.geometry, a57.material, [0.0], 63.0), repeat),
+            peer_name="the contact-free shape (fr.shape)",
+            note=f"{len(one.contacts)} contact, {one.normal_force:.3g} N, "
+            f"{one.iterations} iterations (target: under 5 ms)",
+        )
+    )
+    weak = fr.plan_insertion(a57, anatomy, contact=True, max_pressure=0.1)
+    rows.append(
+        dict(
+            workload="8. 10-step least-force plan (synth-curved-a5.7, pump limit 1 bar)",
+            fluidrod=median_time(
+                lambda: fr.plan_insertion(a57, anatomy, contact=True, max_pressure=0.1),
+                max(1, repeat // 4),
+            ),
+            peer=median_time(lambda: fr.plan_insertion(a57, anatomy, max_pressure=0.1), repeat),
+            peer_name="the same plan without contact",
+            note=f"largest force {max(s.max_contact_force for s in weak.steps):.3g} N "
+            "(target: under 200 ms)",
         )
     )
     # 4. sweep

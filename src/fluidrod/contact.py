@@ -65,6 +65,9 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
+#: The largest turn (rad) of any angle in one step of the exact solve.
+TRUST_ANGLE = 0.2
+
 #: Friction coefficient of an electrode carrier on the cochlea's lining: Dohr et al.,
 #: Appl. Sci. 11 (2021) 5162, measured mu = 0.24-0.59 on tissue-mimicking lining
 #: depending on the speed; 0.3 within that range, towards slow insertion.
@@ -575,11 +578,11 @@ def _solve(
         step, lam, chosen = _qp(h_solve, gradient, gap_all[near], jac_all[near], start, tol)
         active = [int(near[k]) for k in chosen]
         working = keys[np.array(active, dtype=np.intp)]
-        # a trust region: no angle turns by more than 0.05 rad in one step (the
+        # a trust region: no angle turns by more than 0.2 rad in one step (the
         # linearised constraints hold near the current shape only)
         largest = float(np.max(np.abs(step), initial=0.0))
-        if largest > 0.05:
-            step = step * (0.05 / largest)
+        if largest > TRUST_ANGLE:
+            step = step * (TRUST_ANGLE / largest)
         u = u + step
         # every outline point checked: those that come near a wall become candidates
         outline = chain.points(chain.angles(u), chain.origin, everything)
@@ -602,8 +605,9 @@ def _solve(
                     np.array([lam[k] for k in mine]),
                 )
             )
-        # converged: the last step turned no angle by more than 1e-11 rad
-        if not grown and float(np.max(np.abs(step), initial=0.0)) < 1e-11 and penetration <= tol:
+        # converged: the last step turned no angle by more than 1e-9 rad (the steps shrink
+        # linearly: the forces are then accurate to about that, relatively)
+        if not grown and float(np.max(np.abs(step), initial=0.0)) < 1e-9 and penetration <= tol:
             break
     return u, forces, approach + iteration, penetration, working
 
@@ -618,12 +622,12 @@ def _penalty_approach(
 ) -> tuple[FloatArray, int]:
     """Minimise U + k/2 sum(min(0, gap)^2) over every outline point for growing penalty
     stiffnesses ``k`` (Gauss-Newton steps with a backtracking line search), until the
-    deepest penetration is below 1e-3 of the free length (then the quadratic programmes
+    deepest penetration is below 10 % of the free length (then the quadratic programmes
     of the exact solve are small and well linearised). Returns the angle deviations and
     the Gauss-Newton iterations. Starts only from a penetration deeper than that."""
     everything = np.arange(len(chain.point_node))
     length = float(chain.s[-1])
-    target = max(1e-3 * length, tol)
+    target = max(0.1 * length, tol)
 
     def violations(v: FloatArray):
         theta = chain.angles(v)
