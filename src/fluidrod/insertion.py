@@ -65,6 +65,7 @@ __all__ = [
     "InsertionStep",
     "WallClearance",
     "plan_insertion",
+    "plan_walls",
 ]
 
 #: Most steps of a plan.
@@ -216,6 +217,11 @@ class InsertionPlan:
     #: how each step's pressure is chosen: ``"paper"`` (the window's edge) or
     #: ``"centred"`` (the largest smallest margin to both walls)
     rule: str = "paper"
+    #: the fibre-to-inner-wall offset at the stylet tip (mm) and the quadrature's
+    #: tolerance the plan used (to rebuild its steps: :func:`plan_walls`)
+    offset: float | None = None
+    tolerance: float = 3e-4
+    field_spacing: float = 1 / 80
 
     @property
     def feasible(self) -> bool:
@@ -963,7 +969,32 @@ def plan_insertion(
         steps=tuple(results),
         warnings=tuple(warnings),
         rule=rule,
+        offset=a,
+        tolerance=tolerance,
+        field_spacing=field_spacing,
     )
+
+
+def plan_walls(
+    design: Design, anatomy: Anatomy, plan: InsertionPlan
+) -> tuple[list[WallDistance | None], list[FreePart], tuple[float, float], float]:
+    """What a plan was computed with, rebuilt (the tables from the cache): the walls'
+    distances ``[inner, outer or None]`` (mm), each step's free part, the stylet tip (mm)
+    and the clamp's angle (rad)."""
+    anat = anatomy.at_scale(design.scale)
+    a = plan.offset if plan.offset is not None else design.target_offset
+    if a is None:
+        raise InputError("plan_walls: the plan has no offset")
+    length = design.length
+    origin, direction = stylet_tip(anat, a, plan.stylet_position)
+    reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
+    facing, _ = facing_walls(anat, a, plan.stylet_position, length)
+    req = plan.required_clearance
+    band = max(0.03 * length, req + 4.0 * plan.field_spacing * length)
+    inner, outer = _wall_distances(facing, length, origin, reach, plan.field_spacing, band)
+    lfs = [s.free_length for s in plan.steps]
+    parts = _free_parts(design, lfs, origin, direction, plan.tolerance, plan.max_pressure)
+    return [inner, outer], parts, origin, direction
 
 
 def _least_force(
