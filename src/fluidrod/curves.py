@@ -442,6 +442,12 @@ class WallDistance:
             out[todo] = self(flat[todo])[0]
         return out.reshape(shape)
 
+    @property
+    def band(self) -> float:
+        """Distance (mm) from the wall within which the table is accurate to
+        :attr:`table_error` (infinite without a table: everything is exact)."""
+        return self._band
+
     def kernel_table(self) -> WallTable | None:
         """The tables, polyline and box tree as the fused numba kernels take them (None
         before :meth:`build_field`); made once per table."""

@@ -10,7 +10,8 @@ distribution of its smallest margin. The perturbations, each Gaussian and indepe
 * the applied pressure, absolute (pump and gauge): ``p + q``, not below 0;
 * the stylet's stop along the inner wall (mm): the stylet tip moved along the wall
   (straight back before the origin), the free part clamped there, tangent to it;
-* the moulded outer radius (mm): ``r + d`` along the whole carrier;
+* the moulded outer radius (mm): ``r + d`` along the whole carrier (its outline and its
+  stiffness: a thicker rod bends less);
 * the walls (mm): each displaced along its normal by a smooth random field of the
   direction seen from the cochlea's centre, ``w(phi) = sd * (sum of cos/sin of k phi,
   k = 0..3, with N(0, 1) weights) / 2`` (so its SD is ``sd`` at every angle), the inner
@@ -22,8 +23,9 @@ middle of 0.02-0.05 mm for the radius), 0.1 mm (the walls: the paper's fit toler
 
 Evaluation is vectorised over the perturbations: each step's free part at all of them
 in one pass (its shape is linear in the load ratio ``sigma p / E``), the walls' signed
-distance from the planner's tables, every value within the tables' error of the
-required clearance recomputed exactly. A wall displaced by ``w`` changes an outline
+distance from the planner's tables; exactly for every perturbation whose smallest
+tabulated clearance is within the tables' error of the required one or below it, or
+beyond the tables' band. A wall displaced by ``w`` changes an outline
 point's clearance by ``-w`` at its direction from the centre (first order in ``w``,
 which is much smaller than the walls' radii of curvature). Units: mm, MPa.
 """
@@ -335,6 +337,33 @@ def _stylet_tips(
     return tips, np.asarray(t, dtype=float)
 
 
+def _pressure_angles(part: FreePart, shifts: FloatArray) -> FloatArray:
+    """The free part's pressure angle per unit load ratio (K, N) rad with the outer
+    radius shifted by ``shifts`` (K,) mm along the whole carrier: a thicker rod bends
+    less (``I3`` grows with ``r^4``). Exact: the rod's own quadrature of each shifted
+    profile."""
+    from .geometry import ConicalProfile, TabulatedProfile
+    from .rod import pressure_angle
+
+    g = part.geometry
+    profile = g.outer_radius
+    out = np.empty((len(shifts), len(part.s)))
+    for k, shift in enumerate(shifts):
+        moved: ConicalProfile | TabulatedProfile
+        if isinstance(profile, ConicalProfile):
+            moved = ConicalProfile(
+                profile.tip_radius + shift, profile.base_radius + shift, profile.length
+            )
+        else:
+            table = profile.to_dict()
+            moved = TabulatedProfile(
+                np.asarray(table["arc_length_mm"]), np.asarray(table["radius_mm"]) + shift
+            )
+        angle = pressure_angle(g, part.material_s, moved)
+        out[k] = angle - angle[0]
+    return out
+
+
 def _wall_shift(weights: FloatArray, angle: FloatArray) -> FloatArray:
     """The walls' displacement (K, P) mm at directions ``angle`` (K, P) from the centre:
     ``weights`` (K, 2 M) of cos(k phi) and sin(k phi), k = 0..M-1."""
@@ -363,9 +392,13 @@ def _step_margins(
     e = part.material.modulus(p) * (1.0 + pert.modulus)
     ratio = g.fibre_side * p / e
     # the free part's shape in its own frame (clamp at the origin along +x), moved to
-    # each perturbed stylet tip
+    # each perturbed stylet tip; a thicker rod bends less: the pressure angle's change
+    # with the radius to second order
     base = part.angle0 - direction
-    theta = base[None, :] + ratio[:, None] * part.angle_per_load[None, :]
+    per_load = part.angle_per_load[None, :]
+    if np.any(pert.radius):
+        per_load = _pressure_angles(part, pert.radius)
+    theta = base[None, :] + ratio[:, None] * per_load
     x, y = integrate_tangent(part.s, theta)
     c, s = np.cos(tangents)[:, None], np.sin(tangents)[:, None]
     fx = tips[:, :1] + c * x - s * y
@@ -386,8 +419,11 @@ def _step_margins(
             continue
         shift = _wall_shift(pert.walls[:, index, :], angle)
         clearance = wall.signed(outline) - shift
-        # every value the tables leave within their error of the required clearance, exact
-        near = np.abs(clearance.min(axis=1) - required) <= 2.0 * wall.table_error
+        # exact: every row the tables leave within their error of the required clearance
+        # or below it (a penetration deeper than the tables' band is not tabulated
+        # accurately), or beyond their band
+        low = clearance.min(axis=1)
+        near = (low <= required + 2.0 * wall.table_error) | (np.abs(low) >= wall.band)
         if np.any(near):
             exact = wall(outline[near])[0] - shift[near]
             clearance[near] = exact

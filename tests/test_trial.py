@@ -1,0 +1,275 @@
+"""Virtual trials (SPEC §11): robustness of one plan, and many patients on processes or
+Dask, reproducible and resumable."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+import fluidrod as fr
+from fluidrod.cli import main
+from fluidrod.insertion import plan_walls
+from fluidrod.trial import TrialSpec, run_trial
+from fluidrod.uncertainty import Perturbations, Uncertainty, plan_robustness
+
+
+def _table(folder):
+    import pyarrow.parquet as pq
+
+    return pq.read_table(folder / "patients.parquet").to_pylist()
+
+
+# --------------------------------------------------------------------------- one plan
+def test_zero_uncertainty_gives_the_nominal_plan(paper_anatomy):
+    d = fr.load_design("synth-curved")
+    plan = fr.plan_insertion(d, paper_anatomy, rule="centred")
+    r = plan_robustness(d, paper_anatomy, plan, uncertainty=Uncertainty(0, 0, 0, 0, 0), count=7)
+    assert r.probability_clear == 1.0
+    np.testing.assert_array_equal(r.smallest_margin, np.full(7, r.nominal_margin))
+    # the nominal evaluation is the plan's, to the walls' table error where far from the
+    # required clearance (exact near it)
+    assert r.nominal_margin == pytest.approx(plan.min_margin, abs=0.05)
+    paper = fr.plan_insertion(d, paper_anatomy)  # pressures on a window's edge: margin ~0
+    r = plan_robustness(d, paper_anatomy, paper, uncertainty=Uncertainty(0, 0, 0, 0, 0), count=3)
+    assert r.nominal_margin == pytest.approx(paper.min_margin, abs=1e-9)
+
+
+def test_robustness_against_a_plain_loop(paper_anatomy):
+    """The vectorised evaluation against one plain evaluation per perturbation: a
+    perturbed carrier (modulus, radius), the stylet moved along the wall, the walls
+    displaced, each step's exact clearances at the plan's pressure (plus the pressure
+    error)."""
+    from fluidrod.uncertainty import _stylet_tips, _wall_shift
+
+    d = fr.load_design("synth-straight")
+    plan = fr.plan_insertion(d, paper_anatomy, rule="centred", steps=4)
+    pert = Perturbations.sample(Uncertainty(), 12, np.random.default_rng(5), plan.scale)
+    fast = plan_robustness(d, paper_anatomy, plan, perturbations=pert)
+    walls, parts, origin, direction = plan_walls(d, paper_anatomy, plan)
+    anat = paper_anatomy.at_scale(plan.scale)
+    centre = np.mean(anat.inner.points, axis=0)
+    tips, tangents = _stylet_tips(anat, d, plan, pert.stylet)
+    for k in range(pert.count):
+        for i, (step, part) in enumerate(zip(plan.steps, parts, strict=True)):
+            p = max(step.pressure_exact + pert.pressure[k], 0.0)
+            g = d.geometry
+            profile = fr.ConicalProfile(
+                g.outer_radius.tip_radius + pert.radius[k],
+                g.outer_radius.base_radius + pert.radius[k],
+                g.length,
+            )
+            e = float(d.material.modulus(np.array([p]))[0]) * (1 + pert.modulus[k])
+            carrier = replace(
+                d,
+                geometry=replace(g, outer_radius=profile),
+                material=fr.ConstantModulus(e),
+            )
+            sh = fr.shape(
+                carrier.geometry,
+                carrier.material,
+                [p],
+                step.free_length,
+                intervals=len(part.s) - 1,
+                origin=tuple(tips[k]),
+                direction=float(tangents[k]),
+            )
+            outline = sh.outline(5)[0]
+            angle = np.arctan2(outline[:, 1] - centre[1], outline[:, 0] - centre[0])[None, :]
+            smallest = math.inf
+            for index, wall in enumerate(walls):
+                shift = _wall_shift(pert.walls[k : k + 1, index, :], angle)[0]
+                smallest = min(smallest, float(np.min(wall(outline)[0] - shift)))
+            margin = smallest - plan.required_clearance
+            # the fast evaluation reads the walls' tables except near the required clearance
+            assert fast.step_margins[k, i] == pytest.approx(margin, abs=0.05)
+            if abs(margin) < 0.05:
+                assert fast.step_margins[k, i] == pytest.approx(margin, abs=1e-6)
+    del origin, direction
+
+
+def test_robustness_is_fast_enough_to_vectorise(paper_anatomy):
+    d = fr.load_design("synth-curved")
+    plan = fr.plan_insertion(d, paper_anatomy, rule="centred")
+    r = plan_robustness(d, paper_anatomy, plan, count=1000, rng=3)
+    assert r.count == 1000 and 0.0 <= r.probability_clear <= 1.0
+    assert r.step_margins.shape == (1000, 10)
+    # the same generator state gives the same perturbations and result
+    again = plan_robustness(d, paper_anatomy, plan, count=1000, rng=3)
+    np.testing.assert_array_equal(r.smallest_margin, again.smallest_margin)
+
+
+def test_forces_where_perturbations_touch(paper_anatomy):
+    d = fr.load_design("synth-curved-a5.7")
+    plan = fr.plan_insertion(d, paper_anatomy, rule="centred", steps=3)
+    r = plan_robustness(d, paper_anatomy, plan, count=40, rng=2, forces=3)
+    assert r.forces_evaluated >= 0 and (r.max_force is None or r.max_force >= 0)
+
+
+# --------------------------------------------------------------------------- trials
+SMALL = TrialSpec(patients=4, perturbations=20, seed=7)
+
+
+def test_same_table_on_processes_dask_and_any_worker_count(tmp_path):
+    one = run_trial(SMALL, tmp_path / "p1", workers=1, progress=False)
+    two = run_trial(SMALL, tmp_path / "p2", workers=2, chunk_size=1, progress=False)
+    dask = run_trial(
+        SMALL, tmp_path / "d2", executor="dask", workers=2, chunk_size=3, progress=False
+    )
+    reference = _table(tmp_path / "p1")
+    assert len(reference) == 4 and all(r["feasible"] for r in reference)
+    assert _table(tmp_path / "p2") == reference
+    assert _table(tmp_path / "d2") == reference
+    assert one["digest"] == two["digest"] == dask["digest"]
+    for name in ("summary.json", "manifest.json", "probability_vs_a_value.png"):
+        assert (tmp_path / "d2" / name).is_file()
+
+
+def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
+    spec = TrialSpec(patients=6, perturbations=10, seed=3)
+    run_trial(spec, tmp_path / "whole", workers=1, chunk_size=1, progress=False)
+    reference = _table(tmp_path / "whole")
+    folder = tmp_path / "cut"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "fluidrod",
+            "trial",
+            "--patients",
+            "6",
+            "--perturbations",
+            "10",
+            "--seed",
+            "3",
+            "--workers",
+            "1",
+            "--chunk-size",
+            "1",
+            "--out",
+            str(folder),
+            "-q",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=dict(os.environ, MPLBACKEND="Agg"),
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list((folder / "chunks").glob("*.parquet"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err and "Traceback" not in err
+    assert not (folder / "manifest.json").exists()
+    done = sorted((folder / "chunks").glob("*.parquet"))
+    assert 2 <= len(done) < 6
+    assert not [p for p in (folder / "chunks").iterdir() if p.name.startswith(".")]
+    # a chunk file cut short is recomputed
+    data = done[0].read_bytes()
+    done[0].write_bytes(data[: len(data) // 2])
+    assert (
+        main(
+            [
+                "trial",
+                "--patients",
+                "6",
+                "--perturbations",
+                "10",
+                "--seed",
+                "3",
+                "--workers",
+                "1",
+                "--chunk-size",
+                "1",
+                "--out",
+                str(folder),
+                "-q",
+            ]
+        )
+        == 0
+    )
+    assert _table(folder) == reference
+    assert [r["patient"] for r in reference] == [f"P{i:07d}" for i in range(1, 7)]
+
+
+def test_trial_cli_and_its_bad_input(tmp_path, capsys):
+    out = tmp_path / "t"
+    args = ["trial", "--patients", "2", "--perturbations", "5", "--seed", "1", "--out", str(out)]
+    assert main([*args, "--json", "-q"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["patients"] == 2 and summary["feasible_fraction"] == 1.0
+    # another trial into the same folder: refused, or replaced with --overwrite
+    other = ["trial", "--patients", "3", "--perturbations", "5", "--seed", "1", "--out", str(out)]
+    assert main([*other, "-q"]) == 2
+    assert "another trial" in capsys.readouterr().err
+    assert main([*other, "--overwrite", "-q"]) == 0
+    capsys.readouterr()
+    bad = [
+        (["--a-value", "gamma(1,2)"], "cannot read"),
+        (["--a-value", "normal(9,-1)"], "negative SD"),
+        (["--a-value", "uniform(10,8)"], "LOW < HIGH"),
+        (["--pressure-sd=-1bar"], "SD >= 0"),
+        (["--modulus-sd", "lots"], "percentage"),
+        (["--executor", "dask", "--scheduler", "tcp://127.0.0.1:1"], "cannot reach"),
+    ]
+    for extra, message in bad:
+        code = main(
+            [
+                "trial",
+                "--patients",
+                "2",
+                "--perturbations",
+                "5",
+                "--seed",
+                "1",
+                "--out",
+                str(tmp_path / "b"),
+                "-q",
+                *extra,
+            ]
+        )
+        err = capsys.readouterr().err
+        assert code == 2 and message in err and "Traceback" not in err, (extra, err)
+    for extra in (["--patients", "0"], ["--patients", "100000000"]):
+        assert (
+            main(
+                [
+                    "trial",
+                    *extra,
+                    "--perturbations",
+                    "5",
+                    "--seed",
+                    "1",
+                    "--out",
+                    str(tmp_path / "c"),
+                ]
+            )
+            == 2
+        )
+    assert (
+        main(
+            [
+                "trial",
+                "--patients",
+                "2",
+                "--perturbations",
+                "1000000",
+                "--seed",
+                "1",
+                "--out",
+                str(tmp_path / "c"),
+            ]
+        )
+        == 2
+    )
+    capsys.readouterr()
