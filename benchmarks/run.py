@@ -130,19 +130,6 @@ def a_value_of(seed: int) -> float:
     return float(np.clip(rng.normal(mean, sd), *ESCUDE_A_RANGE))
 
 
-def one_designed_patient(seed: int) -> tuple[float, int, float, float, float]:
-    """Design (fluidrod design, curved) and plan for one virtual patient; returns
-    (seconds, feasible steps, smallest margin mm, offset mm, A-value mm)."""
-    from fluidrod.designer import design_carrier
-
-    t0 = time.perf_counter()
-    a_value = a_value_of(seed)
-    anatomy, length = population_anatomy(a_value)
-    result = design_carrier(anatomy, kind="curved", length=length)
-    feasible = sum(s.pressure_exact is not None for s in result.plan.steps)
-    return time.perf_counter() - t0, feasible, result.min_margin, result.offset, a_value
-
-
 def one_patient(seed: int) -> tuple[float, int]:
     """Synthesis and insertion plan for one virtual patient; returns (seconds, feasible steps)."""
     t0 = time.perf_counter()
@@ -152,10 +139,48 @@ def one_patient(seed: int) -> tuple[float, int]:
     return time.perf_counter() - t0, feasible
 
 
-def population(count: int, workers: int, numba: bool = True, designed: bool = False) -> dict:
+def designed_population(count: int, workers: int) -> dict:
+    """The population with each carrier designed for insertability: a trial without
+    perturbations (fluidrod.trial, the same code path as ``fluidrod trial``)."""
+    import tempfile
+
+    import pyarrow.parquet as pq
+
+    from fluidrod.trial import TrialSpec, run_trial
+
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        summary = run_trial(
+            TrialSpec(patients=count, perturbations=0, seed=0),
+            tmp,
+            workers=workers,
+            progress=False,
+        )
+        wall = time.perf_counter() - t0
+        rows = pq.read_table(f"{tmp}/patients.parquet").to_pylist()
+    margins = np.array([r["min_margin_mm"] for r in rows])
+    return {
+        "designed": True,
+        "count": count,
+        "workers": workers,
+        "wall": wall,
+        "median_patient": summary["mean_seconds_per_patient_this_run"],
+        "projected_10000": 10_000 * wall / count,
+        "feasible_steps_mean": float(np.mean([r["feasible_steps"] for r in rows])),
+        "all_steps_fraction": float(np.mean([r["feasible_steps"] == 10 for r in rows])),
+        "margin_percentiles_mm": [float(v) for v in np.percentile(margins, [0, 5, 50, 95, 100])],
+        "offset_range_mm": [min(r["offset_mm"] for r in rows), max(r["offset_mm"] for r in rows)],
+        "a_value_range_mm": [
+            min(r["a_value_mm"] for r in rows),
+            max(r["a_value_mm"] for r in rows),
+        ],
+    }
+
+
+def population(count: int, workers: int, numba: bool = True) -> dict:
     """A population run over ``workers`` processes (Escudé's A-value distribution), with
     the wall-distance kernels compiled by numba (if installed) or in NumPy; each patient's
-    carrier synthesised with the paper's a = 5.7 mm, or ``designed`` for insertability."""
+    carrier synthesised with the paper's a = 5.7 mm."""
     import multiprocessing as mp
     import resource
 
@@ -164,7 +189,7 @@ def population(count: int, workers: int, numba: bool = True, designed: bool = Fa
     before = kernels.numba_in_use()
     compiled = kernels.use_numba(numba)
     try:
-        work = one_designed_patient if designed else one_patient
+        work = one_patient
         work(0)  # compile (or load the compiled kernels) before the workers fork
         t0 = time.perf_counter()
         method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
@@ -182,8 +207,8 @@ def population(count: int, workers: int, numba: bool = True, designed: bool = Fa
         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         + resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     ) / 1024
-    summary = {
-        "designed": designed,
+    return {
+        "designed": False,
         "count": count,
         "workers": workers,
         "numba": compiled,
@@ -194,15 +219,6 @@ def population(count: int, workers: int, numba: bool = True, designed: bool = Fa
         "peak_mb": peak_mb,
         "feasible_steps_mean": float(np.mean([o[1] for o in out])),
     }
-    if designed:
-        margins = np.array([o[2] for o in out])
-        summary["all_steps_fraction"] = float(np.mean([o[1] == 10 for o in out]))
-        summary["margin_percentiles_mm"] = [
-            float(v) for v in np.percentile(margins, [0, 5, 50, 95, 100])
-        ]
-        summary["offset_range_mm"] = [float(min(o[3] for o in out)), float(max(o[3] for o in out))]
-        summary["a_value_range_mm"] = [float(min(o[4] for o in out)), float(max(o[4] for o in out))]
-    return summary
 
 
 def run(quick: bool, repeat: int) -> list[dict]:
@@ -496,9 +512,9 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
             lines.append(
                 f"\n5b. The same population with each carrier designed for insertability "
                 f"(fluidrod design: the offset with the largest smallest margin; shape-optimal "
-                f"cone): {d['count']} patients (A = {d['a_value_range_mm'][0]:.2f}-"
+                f"cone; run as a trial without perturbations, fluidrod.trial): {d['count']} patients (A = {d['a_value_range_mm'][0]:.2f}-"
                 f"{d['a_value_range_mm'][1]:.2f} mm) on {d['workers']} processes: "
-                f"{d['wall']:.1f} s, median {1e3 * d['median_patient']:.0f} ms per patient, "
+                f"{d['wall']:.1f} s, mean {1e3 * d['median_patient']:.0f} ms per patient, "
                 f"projected for 10,000: {d['projected_10000']:.0f} s (target 120 s); "
                 f"{100 * d['all_steps_fraction']:.1f} % insertable at every step (mean "
                 f"feasible steps {d['feasible_steps_mean']:.2f}/10); smallest margin (mm) "
@@ -564,7 +580,7 @@ def main(argv: list[str] | None = None) -> int:
     if pop[0]["numba"]:  # the baseline, measured in the same run
         pop.append(population(count, workers=2, numba=False))
     designed_count = args.designed or (4 if args.quick else 200)
-    pop.append(population(designed_count, workers=2, designed=True))
+    pop.append(designed_population(designed_count, workers=2))
     text = markdown(rows, resolution_study(args.quick), table_study(args.quick), args.quick, pop)
     if args.out:
         args.out.write_text(text)

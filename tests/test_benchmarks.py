@@ -73,3 +73,13 @@ def test_population_plans_are_the_same_with_either_kernels(a_value, plans_with_e
             b.inner_at_grid,
             b.outer_at_grid,
         )
+
+
+def test_trial_benchmark_quick(tmp_path):
+    spec = importlib.util.spec_from_file_location("bench_trial", ROOT / "benchmarks" / "trial.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = tmp_path / "trial.md"
+    assert bench.main(["--quick", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "the same table: yes" in text and "1,000 perturbations" in text
