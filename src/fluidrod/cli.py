@@ -28,7 +28,10 @@ __all__ = ["main"]
 
 
 def _print_json(data: object) -> None:
-    sys.stdout.write(json.dumps(data, indent=2, allow_nan=False, default=_json_default) + "\n")
+    from .tables import meaningful
+
+    text = json.dumps(meaningful(data), indent=2, allow_nan=False, default=_json_default)
+    sys.stdout.write(text + "\n")
 
 
 def _json_default(value: object) -> object:

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import InputError
 from .outputs import atomic_write
 
-__all__ = ["atomic_write_text", "read_columns", "write_csv", "write_json"]
+__all__ = ["atomic_write_text", "meaningful", "read_columns", "write_csv", "write_json"]
 
 _HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_ ]*?)\s*(?:[\[(]\s*([^\])]+?)\s*[\])])?\s*$")
 #: Largest table fluidrod reads (characters; a CT segmentation of 10^6 points is ~30 MB).
@@ -32,9 +32,27 @@ def atomic_write_text(path: str | os.PathLike, text: str) -> Path:
     return atomic_write(path, text)
 
 
+def meaningful(data: object, digits: int = 12) -> object:
+    """``data`` with every float rounded to ``digits`` significant digits (no float noise
+    such as 6.000000000000001 bar in the files fluidrod writes); nan and inf stay."""
+    if isinstance(data, float):
+        return float(f"{data:.{digits}g}") if np.isfinite(data) else data
+    if isinstance(data, dict):
+        return {k: meaningful(v, digits) for k, v in data.items()}
+    if isinstance(data, (list, tuple)):
+        return [meaningful(v, digits) for v in data]
+    if isinstance(data, np.floating):
+        return meaningful(float(data), digits)
+    if isinstance(data, np.integer):
+        return int(data)
+    if isinstance(data, np.ndarray):
+        return meaningful(data.tolist(), digits)
+    return data
+
+
 def write_json(path: str | os.PathLike, data: object) -> Path:
-    """Write JSON atomically (indent 2)."""
-    return atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+    """Write JSON atomically (indent 2, floats to 12 significant digits)."""
+    return atomic_write_text(path, json.dumps(meaningful(data), indent=2) + "\n")
 
 
 def write_csv(
