@@ -421,3 +421,69 @@ def test_reduced_quadrature_has_spurious_unstable_modes_at_large_pressure():
     assert full.unstable_pressures.size == 0
     # the curvature hardly shows it on this mesh (the coarse one: two equilibria at 4 bar)
     assert reduced.curvature[0] == pytest.approx(full.curvature[0], rel=2e-3)
+
+
+def test_every_measured_silicone_file_reads_as_published(capsys):
+    """The Soft Robotics Materials Database's files, as published: fitted without the
+    FEM, with the keys of --json."""
+    import json
+    from pathlib import Path
+
+    from fluidrod.cli import main
+
+    folder = (
+        Path(__file__).resolve().parents[2] / "shared" / "data" / "soft-robotics-materials-database"
+    )
+    shipped = Path(fr.__file__).parent / "data" / "SortaClear 40.csv"
+    files = sorted(folder.glob("*.csv")) if folder.is_dir() else []
+    for path in [*files, shipped]:
+        assert (
+            main(
+                [
+                    "calibrate",
+                    "--fit",
+                    f"uniaxial={path}",
+                    "--model",
+                    "yeoh",
+                    "--fit-only",
+                    "--json",
+                ]
+            )
+            == 0
+        )
+        out = json.loads(capsys.readouterr().out)
+        assert set(out["parameters_MPa"]) == {"C10", "C20", "C30"}
+        assert set(out["standard_errors_MPa"]) == {"C10", "C20", "C30"}
+        assert out["model"] == "yeoh" and out["rms_MPa"] >= 0
+        assert 0.3 < out["small_strain_E_MPa"] < 1.5  # Shore 20-44 A silicones
+        assert out["data"]["uniaxial"]["points"] > 50
+
+
+def test_builtin_sortaclear_is_the_fit_of_the_shipped_file():
+    from pathlib import Path
+
+    from fluidrod.hyperelastic import SILICONES, fit_material
+    from fluidrod.testdata import read_test_data
+
+    data = read_test_data(Path(fr.__file__).parent / "data" / "SortaClear 40.csv").limited(3.0)
+    fit = fit_material("yeoh", {"uniaxial": (data.stretch, data.stress)})
+    model, params, _ = SILICONES["sortaclear-40"]
+    assert model == "yeoh"
+    for key, value in params.items():
+        assert fit.parameters[key] == pytest.approx(value, rel=1e-6, abs=1e-10)
+    assert fit.youngs_modulus == pytest.approx(0.826, abs=5e-4)
+    assert data.metadata["Material"] == "SortaClear40" and data.metadata["Standard"] == "ASTM D412"
+
+
+def test_plain_csv_with_units_and_strain_in_percent(tmp_path):
+    from fluidrod.testdata import read_test_data
+
+    path = tmp_path / "ux.csv"
+    path.write_text("strain [%],stress [kPa]\n0,0\n10,80\n20,150\n50,320\n")
+    data = read_test_data(path)
+    assert data.stretch == pytest.approx([1.0, 1.1, 1.2, 1.5])
+    assert data.stress == pytest.approx([0.0, 0.08, 0.15, 0.32])
+    path.write_text("true strain,true stress [MPa]\n0,0\n0.1,0.1\n0.2,0.25\n")
+    data = read_test_data(path)
+    assert data.stretch == pytest.approx(np.exp([0, 0.1, 0.2]))
+    assert data.stress == pytest.approx(np.array([0, 0.1, 0.25]) / np.exp([0, 0.1, 0.2]))

@@ -832,8 +832,8 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    from .calibration import TestCylinder, calibrate
-    from .hyperelastic import SILICONES, fit_material, law_shear_modulus, read_test_data
+    from .hyperelastic import SILICONES, fit_material, law_shear_modulus
+    from .testdata import read_test_data
 
     out: dict = {}
     mu = parse_quantity(args.shear_modulus, "modulus", "--shear-modulus")
@@ -861,14 +861,47 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
             if "=" not in item:
                 raise InputError(f"--fit: {item!r}; expected TEST=FILE, e.g. uniaxial=ux.csv")
             test, file = item.split("=", 1)
-            data[test] = read_test_data(file, test)
+            read = read_test_data(file, test).limited(args.max_stretch)
+            data[test] = (read.stretch, read.stress)
+            out.setdefault("data", {})[test] = {
+                "file": file,
+                "points": len(read.stretch),
+                "stretch_range": [float(read.stretch.min()), float(read.stretch.max())],
+                "metadata": read.metadata,
+            }
         fit = fit_material(args.model, data)
         out["material_fit"] = fit.to_dict()
+        out.update(
+            model=fit.model,
+            parameters_MPa=fit.parameters,
+            standard_errors_MPa=fit.standard_errors,
+            small_strain_E_MPa=fit.youngs_modulus,
+            rms_MPa=fit.rms_residual,
+        )
         for w in fit.warnings:
             print(f"warning: {w}", file=sys.stderr)
         mu = fit.shear_modulus
         if args.model != "neo-hooke":
             law = (args.model, fit.parameters)
+        if args.fit_only:
+            if args.json:
+                _print_json(out)
+            else:
+                print(
+                    f"{fit.model}: "
+                    + ", ".join(
+                        f"{k} = {v:.5g} ± {fit.standard_errors[k]:.2g}"
+                        for k, v in fit.parameters.items()
+                    )
+                    + f" (MPa); small-strain E = {fit.youngs_modulus:.4g} MPa; rms "
+                    f"{fit.rms_residual:.3g} MPa over stretches "
+                    f"{fit.stretch_range[0]:.3g}-{fit.stretch_range[1]:.3g}"
+                )
+            return 0
+    elif args.fit_only:
+        raise InputError("--fit-only: needs --fit TEST=FILE")
+    from .calibration import TestCylinder, calibrate
+
     cyl = TestCylinder(
         length=parse_quantity(args.length, "length", "--length"),
         outer_radius=parse_quantity(args.outer_radius, "length", "--outer-radius"),
@@ -1285,7 +1318,18 @@ def build_parser() -> argparse.ArgumentParser:
         "--fit",
         action="append",
         metavar="TEST=FILE",
-        help="test data (uniaxial, biaxial, shear): CSV stretch, stress [unit]",
+        help="test data (uniaxial, biaxial, shear): the Soft Robotics Materials Database's "
+        "files as published, or a CSV of stretch (or strain) and stress [unit]",
+    )
+    p.add_argument(
+        "--fit-only",
+        action="store_true",
+        help="fit the law to the data and stop (no FEM)",
+    )
+    p.add_argument(
+        "--max-stretch",
+        type=float,
+        help="fit only the points up to this stretch (e.g. 2 for the carrier's range)",
     )
     p.add_argument(
         "--model", default="neo-hooke", choices=["neo-hooke", "mooney-rivlin", "yeoh", "ogden"]

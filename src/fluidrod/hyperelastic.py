@@ -129,6 +129,15 @@ SILICONES: dict[str, tuple[str, dict[str, float], str]] = {
         "actuators', IEEE Trans. Robotics 31(3) (2015) 778-789: C10 = 0.11 MPa, "
         "C20 = 0.02 MPa; small-strain E = 6 C10 = 0.66 MPa",
     ),
+    "sortaclear-40": (
+        "yeoh",
+        {"C10": 0.137692092349, "C20": 0.00619441049278, "C30": -6.86924628254e-05},
+        "Measured: Yeoh law fitted (least squares, stretches 1.04-3) to the uniaxial test of "
+        "Smooth-On SortaClear 40 (Shore 40 A, the paper's hardness) in the Soft Robotics "
+        "Materials Database (Marechal et al., Soft Robotics 8(3) 2021 284-297; ODbL 1.0 / "
+        "DbCL 1.0), shipped as fluidrod/data/SortaClear 40.csv; small-strain "
+        "E = 6 C10 = 0.826 MPa, rms 0.0013 MPa. Not Elastosil M4644, but of its hardness",
+    ),
     "shore-a40-m4644-like": (
         "yeoh",
         {"C10": 0.826 / 6.0, "C20": 0.826 / 6.0 * 0.02 / 0.11, "C30": 0.0},
@@ -280,48 +289,11 @@ def fit_material(
 
 
 def read_test_data(path: str, test: str) -> tuple[FloatArray, FloatArray]:
-    """A CSV with ``stretch`` and ``stress [unit]`` columns (nominal stress) -> (λ, MPa)."""
-    import csv
-    from pathlib import Path
+    """Stretch and nominal stress (MPa) of a test file (:func:`fluidrod.testdata.read_test_data`)."""
+    from .testdata import read_test_data as read
 
-    from .units import parse_quantity
-
-    p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{p}: no such file")
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{p}: not a text (UTF-8) CSV file") from None
-    rows = [
-        r
-        for r in csv.reader(ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#"))
-    ]
-    if len(rows) < 3:
-        raise InputError(f"{p}: expected a header and at least two rows of stretch, stress")
-    header = [h.strip() for h in rows[0]]
-    low = [h.lower() for h in header]
-    try:
-        i_l = next(i for i, h in enumerate(low) if h.startswith("stretch"))
-        i_s = next(i for i, h in enumerate(low) if h.startswith("stress"))
-    except StopIteration:
-        raise InputError(f"{p}: expected columns stretch, stress [unit]") from None
-    h = header[i_s]
-    if "[" not in h:
-        raise InputError(f"{p}: column {h!r} has no unit; e.g. 'stress [MPa]'")
-    factor = parse_quantity("1 " + h[h.index("[") + 1 : h.index("]")], "pressure", "stress")
-    try:
-        lam = np.array([float(r[i_l]) for r in rows[1:]])
-        stress = np.array([float(r[i_s]) for r in rows[1:]]) * factor
-    except (ValueError, IndexError):
-        raise InputError(f"{p}: non-numeric values") from None
-    if not (np.all(np.isfinite(lam)) and np.all(np.isfinite(stress))):
-        raise InputError(f"{p}: values that are not finite (NaN or inf)")
-    if np.any(lam <= 0):
-        raise InputError(f"{p}: a stretch must be positive")
-    if test not in TESTS:
-        raise InputError(f"test: {test!r}; expected {', '.join(TESTS)}")
-    return lam, stress
+    data = read(path, test)
+    return data.stretch, data.stress
 
 
 def fit_summary_rows(results: Sequence[FitResult]) -> list[list[object]]:
