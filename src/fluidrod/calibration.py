@@ -967,5 +967,6 @@ def calibrate(
                 "wall_time": wall,
                 "fibre": result.fibre.tolist(),
             },
+            digits=17,
         )
     return result

@@ -47,6 +47,33 @@ def _figure(width: float = 7.0, height: float = 5.0) -> Figure:
     return Figure(figsize=(width, height), layout="constrained")
 
 
+def _axes(ax, width: float = 7.0, height: float = 5.0) -> tuple[Figure, Axes]:
+    """The figure and axes to draw on: ``ax``'s, or a new figure of ``width`` x
+    ``height`` inches."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = _figure(width, height)
+    return fig, fig.add_subplot()
+
+
+def _panels(ax, count: int, width: float, height: float) -> tuple[Figure, Sequence[Axes]]:
+    """``count`` axes side by side: the sequence ``ax`` given, or a new figure's."""
+    if ax is not None:
+        axes = list(ax) if isinstance(ax, (list, tuple)) else [ax]
+        if len(axes) != count:
+            raise InputError(f"ax: this figure has {count} panels; give {count} axes")
+        return axes[0].figure, axes
+    fig = _figure(width, height)
+    return fig, list(fig.subplots(1, count))
+
+
+def _finish(fig: Figure, path: str | os.PathLike | None) -> Figure:
+    """Save the figure if ``path`` is given (the format by its extension); return it."""
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
 def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
     """Save ``fig`` atomically; the format follows the extension (.png, .svg, .pdf)."""
     path = Path(path)
@@ -79,13 +106,17 @@ def _outline(ax: Axes, outline: np.ndarray, color, alpha: float = 1.0, label=Non
 
 
 def plot_shape(
-    shape: Shape, path: str | os.PathLike, *, anatomy: Anatomy | None = None, title: str = ""
-) -> Path:
-    """Fibre and outline of a carrier at each pressure of ``shape``."""
+    shape: Shape,
+    path: str | os.PathLike | None = None,
+    *,
+    anatomy: Anatomy | None = None,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
+    """Fibre and outline of a carrier at each pressure of ``shape`` (mm)."""
     import matplotlib as mpl
 
-    fig = _figure()
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax)
     _walls(ax, anatomy)
     cmap = mpl.colormaps["viridis"]
     outline = shape.outline()
@@ -101,23 +132,29 @@ def plot_shape(
     ax.set_title(title or f"free length {shape.free_length:.4g} mm")
     if count <= 12:
         ax.legend(fontsize=7, loc="best")
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
-def plot_cochlea(anatomy: Anatomy, path: str | os.PathLike, *, offset: float | None = None) -> Path:
-    """The walls (and the fibre target at ``offset``) and the inner wall's curvature."""
-    fig = _figure(10, 4.5)
-    ax, bx = fig.subplots(1, 2)
-    _walls(ax, anatomy)
+def plot_cochlea(
+    anatomy: Anatomy,
+    path: str | os.PathLike | None = None,
+    *,
+    offset: float | None = None,
+    ax: Sequence[Axes] | None = None,
+) -> Figure:
+    """The walls (and the fibre target at ``offset``, mm) and the inner wall's curvature
+    (two panels; ``ax``: two axes)."""
+    fig, (px, bx) = _panels(ax, 2, 10, 4.5)
+    _walls(px, anatomy)
     if offset is not None:
         t = anatomy.fibre_target(offset)
-        ax.plot(t.x, t.y, "C1--", lw=1, label=f"fibre target (a = {offset:g} mm)")
-    ax.plot([0], [0], "k+", ms=10)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.legend(fontsize=8)
-    ax.set_title(f"{anatomy.name} (scale {anatomy.scale:g}:1)")
+        px.plot(t.x, t.y, "C1--", lw=1, label=f"fibre target (a = {offset:g} mm)")
+    px.plot([0], [0], "k+", ms=10)
+    px.set_aspect("equal")
+    px.set_xlabel("x (mm)")
+    px.set_ylabel("y (mm)")
+    px.legend(fontsize=8)
+    px.set_title(f"{anatomy.name} (scale {anatomy.scale:g}:1)")
     bx.plot(anatomy.inner.s, anatomy.inner.curvature, label="inner wall")
     if anatomy.outer is not None:
         bx.plot(anatomy.outer.s, anatomy.outer.curvature, label="outer wall")
@@ -126,24 +163,26 @@ def plot_cochlea(anatomy: Anatomy, path: str | os.PathLike, *, offset: float | N
     bx.set_xlabel("arc length s (mm)")
     bx.set_ylabel("curvature (1/mm)")
     bx.legend(fontsize=8)
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
-def plot_fit(fit: WallFit, path: str | os.PathLike) -> Path:
-    """Fitted wall over the points, with the deviation and the curvature."""
+def plot_fit(
+    fit: WallFit, path: str | os.PathLike | None = None, *, ax: Sequence[Axes] | None = None
+) -> Figure:
+    """Fitted wall over the points, with the deviation and the curvature (three panels;
+    ``ax``: three axes)."""
     from .curves import WallDistance
 
-    fig = _figure(11, 4.2)
-    ax, bx, cx = fig.subplots(1, 3)
+    fig, (px, bx, cx) = _panels(ax, 3, 11, 4.2)
     wall = fit.curve.extended(fit.entry_length)
-    ax.plot(fit.points[:, 0], fit.points[:, 1], ".", ms=2, color="0.5", label="points")
+    px.plot(fit.points[:, 0], fit.points[:, 1], ".", ms=2, color="0.5", label="points")
     entry = f" after a {fit.entry_length:.3g} mm entry" if fit.entry_length else ""
-    ax.plot(wall.x, wall.y, "C0", lw=1.2, label=f"degree {fit.degree} fit{entry}")
-    ax.plot([0.0], [0.0], "k+", ms=8, label="origin (stylet tip)")
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (mm)")
-    ax.set_ylabel("y (mm)")
-    ax.legend(fontsize=8)
+    px.plot(wall.x, wall.y, "C0", lw=1.2, label=f"degree {fit.degree} fit{entry}")
+    px.plot([0.0], [0.0], "k+", ms=8, label="origin (stylet tip)")
+    px.set_aspect("equal")
+    px.set_xlabel("x (mm)")
+    px.set_ylabel("y (mm)")
+    px.legend(fontsize=8)
     signed, s = WallDistance(wall, free_side=1.0)(fit.points)
     bx.plot(s, abs(signed), ".", ms=2)
     bx.axhline(fit.tolerance, color="C3", ls="--", label="tolerance")
@@ -163,18 +202,21 @@ def plot_fit(fit: WallFit, path: str | os.PathLike) -> Path:
     cx.set_xlabel("arc length (mm)")
     cx.set_ylabel("curvature (1/mm)")
     cx.legend(fontsize=8)
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
 def plot_synthesis_profile(
-    result: SynthesisResult, path: str | os.PathLike, extra: Sequence[tuple[str, object]] = ()
-) -> Path:
+    result: SynthesisResult,
+    path: str | os.PathLike | None = None,
+    extra: Sequence[tuple[str, object]] = (),
+    *,
+    ax: Axes | None = None,
+) -> Figure:
     """Outer radius along the carrier: exact and approximations (like the paper's Fig. 7).
 
     ``extra`` adds ``(label, design)`` pairs, e.g. the paper's stated cone.
     """
-    fig = _figure()
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax)
     s = result.arc_length
     ax.plot(s, result.exact_radius, "k", lw=2, label="exact r(s) (Eq. 6)")
     for a in result.approximations[1:]:
@@ -188,17 +230,20 @@ def plot_synthesis_profile(
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
     ax.set_title(f"{result.kind} carrier, design pressure {result.pressure * 10:g} bar")
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
 def plot_synthesis_shapes(
-    result: SynthesisResult, path: str | os.PathLike, extra: Sequence[tuple[str, object]] = ()
-) -> Path:
+    result: SynthesisResult,
+    path: str | os.PathLike | None = None,
+    extra: Sequence[tuple[str, object]] = (),
+    *,
+    ax: Axes | None = None,
+) -> Figure:
     """Fibre shapes at zero and design pressure over the target (like the paper's Fig. 8)."""
     from .rod import shape
 
-    fig = _figure()
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax)
     length = result.arc_length[-1]
     keep = result.target.s <= length
     ax.plot(
@@ -224,15 +269,20 @@ def plot_synthesis_shapes(
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
     ax.legend(fontsize=7)
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
-def plot_insertion(plan: InsertionPlan, anatomy: Anatomy, path: str | os.PathLike) -> Path:
+def plot_insertion(
+    plan: InsertionPlan,
+    anatomy: Anatomy,
+    path: str | os.PathLike | None = None,
+    *,
+    ax: Axes | None = None,
+) -> Figure:
     """The carrier at every step inside the walls (like the paper's Figs. 10-11)."""
     import matplotlib as mpl
 
-    fig = _figure(7, 6)
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax, 7, 6)
     anat = anatomy.at_scale(plan.scale)
     _walls(ax, anat)
     cmap = mpl.colormaps["plasma"]
@@ -262,7 +312,7 @@ def plot_insertion(plan: InsertionPlan, anatomy: Anatomy, path: str | os.PathLik
         title += f"\ncontact forces (arrows; largest {largest:.3g} N)"
     ax.set_title(title)
     ax.legend(fontsize=7, loc="best")
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
 def _contact_arrows(ax: Axes, eq, per_newton: float) -> None:
@@ -279,10 +329,16 @@ def _contact_arrows(ax: Axes, eq, per_newton: float) -> None:
         ax.plot(*c.point, "o", color="C3", ms=3)
 
 
-def plot_contact(eq, anatomy: Anatomy, path: str | os.PathLike, *, title: str = "") -> Path:
+def plot_contact(
+    eq,
+    anatomy: Anatomy,
+    path: str | os.PathLike | None = None,
+    *,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
     """The free part in equilibrium against the walls, its contact forces as arrows."""
-    fig = _figure(7, 6)
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax, 7, 6)
     _walls(ax, anatomy)
     _outline(
         ax, eq.outline, "C0", label=f"{eq.pressure * 10:.3g} bar, Lf = {eq.free_length:.4g} mm"
@@ -310,16 +366,18 @@ def plot_contact(eq, anatomy: Anatomy, path: str | os.PathLike, *, title: str = 
         fontsize=9,
     )
     ax.legend(fontsize=7, loc="best")
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
 def plot_contact_forces(
-    plans: Sequence[tuple[str, InsertionPlan]], path: str | os.PathLike
-) -> Path:
+    plans: Sequence[tuple[str, InsertionPlan]],
+    path: str | os.PathLike | None = None,
+    *,
+    ax: Axes | None = None,
+) -> Figure:
     """The largest contact force per step of least-force plans (N at the model's scale,
     mN at 1:1 on the right)."""
-    fig = _figure(7, 4.5)
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax, 7, 4.5)
     scale = plans[0][1].scale if plans else 1.0
     for label, plan in plans:
         lf = [s.free_length_fraction for s in plan.steps]
@@ -339,13 +397,14 @@ def plot_contact_forces(
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
     ax.set_title("least-force insertion: the largest contact force per step", fontsize=9)
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
-def plot_pressures(plans: Sequence[InsertionPlan], path: str | os.PathLike) -> Path:
+def plot_pressures(
+    plans: Sequence[InsertionPlan], path: str | os.PathLike | None = None, *, ax: Axes | None = None
+) -> Figure:
     """Pressure against free length for several plans, windows shaded (Figs. 12-13 style)."""
-    fig = _figure()
-    ax = fig.add_subplot()
+    fig, ax = _axes(ax)
     for i, plan in enumerate(plans):
         color = f"C{i}"
         frac = np.array([s.free_length_fraction for s in plan.steps])
@@ -384,7 +443,7 @@ def plot_pressures(plans: Sequence[InsertionPlan], path: str | os.PathLike) -> P
     ax.set_xlim(0, 1.02)
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=7)
-    return save_figure(fig, path)
+    return _finish(fig, path)
 
 
 def animate_insertion(

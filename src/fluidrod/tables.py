@@ -50,9 +50,10 @@ def meaningful(data: object, digits: int = 12) -> object:
     return data
 
 
-def write_json(path: str | os.PathLike, data: object) -> Path:
-    """Write JSON atomically (indent 2, floats to 12 significant digits)."""
-    return atomic_write_text(path, json.dumps(meaningful(data), indent=2) + "\n")
+def write_json(path: str | os.PathLike, data: object, digits: int = 12) -> Path:
+    """Write JSON atomically (indent 2, floats to ``digits`` significant digits; 17
+    reads back bit for bit, for caches)."""
+    return atomic_write_text(path, json.dumps(meaningful(data, digits), indent=2) + "\n")
 
 
 def write_csv(
