@@ -13,11 +13,15 @@ ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")
 
 
-def test_readme_python_blocks_run():
+def test_readme_python_blocks_run(tmp_path, monkeypatch):
+    """One after the other in one namespace, as a reader runs them (files in tmp)."""
+    monkeypatch.chdir(tmp_path)
     blocks = re.findall(r"```python\n(.*?)```", README, flags=re.S)
-    assert blocks
+    assert len(blocks) >= 2
+    namespace: dict = {}
     for block in blocks:
-        exec(compile(block, "README.md", "exec"), {})
+        exec(compile(block, "README.md", "exec"), namespace)
+    assert (tmp_path / "paper-curved.svg").read_bytes().startswith(b"<?xml")
 
 
 def test_quick_start_is_two_make_commands():

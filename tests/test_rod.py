@@ -89,8 +89,14 @@ def test_scaling_invariance(factor, pressure, r_tip, r_base, kappa0, lf):
     a = fr.shape(geo, mat, [pressure], lf * geo.length, tolerance=1e-9)
     b = fr.shape(geo.scaled(factor), mat, [pressure], lf * geo.length * factor, tolerance=1e-9)
     ref = fr.shape(geo, mat, [pressure], lf * geo.length, intervals=len(b.s) - 1)
-    assert np.allclose(b.tip_angle, ref.tip_angle, rtol=1e-12, atol=1e-12)
-    assert np.allclose(b.tip / factor, ref.tip, rtol=1e-9, atol=1e-9 * geo.length)
+    # equal in exact arithmetic; in floating point each interval's turn kappa ds is
+    # rounded differently at the two scales (a few eps of it, not cancelling: the
+    # difference grows like N eps times the total turn; 8 N eps in the worst case found)
+    n = len(ref.s) - 1
+    turn = float(np.sum(np.abs(ref.curvature[0, :-1]) * np.diff(ref.s)))
+    rounding = 32 * n * np.finfo(float).eps * max(turn, 1.0)
+    assert np.allclose(b.tip_angle, ref.tip_angle, rtol=0, atol=rounding)
+    assert np.allclose(b.tip / factor, ref.tip, rtol=1e-9, atol=rounding * lf * geo.length)
     assert np.allclose(a.tip, ref.tip, atol=1e-6 * geo.length)
 
 

@@ -18,7 +18,7 @@ import pytest
 import fluidrod as fr
 from fluidrod.cli import main
 from fluidrod.insertion import plan_walls
-from fluidrod.trial import TrialSpec, run_trial
+from fluidrod.trial import TrialSpec, read_trial, run_trial
 from fluidrod.uncertainty import Perturbations, Uncertainty, plan_robustness
 
 
@@ -131,6 +131,8 @@ def test_same_table_on_processes_dask_and_any_worker_count(tmp_path):
     assert one["digest"] == two["digest"] == dask["digest"]
     for name in ("summary.json", "manifest.json", "probability_vs_a_value.png"):
         assert (tmp_path / "d2" / name).is_file()
+    frame = read_trial(tmp_path / "d2")  # the Parquet table as a DataFrame
+    assert frame.to_dict("records") == reference
 
 
 def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):

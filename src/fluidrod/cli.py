@@ -1387,7 +1387,28 @@ def build_parser() -> argparse.ArgumentParser:
 
     for extra in _EXTRA_COMMANDS:
         extra(sub)
+    _show_defaults(parser)
     return parser
+
+
+def _show_defaults(parser: argparse.ArgumentParser) -> None:
+    """Every option's default in its help (``(default: 10)``), where it has one that a
+    user could type and the help does not already say it; sub-commands too."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for subparser in action.choices.values():
+                _show_defaults(subparser)
+            continue
+        default = action.default
+        if (
+            not action.option_strings
+            or default in (None, False, True, argparse.SUPPRESS)
+            or isinstance(action, (argparse._HelpAction, argparse._VersionAction))
+            or "default" in (action.help or "")
+        ):
+            continue
+        text = f"(default: {default})".replace("%", "%%")
+        action.help = f"{action.help} {text}" if action.help else text
 
 
 _EXTRA_COMMANDS: list = []

@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 from .kernels import (
     LEAF_SIZE,
@@ -301,6 +304,8 @@ class WallDistance:
     def _tree(self) -> cKDTree:
         """k-d tree of the vertices (built on first use: the NumPy kernels use it)."""
         if self._tree_built is None:
+            from scipy.spatial import cKDTree
+
             self._tree_built = cKDTree(self._pts)
         return self._tree_built
 

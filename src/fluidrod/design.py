@@ -11,11 +11,12 @@ from dataclasses import dataclass, replace
 from .errors import DesignError
 from .geometry import CarrierGeometry
 from .material import ConstantModulus, Material
+from .units import BAR
 
 __all__ = ["Design"]
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Design:
     """A named carrier design.
 
@@ -86,6 +87,51 @@ class Design:
             scale=self.scale * factor,
             target_offset=None if self.target_offset is None else self.target_offset * factor,
         )
+
+    def __repr__(self) -> str:
+        r = self.geometry.radius([0.0, self.length])
+        pressure = "" if self.design_pressure is None else f", {self.design_pressure / BAR:g} bar"
+        return (
+            f"Design({self.name!r}, {self.kind}, {self.length:.4g} mm at {self.scale:g}:1, "
+            f"radius {r[0]:.3g}-{r[1]:.3g} mm{pressure})"
+        )
+
+    def _repr_html_(self) -> str:
+        from .tables import html_table
+
+        rows = [(k, v) for k, v in self.summary().items() if not isinstance(v, (dict, list))]
+        return html_table(["", ""], rows, caption=repr(self))
+
+    def to_dict(self) -> dict:
+        """The whole design as the design file holds it (JSON- and TOML-ready): lengths as
+        ``"... mm"``, pressures as ``"... bar"``, the profile, curvature and material as
+        tables; :func:`fluidrod.designfile.design_from_dict` reads it back."""
+        g = self.geometry
+        out: dict = {
+            "name": self.name,
+            "kind": g.kind,
+            "length": f"{g.length:.12g} mm",
+            "cavity_radius": f"{g.cavity_radius:.12g} mm",
+            "fibre_offset": f"{g.fibre_offset:.12g} mm",
+            "min_wall_thickness": f"{g.min_wall_thickness:.12g} mm",
+            "scale": float(self.scale),
+        }
+        if self.design_pressure is not None:
+            out["design_pressure"] = f"{self.design_pressure / BAR:.12g} bar"
+        if self.target_offset is not None:
+            out["target_offset"] = f"{self.target_offset:.12g} mm"
+        if self.anatomy is not None:
+            out["anatomy"] = self.anatomy
+        if self.description:
+            out["description"] = self.description
+        out["outer_radius"] = g.outer_radius.to_dict()
+        out["intrinsic_curvature"] = g.intrinsic_curvature.to_dict()
+        out["material"] = self.material.to_dict()
+        if g.rigid_segments:
+            out["rigid_segments"] = [
+                {"start": f"{a:.12g} mm", "end": f"{b:.12g} mm"} for a, b in g.rigid_segments
+            ]
+        return out
 
     def summary(self) -> dict:
         """Key numbers of the design, JSON-ready."""

@@ -315,7 +315,24 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
     )
 
 
+#: numbers per line of a table written to a design file, and their significant digits
+TABLE_LINE = 6
+TABLE_DIGITS = 12
+
+
 def _toml_value(v: Any) -> str:
+    if (
+        isinstance(v, (list, tuple))
+        and len(v) > TABLE_LINE
+        and all(isinstance(x, float) for x in v)
+    ):
+        # a table: a stated precision, several values a line (reviewable, diffable)
+        numbers = [repr(float(f"{x:.{TABLE_DIGITS}g}")) for x in v]
+        lines = [
+            "    " + ", ".join(numbers[i : i + TABLE_LINE]) + ","
+            for i in range(0, len(numbers), TABLE_LINE)
+        ]
+        return "[\n" + "\n".join(lines) + "\n]"
     if isinstance(v, str):
         return json.dumps(v, ensure_ascii=False)
     if isinstance(v, bool):
@@ -328,30 +345,19 @@ def _toml_value(v: Any) -> str:
 
 
 def design_to_toml(design: Design, folder: str | Path | None = None) -> str:
-    """The design as a self-contained TOML design file (tables written out). An anatomy
-    given by path is written relative to ``folder`` (the file's folder) if given."""
-    g = design.geometry
-    lines = [
-        "# fluidrod design file",
-        f"name = {_toml_value(design.name)}",
-        f"kind = {_toml_value(g.kind)}",
-        f"length = {_toml_value(f'{g.length:.12g} mm')}",
-        f"cavity_radius = {_toml_value(f'{g.cavity_radius:.12g} mm')}",
-        f"fibre_offset = {_toml_value(f'{g.fibre_offset:.12g} mm')}",
-        f"min_wall_thickness = {_toml_value(f'{g.min_wall_thickness:.12g} mm')}",
-        f"scale = {_toml_value(float(design.scale))}",
-    ]
-    if design.design_pressure is not None:
-        lines.append(f"design_pressure = {_toml_value(f'{design.design_pressure / BAR:.12g} bar')}")
-    if design.target_offset is not None:
-        lines.append(f"target_offset = {_toml_value(f'{design.target_offset:.12g} mm')}")
-    if design.anatomy is not None:
-        anatomy = design.anatomy
-        if folder is not None and not is_builtin_anatomy(anatomy) and os.path.isabs(anatomy):
-            anatomy = os.path.relpath(anatomy, Path(folder).resolve())
-        lines.append(f"anatomy = {_toml_value(anatomy)}")
-    if design.description:
-        lines.append(f"description = {_toml_value(design.description)}")
+    """The design as a self-contained TOML design file (:meth:`Design.to_dict`, tables
+    written out). An anatomy given by path is written relative to ``folder`` (the file's
+    folder) if given."""
+    data = design.to_dict()
+    anatomy = data.get("anatomy")
+    if folder is not None and anatomy is not None:
+        if not is_builtin_anatomy(anatomy) and os.path.isabs(anatomy):
+            data["anatomy"] = os.path.relpath(anatomy, Path(folder).resolve())
+    lines = ["# fluidrod design file"]
+    tables = {k: v for k, v in data.items() if isinstance(v, dict)}
+    for k, v in data.items():
+        if k not in tables and k != "rigid_segments":
+            lines.append(f"{k} = {_toml_value(v)}")
 
     def table(name: str, content: dict) -> None:
         lines.append("")
@@ -367,11 +373,11 @@ def design_to_toml(design: Design, folder: str | Path | None = None) -> str:
                 for k2, v2 in v.items():
                     lines.append(f"{k2} = {_toml_value(v2)}")
 
-    table("outer_radius", g.outer_radius.to_dict())
-    table("intrinsic_curvature", g.intrinsic_curvature.to_dict())
-    table("material", design.material.to_dict())
-    for a, b in g.rigid_segments:
-        lines += ["", "[[rigid_segments]]", f'start = "{a:.12g} mm"', f'end = "{b:.12g} mm"']
+    for name, content in tables.items():
+        table(name, content)
+    for segment in data.get("rigid_segments", []):
+        lines += ["", "[[rigid_segments]]"]
+        lines += [f"{k} = {_toml_value(v)}" for k, v in segment.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -27,6 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -110,7 +111,7 @@ class WallClearance:
         }
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class InsertionStep:
     """One step of an insertion plan (pressures in MPa, lengths in mm)."""
 
@@ -155,6 +156,19 @@ class InsertionStep:
         """The largest contact force (N, model scale); 0 without contact."""
         return 0.0 if self.contact is None else self.contact.max_force
 
+    def __repr__(self) -> str:
+        p = "no pressure" if self.pressure_exact is None else f"{self.pressure_exact / BAR:.3g} bar"
+        window = (
+            "no window"
+            if self.window is None
+            else f"window {self.window[0] / BAR:.3g}-{self.window[1] / BAR:.3g} bar"
+        )
+        margin = "" if self.margin is None else f", margin {self.margin:.3g} mm"
+        return (
+            f"InsertionStep({self.index}, free length {self.free_length:.4g} mm, {p}, "
+            f"{window}{margin})"
+        )
+
     def to_dict(self, with_contour: bool = False, scale: float = 1.0) -> dict:
         """JSON-ready (``scale``: the plan's model scale, for the forces at 1:1)."""
 
@@ -198,7 +212,24 @@ class InsertionStep:
         return out
 
 
-@dataclass(frozen=True)
+def _bar_list(pressures: FloatArray) -> str:
+    """``[0.54, 1.02, -, ...]``: pressures (MPa) in bar, '-' where there is none."""
+    return "[" + ", ".join("-" if np.isnan(p) else f"{p / BAR:.3g}" for p in pressures) + "]"
+
+
+_HTML_COLUMNS = (
+    "step",
+    "free_length_mm",
+    "pressure_exact_bar",
+    "window_min_bar",
+    "window_max_bar",
+    "clearance_inner_mm",
+    "clearance_outer_mm",
+    "margin_mm",
+)
+
+
+@dataclass(frozen=True, repr=False)
 class InsertionPlan:
     """A whole insertion plan (see module docstring)."""
 
@@ -266,6 +297,32 @@ class InsertionPlan:
             "warnings": list(self.warnings),
             "steps": [s.to_dict(with_contour, self.scale) for s in self.steps],
         }
+
+    def __repr__(self) -> str:
+        feasible = sum(s.pressure_exact is not None for s in self.steps)
+        margin = "" if self.min_margin is None else f", smallest margin {self.min_margin:.3g} mm"
+        return (
+            f"InsertionPlan({self.design!r} in {self.anatomy!r}, {self.rule} rule, "
+            f"{feasible}/{len(self.steps)} steps feasible{margin}, "
+            f"pressures {_bar_list(self.pressures_exact)} bar)"
+        )
+
+    def _repr_html_(self) -> str:
+        from .tables import html_table
+
+        header, rows = self.csv_rows()
+        keep = [header.index(k) for k in _HTML_COLUMNS]
+        return html_table(
+            [header[i] for i in keep],
+            ([r[i] for i in keep] for r in rows),
+            caption=repr(self),
+        )
+
+    def to_frame(self) -> Any:
+        """One row per step (the columns of the plan's CSV): a pandas DataFrame."""
+        from .tables import data_frame
+
+        return data_frame(*self.csv_rows())
 
     def csv_rows(self) -> tuple[list[str], list[list[object]]]:
         header = [
@@ -747,6 +804,8 @@ def plan_insertion(
     friction
         Coulomb's coefficient for the contact's insertion force (default 0.3).
 
+    Notes
+    -----
     Quantities may be given as pint Quantities (converted); plain numbers are in mm
     and MPa.
     """

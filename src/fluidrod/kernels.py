@@ -43,11 +43,13 @@ import functools
 import math
 import os
 from collections.abc import Callable, Iterator, Sequence
-from typing import Any, NamedTuple
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 FloatArray = NDArray[np.float64]
 
@@ -140,7 +142,12 @@ def nearest_vertex_on_grid_numpy(
     nodes = np.stack(np.meshgrid(gx, gy, indexing="ij"), axis=-1)
     mask = np.ones(shape, dtype=bool) if wanted is None else np.asarray(wanted, dtype=bool)
     index = np.full(shape, -1, dtype=np.intp)
-    kd = cKDTree(vertices) if tree is None else tree()
+    if tree is None:
+        from scipy.spatial import cKDTree
+
+        kd = cKDTree(vertices)
+    else:
+        kd = tree()
     distance, found = kd.query(nodes[mask], distance_upper_bound=reach)
     index[mask] = np.where(np.isfinite(distance), found, -1)
     return index

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -36,7 +37,7 @@ from .geometry import (
 )
 from .kernels import rod_outline
 from .material import Material
-from .units import as_internal
+from .units import BAR, as_internal
 
 __all__ = [
     "FreePart",
@@ -194,7 +195,7 @@ def resolutions(
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, repr=False)
 class Shape:
     """Shapes of a carrier's free part at one or more pressures.
 
@@ -236,6 +237,15 @@ class Shape:
     fibre_offset: float
     fibre_side: float
 
+    def __repr__(self) -> str:
+        turns = ", ".join(f"{math.degrees(t):.0f}" for t in self.tip_angle[:8])
+        more = ", ..." if len(self.pressures) > 8 else ""
+        return (
+            f"Shape({len(self.pressures)} pressures {self.pressures.min() / BAR:g}-"
+            f"{self.pressures.max() / BAR:g} bar, free length {self.free_length:.4g} mm, "
+            f"{self.x.shape[1]} points, tip angles [{turns}{more}]°)"
+        )
+
     @property
     def tip(self) -> FloatArray:
         """Tip position of the fibre, ``(P, 2)`` (mm)."""
@@ -273,8 +283,14 @@ class Shape:
             tip_points,
         )
 
-    def to_dict(self, index: int = 0) -> dict:
-        """JSON-ready description of the shape at pressure number ``index``."""
+    def to_dict(self, index: int | None = None) -> dict:
+        """JSON-ready description of the shape at pressure number ``index``; of all the
+        pressures (``{"free_length_mm", "shapes": [...]}``) if ``index`` is None."""
+        if index is None:
+            return {
+                "free_length_mm": float(self.free_length),
+                "shapes": [self.to_dict(i) for i in range(len(self.pressures))],
+            }
         left, right = self.sides()
         return {
             "pressure_bar": float(self.pressures[index] * 10.0),
@@ -291,6 +307,25 @@ class Shape:
             "tip_mm": self.tip[index].tolist(),
             "tip_angle_rad": float(self.tip_angle[index]),
         }
+
+    def to_frame(self) -> Any:
+        """One row per pressure and point of the fibre (pressure_bar, s_mm,
+        material_s_mm, x_mm, y_mm, theta_rad, curvature_per_mm, radius_mm): a pandas
+        DataFrame in long form."""
+        from .tables import data_frame
+
+        count, n = self.x.shape
+        columns = {
+            "pressure_bar": np.repeat(self.pressures / BAR, n),
+            "s_mm": np.tile(self.s, count),
+            "material_s_mm": np.tile(self.material_s, count),
+            "x_mm": self.x.ravel(),
+            "y_mm": self.y.ravel(),
+            "theta_rad": self.theta.ravel(),
+            "curvature_per_mm": self.curvature.ravel(),
+            "radius_mm": np.tile(self.radius, count),
+        }
+        return data_frame(list(columns), columns=columns)
 
 
 def shape(

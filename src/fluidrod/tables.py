@@ -13,18 +13,63 @@ import os
 import re
 from collections.abc import Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .errors import InputError
 from .outputs import atomic_write
 
-__all__ = ["atomic_write_text", "meaningful", "read_columns", "write_csv", "write_json"]
+__all__ = [
+    "atomic_write_text",
+    "data_frame",
+    "html_table",
+    "meaningful",
+    "read_columns",
+    "write_csv",
+    "write_json",
+]
 
 _HEADER = re.compile(r"^\s*([A-Za-z_][A-Za-z0-9_ ]*?)\s*(?:[\[(]\s*([^\])]+?)\s*[\])])?\s*$")
 #: Largest table fluidrod reads (characters; a CT segmentation of 10^6 points is ~30 MB).
 MAX_BYTES = 200_000_000
 _LENGTH_UNITS = {"mm": 1.0, "um": 1e-3, "µm": 1e-3, "micron": 1e-3, "cm": 10.0, "m": 1000.0}
+
+
+def data_frame(
+    header: Sequence[str],
+    rows: Iterable[Sequence[object]] | None = None,
+    columns: dict | None = None,
+) -> Any:
+    """A pandas DataFrame of ``rows`` under ``header``, or of the ``columns`` (name ->
+    values); pandas is an optional dependency: ``pip install 'fluidrod[frames]'``."""
+    try:
+        import pandas
+    except ImportError:
+        raise InputError(
+            "to_frame needs pandas, an optional dependency: pip install 'fluidrod[frames]'"
+        ) from None
+    if columns is not None:
+        return pandas.DataFrame({name: columns[name] for name in header})
+    return pandas.DataFrame(list(rows or []), columns=list(header))
+
+
+def html_table(header: Sequence[str], rows: Iterable[Sequence[object]], caption: str = "") -> str:
+    """A small HTML table (for notebooks' ``_repr_html_``); floats to 4 significant
+    digits, None as an empty cell."""
+    import html
+
+    def cell(v: object) -> str:
+        if v is None:
+            return ""
+        if isinstance(v, float):
+            return f"{v:.4g}"
+        return html.escape(str(v))
+
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{cell(v)}</td>" for v in r) + "</tr>" for r in rows)
+    title = f"<caption>{html.escape(caption)}</caption>" if caption else ""
+    return f"<table>{title}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def atomic_write_text(path: str | os.PathLike, text: str) -> Path:

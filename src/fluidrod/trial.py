@@ -36,6 +36,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -49,6 +50,7 @@ __all__ = [
     "TrialSpec",
     "parse_distribution",
     "patient_row",
+    "read_trial",
     "run_trial",
 ]
 
@@ -464,6 +466,18 @@ def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
     finally:
         if cluster is not None:
             cluster.close()
+
+
+def read_trial(folder: str | os.PathLike) -> Any:
+    """The patients of a finished trial (its ``patients.parquet``, one row per patient,
+    the columns of :data:`COLUMNS`) as a pandas DataFrame."""
+    from .tables import data_frame
+
+    path = Path(folder) / "patients.parquet"
+    if not path.is_file():
+        raise InputError(f"{folder}: no patients.parquet; is it a finished trial's folder?")
+    table = _pyarrow()[1].read_table(path)
+    return data_frame(table.column_names, columns=table.to_pydict())
 
 
 def _finish(spec, folder: Path, plan, digest, timings, wall, executor, workers) -> dict:

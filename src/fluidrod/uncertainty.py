@@ -244,6 +244,8 @@ def plan_robustness(
         the largest contact force (each is one equilibrium per touching step; the walls
         as segmented, their perturbation left out).
 
+    Notes
+    -----
     For a constant modulus the relative perturbation of E acts as a pressure divided by
     ``1 + e``; for a tabulated E(p) the modulus at the perturbed pressure is scaled.
     """

@@ -78,7 +78,6 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
         raise InputError(
             f"{field}: {value!r} has no unit; expected a {kind} with a unit, e.g. {example!r}"
         )
-    ureg = _registry()
     if isinstance(value, str):
         text = value.strip()
         if not text:
@@ -87,8 +86,13 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
             raise InputError(
                 f"{field}: {value!r} has no number; expected a {kind} with a unit, e.g. {example!r}"
             )
+        common = _common_quantity(text, kind)
+        if common is not None:
+            if not math.isfinite(common):
+                raise InputError(f"{field}: {value!r} is not a finite number")
+            return common
         try:
-            quantity = ureg.Quantity(text)
+            quantity = _registry().Quantity(text)
         except Exception as exc:  # pint raises several unrelated types
             raise InputError(
                 f"{field}: cannot read {value!r} as a {kind} ({exc}); e.g. {example!r}"
@@ -111,6 +115,40 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
     if not math.isfinite(magnitude):
         raise InputError(f"{field}: {value!r} is not a finite number")
     return magnitude
+
+
+#: The units most inputs use, with pint's own conversion factors to the internal unit
+#: (``pint.UnitRegistry().Quantity(1.0, unit).to(internal).magnitude``, digit for
+#: digit): ``"6 bar"`` is read without building pint's registry (about 0.4 s), to the
+#: same float as pint gives (tests/test_units.py checks both, factor and products).
+COMMON_UNITS: dict[str, dict[str, float]] = {
+    "length": {
+        "mm": 1.0, "cm": 10.0, "m": 1000.0, "um": 0.001, "\u00b5m": 0.001,
+        "nm": 1.0000000000000002e-06,
+    },
+    "pressure": {
+        "MPa": 1.0, "kPa": 0.001, "Pa": 1e-06, "hPa": 9.999999999999999e-05,
+        "bar": 0.09999999999999999, "mbar": 9.999999999999999e-05, "GPa": 1000.0,
+        "psi": 0.0068947572931683625,
+    },
+    "curvature": {"1/mm": 1.0, "1/m": 0.001, "1/cm": 0.1},
+    "force": {"N": 1.0, "mN": 0.001, "kN": 1000.0},
+}  # fmt: skip
+COMMON_UNITS["modulus"] = COMMON_UNITS["pressure"]
+
+_COMMON_QUANTITY = re.compile(r"([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)\s*(\S+)")
+
+
+def _common_quantity(text: str, kind: str) -> float | None:
+    """``text`` ("6 bar", "126mm") in the internal unit when its unit is one of
+    :data:`COMMON_UNITS` for ``kind``; None otherwise (pint reads it)."""
+    match = _COMMON_QUANTITY.fullmatch(text)
+    if match is None:
+        return None
+    factor = COMMON_UNITS[kind].get(match.group(2))
+    if factor is None:
+        return None
+    return float(match.group(1)) * factor
 
 
 #: a quantity's text starts with a number (``"6 bar"``, ``"-1.5e-2 mm"``, ``".5mm"``)

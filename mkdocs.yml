@@ -1,0 +1,50 @@
+site_name: fluidrod
+site_description: Fluid-mechanical compliant bending actuators, and cochlear-implant carriers that insert without touching the walls
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+nav:
+  - Getting started: index.md
+  - The patient, step by step: patient.md
+  - The model and our readings: model.md
+  - Calibration: calibration.md
+  - Trials: trial.md
+  - File formats:
+      - Design and anatomy files, tables, JSON: formats.md
+      - The anatomy file: anatomy-file.md
+  - Command line: cli.md
+  - Python API: api.md
+  - Benchmarks:
+      - Overview: benchmarks/README.md
+      - Results: benchmarks/results.md
+      - Trials: benchmarks/trial.md
+      - Calibration: benchmarks/calibration.md
+      - Cross-check with PyElastica: benchmarks/crosscheck.md
+      - Start-up: benchmarks/startup.md
+hooks:
+  - docs/_hooks/fluidrod_docs.py
+exclude_docs: |
+  _hooks/
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [src]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            filters: ["!^_"]
+            merge_init_into_class: true
+markdown_extensions:
+  - admonition
+  - toc:
+      permalink: true
+  - pymdownx.superfences

@@ -1,0 +1,35 @@
+"""The documentation site builds with no warning, and its generated pages are complete."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_site_builds_strictly_with_every_command(tmp_path):
+    site = tmp_path / "site"
+    env = {**os.environ, "NO_MKDOCS_2_WARNING": "1", "MPLBACKEND": "Agg"}
+    done = subprocess.run(
+        [sys.executable, "-m", "mkdocs", "build", "--strict", "--quiet", "-d", str(site)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    from fluidrod.cli import build_parser
+
+    commands = next(a for a in build_parser()._actions if a.dest == "command").choices
+    cli = (site / "cli" / "index.html").read_text(encoding="utf-8")
+    for name in commands:
+        assert f"fluidrod {name}</code>" in cli, name
+    formats = (site / "formats" / "index.html").read_text(encoding="utf-8")
+    for key in ("pressure_exact_bar", "min_margin_mm", "design_pressure", "arc_length_mm"):
+        assert key in formats
+    api = (site / "api" / "index.html").read_text(encoding="utf-8")
+    assert "plan_insertion" in api and "design_carrier" in api
+    assert (site / "benchmarks" / "results" / "index.html").is_file()
