@@ -83,3 +83,19 @@ def test_trial_benchmark_quick(tmp_path):
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
     assert "the same table: yes" in text and "1,000 perturbations" in text
+
+
+def test_kernels_benchmark_quick(tmp_path):
+    """The fused kernels' savings: every configuration runs and gives the same plans."""
+    spec = importlib.util.spec_from_file_location(
+        "bench_kernels", ROOT / "benchmarks" / "kernels.py"
+    )
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    out = tmp_path / "kernels.md"
+    assert bench.main(["--quick", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert "The same plans in every configuration: yes." in text
+    assert kernels.numba_in_use()  # restored
+    for name in kernels.FUSED_KERNELS:
+        assert f"| without {name} |" in text

@@ -38,11 +38,11 @@ def bending_stiffness(scale: float = 1.0) -> float:
     return E * (math.pi / 4 * (r**4 - ri**4) + math.pi * (r**2 - ri**2) * h**2)
 
 
-def flat_wall(height: float, scale: float = 1.0) -> ContactWall:
-    """A wall along y = height, the lumen below it."""
+def flat_wall(height: float, scale: float = 1.0, lower: bool = False) -> ContactWall:
+    """A wall along y = height, the lumen below it (above it if ``lower``)."""
     xs = np.linspace(-0.5 * L, 2.0 * L, 4001) * scale
     curve = PlanarCurve.from_points(xs, np.full_like(xs, height))
-    return ContactWall("outer", WallDistance(curve, free_side=-1.0))
+    return ContactWall("outer", WallDistance(curve, free_side=1.0 if lower else -1.0))
 
 
 def free_tip_surface(part: FreePart, p: float) -> float:
@@ -290,3 +290,105 @@ def test_contact_cli(capsys, tmp_path):
         assert step["contact_force_at_1to1_mN"] == pytest.approx(
             1e3 * step["contact_force_N"] / 9.5**2
         )
+
+
+def drum_wall(centre_x: float, radius: float, bottom: float) -> ContactWall:
+    """A circular wall above the carrier (the lumen outside it): centre (centre_x,
+    bottom + radius), its lowest point at height ``bottom``."""
+    t = np.linspace(-np.pi / 2 - 1.2, -np.pi / 2 + 1.2, 6001)
+    centre_y = bottom + radius
+    curve = PlanarCurve.from_points(centre_x + radius * np.cos(t), centre_y + radius * np.sin(t))
+    return ContactWall("inner", WallDistance(curve, free_side=-1.0))
+
+
+def test_contact_over_an_interval_of_a_circular_wall():
+    """A carrier pressed along a circular wall: a straight cylinder, clamped along +x,
+    whose path a wall of radius 300 mm crosses 3 mm deep, pushed against it by a flat
+    wall below that its free part meets further on. Where it lies on the circular wall
+    (the classical elastica on a circular support): its curvature is the wall's, the
+    moment there is constant, and the line load inside the interval vanishes, the forces
+    sitting at its ends. (Exactly, a frictionless support carries the line load N kappa
+    of the rod's axial force N; here N is the flat wall's force along the rod, and
+    N kappa over the interval is below 1e-3 of the end forces.)"""
+    g = cylinder()
+    p = 0.01  # 0.1 bar: a natural curvature of 4.3e-4 1/mm, towards the circular wall
+    part = FreePart(g, fr.ConstantModulus(E), L, 400)
+    left = R - H  # the left surface from the fibre
+    radius, centre_x = 300.0, 50.0
+    drum = drum_wall(centre_x, radius, left - 3.0)
+    eq = contact_equilibrium(part, p, [drum, flat_wall(-(R + H) - 3.1, lower=True)])
+    assert eq.max_penetration <= eq.penetration_tolerance
+    on_drum = sorted(c.s for c in eq.contacts if c.wall == "inner")
+    start, end = on_drum[0], on_drum[-1]
+    assert end - start > 10.0  # an interval, not a point: 15.75 mm when written
+    s = eq.s
+    inside = (s > start + 0.5) & (s < end - 0.5)
+    # in between, the left surface lies on the circular wall (to a few times the
+    # penetration tolerance, 1e-4 mm: within 1.7e-4 mm when written)
+    left_side = np.column_stack([eq.x - left * np.sin(eq.theta), eq.y + left * np.cos(eq.theta)])
+    gap = drum.distance(left_side)[0]
+    assert np.all(np.abs(gap[inside]) < 5 * eq.penetration_tolerance)
+    # 1. the curvature of the fibre is that of the wall's parallel curve at `left`
+    kappa = np.gradient(eq.theta, s)
+    np.testing.assert_allclose(kappa[inside], 1.0 / (radius + left), rtol=2e-3)
+    # 2. the moment B (kappa - kappa_nat) is constant there, and it is the moment of the
+    #    forces beyond each point (statics, independently of the constitutive law)
+    b = bending_stiffness()
+    kappa_nat = H * p * math.pi * RI**2 / b
+    moment = b * (kappa[inside] - kappa_nat)
+    # (constant to 0.23 % when written: the rod lifts off the wall by up to 1.7e-4 mm
+    # between its ends, what the penetration tolerance allows)
+    assert np.ptp(moment) < 5e-3 * abs(moment.mean())
+    forces = [(np.array(c.point), c.force * np.array(c.direction), c.s) for c in eq.contacts]
+    for k in np.flatnonzero(inside)[::20]:
+        fibre = np.array([eq.x[k], eq.y[k]])
+        statics = sum(
+            (q - fibre)[0] * f[1] - (q - fibre)[1] * f[0] for q, f, sj in forces if sj > s[k]
+        )
+        assert b * (kappa[k] - kappa_nat) == pytest.approx(statics, rel=5e-3)
+    # 3. no force inside the interval: they sit at its ends (within a node of each) ...
+    assert all(x <= start + 0.5 or x >= end - 0.5 for x in on_drum)
+    # ... where the exact line load, N kappa, is negligible: N the forces beyond along
+    # the rod, and the flat wall's force well beyond the interval
+    assert any(c.wall == "outer" and c.s > end + 10.0 for c in eq.contacts)
+    beyond = sum(f for q, f, sj in forces if sj > end - 0.5)
+    k_end = int(np.flatnonzero(inside)[-1])
+    tangent = np.array([math.cos(eq.theta[k_end]), math.sin(eq.theta[k_end])])
+    axial = abs(float(beyond @ tangent))
+    assert axial * kappa[k_end] * (end - start) < 1e-3 * eq.max_force
+
+
+@pytest.mark.parametrize("case", ["tip", "interval"])
+def test_both_quadratic_programme_solvers_give_the_same_equilibrium(case, monkeypatch):
+    """Lawson and Hanson's least-distance programme (the default) and the primal active
+    set (the fallback where the linearised constraints cannot all hold) solve the same
+    programmes: the same equilibrium."""
+    import fluidrod.contact as contact
+
+    g = cylinder()
+    part = FreePart(g, fr.ConstantModulus(E), L, 400)
+    if case == "tip":
+        p = 0.002
+        walls = [flat_wall((R - H) + 0.5 * (free_tip_surface(part, p) - (R - H)))]
+    else:
+        p = 0.01
+        walls = [drum_wall(50.0, 300.0, (R - H) - 3.0), flat_wall(-(R + H) - 3.1, lower=True)]
+    results = []
+    for solver in ("least-distance", "active-set"):
+        monkeypatch.setattr(contact, "_QP", solver)
+        results.append(contact_equilibrium(part, p, walls))
+    a, b = results
+    np.testing.assert_allclose(a.theta, b.theta, atol=1e-9)
+    assert a.normal_force == pytest.approx(b.normal_force, rel=1e-6)
+    assert [(c.s, c.wall) for c in a.contacts] == [(c.s, c.wall) for c in b.contacts]
+
+
+def test_a_lumen_narrower_than_the_carrier_is_refused_quickly():
+    """A circular wall 3 mm into the carrier's path and a flat wall 2 mm below it leave
+    the 6 mm carrier 5 mm: no equilibrium exists. Refused at once with a clear message
+    (the active set alone spent minutes on it)."""
+    g = cylinder()
+    part = FreePart(g, fr.ConstantModulus(E), L, 400)
+    walls = [drum_wall(40.0, 150.0, (R - H) - 3.0), flat_wall(-(R + H) - 2.0, lower=True)]
+    with pytest.raises(fr.FluidrodError, match="no room"):  # (in about 2 s when written)
+        contact_equilibrium(part, 0.0, walls)

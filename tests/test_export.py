@@ -7,13 +7,21 @@ from hypothesis import strategies as st
 
 import fluidrod as fr
 from fluidrod.cli import main
+from fluidrod.errors import InputError
 from fluidrod.export import (
+    CHORDAL_FRACTION,
+    FILM_FRACTION,
+    SPRUE_FRACTION,
+    VENT_FRACTION,
     MouldOptions,
     carrier_mesh,
+    chordal_tolerance,
     core_form,
     expected_volume,
+    export,
     film_outline,
     mould_halves,
+    smallest_radius,
 )
 
 
@@ -46,7 +54,7 @@ def test_carrier_with_slot_is_watertight(design):
 
 
 def test_mould_halves_reproduce_the_outer_surface(design):
-    upper, lower, outer, box = mould_halves(design, MouldOptions(features=False))
+    upper, lower, outer, box = mould_halves(design, MouldOptions(features=False), tolerance=0.05)
     for half in (upper, lower):
         check_solid(half)
     assert box.volume - upper.volume - lower.volume == pytest.approx(outer.volume, rel=1e-6)
@@ -102,6 +110,11 @@ def test_scaling_scales_every_geometry(factor):
     a = carrier_mesh(design, tolerance=0.05, slot_width=0.125)
     b = carrier_mesh(small, tolerance=0.05 * factor, slot_width=0.125 * factor)
     assert b.volume == pytest.approx(a.volume * factor**3, rel=1e-6)
+    # the defaults (tolerance, film) are the carrier's: they scale with it
+    # (the same sides around; a station along the axis may round the other way)
+    a, b = carrier_mesh(design), carrier_mesh(small)
+    assert abs(len(b.faces) - len(a.faces)) <= 0.01 * len(a.faces)
+    assert b.volume == pytest.approx(a.volume * factor**3, rel=1e-5)
     assert np.allclose(b.bounds, a.bounds * factor, atol=1e-6)
     _, la, wa = core_form(design)
     _, lb, wb = core_form(small)
@@ -115,3 +128,65 @@ def test_cli_export(tmp_path, capsys):
     )
     assert (tmp_path / "manifest.json").exists()
     assert main(["export", "paper-curved", "--what", "nozzle", "--out", str(tmp_path)]) == 2
+
+
+@pytest.mark.parametrize("factor", [1.0, 1 / 9.5])
+def test_default_tolerance_keeps_the_volume_at_every_scale(factor):
+    design = fr.load_design("synth-curved").scaled(factor)
+    tol = chordal_tolerance(design)
+    assert tol == pytest.approx(CHORDAL_FRACTION * smallest_radius(design))
+    exact = expected_volume(design)
+    mesh = carrier_mesh(design, slot_width=0.0)
+    check_solid(mesh)
+    # inscribed polygons: each circle loses at most (4/3) x (tolerance / radius) of its area
+    assert 0 < 1 - mesh.volume / exact < 4 / 3 * CHORDAL_FRACTION
+    if factor < 1:  # the former absolute default (0.05 mm) made the 1:1 carrier an 8-gon
+        coarse = carrier_mesh(design, tolerance=0.05, slot_width=0.0)
+        assert 1 - coarse.volume / exact > 0.05
+
+
+def test_mould_and_film_sizes_follow_the_carrier(tmp_path):
+    design = fr.load_design("synth-curved").scaled(1 / 9.5)
+    g = design.geometry
+    manifest = export(design, "all", tmp_path)
+    base, tip = 2 * float(g.radius(0.0)), 2 * float(g.radius(g.length))
+    mould = manifest["mould"]
+    assert mould["sprue_diameter_mm"] == pytest.approx(SPRUE_FRACTION * base)
+    assert mould["vent_diameter_mm"] == pytest.approx(VENT_FRACTION * tip)
+    assert mould["sprue_diameter_mm"] < base and mould["vent_diameter_mm"] < tip
+    assert mould["dowel_hole_diameter_mm"] == pytest.approx(8.0 / 2 + 0.2)
+    assert manifest["film"]["thickness_mm"] == pytest.approx(FILM_FRACTION * g.fibre_offset)
+    assert manifest["tolerance_of_smallest_radius"] == pytest.approx(CHORDAL_FRACTION)
+    for name in ("mould-upper.stl", "mould-lower.stl"):
+        check_solid(trimesh.load(tmp_path / name))
+
+
+@pytest.mark.parametrize(
+    "options, kwargs, words",
+    [
+        (MouldOptions(sprue_radius=1.5), {}, "wider than the carrier's base"),
+        (MouldOptions(vent_radius=0.4), {}, "wider than the carrier's tip"),
+        (MouldOptions(wall=2.0, dowel_radius=1.0), {}, "does not fit in the 2 mm mould wall"),
+        (None, {"tolerance": 0.5}, "smallest radius"),
+        (None, {"slot_width": 0.2}, "less than the fibre offset"),
+    ],
+)
+def test_sizes_that_cannot_fit_are_refused_with_the_limit(tmp_path, options, kwargs, words):
+    design = fr.load_design("synth-curved").scaled(1 / 9.5)  # base 0.82 mm, tip 0.62 mm
+    with pytest.raises(InputError, match=words):
+        export(design, "all", tmp_path / "out", options=options, **kwargs)
+    assert not (tmp_path / "out").exists()  # refused before any file is written
+
+
+def test_cli_export_sizes(tmp_path, capsys):
+    small = tmp_path / "small.toml"
+    assert main(["scale", "synth-curved", "--factor", "1/9.5", "--out", str(small)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "e"
+    argv = ["export", str(small), "--what", "mould", "--out", str(out), "--json"]
+    assert main([*argv, "--sprue-diameter", "3mm"]) == 2
+    assert "wider than the carrier's base" in capsys.readouterr().err
+    assert main([*argv, "--sprue-diameter", "0.5mm", "--tolerance", "2%"]) == 0
+    manifest = __import__("json").loads(capsys.readouterr().out)
+    assert manifest["mould"]["sprue_diameter_mm"] == pytest.approx(0.5)
+    assert manifest["tolerance_of_smallest_radius"] == pytest.approx(0.02)

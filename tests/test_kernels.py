@@ -565,3 +565,35 @@ def test_outline_distances_equal_the_separate_kernels(paper_anatomy):
         d, s = wall(outline)
         np.testing.assert_array_equal(signed[w], d)
         np.testing.assert_array_equal(foot[w], s)
+
+
+@pytest.mark.parametrize(
+    "off", [(name,) for name in kernels.FUSED_KERNELS] + [kernels.FUSED_KERNELS]
+)
+def test_each_fused_kernel_off_gives_the_same_plan_bit_for_bit(off, paper_anatomy):
+    """A fused kernel turned off: its caller takes the twins' steps, to the same plan (the
+    measurement of what each saves, benchmarks/kernels.py, relies on it)."""
+    import fluidrod as fr
+
+    design = fr.load_design("synth-curved")
+
+    def plan():
+        fr.insertion._FIELD_CACHE.clear()
+        steps = fr.plan_insertion(design, paper_anatomy, steps=6, rule="centred").steps
+        return [
+            (s.pressure_grid, s.pressure_exact, s.window, s.windows, s.window_reason)
+            + (s.inner, s.outer, s.inner_at_grid, s.outer_at_grid, s.margin, s.margin_pressure)
+            + (s.outline.tobytes(), s.fibre.tobytes())
+            for s in steps
+        ]
+
+    full = plan()
+    with kernels.fused_kernels_off(*off):
+        assert plan() == full
+    assert kernels._FUSED_OFF == frozenset()
+
+
+def test_fused_kernels_off_refuses_unknown_names():
+    with pytest.raises(ValueError, match="not fused kernels: bilinear"):
+        with kernels.fused_kernels_off("bilinear"):
+            pass

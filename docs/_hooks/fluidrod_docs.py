@@ -122,7 +122,7 @@ def _design_example() -> str:
     import fluidrod as fr
 
     lines, cut = [], False
-    for line in fr.design_to_toml(fr.load_design("paper-curved")).splitlines():
+    for line in fr.design_to_toml(fr.load_design("paper-curved"), record=False).splitlines():
         if line.startswith("    "):
             if not cut:
                 lines += [line, "    # ... (the table goes on, six values a line)"]

@@ -28,9 +28,13 @@ __all__ = ["main"]
 
 
 def _print_json(data: object) -> None:
-    from .tables import meaningful
+    """Print ``data`` as JSON; an object gets its ``provenance`` (the version, the
+    command, the hashes of the files named on the command line, the dependencies)."""
+    from .tables import meaningful, with_provenance
 
-    text = json.dumps(meaningful(data), indent=2, allow_nan=False, default=_json_default)
+    text = json.dumps(
+        meaningful(with_provenance(data)), indent=2, allow_nan=False, default=_json_default
+    )
     sys.stdout.write(text + "\n")
 
 
@@ -807,19 +811,27 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    from .export import MouldOptions, export
+    from .export import MouldOptions, export, smallest_radius
 
     design = _load_design(args.design)
+
+    def diameter(text: str | None, option: str) -> float | None:
+        return None if text is None else parse_quantity(text, "length", option) / 2
+
     options = MouldOptions(
         wall=parse_quantity(args.mould_wall, "length", "--mould-wall"),
         shrinkage=args.shrinkage,
+        sprue_radius=diameter(args.sprue_diameter, "--sprue-diameter"),
+        vent_radius=diameter(args.vent_diameter, "--vent-diameter"),
+        dowel_radius=diameter(args.dowel_diameter, "--dowel-diameter"),
     )
+    film = args.film_thickness
     manifest = export(
         design,
         args.what,
         args.out,
-        tolerance=parse_quantity(args.tolerance, "length", "--tolerance"),
-        slot_width=parse_quantity(args.film_thickness, "length", "--film-thickness"),
+        tolerance=parse_fraction_or_length(args.tolerance, "--tolerance", smallest_radius(design)),
+        slot_width=None if film is None else parse_quantity(film, "length", "--film-thickness"),
         options=options,
     )
     if args.json:
@@ -1300,9 +1312,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("design")
     p.add_argument("--what", choices=["carrier", "mould", "core", "film", "all"], default="all")
     p.add_argument("--out", required=True, metavar="DIR")
-    p.add_argument("--tolerance", default="0.05mm", help="chordal tolerance of the meshes")
-    p.add_argument("--film-thickness", default="0.125mm", help="slot film (= slot width)")
+    p.add_argument(
+        "--tolerance",
+        default="1%",
+        help="chordal tolerance of the meshes: a length, or a percentage of the carrier's "
+        "smallest radius (cavity or outer tip)",
+    )
+    p.add_argument(
+        "--film-thickness",
+        help="slot film (= slot width); default 7.6 %% of the fibre offset h (the paper's "
+        "0.125 mm at h = 1.65 mm)",
+    )
     p.add_argument("--mould-wall", default="8mm", help="mould wall around the carrier")
+    p.add_argument(
+        "--sprue-diameter", help="default 56 %% of the carrier's base diameter, at most all of it"
+    )
+    p.add_argument(
+        "--vent-diameter", help="default 20 %% of the carrier's tip diameter, at most all of it"
+    )
+    p.add_argument(
+        "--dowel-diameter", help="dowel pins; default half the mould wall (holes 0.2 mm wider)"
+    )
     p.add_argument("--shrinkage", type=float, default=0.0, help="allowance, e.g. 0.01 for 1 %%")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_export, out_is="folder")
@@ -1439,10 +1469,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     # second) costs more than they save, so the command line uses the NumPy kernels
     # unless FLUIDROD_NUMBA=1 asks for them (the Python API uses them when installed)
     from .kernels import numba_kernels
+    from .outputs import recorded_command
 
     previous = _on_sigterm()
+    command = ["fluidrod", *(sys.argv[1:] if argv is None else argv)]
     try:
-        with warnings.catch_warnings(), numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"):
+        with (
+            warnings.catch_warnings(),
+            recorded_command(command),
+            numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"),
+        ):
             # numpy's RuntimeWarnings (overflow in a trial step, ...) are not for users
             warnings.simplefilter("ignore", RuntimeWarning)
             _check_outputs(args)

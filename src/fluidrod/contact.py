@@ -21,8 +21,10 @@ contact the shape is the contact-free model's to round-off) with bending stiffne
 ``E I3`` at its middle; the energy of an interval is ``B (Δθ - Δθ_nat)^2 / (2 Δs)``.
 The constrained minimum is found by sequential quadratic programming with the energy's
 exact Hessian (constant and tridiagonal, factorised once) and analytic gradients of
-every constraint, each quadratic programme by a primal active set (its multipliers are
-the forces). Only outline points near a wall are constraints; after each step every
+every constraint, each quadratic programme as Lawson and Hanson's least-distance
+programme by scipy's NNLS (a primal active set where its linearised constraints cannot
+all hold; three such rounds in a row: the walls leave the carrier no room); its
+multipliers are the forces. Only outline points near a wall are constraints; after each step every
 point is checked and any that comes near a wall joins them.
 
 Limits (also in docs/model.md): planar, quasi-static, rigid walls, the carrier's section
@@ -525,10 +527,11 @@ def _solve(
     rounds: int = 60,
 ) -> tuple[FloatArray, list, int, float, NDArray[np.intp]]:
     """Sequential quadratic programming with the energy's exact (constant, tridiagonal)
-    Hessian and the constraints linearised; each quadratic programme by a primal active
-    set on its constraints. Returns the angle deviations, the forces (wall, points,
-    multipliers), the iterations and the penetration left (mm)."""
-    from scipy.linalg import cho_solve_banded, cholesky_banded
+    Hessian and the constraints linearised; each quadratic programme as a least-distance
+    programme (:func:`_qp_least_distance`), or by a primal active set (:func:`_qp`).
+    Returns the angle deviations, the forces (wall, points, multipliers), the iterations
+    and the penetration left (mm)."""
+    from scipy.linalg import cho_solve_banded, cholesky_banded, solve_banded
 
     n = len(chain.s) - 1
     w = chain.weight
@@ -542,6 +545,15 @@ def _solve(
     def h_solve(rhs: FloatArray) -> FloatArray:
         return cho_solve_banded((factor, False), rhs)
 
+    # H = U^T U with U upper bidiagonal: U^-1 and U^-T by banded triangular solves
+    lower_t = np.vstack([factor[1], np.append(factor[0, 1:], 0.0)])
+
+    def u_solve(rhs: FloatArray) -> FloatArray:
+        return solve_banded((0, 1), factor, rhs)
+
+    def ut_solve(rhs: FloatArray) -> FloatArray:
+        return solve_banded((1, 0), lower_t, rhs)
+
     u = np.zeros(n) if u0 is None else np.array(u0, dtype=float)
     everything = np.arange(len(chain.point_node))
     # 1. from a deep penetration, first near the constrained minimum by exterior penalties
@@ -552,6 +564,7 @@ def _solve(
     penetration = math.inf
     # 2. sequential quadratic programming: the exact equilibrium and its multipliers
     iteration = 0
+    infeasible = 0
     while iteration < rounds:
         iteration += 1
         theta = chain.angles(u)
@@ -575,7 +588,24 @@ def _solve(
         close = max(0.01 * chain.s[-1], 4.0 * max(-float(gap_all.min()), 0.0))
         near = np.flatnonzero((gap_all < close) | np.isin(keys, working))
         start = np.flatnonzero(np.isin(keys[near], working)).tolist()
-        step, lam, chosen = _qp(h_solve, gradient, gap_all[near], jac_all[near], start, tol)
+        solved = None
+        if _QP == "least-distance":
+            solved = _qp_least_distance(
+                h_solve, u_solve, ut_solve, gradient, gap_all[near], jac_all[near]
+            )
+            # linearised constraints that cannot all hold: a step from far away, or a
+            # lumen narrower than the carrier; three rounds in a row are the latter
+            infeasible = 0 if solved is not None else infeasible + 1
+            if infeasible >= 3:
+                raise InputError(
+                    "contact: the walls leave the carrier no room: the linearised "
+                    f"constraints of its outline cannot all hold ({infeasible} rounds in a "
+                    f"row; penetration {max(-float(gap_all.min()), 0.0):.3g} mm); is the "
+                    "lumen narrower than the carrier?"
+                )
+        if solved is None:  # the primal active set: a step in the least-squares sense
+            solved = _qp(h_solve, gradient, gap_all[near], jac_all[near], start, tol)
+        step, lam, chosen = solved
         active = [int(near[k]) for k in chosen]
         working = keys[np.array(active, dtype=np.intp)]
         # a trust region: no angle turns by more than 0.2 rad in one step (the
@@ -697,6 +727,45 @@ def _h_times(w: FloatArray, u: FloatArray) -> FloatArray:
     out = t.copy()
     out[:-1] -= t[1:]
     return out
+
+
+#: the quadratic programmes' solver: "least-distance" (Lawson and Hanson's LDP by
+#: scipy's NNLS, the default) or "active-set" (the primal-dual active set below)
+_QP = "least-distance"
+
+
+def _qp_least_distance(h_solve, u_solve, ut_solve, gradient, gap, jac):
+    """min 1/2 d^T H d + gradient^T d subject to gap + jac d >= 0, as a least-distance
+    programme (Lawson and Hanson, Solving Least Squares Problems, ch. 23): with H = U^T U
+    and z = U (d - d0), d0 = -H^-1 gradient, it is min 1/2 |z|^2 subject to G z >= h,
+    G = jac U^-1, h = -(gap + jac d0), whose solution is z = G^T l with the multipliers
+    l = u / (1 - h^T u) of u = argmin |E u - f|, u >= 0, E = [G^T; h^T], f = (0, .., 1)
+    (scipy.optimize.nnls, compiled; indifferent to nearly dependent constraints, the
+    points of an outline lying along a wall). Returns the step, the positive multipliers
+    (N) and their rows; None if the linearised constraints cannot all hold (then
+    ``E u = f`` has a solution and ``1 - h^T u`` vanishes)."""
+    from scipy.optimize import nnls
+
+    base = h_solve(-gradient)  # the unconstrained step d0
+    if not len(gap):
+        return base, np.zeros(0), []
+    q = gap + jac @ base
+    if np.all(q >= 0.0):  # the unconstrained step keeps every gap
+        return base, np.zeros(0), []
+    g_t = ut_solve(jac.T)  # G^T = U^-T J^T, (n, m)
+    e = np.vstack([g_t, -q[None, :]])
+    f = np.zeros(len(e))
+    f[-1] = 1.0
+    u, _ = nnls(e, f, maxiter=20 * e.shape[1] + 100)
+    r = e @ u - f
+    denominator = -float(r[-1])  # 1 - h^T u: in (0, 1] where the programme is feasible
+    if not denominator > 1e-9:
+        return None
+    lam = u / denominator
+    z = g_t @ lam
+    step = base + u_solve(z)
+    active = [int(i) for i in np.flatnonzero(lam > 0)]
+    return step, lam[active], active
 
 
 def _qp(h_solve, gradient, gap, jac, start: list[int], tol: float):

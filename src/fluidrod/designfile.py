@@ -56,6 +56,7 @@ from .geometry import (
     ZeroCurvature,
 )
 from .material import ConstantModulus, TabulatedModulus
+from .outputs import provenance
 from .schema import check_keys, check_table
 from .tables import atomic_write_text, read_columns
 from .units import BAR, parse_quantity
@@ -97,6 +98,7 @@ _TOP_KEYS = {
     "intrinsic_curvature",
     "material",
     "rigid_segments",
+    "provenance",
 }
 
 
@@ -344,10 +346,12 @@ def _toml_value(v: Any) -> str:
     raise TypeError(type(v))
 
 
-def design_to_toml(design: Design, folder: str | Path | None = None) -> str:
+def design_to_toml(design: Design, folder: str | Path | None = None, *, record: bool = True) -> str:
     """The design as a self-contained TOML design file (:meth:`Design.to_dict`, tables
     written out). An anatomy given by path is written relative to ``folder`` (the file's
-    folder) if given."""
+    folder) if given. With ``record`` a ``[provenance]`` table ends the file (fluidrod's
+    version, the command, the dependencies' versions and the SHA-256 of the files named
+    on the command line, :func:`fluidrod.outputs.provenance`); reading ignores it."""
     data = design.to_dict()
     anatomy = data.get("anatomy")
     if folder is not None and anatomy is not None:
@@ -378,6 +382,15 @@ def design_to_toml(design: Design, folder: str | Path | None = None) -> str:
     for segment in data.get("rigid_segments", []):
         lines += ["", "[[rigid_segments]]"]
         lines += [f"{k} = {_toml_value(v)}" for k, v in segment.items()]
+    if record:
+        lines += ["", "[provenance]  # what wrote this file (a record, not read back)"]
+        made = provenance()
+        for k in ("fluidrod", "command", "python"):
+            lines.append(f"{k} = {_toml_value(made[k])}")
+        for name in ("dependencies", "inputs_sha256"):
+            if made[name]:
+                lines += ["", f"[provenance.{name}]"]
+                lines += [f"{json.dumps(k)} = {_toml_value(v)}" for k, v in made[name].items()]
     return "\n".join(lines) + "\n"
 
 

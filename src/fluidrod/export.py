@@ -18,13 +18,30 @@ design, fluidrod writes
 
 The plane of the curve is z = 0. Meshes use trimesh (booleans by manifold3d), drawings
 ezdxf; both are the ``cad`` extra. Lengths in mm.
+
+Everything that has a size is sized by the carrier unless it is given, so that a design
+exports alike at every scale (a 1:1 carrier is not an octagon and is not fed through a
+sprue four times its diameter):
+
+* the chordal tolerance of the meshes is :data:`CHORDAL_FRACTION` (1 %) of the carrier's
+  smallest radius (the cavity's or the outer tip's): every circle gets the same number of
+  sides at every scale, and the carrier's volume is within 0.3 % of Pappus's integral;
+* the slot film is :data:`FILM_FRACTION` of the fibre offset h thick (the paper's
+  0.125 mm film at h = 1.65 mm);
+* the sprue's radius is :data:`SPRUE_FRACTION` of the carrier's base radius, the vent's
+  :data:`VENT_FRACTION` of its tip radius (1.5 mm and 0.4 mm for a 9.5:1 carrier with
+  r = 2.7 mm and 2.0 mm), the dowels' a quarter of the mould wall.
+
+A size that is given and cannot fit (a sprue wider than the carrier's base, a vent wider
+than its tip, a film as thick as h, a dowel hole that breaks through the mould wall) is
+refused with the limit.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
 
@@ -38,16 +55,70 @@ from .rod import shape
 from .tables import atomic_write_text
 
 __all__ = [
+    "CHORDAL_FRACTION",
+    "FILM_FRACTION",
+    "SPRUE_FRACTION",
+    "VENT_FRACTION",
     "MouldOptions",
     "carrier_mesh",
+    "chordal_tolerance",
     "core_form",
     "expected_volume",
     "export",
     "film_outline",
+    "film_thickness",
     "mould_halves",
+    "smallest_radius",
 ]
 
 FloatArray = NDArray[np.float64]
+
+#: default chordal tolerance of the meshes, as a fraction of the carrier's smallest radius
+CHORDAL_FRACTION = 0.01
+#: default slot film thickness as a fraction of the fibre offset h (0.125 mm at 1.65 mm)
+FILM_FRACTION = 0.125 / 1.65
+#: default sprue radius as a fraction of the carrier's base radius (1.5 mm at 2.7 mm)
+SPRUE_FRACTION = 1.5 / 2.7
+#: default vent radius as a fraction of the carrier's tip radius (0.4 mm at 2.0 mm)
+VENT_FRACTION = 0.4 / 2.0
+
+
+def smallest_radius(design: Design) -> float:
+    """The carrier's smallest radius (mm): the cavity's or the outer surface's least."""
+    g = design.geometry
+    s = np.linspace(0.0, g.length, 401)
+    return float(min(g.cavity_radius, float(np.min(g.radius(s)))))
+
+
+def chordal_tolerance(design: Design, tolerance: float | None = None) -> float:
+    """The meshes' chordal tolerance (mm): ``tolerance`` checked, or by default
+    :data:`CHORDAL_FRACTION` of the carrier's smallest radius."""
+    if tolerance is None:
+        return CHORDAL_FRACTION * smallest_radius(design)
+    if not (math.isfinite(tolerance) and tolerance > 0):
+        raise InputError(f"tolerance: {tolerance!r} mm; expected a positive chordal tolerance")
+    limit = smallest_radius(design)
+    if tolerance >= limit:
+        raise InputError(
+            f"tolerance: {tolerance:g} mm; expected less than the carrier's smallest radius "
+            f"({limit:.4g} mm; the default is {100 * CHORDAL_FRACTION:g} % of it, "
+            f"{CHORDAL_FRACTION * limit:.3g} mm)"
+        )
+    return float(tolerance)
+
+
+def film_thickness(design: Design, thickness: float | None = None) -> float:
+    """The slot film's thickness (mm): ``thickness`` checked (0 < t < h), or by default
+    :data:`FILM_FRACTION` of the fibre offset h."""
+    h = design.geometry.fibre_offset
+    if thickness is None:
+        return FILM_FRACTION * h
+    if not (math.isfinite(thickness) and 0 < thickness < h):
+        raise InputError(
+            f"film thickness: {thickness!r} mm; expected more than 0 and less than the fibre "
+            f"offset ({h:g} mm; the default is {FILM_FRACTION * h:.3g} mm)"
+        )
+    return float(thickness)
 
 
 def _trimesh():
@@ -161,19 +232,24 @@ def _slot(axis: Axis, design: Design, width: float, stop: float):
 def carrier_mesh(
     design: Design,
     *,
-    tolerance: float = 0.05,
-    slot_width: float = 0.125,
+    tolerance: float | None = None,
+    slot_width: float | None = None,
     tip_wall: float | None = None,
 ):
     """The carrier as a watertight mesh (trimesh), unpressurised, in mm.
 
+    ``tolerance``: chordal tolerance (mm; default :func:`chordal_tolerance`).
     ``tip_wall``: thickness of the closed tip (default the cavity radius).
-    ``slot_width``: the film's thickness (0 for no slot).
+    ``slot_width``: the film's thickness (mm; 0 for no slot; default
+    :func:`film_thickness`).
     """
     trimesh = _trimesh()
     g = design.geometry
-    if not tolerance > 0:
-        raise InputError(f"tolerance: {tolerance!r} mm; expected > 0")
+    tolerance = chordal_tolerance(design, tolerance)
+    if slot_width is None:
+        slot_width = film_thickness(design)
+    elif slot_width != 0:
+        slot_width = film_thickness(design, slot_width)
     axis = _axis(design, tolerance)
     ri = g.cavity_radius
     wall = ri if tip_wall is None else tip_wall
@@ -214,13 +290,18 @@ def expected_volume(design: Design, tip_wall: float | None = None) -> float:
 
 @dataclass(frozen=True)
 class MouldOptions:
-    """Mould parameters (mm; shrinkage as a fraction)."""
+    """Mould parameters (mm; shrinkage as a fraction).
+
+    ``sprue_radius``, ``vent_radius`` and ``dowel_radius`` of None are sized by the
+    carrier and the wall (:meth:`for_design`: :data:`SPRUE_FRACTION` of the base radius,
+    :data:`VENT_FRACTION` of the tip radius, a quarter of the wall).
+    """
 
     wall: float = 8.0
     shrinkage: float = 0.0
-    sprue_radius: float = 1.5
-    vent_radius: float = 0.4
-    dowel_radius: float = 2.0
+    sprue_radius: float | None = None
+    vent_radius: float | None = None
+    dowel_radius: float | None = None
     dowel_clearance: float = 0.1
     core_print: float = 10.0
     features: bool = True
@@ -228,6 +309,8 @@ class MouldOptions:
     def __post_init__(self) -> None:
         for name in ("wall", "sprue_radius", "vent_radius", "dowel_radius", "core_print"):
             value = getattr(self, name)
+            if value is None and name in ("sprue_radius", "vent_radius", "dowel_radius"):
+                continue
             if not (math.isfinite(value) and value > 0):
                 raise InputError(f"mould {name}: {value!r} mm; expected a positive length")
         if not (math.isfinite(self.dowel_clearance) and self.dowel_clearance >= 0):
@@ -238,12 +321,48 @@ class MouldOptions:
                 "(e.g. 0.01 for 1 %)"
             )
 
+    def for_design(self, design: Design) -> MouldOptions:
+        """These options with every size filled in for ``design`` and checked: a sprue no
+        wider than the carrier's base, a vent no wider than its tip, dowel holes (with
+        their clearance) inside half the wall. Refused with the limit otherwise."""
+        g = design.geometry
+        base, tip = float(g.radius(0.0)), float(g.radius(g.length))
+        sprue = SPRUE_FRACTION * base if self.sprue_radius is None else self.sprue_radius
+        vent = VENT_FRACTION * tip if self.vent_radius is None else self.vent_radius
+        dowel = self.wall / 4 if self.dowel_radius is None else self.dowel_radius
+        if sprue > base:
+            raise InputError(
+                f"sprue diameter {2 * sprue:g} mm: wider than the carrier's base "
+                f"({2 * base:.4g} mm); the default is {2 * SPRUE_FRACTION * base:.3g} mm"
+            )
+        if vent > tip:
+            raise InputError(
+                f"vent diameter {2 * vent:g} mm: wider than the carrier's tip "
+                f"({2 * tip:.4g} mm); the default is {2 * VENT_FRACTION * tip:.3g} mm"
+            )
+        if dowel + self.dowel_clearance >= self.wall / 2:
+            raise InputError(
+                f"dowel hole diameter {2 * (dowel + self.dowel_clearance):g} mm (with the "
+                f"clearance): does not fit in the {self.wall:g} mm mould wall; expected a "
+                f"hole radius below half the wall ({self.wall / 2:g} mm)"
+            )
+        return replace(self, sprue_radius=sprue, vent_radius=vent, dowel_radius=dowel)
 
-def mould_halves(design: Design, options: MouldOptions | None = None, *, tolerance: float = 0.05):
-    """Two mould halves (z >= 0 and z <= 0) as watertight meshes, and the moulded shape."""
+
+def mould_halves(
+    design: Design, options: MouldOptions | None = None, *, tolerance: float | None = None
+):
+    """Two mould halves (z >= 0 and z <= 0) as watertight meshes, and the moulded shape.
+
+    ``tolerance``: chordal tolerance (mm; default :func:`chordal_tolerance`); the sizes
+    the options leave open are the carrier's (:meth:`MouldOptions.for_design`).
+    """
     trimesh = _trimesh()
-    o = options or MouldOptions()
+    o = (options or MouldOptions()).for_design(design)
+    assert o.sprue_radius is not None and o.vent_radius is not None
+    assert o.dowel_radius is not None
     g = design.geometry
+    tolerance = chordal_tolerance(design, tolerance)
     axis = _axis(design, tolerance)
     grow = 1.0 + o.shrinkage
     seg = _around(float(axis.radius.max()), tolerance)
@@ -367,21 +486,23 @@ def export(
     what: str,
     out: str | Path,
     *,
-    tolerance: float = 0.05,
-    slot_width: float = 0.125,
+    tolerance: float | None = None,
+    slot_width: float | None = None,
     options: MouldOptions | None = None,
 ) -> dict:
     """Write the manufacturing files (``what``: carrier, mould, core, film or all) and a
-    ``manifest.json``; returns the manifest."""
+    ``manifest.json``; returns the manifest.
+
+    ``tolerance`` (chordal, mm), ``slot_width`` (the film's thickness, mm) and the mould's
+    sizes default to the carrier's (:func:`chordal_tolerance`, :func:`film_thickness`,
+    :meth:`MouldOptions.for_design`); given ones that cannot fit are refused. All are
+    checked before any file is written.
+    """
     if what not in ("carrier", "mould", "core", "film", "all"):
         raise InputError(f"what: {what!r}; expected carrier, mould, core, film or all")
-    if not (math.isfinite(tolerance) and tolerance > 0):
-        raise InputError(f"tolerance: {tolerance!r} mm; expected a positive chordal tolerance")
-    if not (math.isfinite(slot_width) and 0 < slot_width < design.geometry.fibre_offset):
-        raise InputError(
-            f"film thickness: {slot_width!r} mm; expected more than 0 and less than the fibre "
-            f"offset ({design.geometry.fibre_offset:g} mm)"
-        )
+    tolerance = chordal_tolerance(design, tolerance)
+    slot_width = film_thickness(design, slot_width)
+    o = (options or MouldOptions()).for_design(design)
     out = ensure_folder(out)
     g = design.geometry
     manifest: dict = {
@@ -389,6 +510,7 @@ def export(
         "scale": design.scale,
         "units": "mm",
         "tolerance_mm": tolerance,
+        "tolerance_of_smallest_radius": tolerance / smallest_radius(design),
         "files": {},
     }
     if what in ("carrier", "all"):
@@ -406,15 +528,17 @@ def export(
             "tip_radius_mm": float(g.radius(g.length)),
         }
     if what in ("mould", "all"):
-        upper, lower, _, _ = mould_halves(design, options, tolerance=tolerance)
+        upper, lower, _, _ = mould_halves(design, o, tolerance=tolerance)
         atomic_write(out / "mould-upper.stl", partial(_export_mesh, upper, "stl"))
         atomic_write(out / "mould-lower.stl", partial(_export_mesh, lower, "stl"))
-        o = options or MouldOptions()
+        assert o.sprue_radius is not None and o.vent_radius is not None
+        assert o.dowel_radius is not None
         manifest["files"]["mould-upper.stl"] = "mould half z >= 0"
         manifest["files"]["mould-lower.stl"] = "mould half z <= 0"
         manifest["mould"] = {
             "extents_mm": upper.extents.tolist(),
             "shrinkage": o.shrinkage,
+            "wall_mm": o.wall,
             "dowel_hole_diameter_mm": 2 * (o.dowel_radius + o.dowel_clearance),
             "sprue_diameter_mm": 2 * o.sprue_radius,
             "vent_diameter_mm": 2 * o.vent_radius,

@@ -301,6 +301,41 @@ def _kernels() -> _Compiled | None:
     return _compiled() if _USE_NUMBA else None
 
 
+#: the numba-only kernels that fuse the steps of the twins above into one call
+FUSED_KERNELS = (
+    "fine_table",
+    "polyline_distance",
+    "smallest_clearance",
+    "outline_clearances",
+    "clearance_roots",
+    "step_scan",
+    "outline_distances",
+)
+_FUSED_OFF: frozenset[str] = frozenset()
+
+
+def _fused_kernel(name: str) -> _Compiled | None:
+    """The numba kernels for the fused kernel ``name``; ``None`` without numba or while
+    :func:`fused_kernels_off` turns it off (its caller then takes the twins' steps)."""
+    return None if name in _FUSED_OFF else _kernels()
+
+
+@contextlib.contextmanager
+def fused_kernels_off(*names: str) -> Iterator[None]:
+    """Within the block, the fused kernels ``names`` (of :data:`FUSED_KERNELS`) return
+    ``None``, so that their callers take the same steps with the twin kernels; for
+    measuring what each saves (benchmarks/kernels.py) and testing that both paths agree."""
+    global _FUSED_OFF
+    unknown = sorted(set(names) - set(FUSED_KERNELS))
+    if unknown:
+        raise ValueError(f"not fused kernels: {', '.join(unknown)}; expected {FUSED_KERNELS}")
+    before, _FUSED_OFF = _FUSED_OFF, frozenset(names) | _FUSED_OFF
+    try:
+        yield
+    finally:
+        _FUSED_OFF = before
+
+
 def use_numba(enabled: bool) -> bool:
     """Use the numba kernels (if numba is installed) or the NumPy ones; returns whether
     the numba kernels are in use now (``False`` without numba)."""
@@ -431,7 +466,7 @@ def polyline_distance(
     """Signed distance (mm) and foot arc length (mm) of ``points`` (N, 2) mm to the
     polyline: :func:`nearest_vertex` and :func:`project_on_segments` in one compiled pass
     (the same values); ``None`` when the numba kernels are not in use."""
-    compiled = _kernels()
+    compiled = _fused_kernel("polyline_distance")
     if compiled is None:
         return None
     b = boxes()
@@ -532,7 +567,7 @@ def smallest_clearance(
     ``None`` when the numba kernels are not in use: the NumPy steps are
     :meth:`fluidrod.curves.WallDistance.smallest`'s own.
     """
-    compiled = _kernels()
+    compiled = _fused_kernel("smallest_clearance")
     if compiled is None:
         return None
     result: tuple[FloatArray, NDArray[np.intp], FloatArray] = compiled.smallest_clearance(
@@ -599,7 +634,7 @@ def outline_clearances(
     ``None`` when the numba kernels are not in use (the caller then takes those steps
     with the kernels above).
     """
-    compiled = _kernels()
+    compiled = _fused_kernel("outline_clearances")
     if compiled is None:
         return None
     result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.outline_clearances(
@@ -621,7 +656,7 @@ def outline_distances(
     exact signed distance and foot arc length (mm) to each of one or two walls
     ``tables``, (W, M) (as :func:`nearest_vertex` and :func:`project_on_segments`), in
     one compiled pass; ``None`` when the numba kernels are not in use."""
-    compiled = _kernels()
+    compiled = _fused_kernel("outline_distances")
     if compiled is None:
         return None
     result: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray] = (
@@ -682,7 +717,7 @@ def clearance_roots(
 
     ``None`` when the numba kernels are not in use.
     """
-    compiled = _kernels()
+    compiled = _fused_kernel("clearance_roots")
     if compiled is None:
         return None
     roots, status = compiled.clearance_roots(
@@ -731,7 +766,7 @@ def step_scan(
     :func:`clearance_roots` of that scan. Returns the clearances (W, P) mm, which are
     exact and which computed, and the window edges (W, P) MPa (nan where none); ``None``
     when the numba kernels are not in use."""
-    compiled = _kernels()
+    compiled = _fused_kernel("step_scan")
     if compiled is None:
         return None
     pressures = np.ascontiguousarray(pressures, dtype=np.float64)
@@ -777,7 +812,7 @@ def fine_table(
     ``None`` when the numba kernels are not in use (the NumPy steps are
     :class:`fluidrod.curves.WallDistance`'s own).
     """
-    compiled = _kernels()
+    compiled = _fused_kernel("fine_table")
     if compiled is None:
         return None
     nx, ny = vertex.shape

@@ -20,12 +20,21 @@ import os
 import stat
 import sys
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from .errors import OutputError
 
-__all__ = ["atomic_write", "check_output", "ensure_folder", "provenance", "write_manifest"]
+__all__ = [
+    "atomic_write",
+    "check_output",
+    "command_line_inputs",
+    "ensure_folder",
+    "provenance",
+    "recorded_command",
+    "write_manifest",
+]
 
 Writer = Callable[[Path], None]
 
@@ -158,9 +167,60 @@ def _sha256(path: Path) -> str:
     return digest.hexdigest()
 
 
-def provenance(inputs: Iterable[str | os.PathLike] = ()) -> dict:
-    """What made an output: fluidrod's version, the command, the inputs' SHA-256 and the
-    key dependencies' versions (JSON-ready)."""
+#: the command being run (set by the command line, :func:`recorded_command`); None in
+#: the Python API, where the record names ``sys.argv`` (the script or the kernel)
+_COMMAND: list[str] | None = None
+
+
+@contextmanager
+def recorded_command(command: list[str]) -> Iterator[None]:
+    """Within the block, outputs record ``command`` as what made them (the command line
+    sets it to ``["fluidrod", *argv]``)."""
+    global _COMMAND
+    before, _COMMAND = _COMMAND, list(command)
+    try:
+        yield
+    finally:
+        _COMMAND = before
+
+
+def _command() -> list[str]:
+    if _COMMAND is not None:
+        return list(_COMMAND)
+    return [Path(sys.argv[0]).name, *sys.argv[1:]] if sys.argv else []
+
+
+#: options whose value is a file fluidrod writes, not an input
+OUTPUT_OPTIONS = ("--out", "--csv", "--plot", "--animate")
+
+
+def command_line_inputs(argv: Iterable[str] | None = None) -> list[str]:
+    """The input files named on the command line (``sys.argv[1:]`` by default): every
+    argument, or the value of an ``--option=value`` argument, that names an existing
+    regular file, except the values of the output options (:data:`OUTPUT_OPTIONS`)."""
+    tokens = _command()[1:] if argv is None else list(argv)
+    found: list[str] = []
+    for i, token in enumerate(tokens):
+        if token.startswith("--") and "=" in token:
+            option, candidate = token.split("=", 1)
+            if option in OUTPUT_OPTIONS:
+                continue
+        else:
+            option, candidate = "", token
+        if (i > 0 and tokens[i - 1] in OUTPUT_OPTIONS) or candidate.startswith("-"):
+            continue
+        try:
+            if candidate and Path(candidate).is_file() and candidate not in found:
+                found.append(candidate)
+        except (OSError, ValueError):
+            continue
+    return found
+
+
+def provenance(inputs: Iterable[str | os.PathLike] | None = None) -> dict:
+    """What made an output: fluidrod's version, the command (the command line's, or
+    ``sys.argv`` in the Python API), the inputs' SHA-256 (the given files; by default the files named on the command line,
+    :func:`command_line_inputs`) and the key dependencies' versions (JSON-ready)."""
     from importlib import metadata
 
     from ._version import __version__
@@ -172,13 +232,13 @@ def provenance(inputs: Iterable[str | os.PathLike] = ()) -> dict:
         except metadata.PackageNotFoundError:
             continue
     hashes = {}
-    for item in inputs:
+    for item in command_line_inputs() if inputs is None else inputs:
         p = Path(item)
         if p.is_file():
             hashes[str(item)] = _sha256(p)
     return {
         "fluidrod": __version__,
-        "command": [Path(sys.argv[0]).name, *sys.argv[1:]] if sys.argv else [],
+        "command": _command(),
         "python": sys.version.split()[0],
         "dependencies": versions,
         "inputs_sha256": hashes,
@@ -189,7 +249,7 @@ def write_manifest(
     folder: str | os.PathLike,
     files: dict[str, str],
     *,
-    inputs: Iterable[str | os.PathLike] = (),
+    inputs: Iterable[str | os.PathLike] | None = None,
     extra: dict | None = None,
     name: str = "manifest.json",
 ) -> Path:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
-from .outputs import atomic_write
+from .outputs import atomic_write, provenance
 
 __all__ = [
     "atomic_write_text",
@@ -26,6 +26,7 @@ __all__ = [
     "html_table",
     "meaningful",
     "read_columns",
+    "with_provenance",
     "write_csv",
     "write_json",
 ]
@@ -95,10 +96,28 @@ def meaningful(data: object, digits: int = 12) -> object:
     return data
 
 
-def write_json(path: str | os.PathLike, data: object, digits: int = 12) -> Path:
+def with_provenance(data: object, inputs: Iterable[str | os.PathLike] | None = None) -> object:
+    """``data`` with a ``provenance`` key (:func:`fluidrod.outputs.provenance`: fluidrod's
+    version, the command, the inputs' SHA-256, the dependencies' versions) if it is a
+    dict without one; anything else unchanged."""
+    if isinstance(data, dict) and "provenance" not in data:
+        return {**data, "provenance": provenance(inputs)}
+    return data
+
+
+def write_json(
+    path: str | os.PathLike,
+    data: object,
+    digits: int = 12,
+    *,
+    inputs: Iterable[str | os.PathLike] | None = None,
+) -> Path:
     """Write JSON atomically (indent 2, floats to ``digits`` significant digits; 17
-    reads back bit for bit, for caches)."""
-    return atomic_write_text(path, json.dumps(meaningful(data, digits), indent=2) + "\n")
+    reads back bit for bit, for caches). A dict gets its ``provenance``
+    (:func:`with_provenance`; ``inputs`` default to the files named on the command
+    line)."""
+    text = json.dumps(meaningful(with_provenance(data, inputs), digits), indent=2)
+    return atomic_write_text(path, text + "\n")
 
 
 def write_csv(

@@ -43,7 +43,7 @@ import numpy as np
 from .cochlea import ESCUDE_A_RANGE, escude_anatomy
 from .errors import InputError, OutputError
 from .outputs import atomic_write, ensure_folder, write_manifest
-from .tables import meaningful
+from .tables import meaningful, with_provenance
 from .uncertainty import DEFAULT_UNCERTAINTY, Uncertainty
 
 __all__ = [
@@ -494,7 +494,9 @@ def _finish(spec, folder: Path, plan, digest, timings, wall, executor, workers) 
     atomic_write(folder / "patients.parquet", lambda tmp: pq.write_table(table, tmp))
     rows = table.to_pylist()
     summary = _summary(spec, rows, timings, wall, executor, workers, digest)
-    atomic_write(folder / "summary.json", json.dumps(meaningful(summary), indent=2) + "\n")
+    atomic_write(
+        folder / "summary.json", json.dumps(meaningful(with_provenance(summary)), indent=2) + "\n"
+    )
     _figures(rows, folder)
     write_manifest(
         folder,
