@@ -19,6 +19,7 @@ nav:
       - The anatomy file: anatomy-file.md
   - Command line: cli.md
   - Python API: api.md
+  - The planner's kernels: kernels.md
   - Benchmarks:
       - Overview: benchmarks/README.md
       - Results: benchmarks/results.md
@@ -26,6 +27,7 @@ nav:
       - Calibration: benchmarks/calibration.md
       - Cross-check with PyElastica: benchmarks/crosscheck.md
       - Start-up: benchmarks/startup.md
+      - Fused kernels: benchmarks/kernels.md
 hooks:
   - docs/_hooks/fluidrod_docs.py
 exclude_docs: |

@@ -49,10 +49,12 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--patients", type=int, default=None)
+    parser.add_argument("--designed", type=int, default=None)
     parser.add_argument("--rounds", type=int, default=None)
     parser.add_argument("--out", type=Path)
     args = parser.parse_args(argv)
-    count = args.patients or (3 if args.quick else 200)
+    count = args.patients or (3 if args.quick else 150)
+    designed_count = args.designed or (2 if args.quick else 40)
     rounds = args.rounds or (1 if args.quick else 5)
     population_patient, a_value_of = _population_patient()
     a_values = [a_value_of(seed) for seed in range(count)]
@@ -62,59 +64,108 @@ def main(argv: list[str] | None = None) -> int:
         configs += [(f"without {name}", True, (name,)) for name in kernels.FUSED_KERNELS]
         configs += [("without any fused kernel", True, kernels.FUSED_KERNELS)]
     configs += [("NumPy kernels", False, ())]
+    from fluidrod.trial import TrialSpec, patient_row
 
-    def run(numba: bool, off: tuple[str, ...]) -> tuple[float, list[tuple]]:
+    spec = TrialSpec(patients=designed_count, perturbations=0, seed=0)
+
+    def population() -> list[tuple]:
+        plans = []
+        for a_value in a_values:
+            anatomy, result = population_patient(a_value)
+            plans.append(_fingerprint(fr.plan_insertion(result.cone, anatomy, steps=10)))
+        return plans
+
+    def designed() -> list[tuple]:
+        rows = [patient_row(spec, i) for i in range(designed_count)]
+        return [tuple(sorted(r.items())) for r in rows]
+
+    def agree(a: list[tuple], b: list[tuple]) -> bool:
+        """The designed rows agree to the designer's tolerance (the offset to 1e-3 of the
+        length, 0.126 mm at most; the margin to the wall tables' error, 0.05 mm): the
+        centred rule reads tabulated clearances, whose round-off differs between twins."""
+        for ra, rb in zip(a, b, strict=True):
+            da, db = dict(ra), dict(rb)
+            if (da["feasible"], da["feasible_steps"]) != (db["feasible"], db["feasible_steps"]):
+                return False
+            if abs(da["offset_mm"] - db["offset_mm"]) > 0.126:
+                return False
+            if abs(da["min_margin_mm"] - db["min_margin_mm"]) > 0.05:
+                return False
+        return True
+
+    def run(work, numba: bool, off: tuple[str, ...]) -> tuple[float, list[tuple]]:
         kernels.use_numba(numba)
         with kernels.fused_kernels_off(*off):
             fr.insertion._FIELD_CACHE.clear()
             t0 = time.perf_counter()
-            plans = []
-            for a_value in a_values:
-                anatomy, result = population_patient(a_value)
-                plans.append(fr.plan_insertion(result.cone, anatomy, steps=10))
+            prints = work()
             wall = time.perf_counter() - t0
         kernels.use_numba(True)
-        return wall, [_fingerprint(p) for p in plans]
+        return wall, prints
 
-    for _, numba, off in configs:  # compile and warm every path once
-        run(numba, off)
-    times: dict[str, list[float]] = {name: [] for name, _, _ in configs}
-    reference = None
-    same = True
-    for _ in range(rounds):
-        for name, numba, off in configs:
-            wall, prints = run(numba, off)
-            times[name].append(wall)
-            reference = prints if reference is None else reference
-            same &= prints == reference
-    base = statistics.median(times[configs[0][0]])
     lines = [
         "# What the fused kernels save",
         "",
         f"`python benchmarks/kernels.py{' --quick' if args.quick else ''}` on "
         f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}; {count} patients of the population benchmark (each a "
-        f"synthesis and a 10-step plan, wall tables built afresh), one process, median of "
-        f"{rounds} rounds.",
-        "",
-        "| configuration | population (s) | per patient (ms) | ratio | saving |",
-        "|---|---|---|---|---|",
+        f"numpy {np.__version__}; one process, median of {rounds} rounds. saving: the time "
+        "a kernel's absence adds, as a fraction of the run with every kernel (what the "
+        "kernel saves it).",
     ]
-    for name, _, _ in configs:
-        t = statistics.median(times[name])
-        saving = "" if name == configs[0][0] else f"{100 * (t - base) / base:+.1f} %"
-        lines.append(f"| {name} | {t:.2f} | {1e3 * t / count:.1f} | {t / base:.3f} | {saving} |")
-    lines += [
-        "",
-        "saving: the time the kernel's absence adds, as a fraction of the population run "
-        "with every kernel (what the kernel saves it). The same plans in every "
-        "configuration: " + ("yes." if same else "NO."),
-    ]
+    workloads = (
+        (
+            f"{count} patients of the population benchmark (each a synthesis and a 10-step "
+            "plan, wall tables built afresh)",
+            population,
+            count,
+            None,
+        ),
+        (
+            f"{designed_count} patients of the designed population (each carrier designed "
+            "for insertability, centred plans)",
+            designed,
+            designed_count,
+            agree,
+        ),
+    )
+    all_same = True
+    for title, work, n, close in workloads:
+        for _, numba, off in configs:  # compile and warm every path once
+            run(work, numba, off)
+        times: dict[str, list[float]] = {name: [] for name, _, _ in configs}
+        reference = None
+        same, similar = True, True
+        for _ in range(rounds):
+            for name, numba, off in configs:
+                wall, prints = run(work, numba, off)
+                times[name].append(wall)
+                reference = prints if reference is None else reference
+                same &= prints == reference
+                similar &= prints == reference or (close is not None and close(prints, reference))
+        all_same &= similar
+        base = statistics.median(times[configs[0][0]])
+        lines += [
+            "",
+            f"## {title[0].upper()}{title[1:]}",
+            "",
+            "| configuration | run (s) | per patient (ms) | ratio | saving |",
+            "|---|---|---|---|---|",
+        ]
+        for name, _, _ in configs:
+            t = statistics.median(times[name])
+            saving = "" if name == configs[0][0] else f"{100 * (t - base) / base:+.1f} %"
+            lines.append(f"| {name} | {t:.2f} | {1e3 * t / n:.1f} | {t / base:.3f} | {saving} |")
+        verdict = "yes." if same else "no"
+        if not same:
+            verdict += "; the same to the designer's tolerance: " + (
+                "yes (below)." if similar else "NO."
+            )
+        lines += ["", "The same results in every configuration, bit for bit: " + verdict]
     text = "\n".join(lines) + "\n"
     if args.out:
         args.out.write_text(text)
     sys.stdout.write(text)
-    return 0 if same else 1
+    return 0 if all_same else 1
 
 
 if __name__ == "__main__":

@@ -95,7 +95,9 @@ def test_kernels_benchmark_quick(tmp_path):
     out = tmp_path / "kernels.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
-    assert "The same plans in every configuration: yes." in text
+    # the population's plans bit for bit; the designed ones at least to the tolerance
+    assert "The same results in every configuration, bit for bit: yes." in text
+    assert "NO." not in text
     assert kernels.numba_in_use()  # restored
     for name in kernels.FUSED_KERNELS:
         assert f"| without {name} |" in text

@@ -164,9 +164,10 @@ def test_wall_distance_is_exact_to_the_polyline(either_kernels):
 
 @settings(max_examples=20, deadline=None)
 @given(seed=st.integers(0, 2**31 - 1), spread=st.floats(0.05, 30.0), rows=st.integers(1, 9))
-def test_fused_smallest_clearance_equals_its_numpy_steps(seed, spread, rows):
-    """One compiled pass (table, candidates, exact distances) gives what the NumPy steps
-    give, for outlines within the fine table, the coarse one and beyond both."""
+def test_smallest_clearance_is_exact_with_either_kernels(seed, spread, rows):
+    """The smallest clearance of outlines (table, candidates, exact distances) is the same
+    with either kernel set and the exact smallest distance to the polyline, for outlines
+    within the fine table, the coarse one and beyond both."""
     rng = np.random.default_rng(seed)
     curve = _spiral(4.0, 1501)
     wall = WallDistance(curve, -1.0)
@@ -180,18 +181,18 @@ def test_fused_smallest_clearance_equals_its_numpy_steps(seed, spread, rows):
         + rng.normal(scale=spread, size=(rows, 1, 2))
     )
     kernels.use_numba(True)
-    fused = wall.smallest(points)
+    compiled = wall.smallest(points)
     kernels.use_numba(False)
     steps = wall.smallest(points)
     kernels.use_numba(True)
-    np.testing.assert_allclose(fused[0], steps[0], rtol=0, atol=1e-12)
-    np.testing.assert_array_equal(fused[1], steps[1])
-    np.testing.assert_allclose(fused[2], steps[2], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(compiled[0], steps[0], rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(compiled[1], steps[1])
+    np.testing.assert_allclose(compiled[2], steps[2], rtol=0, atol=1e-9)
     # and it is the exact smallest distance to the polyline
     dist, side, _ = point_to_polyline_distance(points.reshape(-1, 2), curve.points)
     exact = (-side * dist).reshape(rows, -1)
     near = np.abs(exact).min(axis=1) < 5.0  # the two segments at the nearest vertex hold it
-    np.testing.assert_allclose(fused[0][near], exact.min(axis=1)[near], atol=1e-12)
+    np.testing.assert_allclose(compiled[0][near], exact.min(axis=1)[near], atol=1e-12)
 
 
 @settings(max_examples=15, deadline=None)

@@ -2,8 +2,8 @@
 
 Units and conventions are those of the NumPy versions in :mod:`fluidrod.kernels`. The
 per-point helpers (``_nearest_vertex_of``, ``_project_one``, ``_bilinear_one``) are
-shared by the loops over points, so that :func:`smallest_clearance`, which fuses the
-table lookup, the choice of candidates and their exact distances, gives the values of
+shared by the loops over points, so that the fused kernels (a row's table lookup, the
+choice of candidates and their exact distances, ``_smallest_row``) give the values of
 the separate kernels bit for bit.
 """
 
@@ -510,20 +510,6 @@ def _walls_of(walls):  # pragma: no cover - compiled
     after the other, and how many walls they are (with one, both tuples are that wall)."""
     # numba slices a tuple by literal bounds only: 18 is _WALL_FIELDS (checked above)
     return (_with_work(walls[:18]), _with_work(walls[-18:])), len(walls) // _WALL_FIELDS
-
-
-@jit
-def smallest_clearance(points, *wall):  # pragma: no cover - compiled
-    table = _with_work(wall)
-    rows, n = points.shape[0], points.shape[1]
-    distance = np.empty(rows)
-    index = np.empty(rows, dtype=np.intp)
-    foot = np.empty(rows)
-    values = np.empty(n)
-    for r in range(rows):
-        low = _tabulated(points[r], table, values)
-        distance[r], index[r], foot[r] = _smallest_row(points[r], values, low, table)
-    return distance, index, foot
 
 
 @jit

@@ -28,7 +28,6 @@ from .kernels import (
     nearest_vertex_on_grid,
     polyline_distance,
     project_on_segments,
-    smallest_clearance,
     vertex_boxes,
 )
 
@@ -511,11 +510,6 @@ class WallDistance:
         clearances it reports are computed from all points exactly.
         """
         p = np.asarray(points, dtype=float)
-        table = self.kernel_table()
-        if table is not None and p.ndim == 3:
-            fused = smallest_clearance(p, table)
-            if fused is not None:  # the numba kernels: the same steps, compiled
-                return fused
         f = self.signed(p)
         low = f.min(axis=-1, keepdims=True)
         # beyond half the band the table's error is not bounded by table_error: all exact

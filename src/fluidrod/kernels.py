@@ -26,14 +26,15 @@ selects the NumPy versions.
 and, in numba only (each returns ``None`` without it, and its caller takes the same
 steps with the kernels above): :func:`fine_table`, the values of a wall distance's fine
 table and their measured error; :func:`polyline_distance`, :func:`nearest_vertex` and
-:func:`project_on_segments` in one pass; :func:`smallest_clearance`, the steps of
-:meth:`fluidrod.curves.WallDistance.smallest` (table lookup, candidates, their exact
-distances) in one call; and for the insertion planner: :func:`outline_clearances` (a
+:func:`project_on_segments` in one pass; and for the insertion planner: :func:`outline_clearances` (a
 rod's shape and outline at many loads and their clearances to one or two walls in one
 pass, inferring the rows it need not compute), :func:`clearance_roots` (the window edges
 of such a scan by Brent's method, the roots of :func:`scipy.optimize.brentq`),
 :func:`step_scan` (both in one call) and :func:`outline_distances` (a step's exact
 clearances from every outline point). The numba loops are in :mod:`fluidrod._numba_loops`.
+(A fused ``smallest_clearance``, the steps of
+:meth:`fluidrod.curves.WallDistance.smallest` in one call, was retired: it saved 2.6 %
+of the population run and cost 4.6 % of the designed one, benchmarks/kernels.md.)
 """
 
 from __future__ import annotations
@@ -260,7 +261,6 @@ class _Compiled(NamedTuple):
     integrate_tangent_arcs: Callable[..., Any]
     rod_outline: Callable[..., Any]
     vertex_boxes: Callable[..., Any]
-    smallest_clearance: Callable[..., Any]
     outline_clearances: Callable[..., Any]
     clearance_roots: Callable[..., Any]
     polyline_distance: Callable[..., Any]
@@ -284,7 +284,6 @@ def _compiled() -> _Compiled | None:
         integrate_tangent_arcs=loops.integrate_tangent_arcs,
         rod_outline=loops.rod_outline,
         vertex_boxes=loops.vertex_boxes,
-        smallest_clearance=loops.smallest_clearance,
         outline_clearances=loops.outline_clearances,
         clearance_roots=loops.clearance_roots,
         polyline_distance=loops.polyline_distance,
@@ -305,7 +304,6 @@ def _kernels() -> _Compiled | None:
 FUSED_KERNELS = (
     "fine_table",
     "polyline_distance",
-    "smallest_clearance",
     "outline_clearances",
     "clearance_roots",
     "step_scan",
@@ -554,28 +552,6 @@ class WallTable(NamedTuple):
     longest_segment: float
 
 
-def smallest_clearance(
-    points: FloatArray, table: WallTable
-) -> tuple[FloatArray, NDArray[np.intp], FloatArray] | None:
-    """Smallest exact signed distance (mm) over each row of ``points`` (R, N, 2) mm, the
-    index of its point in the row and the arc length (mm) of its wall foot, in one
-    compiled pass: tabulated distances (fine, else coarse, else exact), then the exact
-    distance of every point tabulated within twice the table's error of its row's
-    smallest value (of every point if that value is more than half the band from the
-    wall).
-
-    ``None`` when the numba kernels are not in use: the NumPy steps are
-    :meth:`fluidrod.curves.WallDistance.smallest`'s own.
-    """
-    compiled = _fused_kernel("smallest_clearance")
-    if compiled is None:
-        return None
-    result: tuple[FloatArray, NDArray[np.intp], FloatArray] = compiled.smallest_clearance(
-        np.ascontiguousarray(points, dtype=np.float64), *table
-    )
-    return result
-
-
 class OutlineArrays(NamedTuple):
     """A free part's rod as the fused numba kernels take it: nodes' arc length ``s``
     (mm), tangent angle ``angle0 + ratio · angle_per_load`` (rad) at a load ratio ±p/E,
@@ -613,7 +589,8 @@ def outline_clearances(
     ``load_ratio`` (P,) to each of one or two walls ``tables``, ``(W, P)``, with flags
     saying which are exact and which are computed.
 
-    A computed value is tabulated, or exact (as :func:`smallest_clearance`) where
+    A computed value is tabulated, or exact (as
+    :meth:`fluidrod.curves.WallDistance.smallest`) where
     ``exact_all`` or where the tabulated value is within the table's error of
     ``required`` (mm). With ``infer``, the bound of
     :meth:`fluidrod.rod.FreePart.outline_point_rates` (computed in the kernel) on how
