@@ -12,12 +12,17 @@ from fluidrod import kernels
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _bench():
-    spec = importlib.util.spec_from_file_location("bench", ROOT / "benchmarks" / "run.py")
+def _load(script: str, name: str):
+    """A benchmark script (benchmarks/``script``) as the module ``name``."""
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / script)
     bench = importlib.util.module_from_spec(spec)
-    sys.modules["bench"] = bench  # the population run's worker processes import it by name
+    sys.modules[name] = bench  # the population run's worker processes import it by name
     spec.loader.exec_module(bench)
     return bench
+
+
+def _bench():
+    return _load("run.py", "bench")
 
 
 def test_benchmarks_quick(tmp_path):
@@ -37,11 +42,7 @@ def test_benchmarks_quick(tmp_path):
 
 
 def test_calibration_benchmark_quick(tmp_path):
-    spec = importlib.util.spec_from_file_location(
-        "bench_calibration", ROOT / "benchmarks" / "calibration.py"
-    )
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = _load("calibration.py", "bench_calibration")
     out = tmp_path / "calibration.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
@@ -76,9 +77,7 @@ def test_population_plans_are_the_same_with_either_kernels(a_value, plans_with_e
 
 
 def test_trial_benchmark_quick(tmp_path):
-    spec = importlib.util.spec_from_file_location("bench_trial", ROOT / "benchmarks" / "trial.py")
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = _load("trial.py", "bench_trial")
     out = tmp_path / "trial.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
@@ -87,11 +86,7 @@ def test_trial_benchmark_quick(tmp_path):
 
 def test_kernels_benchmark_quick(tmp_path):
     """The fused kernels' savings: every configuration runs and gives the same plans."""
-    spec = importlib.util.spec_from_file_location(
-        "bench_kernels", ROOT / "benchmarks" / "kernels.py"
-    )
-    bench = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(bench)
+    bench = _load("kernels.py", "bench_kernels")
     out = tmp_path / "kernels.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
