@@ -540,6 +540,13 @@ def test_output_keeps_the_umask_and_follows_symlinks(tmp_path):
     assert (target.stat().st_mode & 0o777) == 0o644
 
 
+def _sigint_default() -> None:
+    """In the child: SIGINT raises KeyboardInterrupt even where the test runs as a
+    background job (a non-interactive shell starts those with SIGINT ignored, and Python
+    then keeps it ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_interrupt_leaves_no_partial_file(sig, code, tmp_path):
     out = tmp_path / "report"
@@ -549,6 +556,7 @@ def test_interrupt_leaves_no_partial_file(sig, code, tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=dict(os.environ, MPLBACKEND="Agg"),
+        preexec_fn=_sigint_default,
     )
     # wait until it has started writing, then interrupt it
     deadline = time.monotonic() + 120

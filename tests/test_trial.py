@@ -135,6 +135,13 @@ def test_same_table_on_processes_dask_and_any_worker_count(tmp_path):
     assert frame.to_dict("records") == reference
 
 
+def _sigint_default() -> None:
+    """In the child: SIGINT raises KeyboardInterrupt even where the test runs as a
+    background job (a non-interactive shell starts those with SIGINT ignored, and Python
+    then keeps it ignored)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
     spec = TrialSpec(patients=6, perturbations=10, seed=3)
     run_trial(spec, tmp_path / "whole", workers=1, chunk_size=1, progress=False)
@@ -164,6 +171,7 @@ def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=dict(os.environ, MPLBACKEND="Agg"),
+        preexec_fn=_sigint_default,
     )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list((folder / "chunks").glob("*.parquet"))) < 2:
