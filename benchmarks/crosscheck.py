@@ -103,12 +103,16 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     elements = [int(v) for v in args.elements.split(",")]
     contact = contact_lines([int(v) for v in args.contact_elements.split(",")])
-    if args.contact_only:
-        text = "\n".join(contact[1:]) + "\n"
-        if args.out:
-            args.out.write_text(text)
-        sys.stdout.write(text)
-        return 0
+    lines = contact[1:] if args.contact_only else shape_lines(args, elements) + contact
+    text = "\n".join(lines) + "\n"
+    if args.out:
+        args.out.write_text(text)
+    sys.stdout.write(text)
+    return 0
+
+
+def shape_lines(args: argparse.Namespace, elements: list[int]) -> list[str]:
+    """The shape section: PyElastica's centreline against fluidrod's fibre."""
     pressures = [float(v) * fr.BAR for v in args.pressures.split(",")]
     lines = [
         "# fluidrod against PyElastica",
@@ -137,12 +141,7 @@ def main(argv: list[str] | None = None) -> int:
                 + f" | {-order:.2f} | {results[-1].wall_time:.1f} |"
             )
             print(lines[-1], flush=True)
-    lines += contact
-    text = "\n".join(lines) + "\n"
-    if args.out:
-        args.out.write_text(text)
-    sys.stdout.write(text)
-    return 0
+    return lines
 
 
 if __name__ == "__main__":
