@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from child_process import sigint_default
 
 import fluidrod as fr
 from fluidrod.cli import main
@@ -540,13 +541,6 @@ def test_output_keeps_the_umask_and_follows_symlinks(tmp_path):
     assert (target.stat().st_mode & 0o777) == 0o644
 
 
-def _sigint_default() -> None:
-    """In the child: SIGINT raises KeyboardInterrupt even where the test runs as a
-    background job (a non-interactive shell starts those with SIGINT ignored, and Python
-    then keeps it ignored)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 @pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
 def test_interrupt_leaves_no_partial_file(sig, code, tmp_path):
     out = tmp_path / "report"
@@ -556,7 +550,7 @@ def test_interrupt_leaves_no_partial_file(sig, code, tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env=dict(os.environ, MPLBACKEND="Agg"),
-        preexec_fn=_sigint_default,
+        preexec_fn=sigint_default,
     )
     # wait until it has started writing, then interrupt it
     deadline = time.monotonic() + 120

@@ -14,6 +14,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from child_process import sigint_default
 
 import fluidrod as fr
 from fluidrod.cli import main
@@ -135,43 +136,20 @@ def test_same_table_on_processes_dask_and_any_worker_count(tmp_path):
     assert frame.to_dict("records") == reference
 
 
-def _sigint_default() -> None:
-    """In the child: SIGINT raises KeyboardInterrupt even where the test runs as a
-    background job (a non-interactive shell starts those with SIGINT ignored, and Python
-    then keeps it ignored)."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
-
-
 def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
     spec = TrialSpec(patients=6, perturbations=10, seed=3)
     run_trial(spec, tmp_path / "whole", workers=1, chunk_size=1, progress=False)
     reference = _table(tmp_path / "whole")
     folder = tmp_path / "cut"
+    args = ["trial", "--patients", "6", "--perturbations", "10", "--seed", "3"]
+    args += ["--workers", "1", "--chunk-size", "1", "--out", str(folder), "-q"]
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "fluidrod",
-            "trial",
-            "--patients",
-            "6",
-            "--perturbations",
-            "10",
-            "--seed",
-            "3",
-            "--workers",
-            "1",
-            "--chunk-size",
-            "1",
-            "--out",
-            str(folder),
-            "-q",
-        ],
+        [sys.executable, "-m", "fluidrod", *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         env=dict(os.environ, MPLBACKEND="Agg"),
-        preexec_fn=_sigint_default,
+        preexec_fn=sigint_default,
     )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and len(list((folder / "chunks").glob("*.parquet"))) < 2:
@@ -187,27 +165,7 @@ def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
     # a chunk file cut short is recomputed
     data = done[0].read_bytes()
     done[0].write_bytes(data[: len(data) // 2])
-    assert (
-        main(
-            [
-                "trial",
-                "--patients",
-                "6",
-                "--perturbations",
-                "10",
-                "--seed",
-                "3",
-                "--workers",
-                "1",
-                "--chunk-size",
-                "1",
-                "--out",
-                str(folder),
-                "-q",
-            ]
-        )
-        == 0
-    )
+    assert main(args) == 0
     assert _table(folder) == reference
     assert [r["patient"] for r in reference] == [f"P{i:07d}" for i in range(1, 7)]
 

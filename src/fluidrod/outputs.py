@@ -201,12 +201,11 @@ def command_line_inputs(argv: Iterable[str] | None = None) -> list[str]:
     tokens = _command()[1:] if argv is None else list(argv)
     found: list[str] = []
     for i, token in enumerate(tokens):
+        candidate = token
         if token.startswith("--") and "=" in token:
             option, candidate = token.split("=", 1)
             if option in OUTPUT_OPTIONS:
                 continue
-        else:
-            option, candidate = "", token
         if (i > 0 and tokens[i - 1] in OUTPUT_OPTIONS) or candidate.startswith("-"):
             continue
         try:

@@ -54,22 +54,24 @@ __all__ = [
     "run_trial",
 ]
 
-#: The table's columns (each row one patient).
-COLUMNS = (
-    "patient",
-    "a_value_mm",
-    "anatomy",
-    "kind",
-    "feasible",
-    "feasible_steps",
-    "offset_mm",
-    "min_margin_mm",
-    "probability_clear",
-    "margin_p05_mm",
-    "margin_median_mm",
-    "max_force_N",
-    "error",
+#: The table's columns (each row one patient) and their Arrow types.
+COLUMN_TYPES = (
+    ("patient", "string"),
+    ("a_value_mm", "float64"),
+    ("anatomy", "string"),
+    ("kind", "string"),
+    ("feasible", "bool_"),
+    ("feasible_steps", "int64"),
+    ("offset_mm", "float64"),
+    ("min_margin_mm", "float64"),
+    ("probability_clear", "float64"),
+    ("margin_p05_mm", "float64"),
+    ("margin_median_mm", "float64"),
+    ("max_force_N", "float64"),
+    ("error", "string"),
 )
+#: The table's columns.
+COLUMNS = tuple(name for name, _ in COLUMN_TYPES)
 
 MAX_PATIENTS = 10_000_000
 MAX_PERTURBATIONS = 100_000
@@ -242,23 +244,7 @@ def _write_chunk(path: Path, rows: list[dict], digest: str, indices: list[int]) 
 def _schema():
     import pyarrow as pa
 
-    return pa.schema(
-        [
-            ("patient", pa.string()),
-            ("a_value_mm", pa.float64()),
-            ("anatomy", pa.string()),
-            ("kind", pa.string()),
-            ("feasible", pa.bool_()),
-            ("feasible_steps", pa.int64()),
-            ("offset_mm", pa.float64()),
-            ("min_margin_mm", pa.float64()),
-            ("probability_clear", pa.float64()),
-            ("margin_p05_mm", pa.float64()),
-            ("margin_median_mm", pa.float64()),
-            ("max_force_N", pa.float64()),
-            ("error", pa.string()),
-        ]
-    )
+    return pa.schema([(name, getattr(pa, kind)()) for name, kind in COLUMN_TYPES])
 
 
 def _chunk_is_done(path: Path, digest: str, indices: list[int]) -> bool:
