@@ -584,7 +584,7 @@ def test_each_fused_kernel_off_gives_the_same_plan_bit_for_bit(off, paper_anatom
         return [
             (s.pressure_grid, s.pressure_exact, s.window, s.windows, s.window_reason)
             + (s.inner, s.outer, s.inner_at_grid, s.outer_at_grid, s.margin, s.margin_pressure)
-            + (s.outline.tobytes(), s.fibre.tobytes())
+            + (s.best_margin, s.outline.tobytes(), s.fibre.tobytes())
             for s in steps
         ]
 
@@ -598,3 +598,50 @@ def test_fused_kernels_off_refuses_unknown_names():
     with pytest.raises(ValueError, match="not fused kernels: bilinear"):
         with kernels.fused_kernels_off("bilinear"):
             pass
+
+
+def test_tabulated_scan_computes_every_row_with_either_kernels(paper_anatomy):
+    """The tables' smallest clearances of a whole scan (no required clearance, no rows
+    inferred), as the centred rule's peak search and a design search read them: the
+    fused kernel computes every row (it once held the first row's value over the whole
+    scan: a reach of inf / inf is nan), the same as the NumPy twin's."""
+    import fluidrod as fr
+
+    design = fr.load_design("paper-curved")
+    plan = fr.plan_insertion(design, paper_anatomy, steps=3)
+    (inner, outer), parts, origin, direction = fr.insertion.plan_walls(
+        design, paper_anatomy, plan
+    )
+    pressures = np.linspace(0.0, 0.6, 50)
+    lf = plan.steps[-1].free_length
+    args = (design, lf, origin, direction, inner, outer, 3e-4, 0.6, 5, parts[-1])
+    compiled = fr.insertion._StepModel(*args).tabulated(pressures)
+    with kernels.fused_kernels_off("outline_clearances"):
+        twin = fr.insertion._StepModel(*args).tabulated(pressures)
+    np.testing.assert_allclose(compiled, twin, rtol=0, atol=1e-12)
+    # the clearance changes along the scan (it is not one row held)
+    assert np.ptp(compiled, axis=1).max() > 0.1 * design.length * 0.01
+
+
+def test_design_search_finds_the_same_offset_with_either_kernels():
+    """The designed offset and margins do not depend on the kernel set: the search reads
+    the largest tabulated margins, not the exact one where round-off puts the peak
+    (they once differed by 0.04 mm of offset)."""
+    import fluidrod as fr
+    from fluidrod.designer import design_carrier
+
+    anatomy = fr.escude_anatomy(9.23, turn=np.radians(300.0))
+    length = min(126.0, 0.9 * anatomy.inner.length * 9.5)
+    results = []
+    for numba in (True, False):
+        kernels.use_numba(numba)
+        try:
+            fr.insertion._FIELD_CACHE.clear()
+            r = design_carrier(anatomy, kind="curved", length=length)
+        finally:
+            kernels.use_numba(True)
+        results.append((r.offset, r.min_margin, r.best_margin, r.evaluations))
+    (a1, m1, b1, e1), (a2, m2, b2, e2) = results
+    assert [x for x, _ in e1] == pytest.approx([x for x, _ in e2], rel=0, abs=1e-9)
+    assert a1 == pytest.approx(a2, abs=1e-9)
+    assert m1 == pytest.approx(m2, abs=1e-9) and b1 == pytest.approx(b2, abs=1e-9)

@@ -646,8 +646,9 @@ def _scan(ratio, rod, required, exact_all, infer, tables, count):  # pragma: no 
     for p in range(rows):
         wanted = False
         for w in range(count):
-            # (false for the first row)
-            skip[w] = last[w] >= 0 and abs(ratio[p] - ratio[last[w]]) < reach[w]
+            # (false for the first row, and without infer: a reach of inf / inf is nan,
+            # and so is one of a row's room with required = -inf)
+            skip[w] = infer and last[w] >= 0 and abs(ratio[p] - ratio[last[w]]) < reach[w]
             wanted = wanted or not skip[w]
         if wanted:
             _outline_at(ratio[p], rod, theta, x, y, outline)

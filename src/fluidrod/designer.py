@@ -38,7 +38,7 @@ from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
 from .design import Design
 from .errors import InputError, UnreachableTargetError
-from .insertion import InsertionPlan, InsertionStep, plan_insertion
+from .insertion import InsertionPlan, InsertionStep, best_margins, plan_insertion
 from .material import ConstantModulus, Material
 from .synthesis import SynthesisResult, exact_radius, synthesize
 from .units import BAR, as_internal
@@ -111,7 +111,7 @@ class DesignResult:
         best margins of the carrier synthesised with the same inputs."""
         if self.problem is None:
             raise InputError("best_margin_at: this result does not keep its inputs")
-        return self.problem.evaluate(float(offset))[0]
+        return self.problem.search_margin(float(offset))[0]
 
     def __repr__(self) -> str:
         state = "feasible" if self.feasible else "NOT feasible"
@@ -315,12 +315,12 @@ def design_carrier(
         radius_range,
         name,
     )
-    cache: dict[float, tuple[float, tuple | None, str | None]] = {}
+    cache: dict[float, tuple[float, str | None, tuple | None]] = {}
 
     def evaluate(a: float) -> float:
         a = float(a)
         if a not in cache:
-            cache[a] = problem.evaluate(a, SEARCH_PRESSURE_STEP)
+            cache[a] = (*problem.search_margin(a), None)
         return cache[a][0]
 
     if a_lo <= a_hi:
@@ -333,7 +333,7 @@ def design_carrier(
     a_best = max(cache, key=lambda a: cache[a][0])
     # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
     margin, built, reason = problem.evaluate(a_best)
-    cache[a_best] = (margin, built, reason)
+    cache[a_best] = (margin, reason, built)
     if built is None:
         raise UnreachableTargetError(
             f"design: no carrier can be synthesised for {anat.name} at any offset "
@@ -372,14 +372,18 @@ def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> N
 
     The smallest margin is the least of many margins, each smooth and nearly linear in
     the offset, so near its maximum it is a kink between a rising and a falling branch
-    (the inner and the outer wall, say). From three offsets across the interval, each
-    round brackets the best offset by its evaluated neighbours and takes the
-    intersection of the two branches' secants (through the two offsets on each side)
-    where it falls inside the bracket (with one offset on each side, the far branch
-    taken with the near one's slope reversed), else a golden-section point of the larger
-    part;
-    it stops when the bracket is narrower than ``2 xatol``. On a kink of two linear
-    branches the secants meet at the maximum at once.
+    (the inner and the outer wall, say), rounded by the choice of pressure. It starts
+    where the base is centred in the scala (the middle of ``[lo, hi]``, which the base
+    bounds set; the best offset lies near it when the scala is about as wide along the
+    turn as at the base) and a twentieth of the interval on either side. Each round
+    brackets the best offset by its evaluated neighbours: where it is the lowest or the
+    highest offset evaluated, the next one is twice as far beyond it (towards ``lo`` or
+    ``hi``); else the intersection of the two branches' secants (through the two
+    offsets on each side) where it falls inside the bracket (with one offset on each
+    side, the far branch taken with the near one's slope reversed), else a
+    golden-section point of the larger part. It stops when the bracket is narrower than
+    ``2 xatol``. On a kink of two linear branches the secants meet at the maximum at
+    once.
     """
     values: dict[float, float] = {}
 
@@ -388,13 +392,22 @@ def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> N
         if a not in values:
             values[a] = evaluate(a)
 
-    for t in (0.25, 0.5, 0.75):
-        f(lo + t * (hi - lo))
+    middle = 0.5 * (lo + hi)
+    spread = max(0.05 * (hi - lo), 2.0 * xatol)
+    for a in (middle, middle - spread, middle + spread):
+        f(a)
     golden = 0.381966011250105
     for _ in range(rounds):
         xs = sorted(values)
         ys = [values[x] if math.isfinite(values[x]) else -1e300 for x in xs]
         b = int(np.argmax(ys))
+        # the best offset is the lowest or the highest evaluated: step beyond it
+        if (b == 0 and xs[0] > lo) or (b == len(xs) - 1 and xs[-1] < hi):
+            if len(xs) == 1:
+                return
+            step = xs[1] - xs[0] if b == 0 else xs[-1] - xs[-2]
+            f(xs[b] - 2.0 * step if b == 0 else xs[b] + 2.0 * step)
+            continue
         left = xs[b - 1] if b > 0 else lo
         right = xs[b + 1] if b < len(xs) - 1 else hi
         if right - left < 2 * xatol:
@@ -482,12 +495,9 @@ class _Problem:
     radius_range: tuple[float, float] | None
     name: str
 
-    def evaluate(
-        self, a: float, pressure_step: float = 0.05 * BAR
-    ) -> tuple[float, tuple | None, str | None]:
-        """The smallest best margin (mm) of the carrier synthesised for offset ``a`` (mm),
-        the carrier (design, centred plan, synthesis) and a reason when it cannot be
-        made or leaves the mouldable radii."""
+    def carrier(self, a: float) -> tuple[Design | None, SynthesisResult | None, str | None]:
+        """The carrier synthesised for offset ``a`` (mm) and its synthesis, or the reason
+        it cannot be made."""
         anat = self.anatomy
         try:
             synthesis = synthesize(
@@ -505,38 +515,71 @@ class _Problem:
                 deviations=False,
             )
         except UnreachableTargetError as exc:
-            return -math.inf, None, str(exc)
+            return None, None, str(exc)
         design = replace(
             synthesis.get(self.profile).design,
             name=self.name,
             description=f"{self.kind} carrier designed for insertability in {anat.name} "
             f"(a = {a:.4g} mm, {self.profile})",
         )
+        return design, synthesis, None
+
+    def search_margin(self, a: float) -> tuple[float, str | None]:
+        """What the search maximises at offset ``a`` (mm): the smallest of the steps' best
+        margins (mm; :func:`fluidrod.insertion.best_margins`, from the walls' tables on
+        the search's pressure grid), and a reason when the carrier cannot be made or
+        leaves the mouldable radii."""
+        design, _, reason = self.carrier(a)
+        if design is None:
+            return -math.inf, reason
+        margins = best_margins(
+            design,
+            self.anatomy,
+            steps=self.steps,
+            clearance=self.clearance,
+            stylet=self.stylet,
+            pressure_step=SEARCH_PRESSURE_STEP,
+        )
+        return self._mouldable(design, float(margins.min()))
+
+    def evaluate(self, a: float) -> tuple[float, tuple | None, str | None]:
+        """The smallest best margin (mm) of the carrier synthesised for offset ``a`` (mm)
+        from its centred plan (exact clearances, the plan's 0.05 bar grid), the carrier
+        (design, centred plan, synthesis) and a reason when it cannot be made or leaves
+        the mouldable radii."""
+        design, synthesis, reason = self.carrier(a)
+        if design is None:
+            return -math.inf, None, reason
         plan = plan_insertion(
             design,
-            anat,
+            self.anatomy,
             steps=self.steps,
             clearance=self.clearance,
             rule="centred",
             stylet=self.stylet,
-            pressure_step=pressure_step,
         )
-        # the search maximises the smallest of the steps' best margins (each step's
-        # largest smallest margin over all pressures): unlike the margins at the centred
-        # pressures (within 10 % of those), it does not depend on the pressure grid
+        # the smallest of the steps' best margins (each step's largest smallest margin
+        # over all pressures): unlike the margins at the centred pressures (within 10 %
+        # of those), it does not depend on the pressure grid
         margin = float(min(s.best_margin for s in plan.steps if s.best_margin is not None))
-        reason = None
-        if self.radius_range is not None:
-            r = design.geometry.radius(design.geometry.sample_points(257))
-            lo, hi = self.radius_range
-            outside = min(float(r.min()) - lo, hi - float(r.max()))
-            if outside < 0:
-                reason = (
-                    f"the carrier's radius {r.min():.3g}-{r.max():.3g} mm leaves the "
-                    f"mouldable range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
-                )
-                margin = min(margin, outside)
+        margin, reason = self._mouldable(design, margin)
         return margin, (design, plan, synthesis), reason
+
+    def _mouldable(self, design: Design, margin: float) -> tuple[float, str | None]:
+        """``margin`` (mm), lowered by how far the carrier's radius leaves the mouldable
+        range (if one is set), and the reason when it does."""
+        if self.radius_range is None:
+            return margin, None
+        r = design.geometry.radius(design.geometry.sample_points(257))
+        lo, hi = self.radius_range
+        outside = min(float(r.min()) - lo, hi - float(r.max()))
+        if outside >= 0:
+            return margin, None
+        reason = (
+            f"the carrier's radius {r.min():.3g}-{r.max():.3g} mm leaves the "
+            f"mouldable range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
+        )
+        return min(margin, outside), reason
 
 
 def _binding(

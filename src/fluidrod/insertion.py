@@ -65,6 +65,7 @@ __all__ = [
     "InsertionPlan",
     "InsertionStep",
     "WallClearance",
+    "best_margins",
     "plan_insertion",
     "plan_walls",
 ]
@@ -687,27 +688,33 @@ _FIELD_CACHE: dict[tuple, tuple[WallDistance, WallDistance | None]] = {}
 def _wall_distances(
     anat: Anatomy,
     length: float,
-    origin: tuple[float, float],
+    foot: tuple[float, float],
     reach: float,
     spacing: float,
     band: float,
 ) -> tuple[WallDistance, WallDistance | None]:
-    """Distance to both walls, tabulated once per anatomy, scale, carrier and stylet tip.
+    """Distance to both walls, tabulated once per anatomy, scale, carrier length and
+    stylet position.
 
-    The grid covers every place the carrier can reach (``reach`` mm around the stylet
-    tip, widened to a lattice of ten spacings) at a spacing of ``spacing`` × L within
+    The grid covers every place the carrier can reach (``reach`` mm around ``foot``,
+    the stylet's foot on the inner wall, rounded up to a quarter of ``length`` and
+    widened to a lattice of ten spacings) at a spacing of ``spacing`` × L within
     ``band`` mm of the walls; there the
     tabulated distance is within √2 spacing of the exact one (bilinear
     interpolation of a 1-Lipschitz function), and about spacing²/(8R) for a smooth wall
     (R: distance to the wall's centre of curvature; measured in benchmarks/results.md).
+    Centred on the foot, not the stylet tip, and with the reach rounded up, the box is
+    the same for the offsets and radii a design search tries: one table per patient.
     """
     walls = [anat.inner] + ([anat.outer] if anat.outer is not None else [])
-    # the tables' corners on a lattice of their coarse step: a stylet tip moved by a
-    # rounding error (an offset read back from a file) gives the same tables, and so do
-    # the nearby offsets of a design search (the key is the box, not the stylet tip)
+    # the tables' corners on a lattice of their coarse step: a foot moved by a rounding
+    # error (an offset read back from a file) gives the same tables
     step = 10.0 * spacing * length
-    lower = np.floor((np.asarray(origin) - reach) / step) * step
-    upper = np.ceil((np.asarray(origin) + reach) / step) * step
+    # (at least 1.5 L: a carrier's offset and four radii are less than half its length)
+    quarter = 0.25 * length
+    reach = max(1.5 * length, math.ceil(reach / quarter - 1e-9) * quarter)
+    lower = np.floor((np.asarray(foot) - reach) / step) * step
+    upper = np.ceil((np.asarray(foot) + reach) / step) * step
     key = (
         anat.name,
         anat.scale,
@@ -728,6 +735,162 @@ def _wall_distances(
                 wall.build_field(lower, upper, spacing=spacing * length, band=band)
         _FIELD_CACHE[key] = (inner, outer)
     return _FIELD_CACHE[key]
+
+
+def _design_walls(
+    design: Design,
+    anat: Anatomy,
+    offset: float,
+    stylet_position: float,
+    required: float,
+    field_spacing: float,
+) -> tuple[tuple[float, float], float, Anatomy, float, WallDistance, WallDistance | None]:
+    """A plan's stylet tip (mm), clamp angle (rad), facing walls, target length (mm) and
+    the walls' tabulated distances, for a carrier at ``offset`` (mm) from the inner wall
+    with the stylet at ``stylet_position`` (mm) and ``required`` clearance (mm)."""
+    length = design.length
+    origin, direction = stylet_tip(anat, offset, stylet_position)
+    foot, _ = stylet_tip(anat, 0.0, stylet_position)
+    radius = float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
+    reach = length + abs(offset) + 4.0 * radius
+    facing, target_length = facing_walls(anat, offset, stylet_position, length)
+    # the table is exact-noded to well past the required clearance; any scanned value
+    # within the table's error of the required clearance is recomputed exactly
+    band = max(0.03 * length, required + 4.0 * field_spacing * length)
+    inner, outer = _wall_distances(facing, length, foot, reach, field_spacing, band)
+    return origin, direction, facing, target_length, inner, outer
+
+
+@dataclass(frozen=True)
+class _PlanSetup:
+    """What every step of a plan shares (lengths mm, pressures MPa)."""
+
+    anat: Anatomy
+    facing: Anatomy
+    offset: float
+    length: float
+    required: float
+    top: float
+    pressure_step: float
+    xtol: float
+    free_lengths: list[float]
+    grid: FloatArray
+    grid_exact: FloatArray
+    origin: tuple[float, float]
+    direction: float
+    inner: WallDistance
+    outer: WallDistance | None
+    parts: list[FreePart]
+    warnings: list[str]
+
+
+def _plan_setup(
+    design: Design,
+    anatomy: Anatomy,
+    steps: int,
+    free_lengths: Sequence[float] | None,
+    pressure_step: float,
+    clearance: float | None,
+    max_pressure: float | None,
+    stylet: str,
+    stylet_position: float,
+    offset: float | None,
+    tolerance: float,
+    field_spacing: float,
+    pressure_tolerance: float | None,
+) -> _PlanSetup:
+    """The inputs of :func:`plan_insertion` checked and converted, and what its steps
+    share: the pressure grid, the walls' tables and the steps' free parts."""
+    if stylet not in ("inner", "outer"):
+        raise InputError(f"stylet: {stylet!r}; expected 'inner' or 'outer'")
+    pressure_step = _finite(
+        as_internal(pressure_step, "pressure", "pressure_step"), "pressure_step"
+    )
+    clearance = (
+        None
+        if clearance is None
+        else _finite(as_internal(clearance, "length", "clearance"), "clearance")
+    )
+    max_pressure = (
+        None
+        if max_pressure is None
+        else _finite(as_internal(max_pressure, "pressure", "max_pressure"), "max_pressure")
+    )
+    stylet_position = _finite(
+        as_internal(stylet_position, "length", "stylet_position"), "stylet_position"
+    )
+    offset = None if offset is None else _finite(as_internal(offset, "length", "offset"), "offset")
+    length = design.length
+    anat = anatomy.at_scale(design.scale)
+    a = design.target_offset if offset is None else offset
+    if a is None:
+        raise InputError(
+            f"design {design.name!r} has no target_offset; give the fibre-to-inner-wall offset"
+        )
+    req = 0.01 * length if clearance is None else float(clearance)
+    if not req >= 0:
+        raise InputError(f"clearance: {req!r} mm; expected >= 0")
+    top = max_pressure if max_pressure is not None else (design.design_pressure or 6 * BAR)
+    if not top > 0:
+        raise InputError(f"max_pressure: {top!r}; expected > 0")
+    if not pressure_step > 0:
+        raise InputError(f"pressure_step: {pressure_step!r}; expected > 0")
+    if not 0 < field_spacing <= 0.1:
+        raise InputError(f"field_spacing: {field_spacing!r}; expected a fraction of L in (0, 0.1]")
+    xtol = 1e-4 * BAR if pressure_tolerance is None else float(pressure_tolerance)
+    if not xtol > 0:
+        raise InputError(f"pressure_tolerance: {pressure_tolerance!r}; expected > 0")
+    if free_lengths is None:
+        steps = check_count(steps, "steps", 1, MAX_STEPS)
+        lfs = [length * (i + 1) / steps for i in range(steps)]
+    else:
+        lfs = [float(v) for v in np.atleast_1d(as_internal(free_lengths, "length", "free_lengths"))]
+        if not 0 < len(lfs) <= MAX_STEPS or any(not (0 < v <= length) for v in lfs):
+            raise InputError(f"free_lengths: expected 1-{MAX_STEPS} values in (0, {length:g}] mm")
+    if top / pressure_step > MAX_GRID:
+        raise InputError(
+            f"pressure_step: {pressure_step / BAR:g} bar up to {top / BAR:g} bar is "
+            f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
+        )
+    origin, direction, facing, target_length, inner, outer = _design_walls(
+        design, anat, a, stylet_position, req, field_spacing
+    )
+    count = math.floor(top / pressure_step + 1e-9)
+    # (not above the limit by a rounding error: 120 x 0.005 is 0.6000000000000001)
+    grid = np.minimum(np.arange(count + 1) * pressure_step, top)
+    if grid[-1] < top - 1e-12:
+        grid_exact = np.append(grid, top)
+    else:
+        grid_exact = grid
+    warnings: list[str] = []
+    if anat.outer is None:
+        warnings.append(f"anatomy {anat.name} has no outer wall: only the inner wall is checked")
+    if facing.inner.length < anat.inner.length or target_length < length:
+        warnings.append(
+            "the walls are used up to "
+            f"{math.degrees(float(facing.inner.theta[-1])):.0f}° of turn; a carrier that "
+            "reaches farther is not checked there"
+        )
+    parts = _free_parts(design, lfs, origin, direction, tolerance, top)
+    return _PlanSetup(
+        anat,
+        facing,
+        a,
+        length,
+        req,
+        top,
+        pressure_step,
+        xtol,
+        lfs,
+        grid,
+        grid_exact,
+        origin,
+        direction,
+        inner,
+        outer,
+        parts,
+        warnings,
+    )
 
 
 def plan_insertion(
@@ -809,84 +972,29 @@ def plan_insertion(
     Quantities may be given as pint Quantities (converted); plain numbers are in mm
     and MPa.
     """
-    if stylet not in ("inner", "outer"):
-        raise InputError(f"stylet: {stylet!r}; expected 'inner' or 'outer'")
     if rule not in ("paper", "centred"):
         raise InputError(f"rule: {rule!r}; expected 'paper' or 'centred'")
-    pressure_step = _finite(
-        as_internal(pressure_step, "pressure", "pressure_step"), "pressure_step"
+    setup = _plan_setup(
+        design,
+        anatomy,
+        steps,
+        free_lengths,
+        pressure_step,
+        clearance,
+        max_pressure,
+        stylet,
+        stylet_position,
+        offset,
+        tolerance,
+        field_spacing,
+        pressure_tolerance,
     )
-    clearance = (
-        None
-        if clearance is None
-        else _finite(as_internal(clearance, "length", "clearance"), "clearance")
-    )
-    max_pressure = (
-        None
-        if max_pressure is None
-        else _finite(as_internal(max_pressure, "pressure", "max_pressure"), "max_pressure")
-    )
-    stylet_position = _finite(
-        as_internal(stylet_position, "length", "stylet_position"), "stylet_position"
-    )
-    offset = None if offset is None else _finite(as_internal(offset, "length", "offset"), "offset")
-    length = design.length
-    anat = anatomy.at_scale(design.scale)
-    a = design.target_offset if offset is None else offset
-    if a is None:
-        raise InputError(
-            f"design {design.name!r} has no target_offset; give the fibre-to-inner-wall offset"
-        )
-    req = 0.01 * length if clearance is None else float(clearance)
-    if not req >= 0:
-        raise InputError(f"clearance: {req!r} mm; expected >= 0")
-    top = max_pressure if max_pressure is not None else (design.design_pressure or 6 * BAR)
-    if not top > 0:
-        raise InputError(f"max_pressure: {top!r}; expected > 0")
-    if not pressure_step > 0:
-        raise InputError(f"pressure_step: {pressure_step!r}; expected > 0")
-    if not 0 < field_spacing <= 0.1:
-        raise InputError(f"field_spacing: {field_spacing!r}; expected a fraction of L in (0, 0.1]")
-    xtol = 1e-4 * BAR if pressure_tolerance is None else float(pressure_tolerance)
-    if not xtol > 0:
-        raise InputError(f"pressure_tolerance: {pressure_tolerance!r}; expected > 0")
-    if free_lengths is None:
-        steps = check_count(steps, "steps", 1, MAX_STEPS)
-        lfs = [length * (i + 1) / steps for i in range(steps)]
-    else:
-        lfs = [float(v) for v in np.atleast_1d(as_internal(free_lengths, "length", "free_lengths"))]
-        if not 0 < len(lfs) <= MAX_STEPS or any(not (0 < v <= length) for v in lfs):
-            raise InputError(f"free_lengths: expected 1-{MAX_STEPS} values in (0, {length:g}] mm")
-    if top / pressure_step > MAX_GRID:
-        raise InputError(
-            f"pressure_step: {pressure_step / BAR:g} bar up to {top / BAR:g} bar is "
-            f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
-        )
-    origin, direction = stylet_tip(anat, a, stylet_position)
-    reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
-    facing, target_length = facing_walls(anat, a, stylet_position, length)
-    # the table is exact-noded to well past the required clearance; any scanned value
-    # within the table's error of the required clearance is recomputed exactly
-    band = max(0.03 * length, req + 4.0 * field_spacing * length)
-    inner, outer = _wall_distances(facing, length, origin, reach, field_spacing, band)
-    count = math.floor(top / pressure_step + 1e-9)
-    # (not above the limit by a rounding error: 120 x 0.005 is 0.6000000000000001)
-    grid = np.minimum(np.arange(count + 1) * pressure_step, top)
-    if grid[-1] < top - 1e-12:
-        grid_exact = np.append(grid, top)
-    else:
-        grid_exact = grid
-    warnings: list[str] = []
-    if anat.outer is None:
-        warnings.append(f"anatomy {anat.name} has no outer wall: only the inner wall is checked")
-    if facing.inner.length < anat.inner.length or target_length < length:
-        warnings.append(
-            "the walls are used up to "
-            f"{math.degrees(float(facing.inner.theta[-1])):.0f}° of turn; a carrier that "
-            "reaches farther is not checked there"
-        )
+    anat, facing, a, length = setup.anat, setup.facing, setup.offset, setup.length
+    req, top, xtol, pressure_step = setup.required, setup.top, setup.xtol, setup.pressure_step
+    lfs, grid, grid_exact = setup.free_lengths, setup.grid, setup.grid_exact
+    origin, direction, inner, outer = setup.origin, setup.direction, setup.inner, setup.outer
+    parts, warnings = setup.parts, setup.warnings
     results = []
-    parts = _free_parts(design, lfs, origin, direction, tolerance, top)
     for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
         c_in, c_out, computed = model.clearances(grid_exact, req, infer=rule == "paper", xtol=xtol)
@@ -1034,6 +1142,65 @@ def plan_insertion(
     )
 
 
+def best_margins(
+    design: Design,
+    anatomy: Anatomy,
+    *,
+    steps: int = 10,
+    free_lengths: Sequence[float] | None = None,
+    pressure_step: float = 0.25 * BAR,
+    clearance: float | None = None,
+    max_pressure: float | None = None,
+    stylet: str = "inner",
+    stylet_position: float = 0.0,
+    offset: float | None = None,
+    tolerance: float = 3e-4,
+    field_spacing: float = 1 / 80,
+) -> FloatArray:
+    """Each step's largest smallest margin (mm): over the pressures up to the limit, the
+    largest of the smaller clearance to the two walls, less the required one, as
+    :func:`plan_insertion` with ``rule="centred"`` finds the best pressure (the scan on
+    ``pressure_step``, MPa, then 41 pressures between the best one's neighbours), but
+    read from the walls' tables (within their measured error, ``table_error``), with no
+    windows, edges or exact clearances: what a design search maximises
+    (:func:`fluidrod.designer.design_carrier`) at a fifth of a plan's cost. The largest
+    tabulated value, unlike the exact clearance where it lies, does not depend on which
+    of two nearly equal peaks the round-off of the tables favours. The arguments are
+    :func:`plan_insertion`'s (lengths mm, pressures MPa)."""
+    setup = _plan_setup(
+        design,
+        anatomy,
+        steps,
+        free_lengths,
+        pressure_step,
+        clearance,
+        max_pressure,
+        stylet,
+        stylet_position,
+        offset,
+        tolerance,
+        field_spacing,
+        None,
+    )
+    margins = np.empty(len(setup.parts))
+    for i, (lf, part) in enumerate(zip(setup.free_lengths, setup.parts, strict=True)):
+        model = _StepModel(
+            design,
+            lf,
+            setup.origin,
+            setup.direction,
+            setup.inner,
+            setup.outer,
+            tolerance,
+            setup.top,
+            5,
+            part,
+        )
+        m = model.tabulated(setup.grid_exact).min(axis=0)
+        margins[i] = _tabulated_peak(model, setup.grid_exact, m)[1] - setup.required
+    return margins
+
+
 def plan_walls(
     design: Design, anatomy: Anatomy, plan: InsertionPlan
 ) -> tuple[list[WallDistance | None], list[FreePart], tuple[float, float], float]:
@@ -1044,13 +1211,9 @@ def plan_walls(
     a = plan.offset if plan.offset is not None else design.target_offset
     if a is None:
         raise InputError("plan_walls: the plan has no offset")
-    length = design.length
-    origin, direction = stylet_tip(anat, a, plan.stylet_position)
-    reach = length + 4.0 * float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
-    facing, _ = facing_walls(anat, a, plan.stylet_position, length)
-    req = plan.required_clearance
-    band = max(0.03 * length, req + 4.0 * plan.field_spacing * length)
-    inner, outer = _wall_distances(facing, length, origin, reach, plan.field_spacing, band)
+    origin, direction, _, _, inner, outer = _design_walls(
+        design, anat, a, plan.stylet_position, plan.required_clearance, plan.field_spacing
+    )
     lfs = [s.free_length for s in plan.steps]
     parts = _free_parts(design, lfs, origin, direction, plan.tolerance, plan.max_pressure)
     return [inner, outer], parts, origin, direction
@@ -1132,6 +1295,18 @@ def _finite(value: object, field: str) -> float:
     return number
 
 
+def _tabulated_peak(model: _StepModel, pressures: FloatArray, m: FloatArray) -> tuple[float, float]:
+    """Where the smallest clearance ``m`` (mm) scanned on ``pressures`` (MPa) is largest,
+    refined on 41 pressures between the best one's neighbours, and its value there (mm),
+    both from the walls' tables."""
+    k = int(np.argmax(m))
+    lo, hi = float(pressures[max(k - 1, 0)]), float(pressures[min(k + 1, len(pressures) - 1)])
+    fine = np.linspace(lo, hi, 41)
+    values = model.tabulated(fine).min(axis=0)
+    j = int(np.argmax(values))
+    return float(fine[j]), float(values[j])
+
+
 def _centred_pressure(
     model: _StepModel,
     pressures: FloatArray,
@@ -1155,12 +1330,7 @@ def _centred_pressure(
     the tables resolve), the middle of the best window is taken instead.
     """
     m = np.minimum(c_in, c_out)
-    k = int(np.argmax(m))
-    lo, hi = float(pressures[max(k - 1, 0)]), float(pressures[min(k + 1, len(pressures) - 1)])
-    fine = np.linspace(lo, hi, 41)
-    values = model.tabulated(fine).min(axis=0)
-    j = int(np.argmax(values))
-    p_best, v_best = float(fine[j]), float(values[j])
+    p_best, v_best = _tabulated_peak(model, pressures, m)
     window = next((w for w in windows if w[0] <= p_best <= w[1]), None)
     chosen = p_best
     if window is not None and v_best > required:

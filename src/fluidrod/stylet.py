@@ -47,10 +47,12 @@ def facing_walls(
     On a wall drawn over (nearly) a full turn, the next turn passes close to the first
     one, and the nearest wall point to a carrier point could lie on it, on the wrong side
     of the lumen. The carrier can only face the part of each wall it reaches: following
-    its target from the stylet tip over its length, it turns by ``θ_reach``; the walls
+    its target from the stylet tip over its length, it turns by at most ``θ_reach``, the
+    turn of the inner wall over that length from the stylet's foot (a target lateral of
+    the wall is longer per turn; so the walls are the same for every offset); the walls
     are used up to ``θ_reach + FACING_MARGIN`` of turn (rounded up to 10°), and never
-    more than three quarters of a turn past the stylet. Returns the clipped anatomy and the length (mm)
-    of the fibre target.
+    more than three quarters of a turn past the stylet. Returns the clipped anatomy and
+    the length (mm) of the fibre target.
     """
     key = (
         anat.name,
@@ -66,8 +68,11 @@ def facing_walls(
     if len(_FACING_CACHE) > 64:
         _FACING_CACHE.clear()
     target = anat.fibre_target(offset)
-    start = float(np.interp(stylet_position, anat.inner.s, target.s))
-    reach = float(np.interp(start + length, target.s, target.theta))
+    # the turn reached along the inner wall itself: a fibre target lateral of it is
+    # longer per turn, so this bounds every offset's reach, and the walls a design
+    # search faces (and the tables built for them) are the same for all its offsets
+    inner = anat.inner
+    reach = float(np.interp(stylet_position + length, inner.s, inner.theta))
     # in the plane, a wall more than three quarters of a turn past the stylet comes back
     # over the region the carrier starts in (the turns of a real cochlea are stacked in
     # height, not in the plane), so it is never used beyond that
