@@ -609,9 +609,7 @@ def test_tabulated_scan_computes_every_row_with_either_kernels(paper_anatomy):
 
     design = fr.load_design("paper-curved")
     plan = fr.plan_insertion(design, paper_anatomy, steps=3)
-    (inner, outer), parts, origin, direction = fr.insertion.plan_walls(
-        design, paper_anatomy, plan
-    )
+    (inner, outer), parts, origin, direction = fr.insertion.plan_walls(design, paper_anatomy, plan)
     pressures = np.linspace(0.0, 0.6, 50)
     lf = plan.steps[-1].free_length
     args = (design, lf, origin, direction, inner, outer, 3e-4, 0.6, 5, parts[-1])

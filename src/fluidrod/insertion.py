@@ -1160,10 +1160,10 @@ def best_margins(
     """Each step's largest smallest margin (mm): over the pressures up to the limit, the
     largest of the smaller clearance to the two walls, less the required one, as
     :func:`plan_insertion` with ``rule="centred"`` finds the best pressure (the scan on
-    ``pressure_step``, MPa, then 41 pressures between the best one's neighbours), but
-    read from the walls' tables (within their measured error, ``table_error``), with no
-    windows, edges or exact clearances: what a design search maximises
-    (:func:`fluidrod.designer.design_carrier`) at a fifth of a plan's cost. The largest
+    ``pressure_step``, MPa, then twice 9 pressures between the best one's neighbours,
+    where the plan takes 41 once), but read from the walls' tables (within their
+    measured error, ``table_error``), with no windows, edges or exact clearances: what a
+    design search maximises (:func:`fluidrod.designer.design_carrier`). The largest
     tabulated value, unlike the exact clearance where it lies, does not depend on which
     of two nearly equal peaks the round-off of the tables favours. The arguments are
     :func:`plan_insertion`'s (lengths mm, pressures MPa)."""
@@ -1196,8 +1196,17 @@ def best_margins(
             5,
             part,
         )
-        m = model.tabulated(setup.grid_exact).min(axis=0)
-        margins[i] = _tabulated_peak(model, setup.grid_exact, m)[1] - setup.required
+        pressures = setup.grid_exact
+        m = model.tabulated(pressures).min(axis=0)
+        # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th): 18
+        # outlines where the plan's peak search takes 41
+        for _ in range(2):
+            k = int(np.argmax(m))
+            lo = float(pressures[max(k - 1, 0)])
+            hi = float(pressures[min(k + 1, len(pressures) - 1)])
+            pressures = np.linspace(lo, hi, 9)
+            m = model.tabulated(pressures).min(axis=0)
+        margins[i] = float(m.max()) - setup.required
     return margins
 
 
