@@ -345,9 +345,16 @@ class _Chain:
         steps = np.column_stack([np.cos(mean) * factor, np.sin(mean) * factor])
         return np.vstack([origin, origin + np.cumsum(steps, axis=0)])
 
-    def points(self, theta: FloatArray, origin: FloatArray, which: NDArray[np.intp]) -> FloatArray:
-        """Outline points ``which`` (K, 2) mm."""
-        nodes = self.fibre(theta, origin)
+    def points(
+        self,
+        theta: FloatArray,
+        origin: FloatArray,
+        which: NDArray[np.intp],
+        nodes: FloatArray | None = None,
+    ) -> FloatArray:
+        """Outline points ``which`` (K, 2) mm (``nodes``: the fibre at ``theta``, if known)."""
+        if nodes is None:
+            nodes = self.fibre(theta, origin)
         k = self.point_node[which]
         t = theta[k]
         normal = np.column_stack([-np.sin(t), np.cos(t)])
@@ -568,12 +575,13 @@ def _solve(
     while iteration < rounds:
         iteration += 1
         theta = chain.angles(u)
+        nodes = chain.fibre(theta, chain.origin)
         blocks = []
         for i, wall in enumerate(walls):
             which = candidates[i]
             if not which.size:
                 continue
-            pts = chain.points(theta, chain.origin, which)
+            pts = chain.points(theta, chain.origin, which, nodes)
             gap, foot = wall.distance(pts)
             normal = _wall_normals(wall.distance, foot)
             blocks.append((i, which, gap, chain.gap_jacobian(theta, which, normal)))
@@ -668,8 +676,8 @@ def _penalty_approach(
             out.append((wall, gap, foot))
         return theta, pts, out
 
-    def merit(v: FloatArray, k: float) -> float:
-        _, _, found = violations(v)
+    def merit(v: FloatArray, k: float, found) -> float:
+        """U + k/2 sum(min(0, gap)^2) at ``v`` with its ``violations`` ``found``."""
         du = np.diff(np.concatenate([[0.0], v]))
         value = 0.5 * float(np.dot(w, du * du))
         for _, gap, _ in found:
@@ -684,10 +692,12 @@ def _penalty_approach(
     k = 3.0 * float(np.max(w * chain.ds)) / length**3 * 10.0
     hessian = np.diag(diag) - np.diag(w[1:], 1) - np.diag(w[1:], -1)
     iterations = 0
+    # the violations at u, kept from the line search's accepted point (each merit and
+    # each Gauss-Newton system reads the outline's distances once)
+    theta, _, found = violations(u)
     for _ in range(12):
         for _ in range(30):
             iterations += 1
-            theta, _, found = violations(u)
             rows, gaps = [], []
             for wall, gap, foot in found:
                 bad = np.flatnonzero(gap < 0.0)
@@ -703,16 +713,19 @@ def _penalty_approach(
                 system += k * jac.T @ jac
                 gradient = gradient + k * jac.T @ g
             step = np.linalg.solve(system, -gradient)
-            current = merit(u, k)
+            current = merit(u, k, found)
             alpha = 1.0
-            while alpha > 1e-6 and merit(u + alpha * step, k) > current + 1e-4 * alpha * float(
-                gradient @ step
-            ):
+            while True:
+                trial = violations(u + alpha * step)
+                if alpha <= 1e-6 or merit(
+                    u + alpha * step, k, trial[2]
+                ) <= current + 1e-4 * alpha * float(gradient @ step):
+                    break
                 alpha *= 0.5
             u = u + alpha * step
+            theta, _, found = trial
             if alpha * float(np.max(np.abs(step))) < 1e-10:
                 break
-        _, _, found = violations(u)
         depth = max(-float(g.min()) for _, g, _ in found)
         if depth <= target:
             break
