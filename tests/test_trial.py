@@ -137,12 +137,14 @@ def test_same_table_on_processes_dask_and_any_worker_count(tmp_path):
 
 
 def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
-    spec = TrialSpec(patients=6, perturbations=10, seed=3)
-    run_trial(spec, tmp_path / "whole", workers=1, chunk_size=1, progress=False)
+    args = ["trial", "--patients", "6", "--perturbations", "10", "--seed", "3"]
+    args += ["--workers", "1", "--chunk-size", "1", "-q"]
+    # the whole run from the same command line (the API's default pressure SD, 0.1 *
+    # BAR, and the command line's "0.1bar" differ in the last bit: another trial)
+    assert main([*args, "--out", str(tmp_path / "whole")]) == 0
     reference = _table(tmp_path / "whole")
     folder = tmp_path / "cut"
-    args = ["trial", "--patients", "6", "--perturbations", "10", "--seed", "3"]
-    args += ["--workers", "1", "--chunk-size", "1", "--out", str(folder), "-q"]
+    args += ["--out", str(folder)]
     proc = subprocess.Popen(
         [sys.executable, "-m", "fluidrod", *args],
         stdout=subprocess.PIPE,

@@ -538,7 +538,7 @@ def _solve(
     programme (:func:`_qp_least_distance`), or by a primal active set (:func:`_qp`).
     Returns the angle deviations, the forces (wall, points, multipliers), the iterations
     and the penetration left (mm)."""
-    from scipy.linalg import cho_solve_banded, cholesky_banded, solve_banded
+    from scipy.linalg import cholesky_banded, solve_banded
 
     n = len(chain.s) - 1
     w = chain.weight
@@ -548,18 +548,18 @@ def _solve(
     upper[0, 1:] = -w[1:]
     upper[1] = diag
     factor = cholesky_banded(upper)
-
-    def h_solve(rhs: FloatArray) -> FloatArray:
-        return cho_solve_banded((factor, False), rhs)
-
-    # H = U^T U with U upper bidiagonal: U^-1 and U^-T by banded triangular solves
-    lower_t = np.vstack([factor[1], np.append(factor[0, 1:], 0.0)])
+    # H = U^T U with U upper bidiagonal; U^-1 once (dense: the chain has tens of nodes),
+    # then every solve a product: U^-1 b, U^-T b and H^-1 b = U^-1 U^-T b
+    u_inverse = solve_banded((0, 1), factor, np.eye(n))
 
     def u_solve(rhs: FloatArray) -> FloatArray:
-        return solve_banded((0, 1), factor, rhs)
+        return u_inverse @ rhs
 
     def ut_solve(rhs: FloatArray) -> FloatArray:
-        return solve_banded((1, 0), lower_t, rhs)
+        return u_inverse.T @ rhs
+
+    def h_solve(rhs: FloatArray) -> FloatArray:
+        return u_inverse @ (u_inverse.T @ rhs)
 
     u = np.zeros(n) if u0 is None else np.array(u0, dtype=float)
     everything = np.arange(len(chain.point_node))
@@ -567,22 +567,31 @@ def _solve(
     u, approach = _penalty_approach(chain, walls, u, diag, w, tol)
     # the active (wall, point) keys of the last round: wall * points + point
     working = np.zeros(0, dtype=np.intp) if keys0 is None else keys0
-    forces: list = []
+    last: tuple | None = None
     penetration = math.inf
     # 2. sequential quadratic programming: the exact equilibrium and its multipliers
+    count = len(everything)
+    # the candidates of each wall as a mask over the outline's points
+    masks = []
+    for which in candidates:
+        mask = np.zeros(count, dtype=bool)
+        mask[which] = True
+        masks.append(mask)
+    # every outline point's distance to each wall (mm) and its foot (mm) at u: the
+    # candidates' are read from it (each point's distance is its own)
+    outline = chain.points(chain.angles(u), chain.origin, everything)
+    measured = [wall.distance(outline) for wall in walls]
     iteration = 0
     infeasible = 0
     while iteration < rounds:
         iteration += 1
         theta = chain.angles(u)
-        nodes = chain.fibre(theta, chain.origin)
         blocks = []
         for i, wall in enumerate(walls):
             which = candidates[i]
             if not which.size:
                 continue
-            pts = chain.points(theta, chain.origin, which, nodes)
-            gap, foot = wall.distance(pts)
+            gap, foot = measured[i][0][which], measured[i][1][which]
             normal = _wall_normals(wall.distance, foot)
             blocks.append((i, which, gap, chain.gap_jacobian(theta, which, normal)))
         gap_all = np.concatenate([b[2] for b in blocks])
@@ -590,12 +599,14 @@ def _solve(
         owner = np.concatenate([np.full(len(b[1]), b[0]) for b in blocks])
         rows = np.concatenate([b[1] for b in blocks])
         gradient = _h_times(w, u)
-        keys = owner * len(everything) + rows
+        keys = owner * count + rows
         # the quadratic programme's constraints: the points near a wall, and the last
         # round's active ones
+        was_active = np.zeros(len(walls) * count, dtype=bool)
+        was_active[working] = True
         close = max(0.01 * chain.s[-1], 4.0 * max(-float(gap_all.min()), 0.0))
-        near = np.flatnonzero((gap_all < close) | np.isin(keys, working))
-        start = np.flatnonzero(np.isin(keys[near], working)).tolist()
+        near = np.flatnonzero((gap_all < close) | was_active[keys])
+        start = np.flatnonzero(was_active[keys[near]]).tolist()
         solved = None
         if _QP == "least-distance":
             solved = _qp_least_distance(
@@ -624,29 +635,31 @@ def _solve(
         u = u + step
         # every outline point checked: those that come near a wall become candidates
         outline = chain.points(chain.angles(u), chain.origin, everything)
+        measured = [wall.distance(outline) for wall in walls]
         penetration = 0.0
         grown = False
-        for i, wall in enumerate(walls):
-            gap = wall.distance(outline)[0]
+        for i in range(len(walls)):
+            gap = measured[i][0]
             penetration = max(penetration, -float(gap.min()))
-            near = np.setdiff1d(np.flatnonzero(gap < 0.5 * band), candidates[i])
-            if near.size:
-                candidates[i] = np.union1d(candidates[i], near)
+            new = (gap < 0.5 * band) & ~masks[i]
+            if np.any(new):
+                masks[i] |= new
+                candidates[i] = np.flatnonzero(masks[i])
                 grown = True
-        forces = []
-        for i, wall in enumerate(walls):
-            mine = [k for k in range(len(active)) if owner[active[k]] == i]
-            forces.append(
-                (
-                    wall,
-                    rows[np.array([active[k] for k in mine], dtype=np.intp)],
-                    np.array([lam[k] for k in mine]),
-                )
-            )
+        last = (active, owner, rows, lam)
         # converged: the last step turned no angle by more than 1e-9 rad (the steps shrink
         # linearly: the forces are then accurate to about that, relatively)
         if not grown and float(np.max(np.abs(step), initial=0.0)) < 1e-9 and penetration <= tol:
             break
+    # the forces of the last round: per wall, its active points and their multipliers
+    forces: list = []
+    if last is not None:
+        active, owner, rows, lam = last
+        chosen = np.array(active, dtype=np.intp)
+        multipliers = np.asarray(lam, dtype=float)
+        for i, wall in enumerate(walls):
+            mine = owner[chosen] == i if chosen.size else np.zeros(0, dtype=bool)
+            forces.append((wall, rows[chosen[mine]], multipliers[mine]))
     return u, forces, approach + iteration, penetration, working
 
 
@@ -661,7 +674,8 @@ def _penalty_approach(
     """Minimise U + k/2 sum(min(0, gap)^2) over every outline point for growing penalty
     stiffnesses ``k`` (Gauss-Newton steps with a backtracking line search), until the
     deepest penetration is below 10 % of the free length (then the quadratic programmes
-    of the exact solve are small and well linearised). Returns the angle deviations and
+    of the exact solve are small and well linearised): checked after every step, each
+    stiffness's minimum is not sought beyond that. Returns the angle deviations and
     the Gauss-Newton iterations. Starts only from a penetration deeper than that."""
     everything = np.arange(len(chain.point_node))
     length = float(chain.s[-1])
@@ -724,9 +738,10 @@ def _penalty_approach(
                 alpha *= 0.5
             u = u + alpha * step
             theta, _, found = trial
-            if alpha * float(np.max(np.abs(step))) < 1e-10:
+            # near enough for the exact solve: no need to converge at this stiffness
+            depth = max(-float(g.min()) for _, g, _ in found)
+            if depth <= target or alpha * float(np.max(np.abs(step))) < 1e-10:
                 break
-        depth = max(-float(g.min()) for _, g, _ in found)
         if depth <= target:
             break
         k *= 10.0
