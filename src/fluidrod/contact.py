@@ -321,6 +321,8 @@ class _Chain:
             [d_left, d_left[-1] + u * (d_right[-1] - d_left[-1]), d_right[::-1]]
         )
         self.point_side = np.array(["left"] * n + ["tip"] * tip_points + ["right"] * n)
+        #: before[m, j]: node j lies before node m (j < m), whose position it moves
+        self.before = np.tri(n, n, -1, dtype=bool)
 
     # the unknowns: deviations of the free angles (nodes 1..N) from the natural ones and
     # the clamp's position; the clamp angle is fixed
@@ -391,8 +393,8 @@ class _Chain:
         both[:-1] += start
         both[1:] += end
         k = self.point_node[which]
-        rows = np.outer(normal[:, 0], both[:, 0]) + np.outer(normal[:, 1], both[:, 1])
-        rows *= np.arange(nodes)[None, :] < k[:, None]
+        rows = normal @ both.T
+        rows *= self.before[k]
         last = np.vstack([np.zeros((1, 2)), end])[k]  # end_{m-1} (0 at the clamp)
         t = theta[k]
         # ... and the offset along the normal turns with the node's angle: d(d n)/dθ = -d t
