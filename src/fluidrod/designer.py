@@ -18,8 +18,11 @@ the convex side, the axis at ``a - h`` from the inner wall)
 
 (``+h`` for a straight carrier, whose fibre faces the inner wall), with ``r(0)`` from
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
-interval: three offsets across it, then secant steps on the two branches of its kink
-(or golden-section steps) until the bracket is within the tolerance (:func:`_search`).
+interval: from its middle (the base centred in the scala), secant steps on the two
+branches of its kink (or golden-section steps) until the bracket is within the
+tolerance (:func:`_search`); each offset tried is one synthesis and the steps' best
+margins from the wall tables (:func:`fluidrod.insertion.best_margins`), the chosen one
+is planned in full.
 Where no offset makes every step admissible the result is ``feasible = False`` with the
 binding constraint in one sentence, not an error.
 
@@ -468,10 +471,10 @@ def _root_or_end(f, lo: float, hi: float) -> float:
     return float(brentq(f, lo, hi, xtol=1e-9 * max(hi, 1.0)))
 
 
-#: The pressure step (MPa) of the plans evaluated while searching the offset; the chosen
-#: offset's plan has the paper's 0.05 bar. Where a step's smallest margin is largest
-#: is found to the same accuracy either way (the centred search refines between grid
-#: pressures); a window narrower than this step can be missed by the search only.
+#: The pressure step (MPa) of the best-margin scans while searching the offset; the
+#: chosen offset's plan has the paper's 0.05 bar. Where a step's smallest margin is
+#: largest is found to about the same accuracy either way (the search refines between
+#: grid pressures); a peak narrower than this step can be missed by the search only.
 SEARCH_PRESSURE_STEP = 0.25 * BAR
 
 
@@ -494,10 +497,19 @@ class _Problem:
     min_wall_thickness: float
     radius_range: tuple[float, float] | None
     name: str
+    #: the carriers made so far, by offset (the chosen one is planned again)
+    made: dict = field(default_factory=dict, compare=False, repr=False)
 
     def carrier(self, a: float) -> tuple[Design | None, SynthesisResult | None, str | None]:
         """The carrier synthesised for offset ``a`` (mm) and its synthesis, or the reason
-        it cannot be made."""
+        it cannot be made (kept: the search's best offset is then planned in full)."""
+        if a not in self.made:
+            if len(self.made) > 64:
+                self.made.clear()
+            self.made[a] = self._synthesise(a)
+        return self.made[a]
+
+    def _synthesise(self, a: float) -> tuple[Design | None, SynthesisResult | None, str | None]:
         anat = self.anatomy
         try:
             synthesis = synthesize(
