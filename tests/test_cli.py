@@ -194,3 +194,17 @@ def test_command_line_kernels_follow_fluidrod_numba(monkeypatch, capsys, setting
     assert json.loads(capsys.readouterr().out)["steps"]
     assert seen == [compiled]
     assert kernels.numba_in_use() == before
+
+
+def test_friction_defaults_are_the_contact_models():
+    """The command line's --friction defaults (literals, so that the parser does not
+    import the contact model) are the contact model's DEFAULT_FRICTION."""
+    from fluidrod.cli import build_parser
+    from fluidrod.contact import DEFAULT_FRICTION
+
+    parser = build_parser()
+    commands = next(a for a in parser._actions if isinstance(getattr(a, "choices", None), dict))
+    for name in ("insert", "contact"):
+        sub = commands.choices[name]
+        friction = next(a for a in sub._actions if "--friction" in a.option_strings)
+        assert friction.default == DEFAULT_FRICTION, name

@@ -1182,7 +1182,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--friction",
         type=float,
-        default=0.3,
+        default=0.3,  # contact.DEFAULT_FRICTION (not imported here: startup; tested equal)
         help="with --contact: Coulomb's coefficient for the insertion force (default 0.3, "
         "Dohr et al. 2021)",
     )
@@ -1211,7 +1211,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--friction",
         type=float,
-        default=0.3,
+        default=0.3,  # contact.DEFAULT_FRICTION (tested equal)
         help="Coulomb's coefficient (default 0.3: Dohr et al., Appl. Sci. 11 (2021) 5162, "
         "mu = 0.24-0.59)",
     )
