@@ -332,7 +332,9 @@ def design_carrier(
         middle = _root_or_end(lambda a: inner_gap(a) - outer_gap(a), lowest, highest)
         half = max(0.05 * middle, 10 * xatol)
         lo, hi = max(lowest, middle - half), middle + half
-    _search(evaluate, lo, hi, xatol)
+    # a gain of a quarter of the offset's tolerance (2.5e-4 L by default): below the
+    # wall tables' error (up to 3.6e-4 L, benchmarks/results.md)
+    _search(evaluate, lo, hi, xatol, 0.25 * xatol)
     a_best = max(cache, key=lambda a: cache[a][0])
     # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
     margin, built, reason = problem.evaluate(a_best)
@@ -370,30 +372,33 @@ def design_carrier(
     )
 
 
-def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> None:
+def _search(
+    evaluate, lo: float, hi: float, xatol: float, gain_tolerance: float, rounds: int = 16
+) -> None:
     """Maximise the smallest margin ``evaluate(a)`` over ``[lo, hi]`` (mm) to ``xatol``.
 
     The smallest margin is the least of many margins, each smooth and nearly linear in
     the offset, so near its maximum it is a kink between a rising and a falling branch
-    (the inner and the outer wall, say), rounded by the choice of pressure. It starts
-    where the base is centred in the scala (the middle of ``[lo, hi]``, which the base
-    bounds set; the best offset lies near it when the scala is about as wide along the
-    turn as at the base) and a twentieth of the interval on either side. Each round
-    brackets the best offset by its evaluated neighbours: where it is the lowest or the
-    highest offset evaluated, the next one is twice as far beyond it (towards ``lo`` or
-    ``hi``); else the intersection of the two branches' secants (through the two
-    offsets on each side) where it falls inside the bracket (with one offset on each
-    side, the far branch taken with the near one's slope reversed), else a
-    golden-section point of the larger part. It stops when the bracket is narrower than
-    ``2 xatol``. On a kink of two linear branches the secants meet at the maximum at
-    once.
+    (the inner and the outer wall, say). It starts where the base is centred in the
+    scala (the middle of ``[lo, hi]``, which the base bounds set) and a twentieth of the
+    interval on either side. Each round models the two branches by lines through the
+    evaluated offsets on either side of the best one (two points on a side; a side with
+    one takes the other's slope reversed: the inner and the outer gap change alike with
+    the offset) and evaluates where they meet, if that lies between the best offset and a
+    neighbour; it stops when the margin found there is the best and within
+    ``gain_tolerance`` (mm) of the lines' height (where the branches are linear, no
+    offset gains more; the tolerance is below the wall tables' error, which the margins
+    read). Without a meeting point it steps beyond a best offset at the end of those
+    evaluated, or takes a golden-section point of the larger part of the bracket, and
+    stops when the bracket is narrower than ``2 xatol``.
     """
     values: dict[float, float] = {}
 
-    def f(a: float) -> None:
+    def f(a: float) -> float:
         a = float(min(max(a, lo), hi))
         if a not in values:
             values[a] = evaluate(a)
+        return a
 
     middle = 0.5 * (lo + hi)
     spread = max(0.05 * (hi - lo), 2.0 * xatol)
@@ -403,45 +408,27 @@ def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> N
     for _ in range(rounds):
         xs = sorted(values)
         ys = [values[x] if math.isfinite(values[x]) else -1e300 for x in xs]
+        points = list(zip(xs, ys, strict=True))
         b = int(np.argmax(ys))
-        # the best offset is the lowest or the highest evaluated: step beyond it
-        if (b == 0 and xs[0] > lo) or (b == len(xs) - 1 and xs[-1] < hi):
-            if len(xs) == 1:
+        n = len(xs)
+        meetings = _branch_meetings(points, b)
+        meetings = [m for m in meetings if min(abs(m[0] - v) for v in xs) > 0.5 * xatol]
+        if meetings:
+            x, height = meetings[0]
+            a = f(x)
+            if values[a] >= ys[b] and values[a] >= height - gain_tolerance:
+                return
+            continue
+        if (b == 0 and xs[0] > lo) or (b == n - 1 and xs[-1] < hi):
+            if n == 1:
                 return
             step = xs[1] - xs[0] if b == 0 else xs[-1] - xs[-2]
-            f(xs[b] - 2.0 * step if b == 0 else xs[b] + 2.0 * step)
+            f(xs[b] - step if b == 0 else xs[b] + step)
             continue
         left = xs[b - 1] if b > 0 else lo
-        right = xs[b + 1] if b < len(xs) - 1 else hi
+        right = xs[b + 1] if b < n - 1 else hi
         if right - left < 2 * xatol:
             return
-        candidates = []
-        # the best offset on the rising branch: the kink lies to its right
-        if b >= 1 and b + 2 < len(xs):
-            x = _intersection(xs[b - 1 : b + 3], ys[b - 1 : b + 3])
-            if x is not None and xs[b] < x < xs[b + 1]:
-                candidates.append(x)
-        # ... or on the falling branch: the kink lies to its left
-        if b >= 2 and b + 1 < len(xs):
-            x = _intersection(xs[b - 2 : b + 2], ys[b - 2 : b + 2])
-            if x is not None and xs[b - 1] < x < xs[b]:
-                candidates.append(x)
-        if not candidates and 0 < b < len(xs) - 1:
-            # one point on each side: take the far branch's slope as the near one's,
-            # reversed (the inner and the outer gap change alike with the offset)
-            for near, far in ((b - 1, b + 1), (b + 1, b - 1)):
-                slope = (ys[b] - ys[near]) / (xs[b] - xs[near])
-                if slope != 0 and math.isfinite(slope):
-                    x = _intersection(
-                        [xs[near], xs[b], xs[far], xs[far] + 1.0],
-                        [ys[near], ys[b], ys[far], ys[far] - slope],
-                    )
-                    if x is not None and min(xs[b], xs[far]) < x < max(xs[b], xs[far]):
-                        candidates.append(x)
-        candidates = [x for x in candidates if min(abs(x - v) for v in xs) > 0.5 * xatol]
-        if candidates:
-            f(candidates[0])
-            continue
         # golden section into the larger part of the bracket
         x_b = xs[b]
         x = (
@@ -454,13 +441,66 @@ def _search(evaluate, lo: float, hi: float, xatol: float, rounds: int = 16) -> N
         f(x)
 
 
-def _intersection(xs: list[float], ys: list[float]) -> float | None:
-    """Where the line through the first two points meets the one through the last two."""
-    s1 = (ys[1] - ys[0]) / (xs[1] - xs[0])
-    s2 = (ys[3] - ys[2]) / (xs[3] - xs[2])
+def _branch_meetings(points: list[tuple[float, float]], b: int) -> list[tuple[float, float]]:
+    """Where the rising and the falling branch's lines meet, and their height there,
+    between the best of ``points`` (sorted offsets mm, margins mm), number ``b``, and a
+    neighbour: both sides with two points, else one side's line and the best point with
+    that line's slope reversed."""
+    n = len(points)
+    xs = [p[0] for p in points]
+    out = []
+    rising = (points[b - 1], points[b]) if b >= 1 else None
+    falling = (points[b], points[b + 1]) if b + 1 < n else None
+    left = (points[b - 2], points[b - 1]) if b >= 2 else None
+    right = (points[b + 1], points[b + 2]) if b + 2 < n else None
+    # the best offset on the rising branch: the kink lies to its right
+    if rising is not None and right is not None:
+        m = _meeting(*rising, *right)
+        if m is not None and xs[b] < m[0] < xs[b + 1]:
+            out.append(m)
+    # ... or on the falling branch: to its left
+    if left is not None and falling is not None:
+        m = _meeting(*left, *falling)
+        if m is not None and xs[b - 1] < m[0] < xs[b]:
+            out.append(m)
+    if out:
+        return out
+    # one side with a single point: through the best point, a line of the other side's
+    # slope reversed
+    x_b, y_b = points[b]
+    for far, near in ((right, b + 1), (left, b - 1)):
+        if far is None or not 0 <= near < n:
+            continue
+        (x1, y1), (x2, y2) = far
+        m = _meeting((x_b, y_b), (x_b + 1.0, y_b - (y2 - y1) / (x2 - x1)), *far)
+        if m is not None and min(x_b, xs[near]) < m[0] < max(x_b, xs[near]):
+            out.append(m)
+    if out or not 0 < b < n - 1:
+        return out
+    # one point on each side: the chord to one of them, and through the other a line of
+    # that chord's slope reversed
+    for i_near, i_far in ((b - 1, b + 1), (b + 1, b - 1)):
+        (x_n, y_n), (x_f, y_f) = points[i_near], points[i_far]
+        slope = (y_b - y_n) / (x_b - x_n)
+        m = _meeting((x_n, y_n), (x_b, y_b), (x_f, y_f), (x_f + 1.0, y_f - slope))
+        if m is not None and min(x_b, x_f) < m[0] < max(x_b, x_f):
+            out.append(m)
+    return out
+
+
+def _meeting(
+    p1: tuple[float, float],
+    p2: tuple[float, float],
+    q1: tuple[float, float],
+    q2: tuple[float, float],
+) -> tuple[float, float] | None:
+    """Where the line through ``p1, p2`` meets the one through ``q1, q2``, and its height."""
+    s1 = (p2[1] - p1[1]) / (p2[0] - p1[0])
+    s2 = (q2[1] - q1[1]) / (q2[0] - q1[0])
     if not (math.isfinite(s1) and math.isfinite(s2)) or s1 == s2:
         return None
-    return (ys[2] - ys[0] + s1 * xs[0] - s2 * xs[2]) / (s1 - s2)
+    x = (q1[1] - p1[1] + s1 * p1[0] - s2 * q1[0]) / (s1 - s2)
+    return x, p1[1] + s1 * (x - p1[0])
 
 
 def _root_or_end(f, lo: float, hi: float) -> float:
