@@ -18,9 +18,9 @@ the convex side, the axis at ``a - h`` from the inner wall)
 
 (``+h`` for a straight carrier, whose fibre faces the inner wall), with ``r(0)`` from
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
-interval: from its middle (the base centred in the scala), secant steps on the two
-branches of its kink (or golden-section steps) until the bracket is within the
-tolerance (:func:`_search`); each offset tried is one synthesis and the steps' best
+interval: from its middle (the base centred in the scala), where the lines of the two
+branches of its kink meet (or golden-section steps) until the lines' height is
+confirmed or the bracket is within the tolerance (:func:`_search`); each offset tried is one synthesis and the steps' best
 margins from the wall tables (:func:`fluidrod.insertion.best_margins`), the chosen one
 is planned in full.
 Where no offset makes every step admissible the result is ``feasible = False`` with the
