@@ -41,6 +41,7 @@ from __future__ import annotations
 import hashlib
 import math
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -245,9 +246,9 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
             sources=sources,
         )
         if description:
-            anat = Anatomy(**{**anat.__dict__, "description": description})
+            anat = replace(anat, description=description)
         if opts is None and outer:
-            anat = Anatomy(**{**anat.__dict__, "outer": _outer(anat, outer)})
+            anat = replace(anat, outer=_outer(anat, outer))
         return anat
     coeffs: list[float] | None = None
     if "polynomial" in inner:
@@ -304,7 +305,7 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
         extra=extra,
     )
     if outer or "outer" not in d:
-        anat = Anatomy(**{**anat.__dict__, "outer": _outer(anat, outer)})
+        anat = replace(anat, outer=_outer(anat, outer))
     return anat
 
 

@@ -126,6 +126,9 @@ class Anatomy:
     inner_polynomial: tuple[float, ...] | None = None
     entry_length: float = 0.0
     extra: dict = field(default_factory=dict)
+    #: the fibre targets computed so far, by offset (a design search asks for each one
+    #: several times: its synthesis and its plan); not copied by ``replace``
+    _targets: dict = field(default_factory=dict, init=False, compare=False, repr=False)
 
     def __repr__(self) -> str:
         outer = "no outer wall" if self.outer is None else f"outer {self.outer.length:.4g} mm"
@@ -165,7 +168,13 @@ class Anatomy:
         """
         if not offset >= 0:
             raise AnatomyError(f"offset: {offset!r} mm; expected >= 0")
-        return self.inner.offset(-offset)
+        key = float(offset)
+        target = self._targets.get(key)
+        if target is None:
+            if len(self._targets) > 32:
+                self._targets.clear()
+            target = self._targets[key] = self.inner.offset(-offset)
+        return target
 
     def target_curvature(self, offset: float) -> TabulatedCurvature:
         """Target curvature of the fibre against its arc length, as a table (1/mm over mm)."""

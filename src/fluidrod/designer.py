@@ -269,9 +269,13 @@ def design_carrier(
             f"not more than twice the clearance ({2 * req:.4g} mm)"
         )
 
+    kappa_wall = float(anat.inner.curvature[0])
+
     def base_radius(a: float) -> float:
-        """Eq. 6's radius (mm) at the carrier's base for offset ``a`` (mm)."""
-        kappa = float(anat.fibre_target(a).curvature[0])
+        """Eq. 6's radius (mm) at the carrier's base for offset ``a`` (mm): the fibre
+        target's curvature there is the wall's, kappa / (1 + a kappa) (the first point of
+        ``anat.fibre_target(a)``, the same arithmetic)."""
+        kappa = kappa_wall / (1.0 - (-a) * kappa_wall)
         return float(exact_radius([kappa], ri, h, pressure, modulus)[0])
 
     def inner_gap(a: float) -> float:
