@@ -392,3 +392,26 @@ def test_a_lumen_narrower_than_the_carrier_is_refused_quickly():
     walls = [drum_wall(40.0, 150.0, (R - H) - 3.0), flat_wall(-(R + H) - 2.0, lower=True)]
     with pytest.raises(fr.FluidrodError, match="no room"):  # (in about 2 s when written)
         contact_equilibrium(part, 0.0, walls)
+
+
+def test_a_solve_that_runs_out_of_rounds_says_so(capsys):
+    """A straight carrier at full free length against the outer wall: the active point
+    cycles between neighbouring outline points (three rounds a period), so the SQP's
+    steps never fall below 1e-9 rad; the result says it has not converged and how far
+    the total force moves over the last rounds, and the command line prints it. The
+    benchmark's tip contact converges."""
+    import fluidrod as fr
+    from fluidrod.cli import main
+    from fluidrod.contact import carrier_contact
+
+    anatomy = fr.get_anatomy("paper-basal-turn")
+    straight = fr.load_design("synth-straight")
+    cycling = carrier_contact(straight, anatomy, straight.length, 0.01)
+    assert not cycling.converged
+    assert 0.0 < cycling.force_spread < 0.01
+    assert cycling.max_penetration <= cycling.penetration_tolerance
+    assert cycling.to_dict()["converged"] is False
+    tip = carrier_contact(fr.load_design("synth-curved-a5.7"), anatomy, 63.0, 0.0)
+    assert tip.converged and tip.force_spread == 0.0
+    assert main(["contact", "synth-straight", "--free-length", "1", "--pressure", "0.1bar"]) == 0
+    assert "not converged after" in capsys.readouterr().out

@@ -578,6 +578,12 @@ def cmd_contact(args: argparse.Namespace) -> int:
                 f"  s = {c.s:8.3f} mm ({c.side:<5}) on the {c.wall:<5} wall at "
                 f"({c.point[0]:.3f}, {c.point[1]:.3f}) mm: {c.force:.4g} N"
             )
+        if not eq.converged:
+            print(
+                f"  not converged after {eq.iterations} iterations: the contact point cycles "
+                f"between neighbouring outline points; the total force is known to "
+                f"{100 * eq.force_spread:.2g} %"
+            )
     return 0
 
 

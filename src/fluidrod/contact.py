@@ -159,7 +159,15 @@ class ContactEquilibrium:
     scale : float
         Model scale of the carrier (for the forces at 1:1).
     iterations : int
-        SLSQP iterations (0 without contact).
+        Solver iterations: penalty steps and SQP rounds (0 without contact).
+    converged : bool
+        The last SQP step turned no angle by more than 1e-9 rad. False when the rounds
+        ran out first (the active point cycling between neighbouring outline points,
+        which a discrete outline allows): the shape then meets the penetration
+        tolerance, but the forces are known to ``force_spread`` only.
+    force_spread : float
+        Without convergence, the spread (max - min) of the total normal force over the
+        last six rounds, relative to its mean; 0 when converged.
     """
 
     pressure: float
@@ -182,6 +190,8 @@ class ContactEquilibrium:
     iterations: int = 0
     #: the active constraints (wall index x outline points + point index), for a warm start
     active_keys: tuple[int, ...] = field(default=(), repr=False)
+    converged: bool = True
+    force_spread: float = 0.0
 
     def __repr__(self) -> str:
         return (
@@ -213,6 +223,8 @@ class ContactEquilibrium:
             "clamp_reaction_N": list(self.clamp_reaction),
             "energy_Nmm": self.energy,
             "iterations": self.iterations,
+            "converged": self.converged,
+            "force_spread": self.force_spread,
             "tip_mm": list(self.tip),
             "contacts": [c.to_dict(self.scale) for c in self.contacts],
         }
@@ -500,7 +512,7 @@ def contact_equilibrium(
             i, k = divmod(int(key), count)
             if i < len(candidates):
                 candidates[i] = np.union1d(candidates[i], [k])
-    u, forces, iterations, penetration, keys = _solve(
+    u, forces, iterations, penetration, keys, converged, spread = _solve(
         chain, walls, candidates, band, tol, u0, keys0
     )
     theta = chain.angles(u)
@@ -522,6 +534,8 @@ def contact_equilibrium(
         scale,
         iterations,
         tuple(int(k) for k in keys),
+        converged,
+        spread,
     )
 
 
@@ -534,12 +548,13 @@ def _solve(
     u0: FloatArray | None = None,
     keys0: NDArray[np.intp] | None = None,
     rounds: int = 60,
-) -> tuple[FloatArray, list, int, float, NDArray[np.intp]]:
+) -> tuple[FloatArray, list, int, float, NDArray[np.intp], bool, float]:
     """Sequential quadratic programming with the energy's exact (constant, tridiagonal)
     Hessian and the constraints linearised; each quadratic programme as a least-distance
     programme (:func:`_qp_least_distance`), or by a primal active set (:func:`_qp`).
-    Returns the angle deviations, the forces (wall, points, multipliers), the iterations
-    and the penetration left (mm)."""
+    Returns the angle deviations, the forces (wall, points, multipliers), the iterations,
+    the penetration left (mm), the active keys, whether the steps converged and, if not,
+    the relative spread of the total force over the last rounds."""
     from scipy.linalg import cholesky_banded, solve_banded
 
     n = len(chain.s) - 1
@@ -570,6 +585,8 @@ def _solve(
     # the active (wall, point) keys of the last round: wall * points + point
     working = np.zeros(0, dtype=np.intp) if keys0 is None else keys0
     last: tuple | None = None
+    totals: list[float] = []
+    converged = False
     penetration = math.inf
     # 2. sequential quadratic programming: the exact equilibrium and its multipliers
     count = len(everything)
@@ -649,9 +666,11 @@ def _solve(
                 candidates[i] = np.flatnonzero(masks[i])
                 grown = True
         last = (active, owner, rows, lam)
+        totals.append(float(np.sum(lam)))
         # converged: the last step turned no angle by more than 1e-9 rad (the steps shrink
         # linearly: the forces are then accurate to about that, relatively)
         if not grown and float(np.max(np.abs(step), initial=0.0)) < 1e-9 and penetration <= tol:
+            converged = True
             break
     # the forces of the last round: per wall, its active points and their multipliers
     forces: list = []
@@ -662,7 +681,12 @@ def _solve(
         for i, wall in enumerate(walls):
             mine = owner[chosen] == i if chosen.size else np.zeros(0, dtype=bool)
             forces.append((wall, rows[chosen[mine]], multipliers[mine]))
-    return u, forces, approach + iteration, penetration, working
+    spread = 0.0
+    if not converged and totals:
+        recent = totals[-6:]
+        mean = sum(recent) / len(recent)
+        spread = (max(recent) - min(recent)) / mean if mean > 0 else 0.0
+    return u, forces, approach + iteration, penetration, working, converged, spread
 
 
 def _penalty_approach(
@@ -742,7 +766,7 @@ def _penalty_approach(
             theta, _, found = trial
             # near enough for the exact solve: no need to converge at this stiffness
             depth = max(-float(g.min()) for _, g, _ in found)
-            if depth <= target or alpha * float(np.max(np.abs(step))) < 1e-10:
+            if depth <= 0.2 * target or alpha * float(np.max(np.abs(step))) < 1e-10:
                 break
         if depth <= target:
             break
@@ -872,6 +896,8 @@ def _result(
     scale: float,
     iterations: int,
     active_keys: tuple[int, ...] = (),
+    converged: bool = True,
+    force_spread: float = 0.0,
 ) -> ContactEquilibrium:
     count = len(chain.point_node)
     everything = np.arange(count)
@@ -927,4 +953,6 @@ def _result(
         scale=scale,
         iterations=iterations,
         active_keys=active_keys,
+        converged=converged,
+        force_spread=force_spread,
     )
