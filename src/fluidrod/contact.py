@@ -605,31 +605,29 @@ def _solve(
     while iteration < rounds:
         iteration += 1
         theta = chain.angles(u)
-        blocks = []
-        for i, wall in enumerate(walls):
-            which = candidates[i]
-            if not which.size:
-                continue
-            gap, foot = measured[i][0][which], measured[i][1][which]
-            normal = _wall_normals(wall.distance, foot)
-            blocks.append((i, which, gap, chain.gap_jacobian(theta, which, normal)))
-        gap_all = np.concatenate([b[2] for b in blocks])
-        jac_all = np.vstack([b[3] for b in blocks])
-        owner = np.concatenate([np.full(len(b[1]), b[0]) for b in blocks])
-        rows = np.concatenate([b[1] for b in blocks])
+        owner = np.concatenate([np.full(len(c), i) for i, c in enumerate(candidates)])
+        rows = np.concatenate(candidates)
+        gap_all = np.concatenate([measured[i][0][c] for i, c in enumerate(candidates)])
         gradient = _h_times(w, u)
         keys = owner * count + rows
         # the quadratic programme's constraints: the points near a wall, and the last
-        # round's active ones
+        # round's active ones (their gradients only)
         was_active = np.zeros(len(walls) * count, dtype=bool)
         was_active[working] = True
         close = max(0.01 * chain.s[-1], 4.0 * max(-float(gap_all.min()), 0.0))
         near = np.flatnonzero((gap_all < close) | was_active[keys])
         start = np.flatnonzero(was_active[keys[near]]).tolist()
+        jac_near = np.empty((len(near), len(u)))
+        for i, wall in enumerate(walls):
+            mine = owner[near] == i
+            if np.any(mine):
+                which = rows[near[mine]]
+                normal = _wall_normals(wall.distance, measured[i][1][which])
+                jac_near[mine] = chain.gap_jacobian(theta, which, normal)
         solved = None
         if _QP == "least-distance":
             solved = _qp_least_distance(
-                h_solve, u_solve, ut_solve, gradient, gap_all[near], jac_all[near]
+                h_solve, u_solve, ut_solve, gradient, gap_all[near], jac_near
             )
             # linearised constraints that cannot all hold: a step from far away, or a
             # lumen narrower than the carrier; three rounds in a row are the latter
@@ -642,7 +640,7 @@ def _solve(
                     "lumen narrower than the carrier?"
                 )
         if solved is None:  # the primal active set: a step in the least-squares sense
-            solved = _qp(h_solve, gradient, gap_all[near], jac_all[near], start, tol)
+            solved = _qp(h_solve, gradient, gap_all[near], jac_near, start, tol)
         step, lam, chosen = solved
         active = [int(near[k]) for k in chosen]
         working = keys[np.array(active, dtype=np.intp)]
