@@ -240,11 +240,24 @@ def forces_at_scale(force: float, scale: float) -> float:
 
 def anatomy_walls(anatomy: Anatomy, length: float) -> list[ContactWall]:
     """The anatomy's walls for contact, extended straight back by ``length`` mm (as the
-    planner's)."""
+    planner's); kept for the same anatomy object and length (the facing walls of a
+    carrier are one object: :func:`fluidrod.stylet.facing_walls` keeps them)."""
+    key = (id(anatomy), float(length))
+    kept = _WALLS.get(key)
+    if kept is not None and kept[0] is anatomy:
+        return list(kept[1])
     walls = [ContactWall("inner", anatomy.inner_distance(extension=length))]
     if anatomy.outer is not None:
         walls.append(ContactWall("outer", anatomy.outer_distance(extension=length)))
+    if len(_WALLS) > 16:
+        _WALLS.clear()
+    _WALLS[key] = (anatomy, tuple(walls))
     return walls
+
+
+#: the walls of recent anatomies, by (id, length), with the anatomy (its id is only
+#: trusted while it is the same object)
+_WALLS: dict[tuple[int, float], tuple[Anatomy, tuple[ContactWall, ...]]] = {}
 
 
 def carrier_contact(
@@ -512,7 +525,7 @@ def contact_equilibrium(
             i, k = divmod(int(key), count)
             if i < len(candidates):
                 candidates[i] = np.union1d(candidates[i], [k])
-    u, forces, iterations, penetration, keys, converged, spread = _solve(
+    u, forces, iterations, penetration, keys, converged, spread, measured = _solve(
         chain, walls, candidates, band, tol, u0, keys0
     )
     theta = chain.angles(u)
@@ -536,6 +549,7 @@ def contact_equilibrium(
         tuple(int(k) for k in keys),
         converged,
         spread,
+        measured,
     )
 
 
@@ -548,13 +562,14 @@ def _solve(
     u0: FloatArray | None = None,
     keys0: NDArray[np.intp] | None = None,
     rounds: int = 60,
-) -> tuple[FloatArray, list, int, float, NDArray[np.intp], bool, float]:
+) -> tuple[FloatArray, list, int, float, NDArray[np.intp], bool, float, list]:
     """Sequential quadratic programming with the energy's exact (constant, tridiagonal)
     Hessian and the constraints linearised; each quadratic programme as a least-distance
     programme (:func:`_qp_least_distance`), or by a primal active set (:func:`_qp`).
     Returns the angle deviations, the forces (wall, points, multipliers), the iterations,
     the penetration left (mm), the active keys, whether the steps converged and, if not,
-    the relative spread of the total force over the last rounds."""
+    the relative spread of the total force over the last rounds, and every outline
+    point's distance and foot (mm) to each wall in the final shape."""
     from scipy.linalg import cholesky_banded, solve_banded
 
     n = len(chain.s) - 1
@@ -684,7 +699,7 @@ def _solve(
         recent = totals[-6:]
         mean = sum(recent) / len(recent)
         spread = (max(recent) - min(recent)) / mean if mean > 0 else 0.0
-    return u, forces, approach + iteration, penetration, working, converged, spread
+    return u, forces, approach + iteration, penetration, working, converged, spread, measured
 
 
 def _penalty_approach(
@@ -896,17 +911,22 @@ def _result(
     active_keys: tuple[int, ...] = (),
     converged: bool = True,
     force_spread: float = 0.0,
+    measured: list | None = None,
 ) -> ContactEquilibrium:
+    """The equilibrium's record; ``measured``: the outline's distances and feet to each
+    wall at ``theta`` (mm), if the solve has them (else computed here)."""
     count = len(chain.point_node)
     everything = np.arange(count)
     nodes = chain.fibre(theta, origin)
-    outline = chain.points(theta, origin, everything)
+    outline = chain.points(theta, origin, everything, nodes)
+    if measured is None:
+        measured = [w.distance(outline) for w in walls]
     contacts: list[ContactForce] = []
     total = 0.0
-    for wall, which, lam in forces:
-        pts = chain.points(theta, origin, which)
-        _, foot = wall.distance(pts)
-        normal = _wall_normals(wall.distance, foot)
+    # (the forces are the walls', in the walls' order)
+    for (wall, which, lam), (_, foot_all) in zip(forces, measured, strict=False):
+        pts = outline[which]
+        normal = _wall_normals(wall.distance, foot_all[which])
         floor = 1e-9 * max(float(np.max(lam, initial=0.0)), 1e-300)
         for k, force, q, nvec in zip(which, lam, pts, normal, strict=True):
             if force > floor and force > 0.0:
@@ -928,7 +948,7 @@ def _result(
         -sum(c.force * c.direction[0] for c in contacts),
         -sum(c.force * c.direction[1] for c in contacts),
     )
-    gaps = [w.distance(outline)[0] for w in walls] if walls else [np.zeros(1)]
+    gaps = [m[0] for m in measured] if walls else [np.zeros(1)]
     penetration = max(0.0, -min(float(g.min()) for g in gaps))
     energy = chain.energy(theta[1:] - chain.theta_nat[1:])[0]
     return ContactEquilibrium(
