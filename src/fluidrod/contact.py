@@ -711,11 +711,13 @@ def _penalty_approach(
     tol: float,
 ) -> tuple[FloatArray, int]:
     """Minimise U + k/2 sum(min(0, gap)^2) over every outline point for growing penalty
-    stiffnesses ``k`` (Gauss-Newton steps with a backtracking line search), until the
-    deepest penetration is below 10 % of the free length (then the quadratic programmes
-    of the exact solve are small and well linearised): checked after every step, each
-    stiffness's minimum is not sought beyond that. Returns the angle deviations and
-    the Gauss-Newton iterations. Starts only from a penetration deeper than that."""
+    stiffnesses ``k`` (Gauss-Newton steps with a backtracking line search). A stiffness's
+    minimum is sought until it converges or the deepest penetration is below 2 % of the
+    free length (checked after every step); the stiffness grows tenfold while the
+    penetration stays above 10 % (then the quadratic programmes of the exact solve are
+    small and well linearised; handing over at 10 % without seeking the 2 % left the SQP
+    at other equilibria in hard cases). Returns the angle deviations and the
+    Gauss-Newton iterations. Starts only from a penetration deeper than 10 %."""
     everything = np.arange(len(chain.point_node))
     length = float(chain.s[-1])
     target = max(0.1 * length, tol)
@@ -777,7 +779,8 @@ def _penalty_approach(
                 alpha *= 0.5
             u = u + alpha * step
             theta, _, found = trial
-            # near enough for the exact solve: no need to converge at this stiffness
+            # near enough for the exact solve (2 % of the free length): no need to
+            # converge at this stiffness
             depth = max(-float(g.min()) for _, g, _ in found)
             if depth <= 0.2 * target or alpha * float(np.max(np.abs(step))) < 1e-10:
                 break

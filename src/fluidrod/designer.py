@@ -322,13 +322,13 @@ def design_carrier(
         radius_range,
         name,
     )
-    cache: dict[float, tuple[float, str | None, tuple | None]] = {}
+    cache: dict[float, float] = {}  # the search's margin (mm) at each offset tried (mm)
 
     def evaluate(a: float) -> float:
         a = float(a)
         if a not in cache:
-            cache[a] = (*problem.search_margin(a), None)
-        return cache[a][0]
+            cache[a] = problem.search_margin(a)[0]
+        return cache[a]
 
     if a_lo <= a_hi:
         lo, hi = a_lo, a_hi
@@ -339,10 +339,10 @@ def design_carrier(
     # a gain of a quarter of the offset's tolerance (2.5e-4 L by default): below the
     # wall tables' error (up to 3.6e-4 L, benchmarks/results.md)
     _search(evaluate, lo, hi, xatol, 0.25 * xatol)
-    a_best = max(cache, key=lambda a: cache[a][0])
+    a_best = max(cache, key=lambda a: cache[a])
     # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
     margin, built, reason = problem.evaluate(a_best)
-    cache[a_best] = (margin, reason, built)
+    cache[a_best] = margin
     if built is None:
         raise UnreachableTargetError(
             f"design: no carrier can be synthesised for {anat.name} at any offset "
@@ -370,7 +370,7 @@ def design_carrier(
         best_margin=margin,
         binding_constraint=binding,
         offset_range=(a_lo, a_hi),
-        evaluations=tuple(sorted((a, v[0]) for a, v in cache.items())),
+        evaluations=tuple(sorted(cache.items())),
         inputs=inputs,
         problem=problem,
     )

@@ -1196,17 +1196,11 @@ def best_margins(
             5,
             part,
         )
-        pressures = setup.grid_exact
-        m = model.tabulated(pressures).min(axis=0)
+        m = model.tabulated(setup.grid_exact).min(axis=0)
         # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th): 18
         # outlines where the plan's peak search takes 41
-        for _ in range(2):
-            k = int(np.argmax(m))
-            lo = float(pressures[max(k - 1, 0)])
-            hi = float(pressures[min(k + 1, len(pressures) - 1)])
-            pressures = np.linspace(lo, hi, 9)
-            m = model.tabulated(pressures).min(axis=0)
-        margins[i] = float(m.max()) - setup.required
+        peak = _tabulated_peak(model, setup.grid_exact, m, points=9, rounds=2)[1]
+        margins[i] = peak - setup.required
     return margins
 
 
@@ -1304,16 +1298,20 @@ def _finite(value: object, field: str) -> float:
     return number
 
 
-def _tabulated_peak(model: _StepModel, pressures: FloatArray, m: FloatArray) -> tuple[float, float]:
+def _tabulated_peak(
+    model: _StepModel, pressures: FloatArray, m: FloatArray, points: int = 41, rounds: int = 1
+) -> tuple[float, float]:
     """Where the smallest clearance ``m`` (mm) scanned on ``pressures`` (MPa) is largest,
-    refined on 41 pressures between the best one's neighbours, and its value there (mm),
-    both from the walls' tables."""
-    k = int(np.argmax(m))
-    lo, hi = float(pressures[max(k - 1, 0)]), float(pressures[min(k + 1, len(pressures) - 1)])
-    fine = np.linspace(lo, hi, 41)
-    values = model.tabulated(fine).min(axis=0)
-    j = int(np.argmax(values))
-    return float(fine[j]), float(values[j])
+    refined ``rounds`` times on ``points`` pressures between the best one's neighbours,
+    and its value there (mm), both from the walls' tables."""
+    for _ in range(rounds):
+        k = int(np.argmax(m))
+        lo = float(pressures[max(k - 1, 0)])
+        hi = float(pressures[min(k + 1, len(pressures) - 1)])
+        pressures = np.linspace(lo, hi, points)
+        m = model.tabulated(pressures).min(axis=0)
+    j = int(np.argmax(m))
+    return float(pressures[j]), float(m[j])
 
 
 def _centred_pressure(
