@@ -265,3 +265,50 @@ def test_scala_too_narrow_for_the_clearance_is_refused():
     with pytest.raises(fr.InputError, match="not more than twice the clearance"):
         design_carrier(anatomy, clearance=10.0)
     assert math.isfinite(design_carrier(anatomy, steps=3).min_margin)
+
+
+def test_the_search_watches_a_step_that_binds_at_the_chosen_offset():
+    """The design search computes only the steps near the smallest margin at its first
+    offset; a step that comes to bind later is found at the chosen offset (by the full
+    plan) and the search repeated with it: the optimum of all steps, not of those
+    watched."""
+    from types import SimpleNamespace
+
+    from fluidrod.designer import _watched_search, _WatchedSteps
+
+    margins = [
+        lambda a: 0.5 * a - 0.75,  # far above at the first offset, binds at 3
+        lambda a: 5.0,  # never near
+        lambda a: 1.0 - abs(a - 3.0),  # the smallest at the first offset (the middle, 5)
+    ]
+
+    class Problem:
+        steps = 3
+        asked: list = []
+
+        def step_margins(self, a, steps):
+            steps = list(steps)
+            self.asked.append(steps)
+            return np.array([margins[j](a) for j in steps])
+
+        def carrier(self, a):
+            return "carrier", None, None
+
+        def _mouldable(self, design, margin):
+            return margin, None
+
+    def plan_of(a):
+        steps = [SimpleNamespace(best_margin=m(a)) for m in margins]
+        return min(m(a) for m in margins), (None, SimpleNamespace(steps=steps), None), None
+
+    problem = Problem()
+    watch = _WatchedSteps(problem, band=0.5)
+    a_best, (margin, _, _), values = _watched_search(
+        watch, plan_of, 0.0, 10.0, 1e-3, 1e-4, band=0.1
+    )
+    assert problem.asked[0] == [0, 1, 2] and watch.watched == [0, 2]
+    assert all(1 not in asked for asked in problem.asked[1:])
+    # the best of min(step 0, step 2): where step 0 meets step 2's falling branch,
+    # 0.5 a - 0.75 = 4 - a; watching step 2 alone ends at its own peak, a = 3
+    assert a_best == pytest.approx(19.0 / 6.0, abs=2e-3)
+    assert margin == pytest.approx(5.0 / 6.0, abs=2e-3) and values[a_best] == margin

@@ -32,9 +32,11 @@ Lengths in mm, pressures and moduli in MPa.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+from numpy.typing import NDArray
 from scipy.optimize import brentq
 
 from .cochlea import Anatomy
@@ -47,6 +49,8 @@ from .synthesis import SynthesisResult, exact_radius, synthesize
 from .units import BAR, as_internal
 
 __all__ = ["PAPER_INPUTS", "DesignResult", "design_carrier"]
+
+FloatArray = NDArray[np.float64]
 
 #: The paper's inputs at its 9.5:1 scale (lengths mm, pressure MPa, modulus MPa).
 PAPER_INPUTS = {
@@ -322,14 +326,6 @@ def design_carrier(
         radius_range,
         name,
     )
-    cache: dict[float, float] = {}  # the search's margin (mm) at each offset tried (mm)
-
-    def evaluate(a: float) -> float:
-        a = float(a)
-        if a not in cache:
-            cache[a] = problem.search_margin(a)[0]
-        return cache[a]
-
     if a_lo <= a_hi:
         lo, hi = a_lo, a_hi
     else:  # the base alone is too narrow: search around where the two gaps are equal
@@ -338,11 +334,10 @@ def design_carrier(
         lo, hi = max(lowest, middle - half), middle + half
     # a gain of a quarter of the offset's tolerance (2.5e-4 L by default): below the
     # wall tables' error (up to 3.6e-4 L, benchmarks/results.md)
-    _search(evaluate, lo, hi, xatol, 0.25 * xatol)
-    a_best = max(cache, key=lambda a: cache[a])
-    # the chosen offset's plan on the plan's own pressure grid (the search's is coarser)
-    margin, built, reason = problem.evaluate(a_best)
-    cache[a_best] = margin
+    watch = _WatchedSteps(problem, WATCH_BAND * length)
+    a_best, (margin, built, reason), cache = _watched_search(
+        watch, problem.evaluate, lo, hi, xatol, 0.25 * xatol, CHECK_BAND * length
+    )
     if built is None:
         raise UnreachableTargetError(
             f"design: no carrier can be synthesised for {anat.name} at any offset "
@@ -374,6 +369,48 @@ def design_carrier(
         inputs=inputs,
         problem=problem,
     )
+
+
+def _watched_search(
+    watch: _WatchedSteps,
+    plan_of: Callable[[float], tuple[float, tuple | None, str | None]],
+    lo: float,
+    hi: float,
+    xatol: float,
+    gain_tolerance: float,
+    band: float,
+) -> tuple[float, tuple[float, tuple | None, str | None], dict[float, float]]:
+    """:func:`_search` of the watched steps' smallest margin over ``[lo, hi]`` (mm), the
+    best offset then planned in full (``plan_of(a)``: its margin, carrier and reason);
+    repeated with any step the plan shows that the search should have watched
+    (:meth:`_WatchedSteps.missed`, ``band`` mm). Returns the best offset (mm), its plan
+    and the margin (mm) at every offset tried (the plan's at the best one)."""
+    cache: dict[float, float] = {}
+
+    def evaluate(a: float) -> float:
+        a = float(a)
+        if a not in cache:
+            cache[a] = watch.margin(a)
+        return cache[a]
+
+    planned: dict[float, tuple[float, tuple | None, str | None]] = {}
+    while True:
+        _search(evaluate, lo, hi, xatol, gain_tolerance)
+        a_best = max(cache, key=lambda a: cache[a])
+        # the chosen offset's plan on the plan's own pressure grid (the search's is
+        # coarser), every step
+        if a_best not in planned:
+            planned[a_best] = plan_of(a_best)
+        built = planned[a_best][1]
+        missed = watch.missed(a_best, cache[a_best], built[1] if built else None, band)
+        if not missed:
+            break
+        # a step the search did not watch is below the watched ones' smallest margin
+        # there: watched too, and the search repeated (carriers and margins kept)
+        watch.add(missed)
+        cache.clear()
+    cache[a_best] = planned[a_best][0]
+    return a_best, planned[a_best], cache
 
 
 def _search(
@@ -588,15 +625,27 @@ class _Problem:
         design, _, reason = self.carrier(a)
         if design is None:
             return -math.inf, reason
-        margins = best_margins(
+        margins = self.step_margins(a, range(self.steps))
+        return self._mouldable(design, float(np.min(margins)))
+
+    def step_margins(self, a: float, steps: Iterable[int]) -> FloatArray:
+        """The best margins (mm) of the plan's steps numbered ``steps`` (from 0) for the
+        carrier of offset ``a`` (mm), as :meth:`search_margin` reads them (each step's
+        alone: the same values whichever others are asked for); -inf where the carrier
+        cannot be made."""
+        indices = list(steps)
+        design, _, _ = self.carrier(a)
+        if design is None:
+            return np.full(len(indices), -math.inf)
+        length = design.length
+        return best_margins(
             design,
             self.anatomy,
-            steps=self.steps,
+            free_lengths=[length * (j + 1) / self.steps for j in indices],
             clearance=self.clearance,
             stylet=self.stylet,
             pressure_step=SEARCH_PRESSURE_STEP,
         )
-        return self._mouldable(design, float(margins.min()))
 
     def evaluate(self, a: float) -> tuple[float, tuple | None, str | None]:
         """The smallest best margin (mm) of the carrier synthesised for offset ``a`` (mm)
@@ -636,6 +685,88 @@ class _Problem:
             f"mouldable range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
         )
         return min(margin, outside), reason
+
+
+#: The steps a design search watches: those whose best margin at the first offset it
+#: tries is within this fraction of the carrier's length of the smallest (5e-3 L: 14
+#: times the wall tables' largest measured error; the margins of different steps change
+#: with the offset at rates within about 1 of each other, and the search stays within a
+#: few tenths of a millimetre per 100 mm of L of its first offset).
+WATCH_BAND = 5e-3
+
+#: At the chosen offset every step is planned; one the search did not watch whose best
+#: margin there is within this fraction of L of the smallest (2e-3 L, five times the
+#: tables' largest measured error, which separates the plan's exact margins from the
+#: search's tabulated ones) is watched too and the search repeated.
+CHECK_BAND = 2e-3
+
+
+class _WatchedSteps:
+    """The design search's objective over the steps that can bind: the smallest margin
+    is a minimum over the plan's steps, nearly always one or two of the last (the longest
+    free part), so the search computes only the steps within a band of the smallest at
+    its first offset, and :meth:`missed` checks the others at the chosen one."""
+
+    def __init__(self, problem: _Problem, band: float) -> None:
+        self.problem = problem
+        self.band = band  # mm
+        #: the steps watched (indices from 0); None until a carrier could be made
+        self.watched: list[int] | None = None
+        #: each step's best margin (mm) by offset (mm) and step
+        self.known: dict[float, dict[int, float]] = {}
+
+    def margin(self, a: float) -> float:
+        """The smallest best margin (mm) over the watched steps at offset ``a`` (mm),
+        lowered where the carrier leaves the mouldable radii (every step until a first
+        carrier is made)."""
+        steps = list(range(self.problem.steps)) if self.watched is None else self.watched
+        known = self.known.setdefault(a, {})
+        todo = [j for j in steps if j not in known]
+        if todo:
+            known.update(zip(todo, self.problem.step_margins(a, todo).tolist(), strict=True))
+        value = min(known[j] for j in steps)
+        if not math.isfinite(value):
+            return value
+        if self.watched is None:
+            self.watched = [j for j in steps if known[j] <= value + self.band]
+        design = self.problem.carrier(a)[0]
+        assert design is not None
+        return self.problem._mouldable(design, value)[0]
+
+    def missed(
+        self, a: float, smallest: float, plan: InsertionPlan | None, band: float
+    ) -> list[int]:
+        """The steps (indices from 0) not watched whose best margin at offset ``a`` (mm)
+        is below ``smallest`` (mm, the watched steps' there): none, and ``a`` is the
+        optimum of all the steps as of the watched ones, as every step's margin is at
+        least the smallest. The steps checked are those whose best margin in ``plan``
+        (``a``'s, every step with exact clearances) is within ``band`` (mm) of the plan's
+        smallest; the others cannot be below it (the plan's margins and the search's
+        differ by the tables' error, a fraction of ``band``)."""
+        if plan is None or self.watched is None or not math.isfinite(smallest):
+            return []
+        margins = [s.best_margin for s in plan.steps]
+        finite = [m for m in margins if m is not None]
+        if not finite:
+            return []
+        lowest = min(finite)
+        near = [
+            j
+            for j, m in enumerate(margins)
+            if j not in self.watched and m is not None and m <= lowest + band
+        ]
+        if not near:
+            return []
+        known = self.known.setdefault(a, {})
+        todo = [j for j in near if j not in known]
+        if todo:
+            known.update(zip(todo, self.problem.step_margins(a, todo).tolist(), strict=True))
+        return [j for j in near if known[j] < smallest]
+
+    def add(self, steps: list[int]) -> None:
+        """Watch ``steps`` (indices from 0) too."""
+        assert self.watched is not None
+        self.watched = sorted(set(self.watched) | set(steps))
 
 
 def _binding(

@@ -845,7 +845,8 @@ def _plan_setup(
         lfs = [length * (i + 1) / steps for i in range(steps)]
     else:
         lfs = [float(v) for v in np.atleast_1d(as_internal(free_lengths, "length", "free_lengths"))]
-        if not 0 < len(lfs) <= MAX_STEPS or any(not (0 < v <= length) for v in lfs):
+        # (``L i / n`` may exceed L by a rounding error, as the steps' own free lengths)
+        if not 0 < len(lfs) <= MAX_STEPS or any(not (0 < v <= length * (1 + 1e-12)) for v in lfs):
             raise InputError(f"free_lengths: expected 1-{MAX_STEPS} values in (0, {length:g}] mm")
     if top / pressure_step > MAX_GRID:
         raise InputError(
