@@ -284,7 +284,9 @@ def test_the_search_watches_a_step_that_binds_at_the_chosen_offset():
 
     class Problem:
         steps = 3
-        asked: list = []
+
+        def __init__(self):
+            self.asked = []
 
         def step_margins(self, a, steps):
             steps = list(steps)
