@@ -49,6 +49,7 @@ from .kernels import (
     OutlineArrays,
     WallTable,
     clearance_roots,
+    fused_kernel_in_use,
     outline_clearances,
     outline_distances,
     step_scan,
@@ -386,6 +387,8 @@ class _StepModel:
         self._walls = [w for w in (inner, outer) if w is not None]
         self.tip_points = tip_points
         self._exact: dict[tuple[int, float], float] = {}
+        #: :meth:`exact`'s results by pressure (MPa)
+        self._records: dict[float, tuple] = {}
         if free_part is None:
             free_part = _free_parts(
                 design, [free_length], origin, direction, tolerance, max_pressure
@@ -548,6 +551,17 @@ class _StepModel:
         """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
         p = float(pressure)
         keys = [(id(wall), p) for wall in self._walls]
+        if (
+            any(key not in self._exact for key in keys)
+            and fused_kernel_in_use("outline_clearances")
+            and fused_kernel_in_use("outline_distances")
+            and self._tables(self._walls) is not None
+        ):
+            # the compiled outline distances (the same values as the clearances' kernel
+            # with every point exact, bit for bit), kept for the step's record there
+            _, _, inner, outer = self.exact(p)
+            for key, near in zip(keys, (inner, outer), strict=False):
+                self._exact[key] = float(near.clearance)  # type: ignore[union-attr]
         if any(key not in self._exact for key in keys):
             fused = self._fused(np.array([p]), 0.0, True, self._walls)
             if fused is None:
@@ -575,6 +589,9 @@ class _StepModel:
         """Fibre (N, 2) mm, outline (M, 2) mm and exact clearances (distance to the wall
         polylines from every outline point: the reported clearance is exact however deep
         the outline lies beyond the wall) at one pressure."""
+        key = float(pressure)
+        if key in self._records:
+            return self._records[key]
         walls = self._walls
         tables = self._tables(walls)
         fused = None
@@ -592,6 +609,7 @@ class _StepModel:
             distances = [wall(outline) for wall in walls]
         inner = self._nearest(outline, *distances[0])
         outer = None if self.outer is None else self._nearest(outline, *distances[1])
+        self._records[key] = (fibre, outline, inner, outer)
         return fibre, outline, inner, outer
 
     def _nearest(self, outline: FloatArray, signed: FloatArray, foot: FloatArray) -> WallClearance:

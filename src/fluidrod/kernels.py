@@ -342,6 +342,12 @@ def use_numba(enabled: bool) -> bool:
     return _kernels() is not None
 
 
+def fused_kernel_in_use(name: str) -> bool:
+    """Whether the fused kernel ``name`` (of :data:`FUSED_KERNELS`) is in use: numba's
+    kernels are, and :func:`fused_kernels_off` does not turn it off."""
+    return _fused_kernel(name) is not None
+
+
 def numba_in_use() -> bool:
     """Whether the numba kernels are in use."""
     return _kernels() is not None
