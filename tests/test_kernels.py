@@ -643,3 +643,44 @@ def test_design_search_finds_the_same_offset_with_either_kernels():
     assert [x for x, _ in e1] == pytest.approx([x for x, _ in e2], rel=0, abs=1e-9)
     assert a1 == pytest.approx(a2, abs=1e-9)
     assert m1 == pytest.approx(m2, abs=1e-9) and b1 == pytest.approx(b2, abs=1e-9)
+
+
+@pytest.mark.parametrize("design_name", ["synth-curved", "synth-straight", "paper-curved"])
+def test_peak_scan_computes_every_row_near_the_largest_clearance(design_name, paper_anatomy):
+    """The centred rule's scan (kernels.peak_clearances) computes, bit for bit as the
+    full scan, every row where the smaller clearance is at or above the threshold less
+    the tables' error, and the rows next to those; the rows it does not compute hold
+    values below the threshold, as the true ones are; and it does skip rows."""
+    import fluidrod as fr
+
+    design = fr.load_design(design_name)
+    plan = fr.plan_insertion(design, paper_anatomy, steps=4)
+    (inner, outer), parts, origin, direction = fr.insertion.plan_walls(design, paper_anatomy, plan)
+    pressures = np.linspace(0.0, 0.6, 121)
+    req = plan.required_clearance
+    error = max(inner.table_error, outer.table_error)
+    skipped = 0
+    for lf, part in zip([s.free_length for s in plan.steps], parts, strict=True):
+        args = (design, lf, origin, direction, inner, outer, 3e-4, 0.6, 5, part)
+        model = fr.insertion._StepModel(*args)
+        ratio = part.load_ratio(pressures)
+        full = kernels.outline_clearances(
+            ratio, model._rod, req, False, model._tables([inner, outer])
+        )
+        m_full = full[0].min(axis=0)
+        for side in (np.percentile(m_full, 60), np.percentile(m_full, 90), m_full.max()):
+            peak, _, computed = kernels.peak_clearances(
+                ratio, model._rod, req, side - error, model._tables([inner, outer])
+            )
+            m_peak = peak.min(axis=0)
+            done = computed.all(axis=0)
+            np.testing.assert_array_equal(peak[:, done], full[0][:, done])
+            near = m_full >= side
+            near = near | np.roll(near, 1) | np.roll(near, -1)
+            assert np.all(done[near])
+            assert np.all(m_peak[~done] < side - error) and np.all(m_full[~done] < side)
+            skipped += int((~done).sum())
+    assert skipped > 0, skipped
+    # the centred rule's reading (_StepModel.peak_rows): the same largest as all rows
+    m = model.peak_rows(pressures, req)
+    assert m.max() == m_full.max() and np.argmax(m) == np.argmax(m_full)

@@ -612,18 +612,48 @@ def outline_clearances(
     fields of one wall tuple or of two, one after the other): :func:`_scan`."""
     tables, count = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
-    return _scan(ratio, rod, required, exact_all, infer, tables, count)
+    return _scan(ratio, rod, required, exact_all, infer, tables, count, required, False)
 
 
 @jit
-def _scan(ratio, rod, required, exact_all, infer, tables, count):  # pragma: no cover
+def peak_clearances(
+    ratio,
+    s,
+    angle0,
+    angle_per_load,
+    x0,
+    y0,
+    radius,
+    fibre_offset,
+    fibre_side,
+    tip_points,
+    required,
+    side,
+    *walls,
+):  # pragma: no cover - compiled
+    """Per load ratio, the rod's clearance to each of ``walls`` where the smaller could
+    be ``side`` or more: :func:`_scan` with every row computed unless a wall is proved
+    below ``side`` there (its exact clearance), exact within the table's error of
+    ``required``."""
+    tables, count = _walls_of(walls)
+    rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
+    return _scan(ratio, rod, required, False, True, tables, count, side, True)
+
+
+@jit
+def _scan(
+    ratio, rod, required, exact_all, infer, tables, count, side, below_only
+):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of the first ``count``
-    of ``tables``, without storing the outlines; with ``infer``, a wall's row is skipped
-    (given the value it is inferred from) while the change of the ratio since its last
-    computed row is below that row's reach (:func:`_side_reach`, with the outline
-    points' speeds); then every row next to a change of the walls' joint side of
-    ``required`` is computed. Returns the clearances, which are exact and which
-    computed, (W, P)."""
+    of ``tables``, without storing the outlines, exact where ``exact_all`` or within the
+    table's error of ``required``; with ``infer``, a wall's row is skipped (given the
+    value it is inferred from) while the change of the ratio since its last computed row
+    is below that row's reach (:func:`_side_reach` of ``side``, with the outline points'
+    speeds); then every row next to a change of the walls' joint side of ``side`` is
+    computed. With ``below_only``, a wall clear of ``side`` is computed at every row and
+    a row where one wall is proved below ``side`` is skipped for all (their smallest is
+    below it whatever the others'; they hold their last computed values). Returns the
+    clearances, which are exact and which computed, (W, P)."""
     s, _, angle_per_load, _, _, radius, fibre_offset, fibre_side, tip_points = rod
     n = s.shape[0]
     rows = ratio.shape[0]
@@ -645,11 +675,17 @@ def _scan(ratio, rod, required, exact_all, infer, tables, count):  # pragma: no 
         )
     for p in range(rows):
         wanted = False
+        below = False
         for w in range(count):
             # (false for the first row, and without infer: a reach of inf / inf is nan,
             # and so is one of a row's room with required = -inf)
             skip[w] = infer and last[w] >= 0 and abs(ratio[p] - ratio[last[w]]) < reach[w]
             wanted = wanted or not skip[w]
+            below = below or (below_only and skip[w] and clearance[w, last[w]] < side)
+        if below:
+            for w in range(count):
+                clearance[w, p] = clearance[w, last[w]]
+            continue
         if wanted:
             _outline_at(ratio[p], rod, theta, x, y, outline)
         for w in range(count):
@@ -663,14 +699,18 @@ def _scan(ratio, rod, required, exact_all, infer, tables, count):  # pragma: no 
             exact[w, p] = is_exact
             computed[w, p] = True
             last[w] = p
-            reach[w] = _side_reach(values, value, is_exact, k, required, tables[w], point_rate)
+            reach[w] = (
+                0.0
+                if below_only and value >= side
+                else _side_reach(values, value, is_exact, k, side, tables[w], point_rate)
+            )
     # the rows next to a change of the joint side (where a plan reads the values)
     for p in range(rows):
         edge = p == 0 or p == rows - 1
         for q in (p - 1, p + 1):
             if not edge and 0 <= q < rows:
                 for w in range(count):
-                    if (clearance[w, p] >= required) != (clearance[w, q] >= required):
+                    if (clearance[w, p] >= side) != (clearance[w, q] >= side):
                         edge = True
         if not edge:
             continue
@@ -826,7 +866,9 @@ def step_scan(
     tables, count = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
     law = (moduli_p, moduli, load_side)
-    clearance, exact, computed = _scan(ratio, rod, required, False, True, tables, count)
+    clearance, exact, computed = _scan(
+        ratio, rod, required, False, True, tables, count, required, False
+    )
     roots, status = _edges(
         pressures, clearance, exact, required, law, xtol, rtol, maxiter, rod, tables
     )

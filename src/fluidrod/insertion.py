@@ -52,6 +52,7 @@ from .kernels import (
     fused_kernel_in_use,
     outline_clearances,
     outline_distances,
+    peak_clearances,
     step_scan,
 )
 from .material import ConstantModulus, TabulatedModulus
@@ -455,14 +456,7 @@ class _StepModel:
             self._scanned = (pressures, required, fused[0], fused[1])
             self._roots_of = None if roots is None else (float(xtol), roots)  # type: ignore[arg-type]
         else:
-            outlines = self.shape(pressures).outline(self.tip_points)
-            for wall in walls:
-                c = wall.signed(outlines).min(axis=1)
-                near = np.abs(c - required) <= wall.table_error
-                if np.any(near):
-                    c[near] = wall.smallest(outlines[near])[0]
-                c_all.append(c)
-                near_all.append(near)
+            c_all, near_all = self._numpy_rows(pressures, required)
         if roots is None:  # kept: Brent's method (brentq) starts from these pressures
             for wall, c, near in zip(walls, c_all, near_all, strict=True):
                 for p, value in zip(pressures[near], c[near], strict=True):
@@ -546,6 +540,53 @@ class _StepModel:
             return np.asarray(fused[0], dtype=float)
         outlines = self.shape(pressures).outline(self.tip_points)
         return np.array([wall.signed(outlines).min(axis=1) for wall in self._walls])
+
+    def peak_rows(self, pressures: FloatArray, required: float) -> FloatArray:
+        """The smallest clearance (mm) to both walls at ``pressures`` (MPa), as the full
+        scan gives it (from the tables, exact within their error of ``required``, mm),
+        wherever it could be near its largest: at or above ``R = min(M, 0.9 M + 0.1
+        required)``, M its largest on every tenth pressure, which is no more than the
+        largest on all of them nor than the centred rule's target (the best less a tenth
+        of its margin). Elsewhere the value is below ``R``, not the scan's: with the
+        numba kernels those rows are not computed where a wall's exact clearance is
+        proved below ``R`` less the tables' error (:func:`fluidrod.kernels.
+        peak_clearances`; within the tables' band, where their values are within their
+        error of the exact ones). What the centred rule and the least force read: the
+        largest, and every pressure within 10 % of it with its neighbours."""
+        walls = self._walls
+        tables = self._tables(walls)
+        if tables is not None and fused_kernel_in_use("peak_clearances"):
+            ratio = self.free_part.load_ratio(pressures)
+            coarse = outline_clearances(ratio[::10], self._rod, required, False, tables)
+            if coarse is not None:
+                top = float(coarse[0].min(axis=0).max())
+                side = min(top, 0.9 * top + 0.1 * required)
+                error = max(wall.table_error for wall in walls)
+                band = min(wall.band for wall in walls)
+                if math.isfinite(side) and abs(side) + error < band:
+                    fused = peak_clearances(ratio, self._rod, required, side - error, tables)
+                    if fused is not None:
+                        return np.asarray(fused[0].min(axis=0), dtype=float)
+        fused = self._fused(pressures, required, False, walls)
+        if fused is not None:  # every row, compiled
+            return np.asarray(fused[0].min(axis=0), dtype=float)
+        return np.min(self._numpy_rows(pressures, required)[0], axis=0)
+
+    def _numpy_rows(
+        self, pressures: FloatArray, required: float
+    ) -> tuple[list[FloatArray], list[NDArray[np.bool_]]]:
+        """Every row's clearance (mm) to each wall from the tables, exact within their
+        error of ``required`` (mm), and which are exact: the NumPy steps."""
+        outlines = self.shape(pressures).outline(self.tip_points)
+        c_all, near_all = [], []
+        for wall in self._walls:
+            c = wall.signed(outlines).min(axis=1)
+            near = np.abs(c - required) <= wall.table_error
+            if np.any(near):
+                c[near] = wall.smallest(outlines[near])[0]
+            c_all.append(c)
+            near_all.append(near)
+        return c_all, near_all
 
     def smallest_exact(self, pressure: float) -> float:
         """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
@@ -976,8 +1017,9 @@ def plan_insertion(
         ``"centred"`` (the pressure with the largest smallest margin to both walls:
         every clearance as far above the required one as the window allows; where there
         is no window, the step's ``margin`` is the largest negative one and
-        ``margin_pressure`` where it is reached). The scan then computes every grid
-        pressure (no inferred rows).
+        ``margin_pressure`` where it is reached). Its scan computes every grid
+        pressure where the smallest clearance could be near its largest (the same
+        values as computing them all; ``_StepModel.peak_rows``).
     contact
         Also the contact forces (:mod:`fluidrod.contact`): a step with an admissible
         window has none (0 N); a step without one gets the pressure with the smallest
@@ -1016,7 +1058,10 @@ def plan_insertion(
     results = []
     for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
         model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
-        c_in, c_out, computed = model.clearances(grid_exact, req, infer=rule == "paper", xtol=xtol)
+        # (the windows need only each wall's side of the required clearance: the rows
+        # that cannot change it are inferred; the centred rule reads the smallest
+        # clearance near its largest, :meth:`_StepModel.peak_rows`)
+        c_in, c_out, computed = model.clearances(grid_exact, req, infer=True, xtol=xtol)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]
         # 1. the paper's procedure
@@ -1065,7 +1110,8 @@ def plan_insertion(
         at = p_exact if p_exact is not None else 0.0
         best_margin = None
         if rule == "centred":
-            at, best, peak = _centred_pressure(model, grid_exact, c_in, c_out, windows, req)
+            m = model.peak_rows(grid_exact, req)
+            at, best, peak = _centred_pressure(model, grid_exact, m, windows, req)
             best_margin = peak - req
             if windows and best >= req:
                 window = next((w for w in windows if w[0] <= at <= w[1]), window)
@@ -1086,8 +1132,6 @@ def plan_insertion(
                     model,
                     part,
                     grid_exact,
-                    c_in,
-                    c_out,
                     req,
                     xtol,
                     friction,
@@ -1245,8 +1289,6 @@ def _least_force(
     model: _StepModel,
     part: FreePart,
     pressures: FloatArray,
-    c_in: FloatArray,
-    c_out: FloatArray,
     required: float,
     xtol: float,
     friction: float,
@@ -1261,7 +1303,8 @@ def _least_force(
     where the best is an end of the grid)."""
     from scipy.optimize import minimize_scalar
 
-    at, smallest, _ = _centred_pressure(model, pressures, c_in, c_out, [], required)
+    m = model.peak_rows(pressures, required)
+    at, smallest, _ = _centred_pressure(model, pressures, m, [], required)
     if smallest >= 0.0:
         return at, None
     contact_walls = [ContactWall("inner", walls[0])]
@@ -1336,8 +1379,7 @@ def _tabulated_peak(
 def _centred_pressure(
     model: _StepModel,
     pressures: FloatArray,
-    c_in: FloatArray,
-    c_out: FloatArray,
+    m: FloatArray,
     windows: list[tuple[float, float]],
     required: float,
 ) -> tuple[float, float, float]:
@@ -1345,8 +1387,9 @@ def _centred_pressure(
     exact), and the largest smallest clearance over all pressures (mm, exact at the
     best pressure the tables show).
 
-    Searched on the walls' tables (the scan's clearances ``c_in``, ``c_out`` on
-    ``pressures``, then 41 pressures between the best one's neighbours); where the
+    Searched on the walls' tables (the smallest clearance ``m`` on ``pressures``, as
+    :meth:`_StepModel.peak_rows` gives it, then 41 pressures between the best one's
+    neighbours); where the
     smallest clearance stays within 10 % of its best margin over ``required`` (mm) on a
     range of scanned pressures (it is often flat: a point near the clamp, which
     pressure hardly moves, is the nearest), the middle between the lowest and the
@@ -1355,7 +1398,6 @@ def _centred_pressure(
     should it fall short of ``required`` although a window exists (one narrower than
     the tables resolve), the middle of the best window is taken instead.
     """
-    m = np.minimum(c_in, c_out)
     p_best, v_best = _tabulated_peak(model, pressures, m)
     window = next((w for w in windows if w[0] <= p_best <= w[1]), None)
     chosen = p_best

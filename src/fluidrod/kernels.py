@@ -262,6 +262,7 @@ class _Compiled(NamedTuple):
     rod_outline: Callable[..., Any]
     vertex_boxes: Callable[..., Any]
     outline_clearances: Callable[..., Any]
+    peak_clearances: Callable[..., Any]
     clearance_roots: Callable[..., Any]
     polyline_distance: Callable[..., Any]
     outline_distances: Callable[..., Any]
@@ -285,6 +286,7 @@ def _compiled() -> _Compiled | None:
         rod_outline=loops.rod_outline,
         vertex_boxes=loops.vertex_boxes,
         outline_clearances=loops.outline_clearances,
+        peak_clearances=loops.peak_clearances,
         clearance_roots=loops.clearance_roots,
         polyline_distance=loops.polyline_distance,
         outline_distances=loops.outline_distances,
@@ -305,6 +307,7 @@ FUSED_KERNELS = (
     "fine_table",
     "polyline_distance",
     "outline_clearances",
+    "peak_clearances",
     "clearance_roots",
     "step_scan",
     "outline_distances",
@@ -626,6 +629,36 @@ def outline_clearances(
         float(required),
         bool(exact_all),
         bool(infer),
+        *_wall_fields(tables),
+    )
+    return result
+
+
+def peak_clearances(
+    load_ratio: FloatArray,
+    rod: OutlineArrays,
+    required: float,
+    side: float,
+    tables: Sequence[WallTable],
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
+    """:func:`outline_clearances` of ``rod`` at the load ratios ``load_ratio`` (P,) to
+    one or two walls ``tables`` (the same values, exact within the table's error of
+    ``required``, mm) wherever the smaller could be ``side`` (mm) or more: a row is not
+    computed where the bound of :func:`outline_clearances`' ``infer`` proves one wall's
+    exact clearance below ``side`` (its values then are the last computed ones, below
+    ``side``); every row where each wall is clear of ``side``, and every row next to one
+    where a wall changes side, is computed. What the centred rule's scan needs: the
+    smallest clearance wherever it is within reach of its largest. Returns the
+    clearances (W, P), which are exact and which computed; ``None`` when the numba
+    kernels are not in use (the caller then computes every row)."""
+    compiled = _fused_kernel("peak_clearances")
+    if compiled is None:
+        return None
+    result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.peak_clearances(
+        np.ascontiguousarray(load_ratio, dtype=np.float64),
+        *rod,
+        float(required),
+        float(side),
         *_wall_fields(tables),
     )
     return result
