@@ -560,7 +560,7 @@ class _StepModel:
             coarse = outline_clearances(ratio[::10], self._rod, required, False, tables)
             if coarse is not None:
                 top = float(coarse[0].min(axis=0).max())
-                side = min(top, 0.9 * top + 0.1 * required)
+                side = min(top, 0.9 * top + 0.1 * required) if math.isfinite(required) else top
                 error = max(wall.table_error for wall in walls)
                 band = min(wall.band for wall in walls)
                 if math.isfinite(side) and abs(side) + error < band:
@@ -1259,7 +1259,7 @@ def best_margins(
             5,
             part,
         )
-        m = model.tabulated(setup.grid_exact).min(axis=0)
+        m = model.peak_rows(setup.grid_exact, -math.inf)
         # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th): 18
         # outlines where the plan's peak search takes 41
         peak = _tabulated_peak(model, setup.grid_exact, m, points=9, rounds=2)[1]
