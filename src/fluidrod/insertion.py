@@ -1224,7 +1224,7 @@ def best_margins(
     largest of the smaller clearance to the two walls, less the required one, as
     :func:`plan_insertion` with ``rule="centred"`` finds the best pressure (the scan on
     ``pressure_step``, MPa, then twice 9 pressures between the best one's neighbours,
-    where the plan takes 41 once), but read from the walls' tables (within their
+    as the plan does on its own grid), but read from the walls' tables (within their
     measured error, ``table_error``), with no windows, edges or exact clearances: what a
     design search maximises (:func:`fluidrod.designer.design_carrier`). The largest
     tabulated value, unlike the exact clearance where it lies, does not depend on which
@@ -1260,9 +1260,8 @@ def best_margins(
             part,
         )
         m = model.peak_rows(setup.grid_exact, -math.inf)
-        # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th): 18
-        # outlines where the plan's peak search takes 41
-        peak = _tabulated_peak(model, setup.grid_exact, m, points=9, rounds=2)[1]
+        # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th)
+        peak = _tabulated_peak(model, setup.grid_exact, m)[1]
         margins[i] = peak - setup.required
     return margins
 
@@ -1361,7 +1360,7 @@ def _finite(value: object, field: str) -> float:
 
 
 def _tabulated_peak(
-    model: _StepModel, pressures: FloatArray, m: FloatArray, points: int = 41, rounds: int = 1
+    model: _StepModel, pressures: FloatArray, m: FloatArray, points: int = 9, rounds: int = 2
 ) -> tuple[float, float]:
     """Where the smallest clearance ``m`` (mm) scanned on ``pressures`` (MPa) is largest,
     refined ``rounds`` times on ``points`` pressures between the best one's neighbours,
@@ -1388,8 +1387,8 @@ def _centred_pressure(
     best pressure the tables show).
 
     Searched on the walls' tables (the smallest clearance ``m`` on ``pressures``, as
-    :meth:`_StepModel.peak_rows` gives it, then 41 pressures between the best one's
-    neighbours); where the
+    :meth:`_StepModel.peak_rows` gives it, then twice 9 pressures between the best
+    one's neighbours: a quarter, then a 16th of a grid step apart); where the
     smallest clearance stays within 10 % of its best margin over ``required`` (mm) on a
     range of scanned pressures (it is often flat: a point near the clamp, which
     pressure hardly moves, is the nearest), the middle between the lowest and the
