@@ -500,8 +500,11 @@ def _profile(
 
 def _least_squares_cone(s: FloatArray, radius: FloatArray) -> tuple[float, float]:
     """Tip and base radius (mm) of the line fitted to ``radius`` over ``s`` (the paper's cone)."""
-    slope, base = np.polyfit(s, radius, 1)
-    return float(base + slope * s[-1]), float(base)
+    # (the normal equations of the line, centred: polyfit's result to rounding)
+    ds = s - s.mean()
+    slope = float(ds @ (radius - radius.mean()) / (ds @ ds))
+    base = float(radius.mean() - slope * s.mean())
+    return base + slope * float(s[-1]), base
 
 
 def _clamp_frame(target: PlanarCurve) -> PlanarCurve:
