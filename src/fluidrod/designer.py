@@ -688,11 +688,12 @@ class _Problem:
 
 
 #: The steps a design search watches: those whose best margin at the first offset it
-#: tries is within this fraction of the carrier's length of the smallest (5e-3 L: 14
-#: times the wall tables' largest measured error; the margins of different steps change
-#: with the offset at rates within about 1 of each other, and the search stays within a
-#: few tenths of a millimetre per 100 mm of L of its first offset).
-WATCH_BAND = 5e-3
+#: tries is within this fraction of the carrier's length of the smallest (2e-3 L, five
+#: times the wall tables' largest measured error). It sets the speed, not the result: a
+#: step not watched that binds at the chosen offset is found there (CHECK_BAND) and the
+#: search repeated; on 300 population patients none had to be (one step watched in
+#: 297, two in 3).
+WATCH_BAND = 2e-3
 
 #: At the chosen offset every step is planned; one the search did not watch whose best
 #: margin there is within this fraction of L of the smallest (2e-3 L, five times the
