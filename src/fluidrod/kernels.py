@@ -30,8 +30,10 @@ table and their measured error; :func:`polyline_distance`, :func:`nearest_vertex
 rod's shape and outline at many loads and their clearances to one or two walls in one
 pass, inferring the rows it need not compute), :func:`clearance_roots` (the window edges
 of such a scan by Brent's method, the roots of :func:`scipy.optimize.brentq`),
-:func:`step_scan` (both in one call) and :func:`outline_distances` (a step's exact
-clearances from every outline point). The numba loops are in :mod:`fluidrod._numba_loops`.
+:func:`step_scan` (both in one call), :func:`peak_clearances` (such a scan computing
+only the rows where the smaller clearance can be near its largest, for the centred rule
+and the design search) and :func:`outline_distances` (a step's exact clearances from
+every outline point). The numba loops are in :mod:`fluidrod._numba_loops`.
 (A fused ``smallest_clearance``, the steps of
 :meth:`fluidrod.curves.WallDistance.smallest` in one call, was retired: it saved 2.6 %
 of the population run and cost 4.6 % of the designed one, benchmarks/kernels.md.)
