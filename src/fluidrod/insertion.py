@@ -541,7 +541,9 @@ class _StepModel:
         outlines = self.shape(pressures).outline(self.tip_points)
         return np.array([wall.signed(outlines).min(axis=1) for wall in self._walls])
 
-    def peak_rows(self, pressures: FloatArray, required: float) -> FloatArray:
+    def peak_rows(
+        self, pressures: FloatArray, required: float, known: float | None = None
+    ) -> FloatArray:
         """The smallest clearance (mm) to both walls at ``pressures`` (MPa), as the full
         scan gives it (from the tables, exact within their error of ``required``, mm),
         wherever it could be near its largest: at or above ``R = min(M, 0.9 M + 0.1
@@ -552,14 +554,18 @@ class _StepModel:
         proved below ``R`` less the tables' error (:func:`fluidrod.kernels.
         peak_clearances`; within the tables' band, where their values are within their
         error of the exact ones). What the centred rule and the least force read: the
-        largest, and every pressure within 10 % of it with its neighbours."""
+        largest, and every pressure within 10 % of it with its neighbours. ``known``
+        (mm): the smallest clearance as the full scan gives it at one of ``pressures``,
+        if known; then M is that value (no pressure computed to find it)."""
         walls = self._walls
         tables = self._tables(walls)
         if tables is not None and fused_kernel_in_use("peak_clearances"):
             ratio = self.free_part.load_ratio(pressures)
-            coarse = outline_clearances(ratio[::10], self._rod, required, False, tables)
-            if coarse is not None:
-                top = float(coarse[0].min(axis=0).max())
+            top = known
+            if top is None:
+                coarse = outline_clearances(ratio[::10], self._rod, required, False, tables)
+                top = None if coarse is None else float(coarse[0].min(axis=0).max())
+            if top is not None:
                 side = min(top, 0.9 * top + 0.1 * required) if math.isfinite(required) else top
                 error = max(wall.table_error for wall in walls)
                 band = min(wall.band for wall in walls)
@@ -1110,7 +1116,9 @@ def plan_insertion(
         at = p_exact if p_exact is not None else 0.0
         best_margin = None
         if rule == "centred":
-            m = model.peak_rows(grid_exact, req)
+            # (the inferring scan's rows computed for both walls are the full scan's)
+            both = np.minimum(c_in, c_out)[computed]
+            m = model.peak_rows(grid_exact, req, float(both.max()) if both.size else None)
             at, best, peak = _centred_pressure(model, grid_exact, m, windows, req)
             best_margin = peak - req
             if windows and best >= req:
