@@ -5,7 +5,8 @@ Run:  python benchmarks/kernels.py --out benchmarks/kernels.md     (200 patients
 
 The population benchmark's work (benchmarks/run.py, workload 5: Escudé patients, the
 paper's synthesis at a = 5.7 mm, a 10-step plan each) on one process, in rounds; in each
-round every configuration runs once, in turn, on the same patients: the numba kernels
+round every patient runs in every configuration in turn (so that the machine's drift
+falls on all of them alike): the numba kernels
 with every fused kernel, with each fused kernel turned off alone
 (:func:`fluidrod.kernels.fused_kernels_off`: its caller takes the same steps with the
 twin kernels, to the same plan), with all of them off, and the NumPy kernels. Reported:
@@ -68,16 +69,12 @@ def main(argv: list[str] | None = None) -> int:
 
     spec = TrialSpec(patients=designed_count, perturbations=0, seed=0)
 
-    def population() -> list[tuple]:
-        plans = []
-        for a_value in a_values:
-            anatomy, result = population_patient(a_value)
-            plans.append(_fingerprint(fr.plan_insertion(result.cone, anatomy, steps=10)))
-        return plans
+    def population(i: int) -> tuple:
+        anatomy, result = population_patient(a_values[i])
+        return _fingerprint(fr.plan_insertion(result.cone, anatomy, steps=10))
 
-    def designed() -> list[tuple]:
-        rows = [patient_row(spec, i) for i in range(designed_count)]
-        return [tuple(sorted(r.items())) for r in rows]
+    def designed(i: int) -> tuple:
+        return tuple(sorted(patient_row(spec, i).items()))
 
     def agree(a: list[tuple], b: list[tuple]) -> bool:
         """The designed rows agree to the designer's tolerance (the offset to 1e-3 of the
@@ -93,12 +90,13 @@ def main(argv: list[str] | None = None) -> int:
                 return False
         return True
 
-    def run(work, numba: bool, off: tuple[str, ...]) -> tuple[float, list[tuple]]:
+    def run(work, i: int, numba: bool, off: tuple[str, ...]) -> tuple[float, tuple]:
+        """One patient in one configuration: its time (s) and its results."""
         kernels.use_numba(numba)
         with kernels.fused_kernels_off(*off):
             fr.insertion._FIELD_CACHE.clear()
             t0 = time.perf_counter()
-            prints = work()
+            prints = work(i)
             wall = time.perf_counter() - t0
         kernels.use_numba(True)
         return wall, prints
@@ -108,7 +106,8 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"`python benchmarks/kernels.py{' --quick' if args.quick else ''}` on "
         f"{platform.processor() or platform.machine()}, Python {platform.python_version()}, "
-        f"numpy {np.__version__}; one process, median of {rounds} rounds. saving: the time "
+        f"numpy {np.__version__}; one process, median of {rounds} rounds, each patient in "
+        "every configuration in turn. saving: the time "
         "a kernel's absence adds, as a fraction of the run with every kernel (what the "
         "kernel saves it).",
     ]
@@ -131,17 +130,27 @@ def main(argv: list[str] | None = None) -> int:
     all_same = True
     for title, work, n, close in workloads:
         for _, numba, off in configs:  # compile and warm every path once
-            run(work, numba, off)
+            run(work, 0, numba, off)
         times: dict[str, list[float]] = {name: [] for name, _, _ in configs}
-        reference = None
         same, similar = True, True
-        for _ in range(rounds):
-            for name, numba, off in configs:
-                wall, prints = run(work, numba, off)
-                times[name].append(wall)
-                reference = prints if reference is None else reference
-                same &= prints == reference
-                similar &= prints == reference or (close is not None and close(prints, reference))
+        for r in range(rounds):
+            # patient by patient, every configuration in turn (the order rotated): the
+            # machine's drift, up to tens of per cent within minutes, falls on all alike
+            walls = {name: 0.0 for name, _, _ in configs}
+            prints: dict[str, list[tuple]] = {name: [] for name, _, _ in configs}
+            for i in range(n):
+                shift = (i + r) % len(configs)
+                for name, numba, off in configs[shift:] + configs[:shift]:
+                    wall, result = run(work, i, numba, off)
+                    walls[name] += wall
+                    prints[name].append(result)
+            reference = prints[configs[0][0]]
+            for name, _, _ in configs:
+                times[name].append(walls[name])
+                same &= prints[name] == reference
+                similar &= prints[name] == reference or (
+                    close is not None and close(prints[name], reference)
+                )
         all_same &= similar
         base = statistics.median(times[configs[0][0]])
         lines += [
