@@ -139,8 +139,7 @@ def test_same_table_on_processes_dask_and_any_worker_count(tmp_path):
 def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
     args = ["trial", "--patients", "6", "--perturbations", "10", "--seed", "3"]
     args += ["--workers", "1", "--chunk-size", "1", "-q"]
-    # the whole run from the same command line (the API's default pressure SD, 0.1 *
-    # BAR, and the command line's "0.1bar" differ in the last bit: another trial)
+    # the whole run from the same command line
     assert main([*args, "--out", str(tmp_path / "whole")]) == 0
     reference = _table(tmp_path / "whole")
     folder = tmp_path / "cut"
@@ -243,3 +242,16 @@ def test_trial_cli_and_its_bad_input(tmp_path, capsys):
         == 2
     )
     capsys.readouterr()
+
+
+def test_the_command_lines_default_trial_is_the_apis(tmp_path):
+    """The same inputs give one digest from the command line and from the Python API
+    (the pressure SD's default once differed in the last bit: 0.1 * BAR against the
+    parsed "0.1bar"), so a trial begun from one can be finished from the other."""
+    from fluidrod.trial import TrialSpec
+
+    out = tmp_path / "t"
+    args = ["trial", "--patients", "2", "--perturbations", "2", "--seed", "0", "-q"]
+    assert main([*args, "--out", str(out)]) == 0
+    recorded = json.loads((out / "trial.json").read_text())["digest"]
+    assert recorded == TrialSpec(patients=2, perturbations=2).digest()

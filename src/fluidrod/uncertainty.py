@@ -77,7 +77,9 @@ class Uncertainty:
     """
 
     modulus: float = 0.10
-    pressure: float = 0.1 * BAR
+    # 0.1 bar: the float the command line reads "0.1bar" as (0.1 * BAR is one bit more),
+    # so that the API's default trial is the command line's (one digest)
+    pressure: float = 0.01
     stylet: float = 0.5
     radius: float = 0.03
     walls: float = 0.1
