@@ -606,38 +606,17 @@ def outline_clearances(
     required,
     exact_all,
     infer,
+    side,
+    below_only,
     *walls,
 ):  # pragma: no cover - compiled
     """Per load ratio, the rod's outline and its clearance to each of ``walls`` (the
-    fields of one wall tuple or of two, one after the other): :func:`_scan`."""
+    fields of one wall tuple or of two, one after the other): :func:`_scan`, inferring
+    rows by their side of ``side`` (``required`` for a plan's scan; with ``below_only``,
+    the centred rule's scan near the largest clearance)."""
     tables, count = _walls_of(walls)
     rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
-    return _scan(ratio, rod, required, exact_all, infer, tables, count, required, False)
-
-
-@jit
-def peak_clearances(
-    ratio,
-    s,
-    angle0,
-    angle_per_load,
-    x0,
-    y0,
-    radius,
-    fibre_offset,
-    fibre_side,
-    tip_points,
-    required,
-    side,
-    *walls,
-):  # pragma: no cover - compiled
-    """Per load ratio, the rod's clearance to each of ``walls`` where the smaller could
-    be ``side`` or more: :func:`_scan` with every row computed unless a wall is proved
-    below ``side`` there (its exact clearance), exact within the table's error of
-    ``required``."""
-    tables, count = _walls_of(walls)
-    rod = (s, angle0, angle_per_load, x0, y0, radius, fibre_offset, fibre_side, tip_points)
-    return _scan(ratio, rod, required, False, True, tables, count, side, True)
+    return _scan(ratio, rod, required, exact_all, infer, tables, count, side, below_only)
 
 
 @jit

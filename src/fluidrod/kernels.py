@@ -264,7 +264,6 @@ class _Compiled(NamedTuple):
     rod_outline: Callable[..., Any]
     vertex_boxes: Callable[..., Any]
     outline_clearances: Callable[..., Any]
-    peak_clearances: Callable[..., Any]
     clearance_roots: Callable[..., Any]
     polyline_distance: Callable[..., Any]
     outline_distances: Callable[..., Any]
@@ -288,7 +287,6 @@ def _compiled() -> _Compiled | None:
         rod_outline=loops.rod_outline,
         vertex_boxes=loops.vertex_boxes,
         outline_clearances=loops.outline_clearances,
-        peak_clearances=loops.peak_clearances,
         clearance_roots=loops.clearance_roots,
         polyline_distance=loops.polyline_distance,
         outline_distances=loops.outline_distances,
@@ -622,7 +620,23 @@ def outline_clearances(
     ``None`` when the numba kernels are not in use (the caller then takes those steps
     with the kernels above).
     """
-    compiled = _fused_kernel("outline_clearances")
+    return _compiled_scan("outline_clearances", load_ratio, rod, required, exact_all, infer, tables)
+
+
+def _compiled_scan(
+    name: str,
+    load_ratio: FloatArray,
+    rod: OutlineArrays,
+    required: float,
+    exact_all: bool,
+    infer: bool,
+    tables: Sequence[WallTable],
+    side: float | None = None,
+) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
+    """The compiled scan of :func:`outline_clearances` and :func:`peak_clearances` (the
+    fused kernel ``name``, which may be turned off), inferring by ``side`` (``None``:
+    ``required``; else only rows proved below it); ``None`` without it."""
+    compiled = _fused_kernel(name)
     if compiled is None:
         return None
     result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.outline_clearances(
@@ -631,6 +645,8 @@ def outline_clearances(
         float(required),
         bool(exact_all),
         bool(infer),
+        float(required if side is None else side),
+        side is not None,
         *_wall_fields(tables),
     )
     return result
@@ -653,17 +669,7 @@ def peak_clearances(
     smallest clearance wherever it is within reach of its largest. Returns the
     clearances (W, P), which are exact and which computed; ``None`` when the numba
     kernels are not in use (the caller then computes every row)."""
-    compiled = _fused_kernel("peak_clearances")
-    if compiled is None:
-        return None
-    result: tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] = compiled.peak_clearances(
-        np.ascontiguousarray(load_ratio, dtype=np.float64),
-        *rod,
-        float(required),
-        float(side),
-        *_wall_fields(tables),
-    )
-    return result
+    return _compiled_scan("peak_clearances", load_ratio, rod, required, False, True, tables, side)
 
 
 def outline_distances(
