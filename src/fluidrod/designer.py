@@ -20,9 +20,10 @@ the convex side, the axis at ``a - h`` from the inner wall)
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
 interval: from its middle (the base centred in the scala), where the lines of the two
 branches of its kink meet (or golden-section steps) until the lines' height is
-confirmed or the bracket is within the tolerance (:func:`_search`); each offset tried is one synthesis and the steps' best
-margins from the wall tables (:func:`fluidrod.insertion.best_margins`), the chosen one
-is planned in full.
+confirmed or the bracket is within the tolerance (:func:`_search`); each offset tried is one synthesis and the best
+margins from the wall tables (:func:`fluidrod.insertion.best_margins`) of the steps that
+can bind (those near the smallest at the first offset, :class:`_WatchedSteps`), the
+chosen one is planned in full and every step checked there.
 Where no offset makes every step admissible the result is ``feasible = False`` with the
 binding constraint in one sentence, not an error.
 
