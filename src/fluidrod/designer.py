@@ -722,10 +722,7 @@ class _WatchedSteps:
         lowered where the carrier leaves the mouldable radii (every step until a first
         carrier is made)."""
         steps = list(range(self.problem.steps)) if self.watched is None else self.watched
-        known = self.known.setdefault(a, {})
-        todo = [j for j in steps if j not in known]
-        if todo:
-            known.update(zip(todo, self.problem.step_margins(a, todo).tolist(), strict=True))
+        known = self._margins(a, steps)
         value = min(known[j] for j in steps)
         if not math.isfinite(value):
             return value
@@ -759,11 +756,17 @@ class _WatchedSteps:
         ]
         if not near:
             return []
+        known = self._margins(a, near)
+        return [j for j in near if known[j] < smallest]
+
+    def _margins(self, a: float, steps: list[int]) -> dict[int, float]:
+        """The best margins (mm) by step at offset ``a`` (mm), ``steps`` computed where
+        they are not known yet."""
         known = self.known.setdefault(a, {})
-        todo = [j for j in near if j not in known]
+        todo = [j for j in steps if j not in known]
         if todo:
             known.update(zip(todo, self.problem.step_margins(a, todo).tolist(), strict=True))
-        return [j for j in near if known[j] < smallest]
+        return known
 
     def add(self, steps: list[int]) -> None:
         """Watch ``steps`` (indices from 0) too."""
