@@ -268,18 +268,17 @@ def test_scala_too_narrow_for_the_clearance_is_refused():
 
 
 def test_the_search_watches_a_step_that_binds_at_the_chosen_offset():
-    """The design search computes only the steps near the smallest margin at its first
-    offset; a step that comes to bind later is found at the chosen offset (by the full
-    plan) and the search repeated with it: the optimum of all steps, not of those
-    watched."""
+    """The design search computes only the last step; a step that binds instead is
+    found at the chosen offset (by the full plan) and the search repeated with it: the
+    optimum of all steps, not of those watched."""
     from types import SimpleNamespace
 
     from fluidrod.designer import _watched_search, _WatchedSteps
 
     margins = [
-        lambda a: 0.5 * a - 0.75,  # far above at the first offset, binds at 3
+        lambda a: 0.5 * a - 0.75,  # above the last step at its peak (3), binds there
         lambda a: 5.0,  # never near
-        lambda a: 1.0 - abs(a - 3.0),  # the smallest at the first offset (the middle, 5)
+        lambda a: 1.0 - abs(a - 3.0),  # the last step: watched from the start
     ]
 
     class Problem:
@@ -304,11 +303,11 @@ def test_the_search_watches_a_step_that_binds_at_the_chosen_offset():
         return min(m(a) for m in margins), (None, SimpleNamespace(steps=steps), None), None
 
     problem = Problem()
-    watch = _WatchedSteps(problem, band=0.5)
+    watch = _WatchedSteps(problem)
     a_best, (margin, _, _), values = _watched_search(
         watch, plan_of, 0.0, 10.0, 1e-3, 1e-4, band=0.1
     )
-    assert problem.asked[0] == [0, 1, 2] and watch.watched == [0, 2]
+    assert problem.asked[0] == [2] and watch.watched == [0, 2]
     assert all(1 not in asked for asked in problem.asked[1:])
     # the best of min(step 0, step 2): where step 0 meets step 2's falling branch,
     # 0.5 a - 0.75 = 4 - a; watching step 2 alone ends at its own peak, a = 3

@@ -20,10 +20,11 @@ the convex side, the axis at ``a - h`` from the inner wall)
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
 interval: from its middle (the base centred in the scala), where the lines of the two
 branches of its kink meet (or golden-section steps) until the lines' height is
-confirmed or the bracket is within the tolerance (:func:`_search`); each offset tried is one synthesis and the best
-margins from the wall tables (:func:`fluidrod.insertion.best_margins`) of the steps that
-can bind (those near the smallest at the first offset, :class:`_WatchedSteps`), the
-chosen one is planned in full and every step checked there.
+confirmed or the bracket is within the tolerance (:func:`_search`). Each offset tried is
+one synthesis and the best margins from the wall tables
+(:func:`fluidrod.insertion.best_margins`) of the steps that bind (at first the last one,
+:class:`_WatchedSteps`); the chosen offset is planned in full and every step checked
+there (a step that binds there is watched too and the search repeated).
 Where no offset makes every step admissible the result is ``feasible = False`` with the
 binding constraint in one sentence, not an error.
 
@@ -335,7 +336,7 @@ def design_carrier(
         lo, hi = max(lowest, middle - half), middle + half
     # a gain of a quarter of the offset's tolerance (2.5e-4 L by default): below the
     # wall tables' error (up to 3.6e-4 L, benchmarks/results.md)
-    watch = _WatchedSteps(problem, WATCH_BAND * length)
+    watch = _WatchedSteps(problem)
     a_best, (margin, built, reason), cache = _watched_search(
         watch, problem.evaluate, lo, hi, xatol, 0.25 * xatol, CHECK_BAND * length
     )
@@ -688,14 +689,6 @@ class _Problem:
         return min(margin, outside), reason
 
 
-#: The steps a design search watches: those whose best margin at the first offset it
-#: tries is within this fraction of the carrier's length of the smallest (2e-3 L, five
-#: times the wall tables' largest measured error). It sets the speed, not the result: a
-#: step not watched that binds at the chosen offset is found there (CHECK_BAND) and the
-#: search repeated; on 300 population patients none had to be (one step watched in
-#: 297, two in 3).
-WATCH_BAND = 2e-3
-
 #: At the chosen offset every step is planned; one the search did not watch whose best
 #: margin there is within this fraction of L of the smallest (2e-3 L, five times the
 #: tables' largest measured error, which separates the plan's exact margins from the
@@ -705,29 +698,25 @@ CHECK_BAND = 2e-3
 
 class _WatchedSteps:
     """The design search's objective over the steps that can bind: the smallest margin
-    is a minimum over the plan's steps, nearly always one or two of the last (the longest
-    free part), so the search computes only the steps within a band of the smallest at
-    its first offset, and :meth:`missed` checks the others at the chosen one."""
+    is a minimum over the plan's steps, nearly always the last one's (the longest free
+    part), so the search computes only the last step, and :meth:`missed` checks the
+    others at the chosen offset (any that binds there is watched too and the search
+    repeated)."""
 
-    def __init__(self, problem: _Problem, band: float) -> None:
+    def __init__(self, problem: _Problem) -> None:
         self.problem = problem
-        self.band = band  # mm
-        #: the steps watched (indices from 0); None until a carrier could be made
-        self.watched: list[int] | None = None
+        #: the steps watched (indices from 0)
+        self.watched: list[int] = [problem.steps - 1]
         #: each step's best margin (mm) by offset (mm) and step
         self.known: dict[float, dict[int, float]] = {}
 
     def margin(self, a: float) -> float:
         """The smallest best margin (mm) over the watched steps at offset ``a`` (mm),
-        lowered where the carrier leaves the mouldable radii (every step until a first
-        carrier is made)."""
-        steps = list(range(self.problem.steps)) if self.watched is None else self.watched
-        known = self._margins(a, steps)
-        value = min(known[j] for j in steps)
+        lowered where the carrier leaves the mouldable radii."""
+        known = self._margins(a, self.watched)
+        value = min(known[j] for j in self.watched)
         if not math.isfinite(value):
             return value
-        if self.watched is None:
-            self.watched = [j for j in steps if known[j] <= value + self.band]
         design = self.problem.carrier(a)[0]
         assert design is not None
         return self.problem._mouldable(design, value)[0]
@@ -742,7 +731,7 @@ class _WatchedSteps:
         (``a``'s, every step with exact clearances) is within ``band`` (mm) of the plan's
         smallest; the others cannot be below it (the plan's margins and the search's
         differ by the tables' error, a fraction of ``band``)."""
-        if plan is None or self.watched is None or not math.isfinite(smallest):
+        if plan is None or not math.isfinite(smallest):
             return []
         margins = [s.best_margin for s in plan.steps]
         finite = [m for m in margins if m is not None]
@@ -770,7 +759,6 @@ class _WatchedSteps:
 
     def add(self, steps: list[int]) -> None:
         """Watch ``steps`` (indices from 0) too."""
-        assert self.watched is not None
         self.watched = sorted(set(self.watched) | set(steps))
 
 

@@ -403,33 +403,39 @@ class CarrierGeometry:
             )
         s = self.sample_points(513)
         r = self.outer_radius.radius(s)
-        if not np.all(np.isfinite(r)):
+        # (scalar tests of the extremes first: the element that fails is looked up only
+        # when one does; nan propagates into both)
+        r_min, r_max = float(r.min()), float(r.max())
+        if not (math.isfinite(r_min) and math.isfinite(r_max)):
             raise DesignError("outer_radius: the profile has non-finite values")
-        if self.length > MAX_SLENDERNESS * float(r.max()):
+        if self.length > MAX_SLENDERNESS * r_max:
             raise DesignError(
                 f"length: {self.length:g} mm is more than {MAX_SLENDERNESS:g} times the outer "
-                f"radius ({float(r.max()):.4g} mm); not a rod this model is for"
+                f"radius ({r_max:.4g} mm); not a rod this model is for"
             )
-        for test, what in (
-            (r <= 0, "is not positive"),
-            (r <= h, f"is not larger than fibre_offset = {h:g} mm (fibre outside the wall)"),
-            (
-                r - ri < self.min_wall_thickness - 1e-12,
-                f"leaves a wall thinner than min_wall_thickness = {self.min_wall_thickness:g} mm",
-            ),
-        ):
-            if np.any(test):
-                i = int(np.argmax(test))
-                raise DesignError(
-                    f"outer_radius: {r[i]:.4g} mm at s = {s[i]:.4g} mm from the base {what}"
-                )
+        if r_min <= h or r_min - ri < self.min_wall_thickness - 1e-12:
+            for test, what in (
+                (r <= 0, "is not positive"),
+                (r <= h, f"is not larger than fibre_offset = {h:g} mm (fibre outside the wall)"),
+                (
+                    r - ri < self.min_wall_thickness - 1e-12,
+                    "leaves a wall thinner than min_wall_thickness = "
+                    f"{self.min_wall_thickness:g} mm",
+                ),
+            ):
+                if np.any(test):
+                    i = int(np.argmax(test))
+                    raise DesignError(
+                        f"outer_radius: {r[i]:.4g} mm at s = {s[i]:.4g} mm from the base {what}"
+                    )
         k = self.intrinsic_curvature.curvature(s)
-        if not np.all(np.isfinite(k)):
-            raise DesignError("intrinsic_curvature: non-finite values")
         # a thin rod: its section must not overlap itself where it is curved (the outer
         # surface on the concave side lies at r + h from the fibre at most)
         reach = np.abs(k) * (r + h)
-        if np.any(reach >= 1.0):
+        largest = float(reach.max())
+        if not math.isfinite(largest):
+            raise DesignError("intrinsic_curvature: non-finite values")
+        if largest >= 1.0:
             i = int(np.argmax(reach))
             raise DesignError(
                 f"intrinsic_curvature: {k[i]:.4g} 1/mm at s = {s[i]:.4g} mm from the base is a "

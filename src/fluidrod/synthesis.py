@@ -223,12 +223,13 @@ def _shape_deviation(design: Design, dist: WallDistance, pressure: float) -> tup
 
 
 def _shape_residuals(
-    fibre_of: ProfileFibre, profile: RadiusProfile, kind: str, dist: WallDistance
+    fibre_of: ProfileFibre, profile: RadiusProfile, kind: str, dist: WallDistance | None
 ) -> FloatArray:
     """The fibre's deviations (mm) at the design pressure from its aim: from the target
-    (straight carrier) or from the straight line (curved carrier)."""
+    (straight carrier; ``dist`` its distance) or from the straight line (curved carrier)."""
     x, y = fibre_of(profile)
     if kind == "straight":
+        assert dist is not None
         return dist(np.stack([x, y], axis=-1))[0]
     return y
 
@@ -375,10 +376,17 @@ def synthesize(
         )
 
     approximations = []
-    dist = WallDistance(target.extended(0.0, after=length), free_side=1.0)
+    # the target's distance: the straight carrier's residuals and the shape errors
+    dist = (
+        WallDistance(target.extended(0.0, after=length), free_side=1.0)
+        if kind == "straight" or deviations
+        else None
+    )
 
-    def _deviation(design: Design, dist: WallDistance, pressure: float) -> tuple[float, float]:
-        if not deviations:
+    def _deviation(
+        design: Design, dist: WallDistance | None, pressure: float
+    ) -> tuple[float, float]:
+        if dist is None or not deviations:
             return math.nan, math.nan
         return _shape_deviation(design, dist, pressure)
 
