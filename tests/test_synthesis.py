@@ -128,3 +128,42 @@ def test_radius_fit_is_the_bounded_optimum():
     found = _fit_radii(below, np.array([2.5, 2.5]), 1.0)
     assert found[0] >= 1.0
     np.testing.assert_allclose(found, [1.0, 3.0], rtol=1e-6)
+
+
+@pytest.mark.parametrize("kind", ["curved", "straight"])
+def test_a_fit_started_from_a_neighbouring_offsets_cones_finds_the_same_cone(paper_anatomy, kind):
+    """The design search starts each shape-optimal cone's fit from the least-squares cone
+    shifted by a neighbouring offset's difference of the two: the same optimum within the
+    fit's tolerance; a shift that is not two finite radii is ignored."""
+    inputs = {**INPUTS, "offset": 10.0 if kind == "curved" else 6.5}
+
+    def radii(res):
+        p = res.get("cone-shape-optimal").parameters
+        return np.array([p["tip_radius_mm"], p["base_radius_mm"]])
+
+    def lsq(res):
+        p = res.get("cone-least-squares").parameters
+        return np.array([p["tip_radius_mm"], p["base_radius_mm"]])
+
+    near = fr.synthesize(
+        paper_anatomy, kind=kind, deviations=False, **{**inputs, "offset": inputs["offset"] + 0.3}
+    )
+    shift = tuple(radii(near) - lsq(near))
+    cold = fr.synthesize(paper_anatomy, kind=kind, deviations=False, **inputs)
+    warm = fr.synthesize(
+        paper_anatomy, kind=kind, deviations=False, cone_start_shift=shift, **inputs
+    )
+    assert np.allclose(radii(warm), radii(cold), rtol=1e-7, atol=0)
+    # a real shift: the optimum lies away from the least-squares cone by more than the
+    # tolerance, so the check above is not the start returned unchanged
+    assert np.max(np.abs(radii(cold) - lsq(cold))) > 1e-4
+    # ... and from a start far from it too
+    far = fr.synthesize(
+        paper_anatomy, kind=kind, deviations=False, cone_start_shift=(0.3, -0.2), **inputs
+    )
+    assert np.allclose(radii(far), radii(cold), rtol=1e-6, atol=0)
+    for bad in [(float("nan"), 0.0), (1.0, 2.0, 3.0)]:
+        ignored = fr.synthesize(
+            paper_anatomy, kind=kind, deviations=False, cone_start_shift=bad, **inputs
+        )
+        assert np.array_equal(radii(ignored), radii(cold))

@@ -64,6 +64,9 @@ PAPER_INPUTS = {
     "pressure": 6 * BAR,
 }
 
+#: The least-squares cone and the shape-optimal one (a synthesis's labels).
+_CONES = ("cone-least-squares", "cone-shape-optimal")
+
 #: The mouldable profiles a design can take.
 PROFILES = ("cone-shape-optimal", "cone-least-squares", "exact")
 
@@ -582,6 +585,8 @@ class _Problem:
     name: str
     #: the carriers made so far, by offset (the chosen one is planned again)
     made: dict = field(default_factory=dict, compare=False, repr=False)
+    #: the last synthesis's shape-optimal cone less its least-squares cone (mm)
+    made_shift: dict = field(default_factory=dict, compare=False, repr=False)
 
     def carrier(self, a: float) -> tuple[Design | None, SynthesisResult | None, str | None]:
         """The carrier synthesised for offset ``a`` (mm) and its synthesis, or the reason
@@ -608,9 +613,16 @@ class _Problem:
                 min_wall_thickness=self.min_wall_thickness,
                 name=self.name,
                 deviations=False,
+                cone_start_shift=self.made_shift.get("cone"),
             )
         except UnreachableTargetError as exc:
             return None, None, str(exc)
+        # the shape-optimal cone less the least-squares one: where the next offset's fit
+        # starts (nearly the same at a neighbouring offset)
+        fitted = [synthesis.get(label).parameters for label in _CONES]
+        self.made_shift["cone"] = tuple(
+            fitted[1][key] - fitted[0][key] for key in ("tip_radius_mm", "base_radius_mm")
+        )
         design = replace(
             synthesis.get(self.profile).design,
             name=self.name,

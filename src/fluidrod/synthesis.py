@@ -251,6 +251,7 @@ def synthesize(
     name: str = "synthesized",
     points: int = 401,
     deviations: bool = True,
+    cone_start_shift: tuple[float, float] | None = None,
 ) -> SynthesisResult:
     """Synthesise a carrier for a target (SPEC §5).
 
@@ -284,6 +285,12 @@ def synthesize(
     deviations
         Compute each approximation's shape error (two shapes each); without, they are
         nan (for searches that only need the designs).
+    cone_start_shift
+        Tip and base radius (mm) added to the least-squares cone where the fit of the
+        shape-optimal cone starts; default none. A search over offsets passes the
+        difference of the two cones at a neighbouring offset (nearly the same), so that
+        the fit starts near its optimum; the optimum is the same within the fit's
+        tolerance (relative changes of about 1e-8).
 
     Raises
     ------
@@ -409,9 +416,13 @@ def synthesize(
     # within the bounds gives a valid carrier (r > h, wall no thinner than the minimum)
     fibre_of = ProfileFibre(cone.geometry, material, pressure, intervals=199)
     smallest = max(fibre_offset * (1 + 1e-6), cavity_radius + min_wall_thickness)
+    start = np.array([r1, r2])
+    shift = None if cone_start_shift is None else np.asarray(cone_start_shift, dtype=float)
+    if shift is not None and shift.shape == (2,) and np.all(np.isfinite(shift)):
+        start = start + shift
     best = _fit_radii(
         lambda q: _shape_residuals(fibre_of, ConicalProfile(q[0], q[1], length), kind, dist),
-        np.maximum(np.array([r1, r2]), smallest),
+        np.maximum(start, smallest),
         smallest,
     )
     optimal = make(ConicalProfile(float(best[0]), float(best[1]), length), "cone-shape-optimal")
