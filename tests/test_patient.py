@@ -183,7 +183,49 @@ def test_builtin_designed_carriers_are_insertable_and_a57_is_not(paper_anatomy):
     # the stored offsets are what the design search finds (to its tolerance)
     for kind in ("curved", "straight"):
         found = design_carrier(paper_anatomy, kind=kind, profile="cone-least-squares")
-        assert found.offset == pytest.approx(DESIGNED_OFFSETS[kind], abs=2 * 0.126)
+        assert found.offset == pytest.approx(DESIGNED_OFFSETS[kind], abs=0.126)
+
+
+def _kinked_search(balance, kink=4.8, xatol=1e-2, gain=2.5e-3):
+    """The design search on a margin with a kink at ``kink`` (rising 0.4, falling 0.9 per
+    mm, as the population's curved carriers): the offsets tried and the best."""
+    from fluidrod.designer import _search
+
+    def margin(a):
+        return 1.0 + (0.4 * (a - kink) if a < kink else -0.9 * (a - kink))
+
+    tried = {}
+
+    def evaluate(a):
+        tried[a] = margin(a)
+        return tried[a]
+
+    _search(evaluate, 0.0, 10.0, xatol, gain, balance=balance)
+    best = max(tried, key=tried.get)
+    return tried, best, margin
+
+
+def test_the_search_places_the_kink_where_the_walls_balance_at_an_end():
+    """Where the best pressure leaves an end of the range, the search reads the kink off
+    the walls' clearances there (their difference changes sign at it): four offsets
+    instead of five, at the kink; a difference that changes sign elsewhere while the best
+    pressure does not sit at the end is not taken for the kink."""
+    kink, xatol, gain = 4.8, 1e-2, 2.5e-3
+
+    def at_the_end(a):  # p* at 0 on the falling side; inside the range on the rising one
+        d = 1.9 * (a - kink) + 0.05 * (a - kink) ** 2
+        g = 0.0 if a >= kink else -0.3 * (a - kink) ** 2
+        return np.array([[d, g], [60.0, -60.0]])
+
+    def misleading(a):  # changes sign at 4.6, but the best pressure is never at the end
+        return np.array([[a - 4.6, -0.5], [60.0, -60.0]])
+
+    results = {}
+    for name, balance in (("ends", at_the_end), ("none", None), ("misleading", misleading)):
+        tried, best, margin = _kinked_search(balance, kink, xatol, gain)
+        assert abs(best - kink) <= xatol and margin(best) >= 1.0 - gain, name
+        results[name] = len(tried)
+    assert results["ends"] == 4 and results["none"] > 4
 
 
 def test_infeasible_design_names_its_binding_constraint(capsys):
@@ -287,10 +329,10 @@ def test_the_search_watches_a_step_that_binds_at_the_chosen_offset():
         def __init__(self):
             self.asked = []
 
-        def step_margins(self, a, steps):
+        def step_peaks(self, a, steps):
             steps = list(steps)
             self.asked.append(steps)
-            return np.array([margins[j](a) for j in steps])
+            return np.array([margins[j](a) for j in steps]), None
 
         def carrier(self, a):
             return "carrier", None, None

@@ -400,7 +400,7 @@ def _watched_search(
 
     planned: dict[float, tuple[float, tuple | None, str | None]] = {}
     while True:
-        _search(evaluate, lo, hi, xatol, gain_tolerance)
+        _search(evaluate, lo, hi, xatol, gain_tolerance, balance=watch.balance)
         a_best = max(cache, key=lambda a: cache[a])
         # the chosen offset's plan on the plan's own pressure grid (the search's is
         # coarser), every step
@@ -419,7 +419,13 @@ def _watched_search(
 
 
 def _search(
-    evaluate, lo: float, hi: float, xatol: float, gain_tolerance: float, rounds: int = 16
+    evaluate,
+    lo: float,
+    hi: float,
+    xatol: float,
+    gain_tolerance: float,
+    rounds: int = 16,
+    balance: Callable[[float], FloatArray | None] | None = None,
 ) -> None:
     """Maximise the smallest margin ``evaluate(a)`` over ``[lo, hi]`` (mm) to ``xatol``.
 
@@ -428,22 +434,32 @@ def _search(
     (the inner and the outer wall, say). It starts where the base is centred in the
     scala (the middle of ``[lo, hi]``, which the base bounds set) and a twentieth of the
     interval on either side. Each round models the two branches by lines through the
-    evaluated offsets on either side of the best one (two points on a side; a side with
-    one takes the other's slope reversed: the inner and the outer gap change alike with
-    the offset) and evaluates where they meet, if that lies between the best offset and a
-    neighbour; it stops when the margin found there is the best and within
-    ``gain_tolerance`` (mm) of the lines' height (where the branches are linear, no
-    offset gains more; the tolerance is below the wall tables' error, which the margins
-    read). Without a meeting point it steps beyond a best offset at the end of those
+    evaluated offsets on either side of the best one (two points on a side) and
+    evaluates where they meet, if that lies between the best offset and a neighbour; it
+    stops when the margin found there is the best and within ``gain_tolerance`` (mm) of
+    the lines' height (where the branches are linear, no offset gains more; the
+    tolerance is below the wall tables' error, which the margins read). ``balance(a)``
+    (if given) gives values whose sign changes where the kink lies (the walls'
+    clearances at an end of the pressure range balance there): with it the search also
+    stops where the lines meet within half ``xatol`` of the best offset, its margin is
+    within ``gain_tolerance`` of their height and the balance confirms that each line's
+    points lie on one side of the kink, or where the balance places the kink so near
+    the best offset that it gains less than a sixteenth of the offset's tolerance
+    (:func:`_kink_at_best`); and where the lines give no new offset it evaluates where
+    the balance changes sign next to the best offset, interpolated linearly. Else, with fewer than two points on a side, where a side's line meets the
+    best point's line of that slope reversed (the inner and the outer gap change alike
+    with the offset). Without any of these it steps beyond a best offset at the end of those
     evaluated, or takes a golden-section point of the larger part of the bracket, and
     stops when the bracket is narrower than ``2 xatol``.
     """
     values: dict[float, float] = {}
+    balances: dict[float, FloatArray | None] = {}
 
     def f(a: float) -> float:
         a = float(min(max(a, lo), hi))
         if a not in values:
             values[a] = evaluate(a)
+            balances[a] = None if balance is None else balance(a)
         return a
 
     middle = 0.5 * (lo + hi)
@@ -457,8 +473,27 @@ def _search(
         points = list(zip(xs, ys, strict=True))
         b = int(np.argmax(ys))
         n = len(xs)
-        meetings = _branch_meetings(points, b)
-        meetings = [m for m in meetings if min(abs(m[0] - v) for v in xs) > 0.5 * xatol]
+        lines = _two_line_meetings(points, b)
+        near = [
+            m for m in lines if abs(m[0] - xs[b]) <= 0.5 * xatol and ys[b] >= m[1] - gain_tolerance
+        ]
+        balanced = [balances[x] for x in xs]
+        if any(_on_two_branches(balanced, m[2], m[3]) for m in near):
+            return
+        if _kink_at_best(xs, ys, balanced, b, 0.5 * xatol, 0.25 * gain_tolerance):
+            return
+        meetings = [m[:2] for m in lines if min(abs(m[0] - v) for v in xs) > 0.5 * xatol]
+        if not meetings:
+            kinks = _sign_changes(xs, balanced, b)
+            # (nearer the offsets tried than the lines' points may be: the kink is
+            # where the margin is largest, if the best offset is not close enough)
+            kinks = [k for k in kinks if min(abs(k - v) for v in xs) > 0.05 * xatol]
+            if kinks:
+                f(kinks[0])
+                continue
+        if not lines:
+            meetings = _one_line_meetings(points, b)
+            meetings = [m for m in meetings if min(abs(m[0] - v) for v in xs) > 0.5 * xatol]
         if meetings:
             x, height = meetings[0]
             a = f(x)
@@ -487,30 +522,125 @@ def _search(
         f(x)
 
 
-def _branch_meetings(points: list[tuple[float, float]], b: int) -> list[tuple[float, float]]:
+#: The best pressure sits at an end of the range where the step's best margin is the
+#: smaller of the walls' clearances there to within this (mm): the same tabulated row,
+#: so equal but for rounding; off the end the margin gains (near the kink, with the
+#: square of the distance to it).
+AT_END = 1e-9
+
+
+def _kink_at_best(
+    xs: list[float],
+    ys: list[float],
+    balances: list[FloatArray | None],
+    b: int,
+    distance: float,
+    gain_tolerance: float,
+) -> bool:
+    """Whether the kink lies at the best offset, number ``b`` of the sorted ``xs`` (mm,
+    margins ``ys`` mm), as ``balances`` (:meth:`_WatchedSteps.balance`) tell it: at an
+    end of the pressure range the walls' difference has opposite signs at its two
+    neighbours and changes sign within ``distance`` (mm) of it (interpolated
+    linearly), the best pressure sits at that end there and at a neighbour (:data:`AT_END`;
+    on that side the margin is the end's smaller clearance, which has its kink where the
+    two are equal), and the kink is close
+    enough that along the steeper of the chords to the neighbours no margin is more
+    than ``gain_tolerance`` (mm) above the best's."""
+    if not 0 < b < len(xs) - 1:
+        return False
+    near = balances[b - 1 : b + 2]
+    if any(v is None for v in near):
+        return False
+    left, best, right = (v for v in near if v is not None)
+    slope = max(
+        abs((ys[b] - ys[b - 1]) / (xs[b] - xs[b - 1])),
+        abs((ys[b + 1] - ys[b]) / (xs[b + 1] - xs[b])),
+    )
+    for e in range(best.shape[0]):
+        d_left, d_best, d_right = float(left[e, 0]), float(best[e, 0]), float(right[e, 0])
+        at_end = [bool(v[e, 1] >= -AT_END) for v in (left, best, right)]
+        if not (d_left * d_right < 0 and at_end[1] and (at_end[0] or at_end[2])):
+            continue
+        i = b - 1 if d_left * d_best <= 0 else b  # the pair the sign changes between
+        d0, d1 = (d_left, d_best) if i == b - 1 else (d_best, d_right)
+        kink = xs[i] + (xs[i + 1] - xs[i]) * d0 / (d0 - d1)
+        gap = abs(kink - xs[b])
+        if gap <= distance and gap * slope <= gain_tolerance:
+            return True
+    return False
+
+
+def _sign_changes(xs: list[float], balances: list[FloatArray | None], b: int) -> list[float]:
+    """Where the walls' difference at an end of the pressure range (``balances``,
+    :meth:`_WatchedSteps.balance`, at the sorted offsets ``xs``, mm) changes sign
+    between the best offset, number ``b``, and a neighbour, interpolated linearly (mm)."""
+    out = []
+    for i in (b - 1, b):
+        if not 0 <= i < len(xs) - 1:
+            continue
+        u, v = balances[i], balances[i + 1]
+        if u is None or v is None:
+            continue
+        for du, dv in zip(u[:, 0].tolist(), v[:, 0].tolist(), strict=True):
+            if math.isfinite(du) and math.isfinite(dv) and du * dv < 0:
+                out.append(xs[i] + (xs[i + 1] - xs[i]) * du / (du - dv))
+    return out
+
+
+def _two_line_meetings(
+    points: list[tuple[float, float]], b: int
+) -> list[tuple[float, float, tuple[int, int], tuple[int, int]]]:
     """Where the rising and the falling branch's lines meet, and their height there,
     between the best of ``points`` (sorted offsets mm, margins mm), number ``b``, and a
-    neighbour: both sides with two points, else one side's line and the best point with
-    that line's slope reversed."""
+    neighbour, each line through two points of its side; with the numbers of the
+    rising line's points and of the falling line's."""
     n = len(points)
     xs = [p[0] for p in points]
     out = []
-    rising = (points[b - 1], points[b]) if b >= 1 else None
-    falling = (points[b], points[b + 1]) if b + 1 < n else None
+    # the best offset on the rising branch: the kink lies to its right
+    if b >= 1 and b + 2 < n:
+        m = _meeting(points[b - 1], points[b], points[b + 1], points[b + 2])
+        if m is not None and xs[b] < m[0] < xs[b + 1]:
+            out.append((*m, (b - 1, b), (b + 1, b + 2)))
+    # ... or on the falling branch: to its left
+    if b >= 2 and b + 1 < n:
+        m = _meeting(points[b - 2], points[b - 1], points[b], points[b + 1])
+        if m is not None and xs[b - 1] < m[0] < xs[b]:
+            out.append((*m, (b - 2, b - 1), (b, b + 1)))
+    return out
+
+
+def _on_two_branches(
+    balances: list[FloatArray | None], rising: tuple[int, int], falling: tuple[int, int]
+) -> bool:
+    """Whether the points numbered ``rising`` and ``falling`` lie on the two branches,
+    as ``balances`` (:meth:`_WatchedSteps.balance`) tell it: at an end of the pressure
+    range the walls' difference has one sign at both ``rising`` and the other at both
+    ``falling``, and the best pressure sits at that end (:data:`AT_END`) at both of one
+    pair and at neither of the other (the kink between them, not a chord
+    across it taken for a branch)."""
+    values = [balances[i] for i in (*rising, *falling)]
+    if any(v is None for v in values):
+        return False
+    rows = [v for v in values if v is not None]
+    for e in range(rows[0].shape[0]):
+        d = [float(v[e, 0]) for v in rows]
+        at_end = [bool(v[e, 1] >= -AT_END) for v in rows]
+        sides = d[0] * d[1] > 0 and d[2] * d[3] > 0 and d[1] * d[2] < 0
+        ends = at_end[0] == at_end[1] and at_end[2] == at_end[3] and at_end[1] != at_end[2]
+        if sides and ends:
+            return True
+    return False
+
+
+def _one_line_meetings(points: list[tuple[float, float]], b: int) -> list[tuple[float, float]]:
+    """As :func:`_two_line_meetings` where a side has a single point: through the best
+    point, a line of the other side's slope reversed."""
+    n = len(points)
+    xs = [p[0] for p in points]
+    out = []
     left = (points[b - 2], points[b - 1]) if b >= 2 else None
     right = (points[b + 1], points[b + 2]) if b + 2 < n else None
-    # the best offset on the rising branch: the kink lies to its right
-    if rising is not None and right is not None:
-        m = _meeting(*rising, *right)
-        if m is not None and xs[b] < m[0] < xs[b + 1]:
-            out.append(m)
-    # ... or on the falling branch: to its left
-    if left is not None and falling is not None:
-        m = _meeting(*left, *falling)
-        if m is not None and xs[b - 1] < m[0] < xs[b]:
-            out.append(m)
-    if out:
-        return out
     # one side with a single point: through the best point, a line of the other side's
     # slope reversed
     x_b, y_b = points[b]
@@ -647,10 +777,16 @@ class _Problem:
         carrier of offset ``a`` (mm), as :meth:`search_margin` reads them (each step's
         alone: the same values whichever others are asked for); -inf where the carrier
         cannot be made."""
+        return self.step_peaks(a, steps)[0]
+
+    def step_peaks(self, a: float, steps: Iterable[int]) -> tuple[FloatArray, FloatArray | None]:
+        """:meth:`step_margins` (mm) and the steps' clearances to each wall at 0 and at
+        the pressure limit (mm, ``(steps, walls, 2)``; None where the carrier cannot be
+        made)."""
         indices = list(steps)
         design, _, _ = self.carrier(a)
         if design is None:
-            return np.full(len(indices), -math.inf)
+            return np.full(len(indices), -math.inf), None
         length = design.length
         return best_margins(
             design,
@@ -659,6 +795,7 @@ class _Problem:
             clearance=self.clearance,
             stylet=self.stylet,
             pressure_step=SEARCH_PRESSURE_STEP,
+            end_clearances=True,
         )
 
     def evaluate(self, a: float) -> tuple[float, tuple | None, str | None]:
@@ -721,6 +858,9 @@ class _WatchedSteps:
         self.watched: list[int] = [problem.steps - 1]
         #: each step's best margin (mm) by offset (mm) and step
         self.known: dict[float, dict[int, float]] = {}
+        #: each step's clearances to the walls at the ends of the pressure range (mm,
+        #: ``(walls, 2)``) by offset (mm) and step
+        self.ends: dict[float, dict[int, FloatArray]] = {}
 
     def margin(self, a: float) -> float:
         """The smallest best margin (mm) over the watched steps at offset ``a`` (mm),
@@ -760,13 +900,38 @@ class _WatchedSteps:
         known = self._margins(a, near)
         return [j for j in near if known[j] < smallest]
 
+    def balance(self, a: float) -> FloatArray | None:
+        """Where the search's objective has its kink, as the ends of the pressure range
+        tell it, for the watched step with the smallest margin at offset ``a`` (mm, after
+        :meth:`margin`): for 0 and for the pressure limit (rows), the inner less the
+        outer wall's clearance there (mm) and the smaller of the two less the required
+        clearance less the step's best margin (mm, at most 0; 0 where the best pressure
+        sits at that end), ``(2, 2)``; None without an outer wall or a carrier. Where
+        the best pressure leaves an end as the offset changes, the margin's branches
+        meet (one side balances the walls at a pressure inside the range, on the other
+        one wall binds at the end), and the two walls' clearances at that end are equal
+        there."""
+        known, ends = self.known.get(a, {}), self.ends.get(a, {})
+        steps = [j for j in self.watched if j in known and j in ends]
+        if not steps:
+            return None
+        j = min(steps, key=lambda j: known[j])
+        walls = ends[j]
+        if walls.shape[0] < 2:
+            return None
+        smaller = walls.min(axis=0) - self.problem.clearance - known[j]
+        return np.stack([walls[0] - walls[1], smaller], axis=1)
+
     def _margins(self, a: float, steps: list[int]) -> dict[int, float]:
         """The best margins (mm) by step at offset ``a`` (mm), ``steps`` computed where
         they are not known yet."""
         known = self.known.setdefault(a, {})
         todo = [j for j in steps if j not in known]
         if todo:
-            known.update(zip(todo, self.problem.step_margins(a, todo).tolist(), strict=True))
+            margins, ends = self.problem.step_peaks(a, todo)
+            known.update(zip(todo, margins.tolist(), strict=True))
+            if ends is not None:
+                self.ends.setdefault(a, {}).update(zip(todo, ends, strict=True))
         return known
 
     def add(self, steps: list[int]) -> None:

@@ -429,7 +429,7 @@ def _paper_curved() -> Design:
 #: ``synth-curved`` and ``synth-straight``. Stored so that loading them costs one
 #: synthesis, not a design search; tests/test_patient.py runs the search and checks it
 #: gives these offsets.
-DESIGNED_OFFSETS = {"curved": 10.043943329136741, "straight": 6.483155213826626}
+DESIGNED_OFFSETS = {"curved": 10.041054921258842, "straight": 6.43802809029432}
 
 
 def _synth(kind: str, offset_rule: str):
@@ -500,7 +500,7 @@ _BUILTIN_HELP = {
     "synth-curved-exact": "synth-curved with the exact, non-conical profile r(s)",
     "synth-curved-optimal": "synth-curved with the shape-optimal cone",
     "synth-straight": "stand-in for the paper's straight carrier (SPEC §5), the offset "
-    "a = 6.48 mm chosen for insertability; least-squares cone",
+    "a = 6.44 mm chosen for insertability; least-squares cone",
     "synth-straight-exact": "synth-straight with the exact profile r(s)",
     "synth-straight-optimal": "synth-straight with the shape-optimal cone",
     "synth-curved-a5.7": "our synthesis with the paper's a = 5.7 mm: 0.22 mm from the inner "
