@@ -412,6 +412,9 @@ class _StepModel:
         #: the last scan (pressures, required, clearances, exact flags) and its edges
         self._scanned: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
         self._roots_of: tuple[float, FloatArray | None] | None = None
+        #: the last :meth:`peak_rows` scan: (pressures, required, clearances (W, P), which
+        #: rows it computed for every wall)
+        self._peak_scan: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
 
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
@@ -572,11 +575,28 @@ class _StepModel:
                 if math.isfinite(side) and abs(side) + error < band:
                     fused = peak_clearances(ratio, self._rod, required, side - error, tables)
                     if fused is not None:
+                        self._peak_scan = (pressures, required, fused[0], _all_walls(fused[2]))
                         return np.asarray(fused[0].min(axis=0), dtype=float)
         fused = self._fused(pressures, required, False, walls)
         if fused is not None:  # every row, compiled
+            self._peak_scan = (pressures, required, fused[0], _all_walls(fused[2]))
             return np.asarray(fused[0].min(axis=0), dtype=float)
-        return np.min(self._numpy_rows(pressures, required)[0], axis=0)
+        rows = np.array(self._numpy_rows(pressures, required)[0])
+        self._peak_scan = (pressures, required, rows, np.ones(len(pressures), dtype=bool))
+        return np.min(rows, axis=0)
+
+    def peak_row(
+        self, pressures: FloatArray, required: float, k: int
+    ) -> tuple[float, float | None] | None:
+        """The clearances (mm) to the inner and the outer wall (None without it) at
+        ``pressures[k]`` as the full scan gives them (exact within the tables' error of
+        ``required``, mm), if the last :meth:`peak_rows` of these pressures computed
+        that row; else None."""
+        scan = self._peak_scan
+        if scan is None or scan[0] is not pressures or scan[1] != required or not scan[3][k]:
+            return None
+        rows = scan[2]
+        return float(rows[0, k]), (float(rows[1, k]) if self.outer is not None else None)
 
     def _numpy_rows(
         self, pressures: FloatArray, required: float
@@ -1153,14 +1173,19 @@ def plan_insertion(
         # at the paper's pressure: the tabulated clearances of the grid scan
         inner_g = outer_g = None
         if k_grid is not None:
-            # (computed here if the scan inferred them: only their side was needed)
-            g_in_k, g_out_k = (
-                (c_in[k_grid], c_out[k_grid])
-                if computed[k_grid]
-                else model.clearances(grid_exact[k_grid : k_grid + 1], req, infer=False)[:2]
-            )
-            inner_g = float(np.asarray(g_in_k).ravel()[0])
-            outer_g = None if outer is None else float(np.asarray(g_out_k).ravel()[0])
+            # (the grid scan may have inferred them, needing only their side: then from
+            # the centred rule's scan, which computes the rows near the largest, or here)
+            row = None if computed[k_grid] else model.peak_row(grid_exact, req, k_grid)
+            if row is not None:
+                inner_g, outer_g = row
+            else:
+                g_in_k, g_out_k = (
+                    (c_in[k_grid], c_out[k_grid])
+                    if computed[k_grid]
+                    else model.clearances(grid_exact[k_grid : k_grid + 1], req, infer=False)[:2]
+                )
+                inner_g = float(np.asarray(g_in_k).ravel()[0])
+                outer_g = None if outer is None else float(np.asarray(g_out_k).ravel()[0])
         for wc, wall in ((inner_c, facing.inner), (outer_c, facing.outer)):
             if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
                 warnings.append(
@@ -1485,3 +1510,8 @@ def _centred_pressure(
         if exact[best] > value:
             return middles[best], exact[best], max(peak, exact[best])
     return chosen, value, peak
+
+
+def _all_walls(computed: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The rows (pressures) a scan computed for every wall, from its flags ``(W, P)``."""
+    return np.asarray(computed.all(axis=0), dtype=bool)
