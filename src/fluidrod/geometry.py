@@ -461,9 +461,15 @@ class CarrierGeometry:
     def sample_points(self, count: int) -> FloatArray:
         """Material coordinates (mm): ``count`` uniform points plus profile breakpoints."""
         s = np.linspace(0.0, self.length, count)
-        extra = [self.outer_radius.breakpoints()]
-        extra += [np.array(seg) for seg in self.rigid_segments]
-        return np.unique(np.clip(np.concatenate([s, *extra]), 0.0, self.length))
+        extra = np.concatenate(
+            [self.outer_radius.breakpoints(), *(np.array(seg) for seg in self.rigid_segments)]
+        )
+        extra = np.clip(extra, 0.0, self.length)
+        # (a cone's breakpoints are its ends, which the uniform points hold already)
+        inside = extra[(extra > 0.0) & (extra < self.length)]
+        if count >= 2 and not inside.size:
+            return s
+        return np.unique(np.concatenate([s, extra]))
 
     def radius(self, s: ArrayLike) -> FloatArray:
         """Outer radius (mm) at material coordinate ``s`` (mm from the base)."""
