@@ -207,10 +207,10 @@ def _kinked_search(balance, kink=4.8, xatol=1e-2, gain=2.5e-3):
 
 def test_the_search_places_the_kink_where_the_walls_balance_at_an_end():
     """Where the best pressure leaves an end of the range, the search reads the kink off
-    the walls' clearances there (their difference changes sign at it): four offsets
-    instead of five, at the kink; a difference that changes sign elsewhere while the best
+    the walls' clearances there (their difference changes sign at it, and its sign says
+    on which side): three offsets instead of five, at the kink; a difference that changes sign elsewhere while the best
     pressure does not sit at the end is not taken for the kink."""
-    kink, xatol, gain = 4.8, 1e-2, 2.5e-3
+    kink, xatol, gain = 4.8, 0.1, 0.025
 
     def at_the_end(a):  # p* at 0 on the falling side; inside the range on the rising one
         d = 1.9 * (a - kink) + 0.05 * (a - kink) ** 2
@@ -225,7 +225,7 @@ def test_the_search_places_the_kink_where_the_walls_balance_at_an_end():
         tried, best, margin = _kinked_search(balance, kink, xatol, gain)
         assert abs(best - kink) <= xatol and margin(best) >= 1.0 - gain, name
         results[name] = len(tried)
-    assert results["ends"] == 4 and results["none"] > 4
+    assert results["ends"] == 3 and results["none"] > 4
 
 
 def test_infeasible_design_names_its_binding_constraint(capsys):

@@ -433,7 +433,8 @@ def _search(
     the offset, so near its maximum it is a kink between a rising and a falling branch
     (the inner and the outer wall, say). It starts where the base is centred in the
     scala (the middle of ``[lo, hi]``, which the base bounds set) and a twentieth of the
-    interval on either side. Each round models the two branches by lines through the
+    interval on either side (on the side of the kink only, where ``balance`` tells it:
+    :func:`_kink_side`). Each round models the two branches by lines through the
     evaluated offsets on either side of the best one (two points on a side) and
     evaluates where they meet, if that lies between the best offset and a neighbour; it
     stops when the margin found there is the best and within ``gain_tolerance`` (mm) of
@@ -464,8 +465,13 @@ def _search(
 
     middle = 0.5 * (lo + hi)
     spread = max(0.05 * (hi - lo), 2.0 * xatol)
-    for a in (middle, middle - spread, middle + spread):
-        f(a)
+    f(middle)
+    side = _kink_side(balances[middle])
+    if side:  # one step towards the kink the ends' balance points to
+        f(middle + side * spread)
+    else:
+        f(middle - spread)
+        f(middle + spread)
     golden = 0.381966011250105
     for _ in range(rounds):
         xs = sorted(values)
@@ -541,9 +547,10 @@ def _kink_at_best(
     margins ``ys`` mm), as ``balances`` (:meth:`_WatchedSteps.balance`) tell it: at an
     end of the pressure range the walls' difference has opposite signs at its two
     neighbours and changes sign within ``distance`` (mm) of it (interpolated
-    linearly), the best pressure sits at that end there and at a neighbour (:data:`AT_END`;
-    on that side the margin is the end's smaller clearance, which has its kink where the
-    two are equal), and the kink is close
+    linearly), the best pressure sits at that end at a neighbour (:data:`AT_END`; on
+    that side the margin is the end's smaller clearance, which has its kink where the
+    two are equal) and nearly there (the margin within ``gain_tolerance`` of that
+    clearance), and the kink is close
     enough that along the steeper of the chords to the neighbours no margin is more
     than ``gain_tolerance`` (mm) above the best's."""
     if not 0 < b < len(xs) - 1:
@@ -559,7 +566,10 @@ def _kink_at_best(
     for e in range(best.shape[0]):
         d_left, d_best, d_right = float(left[e, 0]), float(best[e, 0]), float(right[e, 0])
         at_end = [bool(v[e, 1] >= -AT_END) for v in (left, best, right)]
-        if not (d_left * d_right < 0 and at_end[1] and (at_end[0] or at_end[2])):
+        # (the best offset, found next to the kink, may lie a little off the end's
+        # branch: its margin then exceeds the end's clearance by the square of that)
+        near_end = bool(best[e, 1] >= -gain_tolerance)
+        if not (d_left * d_right < 0 and near_end and (at_end[0] or at_end[2])):
             continue
         i = b - 1 if d_left * d_best <= 0 else b  # the pair the sign changes between
         d0, d1 = (d_left, d_best) if i == b - 1 else (d_best, d_right)
@@ -568,6 +578,20 @@ def _kink_at_best(
         if gap <= distance and gap * slope <= gain_tolerance:
             return True
     return False
+
+
+def _kink_side(balance: FloatArray | None) -> int:
+    """Which way (-1, +1; 0 if it does not tell) the kink lies from an offset where the
+    best pressure sits at an end of the range (:meth:`_WatchedSteps.balance`): where the
+    inner less the outer wall's clearance at that end is positive, towards smaller
+    offsets (the difference grows with the offset: the carrier's base moves away from the
+    inner wall towards the outer one), else towards larger ones."""
+    if balance is None:
+        return 0
+    for d, gap in balance.tolist():
+        if gap >= -AT_END and math.isfinite(d) and d != 0.0:
+            return -1 if d > 0 else 1
+    return 0
 
 
 def _sign_changes(xs: list[float], balances: list[FloatArray | None], b: int) -> list[float]:
