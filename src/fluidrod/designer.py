@@ -20,11 +20,13 @@ the convex side, the axis at ``a - h`` from the inner wall)
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
 interval: from its middle (the base centred in the scala), where the lines of the two
 branches of its kink meet (or golden-section steps) until the lines' height is
-confirmed or the bracket is within the tolerance (:func:`_search`). Each offset tried is
-one synthesis and the best margins from the wall tables
-(:func:`fluidrod.insertion.best_margins`) of the steps that bind (at first the last one,
-:class:`_WatchedSteps`); the chosen offset is planned in full and every step checked
-there (a step that binds there is watched too and the search repeated).
+confirmed, or where the binding step's clearances at an end of the pressure range
+balance (its best pressure leaves that end there), or until the bracket is within the
+tolerance (:func:`_search`). Each offset tried is one synthesis and the best margins
+from the wall tables (:func:`fluidrod.insertion.best_margins`) of the steps that bind
+(at first the last one, :class:`_WatchedSteps`); the chosen offset is planned in full
+and every step checked there (a step that binds there is watched too and the search
+repeated).
 Where no offset makes every step admissible the result is ``feasible = False`` with the
 binding constraint in one sentence, not an error.
 
@@ -439,19 +441,23 @@ def _search(
     evaluates where they meet, if that lies between the best offset and a neighbour; it
     stops when the margin found there is the best and within ``gain_tolerance`` (mm) of
     the lines' height (where the branches are linear, no offset gains more; the
-    tolerance is below the wall tables' error, which the margins read). ``balance(a)``
-    (if given) gives values whose sign changes where the kink lies (the walls'
-    clearances at an end of the pressure range balance there): with it the search also
-    stops where the lines meet within half ``xatol`` of the best offset, its margin is
-    within ``gain_tolerance`` of their height and the balance confirms that each line's
-    points lie on one side of the kink, or where the balance places the kink so near
-    the best offset that it gains less than a sixteenth of the offset's tolerance
-    (:func:`_kink_at_best`); and where the lines give no new offset it evaluates where
-    the balance changes sign next to the best offset, interpolated linearly. Else, with fewer than two points on a side, where a side's line meets the
-    best point's line of that slope reversed (the inner and the outer gap change alike
-    with the offset). Without any of these it steps beyond a best offset at the end of those
-    evaluated, or takes a golden-section point of the larger part of the bracket, and
-    stops when the bracket is narrower than ``2 xatol``.
+    tolerance is below the wall tables' error, which the margins read).
+
+    ``balance(a)`` (if given, :meth:`_WatchedSteps.balance`) tells where the kink lies:
+    the walls' clearances at an end of the pressure range are equal there. With it the
+    search also stops where the lines meet within half ``xatol`` of the best offset, its
+    margin is within ``gain_tolerance`` of their height and the balance confirms that
+    each line's points lie on one side of the kink (:func:`_on_two_branches`), or where
+    the balance places the kink so near the best offset that it gains less than a
+    quarter of ``gain_tolerance`` (:func:`_kink_at_best`); and where the lines give no
+    new offset it evaluates where the balance changes sign next to the best offset,
+    interpolated linearly (:func:`_sign_changes`).
+
+    Else, with fewer than two points on a side, it evaluates where a side's line meets
+    the best point's line of that slope reversed (the inner and the outer gap change
+    alike with the offset). Without any of these it steps beyond a best offset at the
+    end of those evaluated, or takes a golden-section point of the larger part of the
+    bracket, and stops when the bracket is narrower than ``2 xatol``.
     """
     values: dict[float, float] = {}
     balances: dict[float, FloatArray | None] = {}
@@ -545,14 +551,14 @@ def _kink_at_best(
 ) -> bool:
     """Whether the kink lies at the best offset, number ``b`` of the sorted ``xs`` (mm,
     margins ``ys`` mm), as ``balances`` (:meth:`_WatchedSteps.balance`) tell it: at an
-    end of the pressure range the walls' difference has opposite signs at its two
-    neighbours and changes sign within ``distance`` (mm) of it (interpolated
-    linearly), the best pressure sits at that end at a neighbour (:data:`AT_END`; on
-    that side the margin is the end's smaller clearance, which has its kink where the
-    two are equal) and nearly there (the margin within ``gain_tolerance`` of that
-    clearance), and the kink is close
-    enough that along the steeper of the chords to the neighbours no margin is more
-    than ``gain_tolerance`` (mm) above the best's."""
+    end of the pressure range, the walls' difference has opposite signs at the two
+    neighbours and changes sign within ``distance`` (mm) of the best offset
+    (interpolated linearly); the best pressure sits at that end at a neighbour
+    (:data:`AT_END`: on that side the margin is the end's smaller clearance, whose kink
+    is where the two are equal) and nearly so at the best offset (its margin within
+    ``gain_tolerance`` of that clearance); and the kink is so close that along the
+    steeper of the chords to the neighbours no margin is more than ``gain_tolerance``
+    (mm) above the best's."""
     if not 0 < b < len(xs) - 1:
         return False
     near = balances[b - 1 : b + 2]
