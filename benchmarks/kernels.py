@@ -9,7 +9,8 @@ round every patient runs in every configuration in turn (so that the machine's d
 falls on all of them alike): the numba kernels
 with every fused kernel, with each fused kernel turned off alone
 (:func:`fluidrod.kernels.fused_kernels_off`: its caller takes the same steps with the
-twin kernels, to the same plan), with all of them off, and the NumPy kernels. Reported:
+twin kernels, to the same plan), with those that save under 5 % alone turned off
+together (:data:`UNDER_5_ALONE`), with all of them off, and the NumPy kernels. Reported:
 each configuration's median over the rounds and its ratio to the full numba path
 measured in the same rounds; a fused kernel's saving is the time its absence adds, as a
 fraction of the population run with every kernel. The plans are checked to be the same in every
@@ -32,6 +33,11 @@ import fluidrod as fr
 from fluidrod import kernels
 
 ROOT = Path(__file__).resolve().parent
+
+#: The fused kernels that each saved under 5 % in both workloads when turned off alone
+#: (docs/kernels.md); some are each other's fallbacks, so they are also turned off
+#: together: what retiring all of them would cost.
+UNDER_5_ALONE = ("polyline_distance", "clearance_roots", "step_scan", "outline_distances")
 
 
 def _population_patient():
@@ -63,6 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     configs: list[tuple[str, bool, tuple[str, ...]]] = [("all fused kernels", True, ())]
     if compiled:
         configs += [(f"without {name}", True, (name,)) for name in kernels.FUSED_KERNELS]
+        if set(UNDER_5_ALONE) <= set(kernels.FUSED_KERNELS):
+            configs += [("without " + ", ".join(UNDER_5_ALONE), True, UNDER_5_ALONE)]
         configs += [("without any fused kernel", True, kernels.FUSED_KERNELS)]
     configs += [("NumPy kernels", False, ())]
     from fluidrod.trial import TrialSpec, patient_row
