@@ -228,6 +228,29 @@ def test_the_search_places_the_kink_where_the_walls_balance_at_an_end():
     assert results["ends"] == 3 and results["none"] > 4
 
 
+def test_under_a_radius_range_the_search_finds_the_constrained_optimum():
+    """Where the mouldable radii bind, the objective's kink is not the pressure range's
+    end balance of the binding step (there the margin falls off a cliff: the largest
+    radius grows with the offset): the search does not read the balance there, and
+    finds a feasible carrier within its offset tolerance of the best offset on a grid of
+    the whole interval (read as a kink, the balance led it past the cliff to an
+    infeasible one)."""
+    anatomy = fr.get_anatomy("escude-A9.23")
+    free = design_carrier(anatomy)
+    g = free.design.geometry
+    largest = float(g.radius(g.sample_points(257)).max())
+    result = design_carrier(anatomy, radius_range=(1.0, largest - 0.05))
+    lo, hi = result.offset_range
+    step = 0.05
+    grid = np.arange(lo, hi, step)
+    values = [result.best_margin_at(float(a)) for a in grid]
+    best = float(grid[int(np.argmax(values))])
+    xatol = 1e-3 * result.inputs["length_mm"]
+    assert result.feasible, result.binding_constraint
+    assert abs(result.offset - best) <= 2 * xatol + step
+    assert result.best_margin_at(result.offset) > 0.9 * max(values)
+
+
 def test_infeasible_design_names_its_binding_constraint(capsys):
     # a clearance that the scala cannot give at the base: 40 % of its width each side
     code = main(["design", "escude-A9.23", "--clearance", "7mm", "--json"])

@@ -936,18 +936,24 @@ class _WatchedSteps:
         :meth:`margin`): for 0 and for the pressure limit (rows), the inner less the
         outer wall's clearance there (mm) and the smaller of the two less the required
         clearance less the step's best margin (mm, at most 0; 0 where the best pressure
-        sits at that end), ``(2, 2)``; None without an outer wall or a carrier. Where
+        sits at that end), ``(2, 2)``; None without an outer wall or a carrier, with more
+        than one step watched or outside the mouldable radii (the objective is then not
+        that step's margin alone). Where
         the best pressure leaves an end as the offset changes, the margin's branches
         meet (one side balances the walls at a pressure inside the range, on the other
         one wall binds at the end), and the two walls' clearances at that end are equal
         there."""
+        # (only where the objective is that step's margin: one step watched, and the
+        # carrier within the mouldable radii; else its kinks may be others)
         known, ends = self.known.get(a, {}), self.ends.get(a, {})
-        steps = [j for j in self.watched if j in known and j in ends]
-        if not steps:
+        if len(self.watched) != 1 or self.watched[0] not in known or self.watched[0] not in ends:
             return None
-        j = min(steps, key=lambda j: known[j])
+        j = self.watched[0]
         walls = ends[j]
-        if walls.shape[0] < 2:
+        design = self.problem.carrier(a)[0]
+        if walls.shape[0] < 2 or design is None:
+            return None
+        if self.problem._mouldable(design, known[j])[1] is not None:
             return None
         smaller = walls.min(axis=0) - self.problem.clearance - known[j]
         return np.stack([walls[0] - walls[1], smaller], axis=1)
