@@ -134,7 +134,7 @@ def test_radius_fit_is_the_bounded_optimum():
 def test_a_fit_started_from_a_neighbouring_offsets_cones_finds_the_same_cone(paper_anatomy, kind):
     """The design search starts each shape-optimal cone's fit from the least-squares cone
     shifted by a neighbouring offset's difference of the two: the same optimum within the
-    fit's tolerance; a shift that is not two finite radii is ignored."""
+    fit's tolerance; a shift that is not two finite radii is refused."""
     inputs = {**INPUTS, "offset": 10.0 if kind == "curved" else 6.5}
 
     def radii(res):
@@ -162,8 +162,6 @@ def test_a_fit_started_from_a_neighbouring_offsets_cones_finds_the_same_cone(pap
         paper_anatomy, kind=kind, deviations=False, cone_start_shift=(0.3, -0.2), **inputs
     )
     assert np.allclose(radii(far), radii(cold), rtol=1e-6, atol=0)
-    for bad in [(float("nan"), 0.0), (1.0, 2.0, 3.0)]:
-        ignored = fr.synthesize(
-            paper_anatomy, kind=kind, deviations=False, cone_start_shift=bad, **inputs
-        )
-        assert np.array_equal(radii(ignored), radii(cold))
+    for bad in [(float("nan"), 0.0), (1.0, 2.0, 3.0), "wide"]:
+        with pytest.raises(fr.InputError, match="cone_start_shift"):
+            fr.synthesize(paper_anatomy, kind=kind, cone_start_shift=bad, **inputs)

@@ -290,7 +290,8 @@ def synthesize(
         shape-optimal cone starts; default none. A search over offsets passes the
         difference of the two cones at a neighbouring offset (nearly the same), so that
         the fit starts near its optimum; the optimum is the same within the fit's
-        tolerance (relative changes of about 1e-8).
+        tolerance (relative changes of about 1e-8). Two finite numbers, else an
+        InputError.
 
     Raises
     ------
@@ -334,6 +335,16 @@ def synthesize(
         raise InputError(f"min_wall_thickness: {min_wall_thickness!r} mm; expected >= 0")
     if not (math.isfinite(offset) and offset >= 0):
         raise InputError(f"offset: {offset!r} mm; expected a non-negative length")
+    if cone_start_shift is not None:
+        try:
+            shift = np.asarray(cone_start_shift, dtype=float)
+        except (TypeError, ValueError):
+            shift = np.full(0, np.nan)
+        if shift.shape != (2,) or not np.all(np.isfinite(shift)):
+            raise InputError(
+                f"cone_start_shift: {cone_start_shift!r}; expected two finite radii (tip, "
+                "base) in mm"
+            )
     scale = anatomy.scale if scale is None else scale
     anatomy = anatomy.at_scale(scale)
     target = _clamp_frame(anatomy.fibre_target(offset))
@@ -417,8 +428,7 @@ def synthesize(
     fibre_of = ProfileFibre(cone.geometry, material, pressure, intervals=199)
     smallest = max(fibre_offset * (1 + 1e-6), cavity_radius + min_wall_thickness)
     start = np.array([r1, r2])
-    shift = None if cone_start_shift is None else np.asarray(cone_start_shift, dtype=float)
-    if shift is not None and shift.shape == (2,) and np.all(np.isfinite(shift)):
+    if cone_start_shift is not None:
         start = start + shift
     best = _fit_radii(
         lambda q: _shape_residuals(fibre_of, ConicalProfile(q[0], q[1], length), kind, dist),
