@@ -891,6 +891,9 @@ class _WatchedSteps:
         #: each step's clearances to the walls at the ends of the pressure range (mm,
         #: ``(walls, 2)``) by offset (mm) and step
         self.ends: dict[float, dict[int, FloatArray]] = {}
+        #: the offsets (mm) whose carrier leaves the mouldable radii (as :meth:`margin`
+        #: found)
+        self.unmouldable: set[float] = set()
 
     def margin(self, a: float) -> float:
         """The smallest best margin (mm) over the watched steps at offset ``a`` (mm),
@@ -901,7 +904,10 @@ class _WatchedSteps:
             return value
         design = self.problem.carrier(a)[0]
         assert design is not None
-        return self.problem._mouldable(design, value)[0]
+        value, reason = self.problem._mouldable(design, value)
+        if reason is not None:
+            self.unmouldable.add(a)
+        return value
 
     def missed(
         self, a: float, smallest: float, plan: InsertionPlan | None, band: float
@@ -932,28 +938,22 @@ class _WatchedSteps:
 
     def balance(self, a: float) -> FloatArray | None:
         """Where the search's objective has its kink, as the ends of the pressure range
-        tell it, for the watched step with the smallest margin at offset ``a`` (mm, after
-        :meth:`margin`): for 0 and for the pressure limit (rows), the inner less the
-        outer wall's clearance there (mm) and the smaller of the two less the required
-        clearance less the step's best margin (mm, at most 0; 0 where the best pressure
-        sits at that end), ``(2, 2)``; None without an outer wall or a carrier, with more
-        than one step watched or outside the mouldable radii (the objective is then not
-        that step's margin alone). Where
-        the best pressure leaves an end as the offset changes, the margin's branches
-        meet (one side balances the walls at a pressure inside the range, on the other
-        one wall binds at the end), and the two walls' clearances at that end are equal
-        there."""
-        # (only where the objective is that step's margin: one step watched, and the
-        # carrier within the mouldable radii; else its kinks may be others)
+        tell it, for the watched step at offset ``a`` (mm, after :meth:`margin`): for 0
+        and for the pressure limit (rows), the inner less the outer wall's clearance
+        there (mm) and the smaller of the two less the required clearance less the
+        step's best margin (mm, at most 0; 0 where the best pressure sits at that end),
+        ``(2, 2)``. None without an outer wall or a carrier, with more than one step
+        watched or outside the mouldable radii: the objective is then not that step's
+        margin alone, and its kinks may be others. Where the best pressure leaves an end
+        as the offset changes, the margin's branches meet (one side balances the walls
+        at a pressure inside the range, on the other one wall binds at the end), and the
+        two walls' clearances at that end are equal there."""
         known, ends = self.known.get(a, {}), self.ends.get(a, {})
         if len(self.watched) != 1 or self.watched[0] not in known or self.watched[0] not in ends:
             return None
         j = self.watched[0]
         walls = ends[j]
-        design = self.problem.carrier(a)[0]
-        if walls.shape[0] < 2 or design is None:
-            return None
-        if self.problem._mouldable(design, known[j])[1] is not None:
+        if walls.shape[0] < 2 or a in self.unmouldable:
             return None
         smaller = walls.min(axis=0) - self.problem.clearance - known[j]
         return np.stack([walls[0] - walls[1], smaller], axis=1)

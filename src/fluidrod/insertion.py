@@ -455,7 +455,7 @@ class _StepModel:
         computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
         if fused is not None:  # the numba kernel: the same steps, compiled
             c_all, near_all = list(fused[0]), list(fused[1])
-            computed = np.asarray(fused[2].all(axis=0), dtype=bool)
+            computed = _all_walls(fused[2])
             self._scanned = (pressures, required, fused[0], fused[1])
             self._roots_of = None if roots is None else (float(xtol), roots)  # type: ignore[arg-type]
         else:
