@@ -892,10 +892,12 @@ def calibrate(
 
     from felupe.tools._newton import check as felupe_check
 
-    def converged(dx, x, f, xtol, ftol, dof1=None, dof0=None, items=None, eps=1e-3):
+    def converged(dx, x, f, xtol, ftol, *args, **kwargs):
         # felupe's test on the residual relative to the reactions; the stiff fibre puts a
         # round-off floor under the residual, so a small displacement update also counts
-        xnorm, fnorm, ok = felupe_check(dx, x, f, xtol, ftol, dof1, dof0, items, eps)
+        # (the further arguments are passed on as felupe gives them: its signature grew
+        # ``atol`` and ``reference`` in place of ``eps`` in felupe 12)
+        xnorm, fnorm, ok = felupe_check(dx, x, f, xtol, ftol, *args, **kwargs)
         return xnorm, fnorm, ok or xnorm < 1e-2 * tolerance * cyl.length
 
     solver: Callable
