@@ -183,30 +183,26 @@ def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(
     fr.insertion._FIELD_CACHE.clear()  # other tests take the cached tables of the full one
 
 
-def test_best_margins_and_the_clearances_at_the_ends_of_the_pressure_range():
-    """The design search's objective: each step's best margin from the wall tables, and
-    with ``end_clearances`` each step's smallest clearance to each wall at 0 and at the
-    pressure limit (the tabulated values, as the walls' tables give them for the step's
-    outline there). The best margin is at least the ends' smaller one less the required
-    clearance, and within the tables' error of the centred plan's exact best margin (and
-    a micrometre: the plan's pressure grid is finer)."""
+def test_best_margins_are_the_centred_plans_within_the_tables_error():
+    """The design search's objective: each step's best margin from the wall tables. It is
+    within the tables' error of the centred plan's exact best margin (and a micrometre:
+    the plan's pressure grid is finer), at least the smaller tabulated clearance at the
+    ends of the pressure range less the required clearance (the best is at least as good
+    as an end), and each step's alone (the same whichever others are asked for)."""
     from fluidrod.insertion import best_margins, plan_walls
 
     design = fr.load_design("synth-curved")
     anat = fr.get_anatomy("paper-basal-turn")
     lengths = [design.length * f for f in (0.3, 0.7, 1.0)]
-    plain = best_margins(design, anat, free_lengths=lengths)
-    margins, ends = best_margins(design, anat, free_lengths=lengths, end_clearances=True)
-    assert np.array_equal(plain, margins) and ends.shape == (3, 2, 2)
+    margins = best_margins(design, anat, free_lengths=lengths)
+    assert margins[2] == best_margins(design, anat, free_lengths=lengths[2:])[0]
     plan = fr.plan_insertion(design, anat, free_lengths=lengths, rule="centred")
     walls, parts, _, _ = plan_walls(design, anat, plan)
     top = plan.max_pressure
     for i, part in enumerate(parts):
         outline = part(np.array([0.0, top])).outline(5)
-        for w, wall in enumerate(walls):
-            assert wall is not None
-            assert ends[i, w] == pytest.approx(wall.signed(outline).min(axis=1), abs=1e-9)
+        ends = np.array([wall.signed(outline).min(axis=1) for wall in walls if wall is not None])
         required = plan.required_clearance
-        assert margins[i] >= ends[i].min(axis=0).max() - required - 1e-12
+        assert margins[i] >= ends.min(axis=0).max() - required - 1e-12
         error = max(wall.table_error for wall in walls if wall is not None)
         assert margins[i] == pytest.approx(plan.steps[i].best_margin, abs=error + 1e-3)

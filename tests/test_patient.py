@@ -146,15 +146,23 @@ def test_written_anatomy_and_design_files_give_the_same_plan(ct_walls, tmp_path)
         assert a.margin == pytest.approx(b.margin, abs=1e-9)
 
 
-def test_designed_offset_is_the_smallest_margin_optimum():
+@pytest.mark.parametrize("kind", ["curved", "straight"])
+def test_designed_offset_is_the_smallest_margin_optimum(kind):
+    """The chosen offset maximises the public objective: on a grid of a quarter of the
+    offset tolerance over +-1.5 mm around it (at 9.5:1), no offset is better by more
+    than the objective's ripple from the wall tables (0.02 mm); the grid brackets a real
+    maximum; and the plan's exact best margin there is the objective within the
+    tables' error."""
     anatomy = fr.get_anatomy("escude-A9.23")
-    result = design_carrier(anatomy, kind="curved")
+    result = design_carrier(anatomy, kind=kind)
     assert result.feasible
-    tolerance = 1e-3 * result.design.length  # the optimiser's tolerance on a (mm)
-    for factor in (0.98, 1.02):
-        margin = result.best_margin_at(result.offset * factor)
-        # the margin changes at most at the rate of the offset (slope <= ~1)
-        assert margin <= result.best_margin + 2 * tolerance
+    tolerance = 1e-3 * result.design.length  # the search's tolerance on a (mm)
+    grid = result.offset + np.arange(-1.5, 1.5 + 1e-9, 0.25 * tolerance)
+    values = np.array([result.best_margin_at(float(a)) for a in grid])
+    at_best = result.best_margin_at(result.offset)
+    assert at_best >= values.max() - 0.02, (grid[np.argmax(values)], values.max(), at_best)
+    assert values[0] < at_best - 0.1 and values[-1] < at_best - 0.1
+    assert abs(at_best - result.best_margin) <= 0.05
 
 
 @pytest.mark.parametrize("value", [7.9, 8.5, 9.23, 10.0, 10.8])
@@ -184,48 +192,6 @@ def test_builtin_designed_carriers_are_insertable_and_a57_is_not(paper_anatomy):
     for kind in ("curved", "straight"):
         found = design_carrier(paper_anatomy, kind=kind, profile="cone-least-squares")
         assert found.offset == pytest.approx(DESIGNED_OFFSETS[kind], abs=0.126)
-
-
-def _kinked_search(balance, kink=4.8, xatol=1e-2, gain=2.5e-3):
-    """The design search on a margin with a kink at ``kink`` (rising 0.4, falling 0.9 per
-    mm, as the population's curved carriers): the offsets tried and the best."""
-    from fluidrod.designer import _search
-
-    def margin(a):
-        return 1.0 + (0.4 * (a - kink) if a < kink else -0.9 * (a - kink))
-
-    tried = {}
-
-    def evaluate(a):
-        tried[a] = margin(a)
-        return tried[a]
-
-    _search(evaluate, 0.0, 10.0, xatol, gain, balance=balance)
-    best = max(tried, key=tried.get)
-    return tried, best, margin
-
-
-def test_the_search_places_the_kink_where_the_walls_balance_at_an_end():
-    """Where the best pressure leaves an end of the range, the search reads the kink off
-    the walls' clearances there (their difference changes sign at it, and its sign says
-    on which side): three offsets instead of five, at the kink; a difference that changes sign elsewhere while the best
-    pressure does not sit at the end is not taken for the kink."""
-    kink, xatol, gain = 4.8, 0.1, 0.025
-
-    def at_the_end(a):  # p* at 0 on the falling side; inside the range on the rising one
-        d = 1.9 * (a - kink) + 0.05 * (a - kink) ** 2
-        g = 0.0 if a >= kink else -0.3 * (a - kink) ** 2
-        return np.array([[d, g], [60.0, -60.0]])
-
-    def misleading(a):  # changes sign at 4.6, but the best pressure is never at the end
-        return np.array([[a - 4.6, -0.5], [60.0, -60.0]])
-
-    results = {}
-    for name, balance in (("ends", at_the_end), ("none", None), ("misleading", misleading)):
-        tried, best, margin = _kinked_search(balance, kink, xatol, gain)
-        assert abs(best - kink) <= xatol and margin(best) >= 1.0 - gain, name
-        results[name] = len(tried)
-    assert results["ends"] == 3 and results["none"] > 4
 
 
 def test_under_a_radius_range_the_search_finds_the_constrained_optimum():
@@ -332,49 +298,44 @@ def test_scala_too_narrow_for_the_clearance_is_refused():
     assert math.isfinite(design_carrier(anatomy, steps=3).min_margin)
 
 
-def test_the_search_watches_a_step_that_binds_at_the_chosen_offset():
-    """The design search computes only the last step; a step that binds instead is
-    found at the chosen offset (by the full plan) and the search repeated with it: the
-    optimum of all steps, not of those watched."""
-    from types import SimpleNamespace
+def test_the_search_finds_the_offsets_where_a_carrier_can_be_made():
+    """At 1 bar a curved carrier for escude-A10.8 (250 degrees) can be made only at large
+    offsets (smaller ones need a radius at or inside the fibre somewhere): the coarse
+    bracket finds them and the carrier is feasible; at a fixed small offset the
+    synthesis says the target is unreachable (not a bare DesignError)."""
+    anatomy = fr.escude_anatomy(10.8, turn=math.radians(250.0))
+    result = design_carrier(anatomy, kind="curved", pressure=1 * fr.BAR)
+    assert result.feasible, result.binding_constraint
+    lo, hi = result.offset_range
+    assert result.offset > lo + 0.5 * (hi - lo)
+    assert any(m == -math.inf for _, m in result.evaluations)
+    with pytest.raises(fr.UnreachableTargetError):
+        fr.synthesize(
+            anatomy,
+            kind="curved",
+            pressure=1 * fr.BAR,
+            cavity_radius=0.95,
+            fibre_offset=1.65,
+            offset=lo + 0.1 * (hi - lo),
+            material=fr.ConstantModulus(0.826),
+            length=126.0,
+            scale=9.5,
+        )
 
-    from fluidrod.designer import _watched_search, _WatchedSteps
 
-    margins = [
-        lambda a: 0.5 * a - 0.75,  # above the last step at its peak (3), binds there
-        lambda a: 5.0,  # never near
-        lambda a: 1.0 - abs(a - 3.0),  # the last step: watched from the start
-    ]
+def test_where_an_earlier_step_binds_the_search_is_repeated_on_every_step(monkeypatch):
+    """Where the chosen offset's plan shows an earlier step binding, the search is
+    repeated on the public objective (every step's margin): the offset it then chooses
+    is that objective's optimum on a grid, and the offsets tried are the repeat's."""
+    import fluidrod.designer as designer
 
-    class Problem:
-        steps = 3
-
-        def __init__(self):
-            self.asked = []
-
-        def step_peaks(self, a, steps):
-            steps = list(steps)
-            self.asked.append(steps)
-            return np.array([margins[j](a) for j in steps]), None
-
-        def carrier(self, a):
-            return "carrier", None, None
-
-        def _mouldable(self, design, margin):
-            return margin, None
-
-    def plan_of(a):
-        steps = [SimpleNamespace(best_margin=m(a)) for m in margins]
-        return min(m(a) for m in margins), (None, SimpleNamespace(steps=steps), None), None
-
-    problem = Problem()
-    watch = _WatchedSteps(problem)
-    a_best, (margin, _, _), values = _watched_search(
-        watch, plan_of, 0.0, 10.0, 1e-3, 1e-4, band=0.1
-    )
-    assert problem.asked[0] == [2] and watch.watched == [0, 2]
-    assert all(1 not in asked for asked in problem.asked[1:])
-    # the best of min(step 0, step 2): where step 0 meets step 2's falling branch,
-    # 0.5 a - 0.75 = 4 - a; watching step 2 alone ends at its own peak, a = 3
-    assert a_best == pytest.approx(19.0 / 6.0, abs=2e-3)
-    assert margin == pytest.approx(5.0 / 6.0, abs=2e-3) and values[a_best] == margin
+    anatomy = fr.get_anatomy("escude-A9.23")
+    monkeypatch.setattr(designer, "_binds_before_the_last", lambda plan: True)
+    result = design_carrier(anatomy, kind="curved", steps=4)
+    tolerance = 1e-3 * result.design.length
+    grid = result.offset + np.arange(-1.0, 1.0 + 1e-9, 0.5 * tolerance)
+    values = [result.best_margin_at(float(a)) for a in grid]
+    assert result.best_margin_at(result.offset) >= max(values) - 0.02
+    for a, m in result.evaluations:
+        if a != result.offset:
+            assert m == pytest.approx(result.best_margin_at(a), abs=1e-12)

@@ -18,15 +18,13 @@ the convex side, the axis at ``a - h`` from the inner wall)
 
 (``+h`` for a straight carrier, whose fibre faces the inner wall), with ``r(0)`` from
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
-interval: from its middle (the base centred in the scala), where the lines of the two
-branches of its kink meet (or golden-section steps) until the lines' height is
-confirmed, or where the binding step's clearances at an end of the pressure range
-balance (its best pressure leaves that end there), or until the bracket is within the
-tolerance (:func:`_search`). Each offset tried is one synthesis and the best margins
-from the wall tables (:func:`fluidrod.insertion.best_margins`) of the steps that bind
-(at first the last one, :class:`_WatchedSteps`); the chosen offset is planned in full
-and every step checked there (a step that binds there is watched too and the search
-repeated).
+interval (:func:`_search`): five evenly spaced offsets bracket its maximum, and bounded
+Brent's method (:func:`scipy.optimize.minimize_scalar`) finds it between the best one's
+neighbours to the offset tolerance (1e-3 L by default, above the wall tables' ripple of
+``F``). Each offset tried is one synthesis and the last step's best margin from the wall
+tables (:func:`fluidrod.insertion.best_margins`); the chosen offset is planned in full
+and every step checked there; where an earlier step binds, the search is repeated on
+every step's margin (the public objective, :meth:`DesignResult.best_margin_at`).
 Where no offset makes every step admissible the result is ``feasible = False`` with the
 binding constraint in one sentence, not an error.
 
@@ -41,7 +39,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
 
 from .cochlea import Anatomy
 from .curves import PlanarCurve, WallDistance
@@ -65,9 +63,6 @@ PAPER_INPUTS = {
     "modulus": 0.826,
     "pressure": 6 * BAR,
 }
-
-#: The least-squares cone and the shape-optimal one (a synthesis's labels).
-_CONES = ("cone-least-squares", "cone-shape-optimal")
 
 #: The mouldable profiles a design can take.
 PROFILES = ("cone-shape-optimal", "cone-least-squares", "exact")
@@ -339,12 +334,15 @@ def design_carrier(
         middle = _root_or_end(lambda a: inner_gap(a) - outer_gap(a), lowest, highest)
         half = max(0.05 * middle, 10 * xatol)
         lo, hi = max(lowest, middle - half), middle + half
-    # a gain of a quarter of the offset's tolerance (2.5e-4 L by default): below the
-    # wall tables' error (up to 3.6e-4 L, benchmarks/results.md)
-    watch = _WatchedSteps(problem)
-    a_best, (margin, built, reason), cache = _watched_search(
-        watch, problem.evaluate, lo, hi, xatol, 0.25 * xatol, CHECK_BAND * length
-    )
+    # the last step (the longest free part) nearly always binds: the search watches it
+    # alone, then the chosen offset is planned in full; where another step binds there,
+    # the search is repeated on every step's margin
+    a_best, tried = _search_offsets(problem, [steps - 1], lo, hi, xatol)
+    margin, built, reason = problem.evaluate(a_best)
+    if built is not None and _binds_before_the_last(built[1]):
+        a_best, tried = _search_offsets(problem, range(steps), lo, hi, xatol)
+        margin, built, reason = problem.evaluate(a_best)
+    tried[a_best] = margin
     if built is None:
         raise UnreachableTargetError(
             f"design: no carrier can be synthesised for {anat.name} at any offset "
@@ -372,341 +370,68 @@ def design_carrier(
         best_margin=margin,
         binding_constraint=binding,
         offset_range=(a_lo, a_hi),
-        evaluations=tuple(sorted(cache.items())),
+        evaluations=tuple(sorted(tried.items())),
         inputs=inputs,
         problem=problem,
     )
 
 
-def _watched_search(
-    watch: _WatchedSteps,
-    plan_of: Callable[[float], tuple[float, tuple | None, str | None]],
-    lo: float,
-    hi: float,
-    xatol: float,
-    gain_tolerance: float,
-    band: float,
-) -> tuple[float, tuple[float, tuple | None, str | None], dict[float, float]]:
-    """:func:`_search` of the watched steps' smallest margin over ``[lo, hi]`` (mm), the
-    best offset then planned in full (``plan_of(a)``: its margin, carrier and reason);
-    repeated with any step the plan shows that the search should have watched
-    (:meth:`_WatchedSteps.missed`, ``band`` mm). Returns the best offset (mm), its plan
-    and the margin (mm) at every offset tried (the plan's at the best one)."""
-    cache: dict[float, float] = {}
-
-    def evaluate(a: float) -> float:
-        a = float(a)
-        if a not in cache:
-            cache[a] = watch.margin(a)
-        return cache[a]
-
-    planned: dict[float, tuple[float, tuple | None, str | None]] = {}
-    while True:
-        _search(evaluate, lo, hi, xatol, gain_tolerance, balance=watch.balance)
-        a_best = max(cache, key=lambda a: cache[a])
-        # the chosen offset's plan on the plan's own pressure grid (the search's is
-        # coarser), every step
-        if a_best not in planned:
-            planned[a_best] = plan_of(a_best)
-        built = planned[a_best][1]
-        missed = watch.missed(a_best, cache[a_best], built[1] if built else None, band)
-        if not missed:
-            break
-        # a step the search did not watch is below the watched ones' smallest margin
-        # there: watched too, and the search repeated (carriers and margins kept)
-        watch.add(missed)
-        cache.clear()
-    cache[a_best] = planned[a_best][0]
-    return a_best, planned[a_best], cache
-
-
 def _search(
-    evaluate,
-    lo: float,
-    hi: float,
-    xatol: float,
-    gain_tolerance: float,
-    rounds: int = 16,
-    balance: Callable[[float], FloatArray | None] | None = None,
-) -> None:
-    """Maximise the smallest margin ``evaluate(a)`` over ``[lo, hi]`` (mm) to ``xatol``.
+    objective: Callable[[float], float], lo: float, hi: float, xatol: float, points: int = 5
+) -> float:
+    """The offset (mm) in ``[lo, hi]`` with the largest ``objective`` (mm), to ``xatol``.
 
-    The smallest margin is the least of many margins, each smooth and nearly linear in
-    the offset, so near its maximum it is a kink between a rising and a falling branch
-    (the inner and the outer wall, say). It starts where the base is centred in the
-    scala (the middle of ``[lo, hi]``, which the base bounds set) and a twentieth of the
-    interval on either side (on the side of the kink only, where ``balance`` tells it:
-    :func:`_kink_side`). Each round models the two branches by lines through the
-    evaluated offsets on either side of the best one (two points on a side) and
-    evaluates where they meet, if that lies between the best offset and a neighbour; it
-    stops when the margin found there is the best and within ``gain_tolerance`` (mm) of
-    the lines' height (where the branches are linear, no offset gains more; the
-    tolerance is below the wall tables' error, which the margins read).
-
-    ``balance(a)`` (if given, :meth:`_WatchedSteps.balance`) tells where the kink lies:
-    the walls' clearances at an end of the pressure range are equal there. With it the
-    search also stops where the lines meet within half ``xatol`` of the best offset, its
-    margin is within ``gain_tolerance`` of their height and the balance confirms that
-    each line's points lie on one side of the kink (:func:`_on_two_branches`), or where
-    the balance places the kink so near the best offset that it gains less than a
-    quarter of ``gain_tolerance`` (:func:`_kink_at_best`); and where the lines give no
-    new offset it evaluates where the balance changes sign next to the best offset,
-    interpolated linearly (:func:`_sign_changes`).
-
-    Else, with fewer than two points on a side, it evaluates where a side's line meets
-    the best point's line of that slope reversed (the inner and the outer gap change
-    alike with the offset). Without any of these it steps beyond a best offset at the
-    end of those evaluated, or takes a golden-section point of the larger part of the
-    bracket, and stops when the bracket is narrower than ``2 xatol``.
+    The objective (a smallest margin) is a kink between a rising and a falling branch
+    near its maximum, with a sawtooth of a few hundredths of a mm from the wall tables.
+    ``points`` evenly spaced interior offsets bracket the maximum; bounded Brent's method
+    (golden section and parabolas, :func:`scipy.optimize.minimize_scalar`) then finds it
+    within the best point's neighbours to ``xatol``, which is above the ripple. Returns
+    the best offset evaluated.
     """
     values: dict[float, float] = {}
-    balances: dict[float, FloatArray | None] = {}
 
     def f(a: float) -> float:
-        a = float(min(max(a, lo), hi))
+        a = float(a)
         if a not in values:
-            values[a] = evaluate(a)
-            balances[a] = None if balance is None else balance(a)
-        return a
+            values[a] = objective(a)
+        return values[a]
 
-    middle = 0.5 * (lo + hi)
-    spread = max(0.05 * (hi - lo), 2.0 * xatol)
-    f(middle)
-    side = _kink_side(balances[middle])
-    if side:  # one step towards the kink the ends' balance points to
-        f(middle + side * spread)
-    else:
-        f(middle - spread)
-        f(middle + spread)
-    golden = 0.381966011250105
-    for _ in range(rounds):
-        xs = sorted(values)
-        ys = [values[x] if math.isfinite(values[x]) else -1e300 for x in xs]
-        points = list(zip(xs, ys, strict=True))
-        b = int(np.argmax(ys))
-        n = len(xs)
-        lines = _two_line_meetings(points, b)
-        near = [
-            m for m in lines if abs(m[0] - xs[b]) <= 0.5 * xatol and ys[b] >= m[1] - gain_tolerance
-        ]
-        balanced = [balances[x] for x in xs]
-        if any(_on_two_branches(balanced, m[2], m[3]) for m in near):
-            return
-        if _kink_at_best(xs, ys, balanced, b, 0.5 * xatol, 0.25 * gain_tolerance):
-            return
-        meetings = [m[:2] for m in lines if min(abs(m[0] - v) for v in xs) > 0.5 * xatol]
-        if not meetings:
-            kinks = _sign_changes(xs, balanced, b)
-            # (nearer the offsets tried than the lines' points may be: the kink is
-            # where the margin is largest, if the best offset is not close enough)
-            kinks = [k for k in kinks if min(abs(k - v) for v in xs) > 0.05 * xatol]
-            if kinks:
-                f(kinks[0])
-                continue
-        if not lines:
-            meetings = _one_line_meetings(points, b)
-            meetings = [m for m in meetings if min(abs(m[0] - v) for v in xs) > 0.5 * xatol]
-        if meetings:
-            x, height = meetings[0]
-            a = f(x)
-            if values[a] >= ys[b] and values[a] >= height - gain_tolerance:
-                return
-            continue
-        if (b == 0 and xs[0] > lo) or (b == n - 1 and xs[-1] < hi):
-            if n == 1:
-                return
-            step = xs[1] - xs[0] if b == 0 else xs[-1] - xs[-2]
-            f(xs[b] - step if b == 0 else xs[b] + step)
-            continue
-        left = xs[b - 1] if b > 0 else lo
-        right = xs[b + 1] if b < n - 1 else hi
-        if right - left < 2 * xatol:
-            return
-        # golden section into the larger part of the bracket
-        x_b = xs[b]
-        x = (
-            x_b + golden * (right - x_b)
-            if right - x_b > x_b - left
-            else x_b - golden * (x_b - left)
+    grid = np.linspace(lo, hi, points + 2)
+    for a in grid[1:-1]:
+        f(a)
+    b = int(np.argmax([values[a] for a in grid[1:-1]])) + 1
+    if math.isfinite(values[grid[b]]):
+        # (a carrier that cannot be made counts as far below every margin)
+        minimize_scalar(
+            lambda a: -f(a) if math.isfinite(f(a)) else 1e9,
+            bounds=(grid[b - 1], grid[b + 1]),
+            method="bounded",
+            options={"xatol": xatol},
         )
-        if min(abs(x - v) for v in xs) <= 0.5 * xatol:
-            return
-        f(x)
+    return max(values, key=lambda a: values[a])
 
 
-#: The best pressure sits at an end of the range where the step's best margin is the
-#: smaller of the walls' clearances there to within this (mm): the same tabulated row,
-#: so equal but for rounding; off the end the margin gains (near the kink, with the
-#: square of the distance to it).
-AT_END = 1e-9
+def _search_offsets(
+    problem: _Problem, steps: Iterable[int], lo: float, hi: float, xatol: float
+) -> tuple[float, dict[float, float]]:
+    """:func:`_search` of the smallest best margin of ``steps`` (indices from 0) over the
+    offsets ``[lo, hi]`` (mm): the best offset (mm) and every offset tried with its
+    margin (mm)."""
+    indices = list(steps)
+    tried: dict[float, float] = {}
+
+    def objective(a: float) -> float:
+        tried[a] = problem.search_margin(a, indices)[0]
+        return tried[a]
+
+    return _search(objective, lo, hi, xatol), tried
 
 
-def _kink_at_best(
-    xs: list[float],
-    ys: list[float],
-    balances: list[FloatArray | None],
-    b: int,
-    distance: float,
-    gain_tolerance: float,
-) -> bool:
-    """Whether the kink lies at the best offset, number ``b`` of the sorted ``xs`` (mm,
-    margins ``ys`` mm), as ``balances`` (:meth:`_WatchedSteps.balance`) tell it: at an
-    end of the pressure range, the walls' difference has opposite signs at the two
-    neighbours and changes sign within ``distance`` (mm) of the best offset
-    (interpolated linearly); the best pressure sits at that end at a neighbour
-    (:data:`AT_END`: on that side the margin is the end's smaller clearance, whose kink
-    is where the two are equal) and nearly so at the best offset (its margin within
-    ``gain_tolerance`` of that clearance); and the kink is so close that along the
-    steeper of the chords to the neighbours no margin is more than ``gain_tolerance``
-    (mm) above the best's."""
-    if not 0 < b < len(xs) - 1:
-        return False
-    near = balances[b - 1 : b + 2]
-    if any(v is None for v in near):
-        return False
-    left, best, right = (v for v in near if v is not None)
-    slope = max(
-        abs((ys[b] - ys[b - 1]) / (xs[b] - xs[b - 1])),
-        abs((ys[b + 1] - ys[b]) / (xs[b + 1] - xs[b])),
-    )
-    for e in range(best.shape[0]):
-        d_left, d_best, d_right = float(left[e, 0]), float(best[e, 0]), float(right[e, 0])
-        at_end = [bool(v[e, 1] >= -AT_END) for v in (left, best, right)]
-        # (the best offset, found next to the kink, may lie a little off the end's
-        # branch: its margin then exceeds the end's clearance by the square of that)
-        near_end = bool(best[e, 1] >= -gain_tolerance)
-        if not (d_left * d_right < 0 and near_end and (at_end[0] or at_end[2])):
-            continue
-        i = b - 1 if d_left * d_best <= 0 else b  # the pair the sign changes between
-        d0, d1 = (d_left, d_best) if i == b - 1 else (d_best, d_right)
-        kink = xs[i] + (xs[i + 1] - xs[i]) * d0 / (d0 - d1)
-        gap = abs(kink - xs[b])
-        if gap <= distance and gap * slope <= gain_tolerance:
-            return True
-    return False
-
-
-def _kink_side(balance: FloatArray | None) -> int:
-    """Which way (-1, +1; 0 if it does not tell) the kink lies from an offset where the
-    best pressure sits at an end of the range (:meth:`_WatchedSteps.balance`): where the
-    inner less the outer wall's clearance at that end is positive, towards smaller
-    offsets (the difference grows with the offset: the carrier's base moves away from the
-    inner wall towards the outer one), else towards larger ones."""
-    if balance is None:
-        return 0
-    for d, gap in balance.tolist():
-        if gap >= -AT_END and math.isfinite(d) and d != 0.0:
-            return -1 if d > 0 else 1
-    return 0
-
-
-def _sign_changes(xs: list[float], balances: list[FloatArray | None], b: int) -> list[float]:
-    """Where the walls' difference at an end of the pressure range (``balances``,
-    :meth:`_WatchedSteps.balance`, at the sorted offsets ``xs``, mm) changes sign
-    between the best offset, number ``b``, and a neighbour, interpolated linearly (mm)."""
-    out = []
-    for i in (b - 1, b):
-        if not 0 <= i < len(xs) - 1:
-            continue
-        u, v = balances[i], balances[i + 1]
-        if u is None or v is None:
-            continue
-        for du, dv in zip(u[:, 0].tolist(), v[:, 0].tolist(), strict=True):
-            if math.isfinite(du) and math.isfinite(dv) and du * dv < 0:
-                out.append(xs[i] + (xs[i + 1] - xs[i]) * du / (du - dv))
-    return out
-
-
-def _two_line_meetings(
-    points: list[tuple[float, float]], b: int
-) -> list[tuple[float, float, tuple[int, int], tuple[int, int]]]:
-    """Where the rising and the falling branch's lines meet, and their height there,
-    between the best of ``points`` (sorted offsets mm, margins mm), number ``b``, and a
-    neighbour, each line through two points of its side; with the numbers of the
-    rising line's points and of the falling line's."""
-    n = len(points)
-    xs = [p[0] for p in points]
-    out = []
-    # the best offset on the rising branch: the kink lies to its right
-    if b >= 1 and b + 2 < n:
-        m = _meeting(points[b - 1], points[b], points[b + 1], points[b + 2])
-        if m is not None and xs[b] < m[0] < xs[b + 1]:
-            out.append((*m, (b - 1, b), (b + 1, b + 2)))
-    # ... or on the falling branch: to its left
-    if b >= 2 and b + 1 < n:
-        m = _meeting(points[b - 2], points[b - 1], points[b], points[b + 1])
-        if m is not None and xs[b - 1] < m[0] < xs[b]:
-            out.append((*m, (b - 2, b - 1), (b, b + 1)))
-    return out
-
-
-def _on_two_branches(
-    balances: list[FloatArray | None], rising: tuple[int, int], falling: tuple[int, int]
-) -> bool:
-    """Whether the points numbered ``rising`` and ``falling`` lie on the two branches,
-    as ``balances`` (:meth:`_WatchedSteps.balance`) tell it: at an end of the pressure
-    range the walls' difference has one sign at both ``rising`` and the other at both
-    ``falling``, and the best pressure sits at that end (:data:`AT_END`) at both of one
-    pair and at neither of the other (the kink between them, not a chord
-    across it taken for a branch)."""
-    values = [balances[i] for i in (*rising, *falling)]
-    if any(v is None for v in values):
-        return False
-    rows = [v for v in values if v is not None]
-    for e in range(rows[0].shape[0]):
-        d = [float(v[e, 0]) for v in rows]
-        at_end = [bool(v[e, 1] >= -AT_END) for v in rows]
-        sides = d[0] * d[1] > 0 and d[2] * d[3] > 0 and d[1] * d[2] < 0
-        ends = at_end[0] == at_end[1] and at_end[2] == at_end[3] and at_end[1] != at_end[2]
-        if sides and ends:
-            return True
-    return False
-
-
-def _one_line_meetings(points: list[tuple[float, float]], b: int) -> list[tuple[float, float]]:
-    """As :func:`_two_line_meetings` where a side has a single point: through the best
-    point, a line of the other side's slope reversed."""
-    n = len(points)
-    xs = [p[0] for p in points]
-    out = []
-    left = (points[b - 2], points[b - 1]) if b >= 2 else None
-    right = (points[b + 1], points[b + 2]) if b + 2 < n else None
-    # one side with a single point: through the best point, a line of the other side's
-    # slope reversed
-    x_b, y_b = points[b]
-    for far, near in ((right, b + 1), (left, b - 1)):
-        if far is None or not 0 <= near < n:
-            continue
-        (x1, y1), (x2, y2) = far
-        m = _meeting((x_b, y_b), (x_b + 1.0, y_b - (y2 - y1) / (x2 - x1)), *far)
-        if m is not None and min(x_b, xs[near]) < m[0] < max(x_b, xs[near]):
-            out.append(m)
-    if out or not 0 < b < n - 1:
-        return out
-    # one point on each side: the chord to one of them, and through the other a line of
-    # that chord's slope reversed
-    for i_near, i_far in ((b - 1, b + 1), (b + 1, b - 1)):
-        (x_n, y_n), (x_f, y_f) = points[i_near], points[i_far]
-        slope = (y_b - y_n) / (x_b - x_n)
-        m = _meeting((x_n, y_n), (x_b, y_b), (x_f, y_f), (x_f + 1.0, y_f - slope))
-        if m is not None and min(x_b, x_f) < m[0] < max(x_b, x_f):
-            out.append(m)
-    return out
-
-
-def _meeting(
-    p1: tuple[float, float],
-    p2: tuple[float, float],
-    q1: tuple[float, float],
-    q2: tuple[float, float],
-) -> tuple[float, float] | None:
-    """Where the line through ``p1, p2`` meets the one through ``q1, q2``, and its height."""
-    s1 = (p2[1] - p1[1]) / (p2[0] - p1[0])
-    s2 = (q2[1] - q1[1]) / (q2[0] - q1[0])
-    if not (math.isfinite(s1) and math.isfinite(s2)) or s1 == s2:
-        return None
-    x = (q1[1] - p1[1] + s1 * p1[0] - s2 * q1[0]) / (s1 - s2)
-    return x, p1[1] + s1 * (x - p1[0])
+def _binds_before_the_last(plan: InsertionPlan) -> bool:
+    """Whether a step before the last has a smaller best margin in ``plan``."""
+    margins = [s.best_margin for s in plan.steps]
+    last, earlier = margins[-1], [m for m in margins[:-1] if m is not None]
+    return last is not None and bool(earlier) and min(earlier) < last
 
 
 def _root_or_end(f, lo: float, hi: float) -> float:
@@ -745,15 +470,11 @@ class _Problem:
     name: str
     #: the carriers made so far, by offset (the chosen one is planned again)
     made: dict = field(default_factory=dict, compare=False, repr=False)
-    #: the last synthesis's shape-optimal cone less its least-squares cone (mm)
-    made_shift: dict = field(default_factory=dict, compare=False, repr=False)
 
     def carrier(self, a: float) -> tuple[Design | None, SynthesisResult | None, str | None]:
         """The carrier synthesised for offset ``a`` (mm) and its synthesis, or the reason
         it cannot be made (kept: the search's best offset is then planned in full)."""
         if a not in self.made:
-            if len(self.made) > 64:
-                self.made.clear()
             self.made[a] = self._synthesise(a)
         return self.made[a]
 
@@ -773,16 +494,9 @@ class _Problem:
                 min_wall_thickness=self.min_wall_thickness,
                 name=self.name,
                 deviations=False,
-                cone_start_shift=self.made_shift.get("cone"),
             )
         except UnreachableTargetError as exc:
             return None, None, str(exc)
-        # the shape-optimal cone less the least-squares one: where the next offset's fit
-        # starts (nearly the same at a neighbouring offset)
-        fitted = [synthesis.get(label).parameters for label in _CONES]
-        self.made_shift["cone"] = tuple(
-            fitted[1][key] - fitted[0][key] for key in ("tip_radius_mm", "base_radius_mm")
-        )
         design = replace(
             synthesis.get(self.profile).design,
             name=self.name,
@@ -791,42 +505,26 @@ class _Problem:
         )
         return design, synthesis, None
 
-    def search_margin(self, a: float) -> tuple[float, str | None]:
-        """What the search maximises at offset ``a`` (mm): the smallest of the steps' best
-        margins (mm; :func:`fluidrod.insertion.best_margins`, from the walls' tables on
-        the search's pressure grid), and a reason when the carrier cannot be made or
-        leaves the mouldable radii."""
+    def search_margin(
+        self, a: float, steps: Iterable[int] | None = None
+    ) -> tuple[float, str | None]:
+        """What the search maximises at offset ``a`` (mm): the smallest of the best margins
+        (mm) of ``steps`` (indices from 0, default all; :func:`fluidrod.insertion.best_margins`,
+        from the walls' tables on the search's pressure grid), and a reason when the
+        carrier cannot be made or leaves the mouldable radii."""
         design, _, reason = self.carrier(a)
         if design is None:
             return -math.inf, reason
-        margins = self.step_margins(a, range(self.steps))
-        return self._mouldable(design, float(np.min(margins)))
-
-    def step_margins(self, a: float, steps: Iterable[int]) -> FloatArray:
-        """The best margins (mm) of the plan's steps numbered ``steps`` (from 0) for the
-        carrier of offset ``a`` (mm), as :meth:`search_margin` reads them (each step's
-        alone: the same values whichever others are asked for); -inf where the carrier
-        cannot be made."""
-        return self.step_peaks(a, steps)[0]
-
-    def step_peaks(self, a: float, steps: Iterable[int]) -> tuple[FloatArray, FloatArray | None]:
-        """:meth:`step_margins` (mm) and the steps' clearances to each wall at 0 and at
-        the pressure limit (mm, ``(steps, walls, 2)``; None where the carrier cannot be
-        made)."""
-        indices = list(steps)
-        design, _, _ = self.carrier(a)
-        if design is None:
-            return np.full(len(indices), -math.inf), None
-        length = design.length
-        return best_margins(
+        indices = range(self.steps) if steps is None else list(steps)
+        margins = best_margins(
             design,
             self.anatomy,
-            free_lengths=[length * (j + 1) / self.steps for j in indices],
+            free_lengths=[design.length * (j + 1) / self.steps for j in indices],
             clearance=self.clearance,
             stylet=self.stylet,
             pressure_step=SEARCH_PRESSURE_STEP,
-            end_clearances=True,
         )
+        return self._mouldable(design, float(np.min(margins)))
 
     def evaluate(self, a: float) -> tuple[float, tuple | None, str | None]:
         """The smallest best margin (mm) of the carrier synthesised for offset ``a`` (mm)
@@ -866,113 +564,6 @@ class _Problem:
             f"mouldable range {lo:g}-{hi:g} mm by {-outside:.3g} mm"
         )
         return min(margin, outside), reason
-
-
-#: At the chosen offset every step is planned; one the search did not watch whose best
-#: margin there is within this fraction of L of the smallest (2e-3 L, five times the
-#: tables' largest measured error, which separates the plan's exact margins from the
-#: search's tabulated ones) is watched too and the search repeated.
-CHECK_BAND = 2e-3
-
-
-class _WatchedSteps:
-    """The design search's objective over the steps that can bind: the smallest margin
-    is a minimum over the plan's steps, nearly always the last one's (the longest free
-    part), so the search computes only the last step, and :meth:`missed` checks the
-    others at the chosen offset (any that binds there is watched too and the search
-    repeated)."""
-
-    def __init__(self, problem: _Problem) -> None:
-        self.problem = problem
-        #: the steps watched (indices from 0)
-        self.watched: list[int] = [problem.steps - 1]
-        #: each step's best margin (mm) by offset (mm) and step
-        self.known: dict[float, dict[int, float]] = {}
-        #: each step's clearances to the walls at the ends of the pressure range (mm,
-        #: ``(walls, 2)``) by offset (mm) and step
-        self.ends: dict[float, dict[int, FloatArray]] = {}
-        #: the offsets (mm) whose carrier leaves the mouldable radii (as :meth:`margin`
-        #: found)
-        self.unmouldable: set[float] = set()
-
-    def margin(self, a: float) -> float:
-        """The smallest best margin (mm) over the watched steps at offset ``a`` (mm),
-        lowered where the carrier leaves the mouldable radii."""
-        known = self._margins(a, self.watched)
-        value = min(known[j] for j in self.watched)
-        if not math.isfinite(value):
-            return value
-        design = self.problem.carrier(a)[0]
-        assert design is not None
-        value, reason = self.problem._mouldable(design, value)
-        if reason is not None:
-            self.unmouldable.add(a)
-        return value
-
-    def missed(
-        self, a: float, smallest: float, plan: InsertionPlan | None, band: float
-    ) -> list[int]:
-        """The steps (indices from 0) not watched whose best margin at offset ``a`` (mm)
-        is below ``smallest`` (mm, the watched steps' there): none, and ``a`` is the
-        optimum of all the steps as of the watched ones, as every step's margin is at
-        least the smallest. The steps checked are those whose best margin in ``plan``
-        (``a``'s, every step with exact clearances) is within ``band`` (mm) of the plan's
-        smallest; the others cannot be below it (the plan's margins and the search's
-        differ by the tables' error, a fraction of ``band``)."""
-        if plan is None or not math.isfinite(smallest):
-            return []
-        margins = [s.best_margin for s in plan.steps]
-        finite = [m for m in margins if m is not None]
-        if not finite:
-            return []
-        lowest = min(finite)
-        near = [
-            j
-            for j, m in enumerate(margins)
-            if j not in self.watched and m is not None and m <= lowest + band
-        ]
-        if not near:
-            return []
-        known = self._margins(a, near)
-        return [j for j in near if known[j] < smallest]
-
-    def balance(self, a: float) -> FloatArray | None:
-        """Where the search's objective has its kink, as the ends of the pressure range
-        tell it, for the watched step at offset ``a`` (mm, after :meth:`margin`): for 0
-        and for the pressure limit (rows), the inner less the outer wall's clearance
-        there (mm) and the smaller of the two less the required clearance less the
-        step's best margin (mm, at most 0; 0 where the best pressure sits at that end),
-        ``(2, 2)``. None without an outer wall or a carrier, with more than one step
-        watched or outside the mouldable radii: the objective is then not that step's
-        margin alone, and its kinks may be others. Where the best pressure leaves an end
-        as the offset changes, the margin's branches meet (one side balances the walls
-        at a pressure inside the range, on the other one wall binds at the end), and the
-        two walls' clearances at that end are equal there."""
-        known, ends = self.known.get(a, {}), self.ends.get(a, {})
-        if len(self.watched) != 1 or self.watched[0] not in known or self.watched[0] not in ends:
-            return None
-        j = self.watched[0]
-        walls = ends[j]
-        if walls.shape[0] < 2 or a in self.unmouldable:
-            return None
-        smaller = walls.min(axis=0) - self.problem.clearance - known[j]
-        return np.stack([walls[0] - walls[1], smaller], axis=1)
-
-    def _margins(self, a: float, steps: list[int]) -> dict[int, float]:
-        """The best margins (mm) by step at offset ``a`` (mm), ``steps`` computed where
-        they are not known yet."""
-        known = self.known.setdefault(a, {})
-        todo = [j for j in steps if j not in known]
-        if todo:
-            margins, ends = self.problem.step_peaks(a, todo)
-            known.update(zip(todo, margins.tolist(), strict=True))
-            if ends is not None:
-                self.ends.setdefault(a, {}).update(zip(todo, ends, strict=True))
-        return known
-
-    def add(self, steps: list[int]) -> None:
-        """Watch ``steps`` (indices from 0) too."""
-        self.watched = sorted(set(self.watched) | set(steps))
 
 
 def _binding(

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, overload
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -1238,44 +1238,6 @@ def plan_insertion(
     )
 
 
-@overload
-def best_margins(
-    design: Design,
-    anatomy: Anatomy,
-    *,
-    steps: int = ...,
-    free_lengths: Sequence[float] | None = ...,
-    pressure_step: float = ...,
-    clearance: float | None = ...,
-    max_pressure: float | None = ...,
-    stylet: str = ...,
-    stylet_position: float = ...,
-    offset: float | None = ...,
-    tolerance: float = ...,
-    field_spacing: float = ...,
-    end_clearances: Literal[False] = ...,
-) -> FloatArray: ...
-
-
-@overload
-def best_margins(
-    design: Design,
-    anatomy: Anatomy,
-    *,
-    steps: int = ...,
-    free_lengths: Sequence[float] | None = ...,
-    pressure_step: float = ...,
-    clearance: float | None = ...,
-    max_pressure: float | None = ...,
-    stylet: str = ...,
-    stylet_position: float = ...,
-    offset: float | None = ...,
-    tolerance: float = ...,
-    field_spacing: float = ...,
-    end_clearances: Literal[True],
-) -> tuple[FloatArray, FloatArray]: ...
-
-
 def best_margins(
     design: Design,
     anatomy: Anatomy,
@@ -1290,8 +1252,7 @@ def best_margins(
     offset: float | None = None,
     tolerance: float = 3e-4,
     field_spacing: float = 1 / 80,
-    end_clearances: bool = False,
-) -> FloatArray | tuple[FloatArray, FloatArray]:
+) -> FloatArray:
     """Each step's largest smallest margin (mm): over the pressures up to the limit, the
     largest of the smaller clearance to the two walls, less the required one, as
     :func:`plan_insertion` with ``rule="centred"`` finds the best pressure (the scan on
@@ -1301,13 +1262,7 @@ def best_margins(
     design search maximises (:func:`fluidrod.designer.design_carrier`). The largest
     tabulated value, unlike the exact clearance where it lies, does not depend on which
     of two nearly equal peaks the round-off of the tables favours. The arguments are
-    :func:`plan_insertion`'s (lengths mm, pressures MPa).
-
-    With ``end_clearances``, also each step's smallest clearance to each wall (mm, from
-    the tables) at 0 and at the pressure limit, ``(steps, walls, 2)``: where a step's
-    best pressure sits at an end of the range, its margin is the smaller of the two
-    walls' clearances there, and its kink in the offset (where the best pressure leaves
-    the end) lies where they are equal: the design search's hint."""
+    :func:`plan_insertion`'s (lengths mm, pressures MPa)."""
     setup = _plan_setup(
         design,
         anatomy,
@@ -1324,8 +1279,6 @@ def best_margins(
         None,
     )
     margins = np.empty(len(setup.parts))
-    ends = np.empty((len(setup.parts), 1 if setup.outer is None else 2, 2))
-    range_ends = np.array([0.0, setup.top])
     for i, (lf, part) in enumerate(zip(setup.free_lengths, setup.parts, strict=True)):
         model = _StepModel(
             design,
@@ -1343,9 +1296,7 @@ def best_margins(
         # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th)
         peak = _tabulated_peak(model, setup.grid_exact, m)[1]
         margins[i] = peak - setup.required
-        if end_clearances:
-            ends[i] = model.tabulated(range_ends)
-    return (margins, ends) if end_clearances else margins
+    return margins
 
 
 def plan_walls(

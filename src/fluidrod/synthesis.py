@@ -251,7 +251,6 @@ def synthesize(
     name: str = "synthesized",
     points: int = 401,
     deviations: bool = True,
-    cone_start_shift: tuple[float, float] | None = None,
 ) -> SynthesisResult:
     """Synthesise a carrier for a target (SPEC §5).
 
@@ -285,13 +284,6 @@ def synthesize(
     deviations
         Compute each approximation's shape error (two shapes each); without, they are
         nan (for searches that only need the designs).
-    cone_start_shift
-        Tip and base radius (mm) added to the least-squares cone where the fit of the
-        shape-optimal cone starts; default none. A search over offsets passes the
-        difference of the two cones at a neighbouring offset (nearly the same), so that
-        the fit starts near its optimum; the optimum is the same within the fit's
-        tolerance (relative changes of about 1e-8). Two finite numbers, else an
-        InputError.
 
     Raises
     ------
@@ -335,16 +327,6 @@ def synthesize(
         raise InputError(f"min_wall_thickness: {min_wall_thickness!r} mm; expected >= 0")
     if not (math.isfinite(offset) and offset >= 0):
         raise InputError(f"offset: {offset!r} mm; expected a non-negative length")
-    if cone_start_shift is not None:
-        try:
-            shift = np.asarray(cone_start_shift, dtype=float)
-        except (TypeError, ValueError):
-            shift = np.full(0, np.nan)
-        if shift.shape != (2,) or not np.all(np.isfinite(shift)):
-            raise InputError(
-                f"cone_start_shift: {cone_start_shift!r}; expected two finite radii (tip, "
-                "base) in mm"
-            )
     scale = anatomy.scale if scale is None else scale
     anatomy = anatomy.at_scale(scale)
     target = _clamp_frame(anatomy.fibre_target(offset))
@@ -372,15 +354,18 @@ def synthesize(
     kappa0 = TabulatedCurvature(target.s, target.curvature) if kind == "curved" else ZeroCurvature()
 
     def make(profile, label: str) -> Design:
-        geometry = CarrierGeometry(
-            length=length,
-            cavity_radius=cavity_radius,
-            fibre_offset=fibre_offset,
-            outer_radius=profile,
-            intrinsic_curvature=kappa0,
-            kind=kind,  # type: ignore[arg-type]
-            min_wall_thickness=min_wall_thickness,
-        )
+        try:
+            geometry = CarrierGeometry(
+                length=length,
+                cavity_radius=cavity_radius,
+                fibre_offset=fibre_offset,
+                outer_radius=profile,
+                intrinsic_curvature=kappa0,
+                kind=kind,  # type: ignore[arg-type]
+                min_wall_thickness=min_wall_thickness,
+            )
+        except DesignError as exc:  # the profile the target needs is no valid carrier
+            raise UnreachableTargetError(f"target unreachable ({label} profile): {exc}") from exc
         return Design(
             name=name if label == "exact" else f"{name}-{label}",
             geometry=geometry,
@@ -428,8 +413,6 @@ def synthesize(
     fibre_of = ProfileFibre(cone.geometry, material, pressure, intervals=199)
     smallest = max(fibre_offset * (1 + 1e-6), cavity_radius + min_wall_thickness)
     start = np.array([r1, r2])
-    if cone_start_shift is not None:
-        start = start + shift
     best = _fit_radii(
         lambda q: _shape_residuals(fibre_of, ConicalProfile(q[0], q[1], length), kind, dist),
         np.maximum(start, smallest),
