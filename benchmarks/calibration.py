@@ -29,8 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from fluidrod import calibration
-from fluidrod.hyperelastic import SILICONES
+from fluidrod.apps.calibration_files import write_calibration
+from fluidrod.calibration import fem as calibration
+from fluidrod.calibration.hyperelastic import SILICONES
 from fluidrod.units import BAR
 
 MATERIAL = "shore-a40-m4644-like"
@@ -132,7 +133,7 @@ def calibration_rows(
             rows.append((q, half, time.perf_counter() - t0, failed, reached))
             continue
         if results is not None and (q, half) == variants[0]:
-            r.write(results)
+            write_calibration(r, results)
         rows.append((q, half, time.perf_counter() - t0, r, reached))
     return rows
 

@@ -20,9 +20,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from pyelastica_model import elastica_shape, elastica_tip_contact
 
 import fluidrod as fr
-from fluidrod.crosscheck import elastica_shape, elastica_tip_contact
 
 #: the cylinder of the contact cases (mm, MPa)
 E, RI, H, R, L = 0.826, 0.95, 1.65, 3.0, 100.0
@@ -34,9 +34,9 @@ def contact_lines(elements: list[int], repeat: int = 7) -> list[str]:
     import statistics
     import time
 
-    from fluidrod.contact import ContactWall, contact_equilibrium
-    from fluidrod.curves import PlanarCurve, WallDistance
-    from fluidrod.rod import FreePart
+    from fluidrod.model.rod import FreePart
+    from fluidrod.numerics.curves import PlanarCurve, WallDistance
+    from fluidrod.planning.contact import ContactWall, contact_equilibrium
 
     g = fr.CarrierGeometry(
         length=L,
@@ -55,7 +55,7 @@ def contact_lines(elements: list[int], repeat: int = 7) -> list[str]:
         "against the flat wall y = w (w: the surface's height plus a fraction of its free "
         "rise). fluidrod: `contact_equilibrium` of the free part at 400 intervals (the "
         "median of 7 solves); PyElastica: damped relaxation with a penalty wall "
-        "(`fluidrod.crosscheck.elastica_tip_contact`, 1e4 times the tip stiffness).",
+        "(`benchmarks/pyelastica_model.py`'s `elastica_tip_contact`, 1e4 times the tip stiffness).",
         "",
         "| pressure (bar) | wall at | fluidrod force (N) | fluidrod time (ms) | "
         "PyElastica elements | PyElastica force (N) | difference | PyElastica time (s) | "

@@ -7,7 +7,7 @@ Run:  python benchmarks/design_search.py --out benchmarks/design_search.md
 
 Cases: Escudé A = 7.9, 9.23 and 10.8 mm (300 degrees, as the trials) and the paper's
 basal turn, both kinds of carrier, at 9.5:1 and 1:1 (16 designs), each designed by
-:func:`fluidrod.designer.design_carrier` with its defaults (1 % clearance, 6 bar). Times
+:func:`fluidrod.design.designer.design_carrier` with its defaults (1 % clearance, 6 bar). Times
 are medians of ``--repeat`` runs after one warm-up (the wall tables are built then). A
 ``--baseline`` JSON written by this script from another version of fluidrod (say, the
 previous commit in a worktree) adds its offsets and margins, and the ratio of the times
@@ -28,8 +28,8 @@ from pathlib import Path
 import numpy as np
 
 import fluidrod as fr
-from fluidrod import kernels
-from fluidrod.designer import design_carrier
+from fluidrod.design.designer import design_carrier
+from fluidrod.numerics import kernels
 
 ANATOMIES = ("escude-A7.9", "escude-A9.23", "escude-A10.8", "paper-basal-turn")
 

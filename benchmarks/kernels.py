@@ -8,7 +8,7 @@ paper's synthesis at a = 5.7 mm, a 10-step plan each) on one process, in rounds;
 round every patient runs in every configuration in turn (so that the machine's drift
 falls on all of them alike): the numba kernels
 with every fused kernel, with each fused kernel turned off alone
-(:func:`fluidrod.kernels.fused_kernels_off`: its caller takes the same steps with the
+(:func:`fluidrod.numerics.kernels.fused_kernels_off`: its caller takes the same steps with the
 twin kernels, to the same plan), with those that save under 5 % alone turned off
 together (:data:`UNDER_5_ALONE`), with all of them off, and the NumPy kernels. Reported:
 each configuration's median over the rounds and its ratio to the full numba path
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 import fluidrod as fr
-from fluidrod import kernels
+from fluidrod.numerics import kernels
 
 ROOT = Path(__file__).resolve().parent
 
@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             configs += [("without " + ", ".join(UNDER_5_ALONE), True, UNDER_5_ALONE)]
         configs += [("without any fused kernel", True, kernels.FUSED_KERNELS)]
     configs += [("NumPy kernels", False, ())]
-    from fluidrod.trial import TrialSpec, patient_row
+    from fluidrod.apps.trial import TrialSpec, patient_row
 
     spec = TrialSpec(patients=designed_count, perturbations=0, seed=0)
 
@@ -102,7 +102,7 @@ def main(argv: list[str] | None = None) -> int:
         """One patient in one configuration: its time (s) and its results."""
         kernels.use_numba(numba)
         with kernels.fused_kernels_off(*off):
-            fr.insertion._FIELD_CACHE.clear()
+            fr.planning.insertion._FIELD_CACHE.clear()
             t0 = time.perf_counter()
             prints = work(i)
             wall = time.perf_counter() - t0

@@ -34,8 +34,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 import fluidrod as fr
-from fluidrod.curves import WallDistance
-from fluidrod.synthesis import exact_radius
+from fluidrod.design.synthesis import exact_radius
+from fluidrod.numerics.curves import WallDistance
 from fluidrod.units import BAR
 
 
@@ -123,7 +123,7 @@ def population_anatomy(a_value: float) -> tuple[fr.Anatomy, float]:
 
 def a_value_of(seed: int) -> float:
     """A patient's A-value (mm): Escudé's N(9.23, 0.53) truncated to 7.9-10.8 mm."""
-    from fluidrod.cochlea import ESCUDE_A_MEAN_SD, ESCUDE_A_RANGE
+    from fluidrod.anatomy.cochlea import ESCUDE_A_MEAN_SD, ESCUDE_A_RANGE
 
     rng = np.random.default_rng(seed)
     mean, sd = ESCUDE_A_MEAN_SD
@@ -141,12 +141,12 @@ def one_patient(seed: int) -> tuple[float, int]:
 
 def designed_population(count: int, workers: int) -> dict:
     """The population with each carrier designed for insertability: a trial without
-    perturbations (fluidrod.trial, the same code path as ``fluidrod trial``)."""
+    perturbations (fluidrod.apps.trial, the same code path as ``fluidrod trial``)."""
     import tempfile
 
     import pyarrow.parquet as pq
 
-    from fluidrod.trial import TrialSpec, run_trial
+    from fluidrod.apps.trial import TrialSpec, run_trial
 
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
@@ -184,7 +184,7 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
     import multiprocessing as mp
     import resource
 
-    from fluidrod import kernels
+    from fluidrod.numerics import kernels
 
     before = kernels.numba_in_use()
     compiled = kernels.use_numba(numba)
@@ -252,7 +252,7 @@ def run(quick: bool, repeat: int) -> list[dict]:
     )
     if not quick:
         try:
-            from fluidrod.crosscheck import elastica_shape
+            from pyelastica_model import elastica_shape
         except ImportError:  # pragma: no cover
             elastica_shape = None
         if elastica_shape is not None:
@@ -314,7 +314,7 @@ def run(quick: bool, repeat: int) -> list[dict]:
         )
     )
     # 6. design one patient (fit excluded), against one synthesis and plan at a fixed a
-    from fluidrod.designer import design_carrier
+    from fluidrod.design.designer import design_carrier
 
     patient, patient_length = population_anatomy(9.23)
     designed = design_carrier(patient, kind="curved", length=patient_length)
@@ -338,7 +338,7 @@ def run(quick: bool, repeat: int) -> list[dict]:
         )
     )
     # 7. contact: one equilibrium, and a 10-step least-force plan
-    from fluidrod.contact import carrier_contact
+    from fluidrod.planning.contact import carrier_contact
 
     a57 = fr.load_design("synth-curved-a5.7")
     one = carrier_contact(a57, anatomy, 63.0, 0.0)
@@ -422,7 +422,7 @@ def resolution_study(quick: bool) -> list[tuple[float, int, float]]:
     ref = clearances(1e-9)
     out = []
     for tol in (1e-3, 1e-4) if quick else (1e-2, 3e-3, 1e-3, 3e-4, 1e-4, 1e-5):
-        n = fr.rod.resolution(paper.geometry, paper.material, [0, 6 * BAR], paper.length, tol)
+        n = fr.model.rod.resolution(paper.geometry, paper.material, [0, 6 * BAR], paper.length, tol)
         err = 100 * float(np.max(np.abs(clearances(tol) - ref))) / paper.length
         out.append((tol, n, err))
     return out
@@ -431,7 +431,7 @@ def resolution_study(quick: bool) -> list[tuple[float, int, float]]:
 def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
     """The wall-distance table's spacing: its measured error, the cost of a first plan
     (table built) and whether the plan is the one with the finest table."""
-    from fluidrod import insertion
+    from fluidrod.planning import insertion
 
     paper = fr.load_design("paper-curved")
     anatomy = fr.get_anatomy("paper-basal-turn")
@@ -461,7 +461,7 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
 
 def kernel_names() -> str:
     """Which wall-distance kernels are in use."""
-    from fluidrod import kernels
+    from fluidrod.numerics import kernels
 
     return "numba" if kernels.numba_in_use() else "NumPy"
 
@@ -512,7 +512,7 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
             lines.append(
                 f"\n5b. The same population with each carrier designed for insertability "
                 f"(fluidrod design: the offset with the largest smallest margin; shape-optimal "
-                f"cone; run as a trial without perturbations, fluidrod.trial): {d['count']} patients (A = {d['a_value_range_mm'][0]:.2f}-"
+                f"cone; run as a trial without perturbations, fluidrod.apps.trial): {d['count']} patients (A = {d['a_value_range_mm'][0]:.2f}-"
                 f"{d['a_value_range_mm'][1]:.2f} mm) on {d['workers']} processes: "
                 f"{d['wall']:.1f} s, mean {1e3 * d['median_patient']:.0f} ms per patient, "
                 f"projected for 10,000: {d['projected_10000']:.0f} s (target 120 s); "

@@ -1,4 +1,4 @@
-"""Benchmarks of the virtual trials (fluidrod.uncertainty, fluidrod.trial).
+"""Benchmarks of the virtual trials (fluidrod.planning.uncertainty, fluidrod.apps.trial).
 
 Run:  python benchmarks/trial.py --out benchmarks/trial.md      (200 patients x 100)
       python benchmarks/trial.py --quick                         (a smoke run)
@@ -23,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 import fluidrod as fr
-from fluidrod.trial import TrialSpec, run_trial
-from fluidrod.uncertainty import plan_robustness
+from fluidrod.apps.trial import TrialSpec, run_trial
+from fluidrod.planning.uncertainty import plan_robustness
 
 
 def median_time(func, repeat: int) -> float:

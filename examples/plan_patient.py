@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 import fluidrod as fr
-from fluidrod.plots import plot_insertion
+from fluidrod.apps.plots import plot_insertion
 
 
 def main(a_value: float = 9.23, out: str = "patient-plan") -> fr.InsertionPlan:

@@ -1,8 +1,13 @@
 import os
+import sys
+from pathlib import Path
 
 import matplotlib
 import pytest
 from hypothesis import HealthCheck, settings
+
+# the benchmark scripts' own modules (benchmarks/pyelastica_model.py) import as they do there
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 
 matplotlib.use("Agg")
 os.environ.setdefault("MPLBACKEND", "Agg")
@@ -30,13 +35,13 @@ def plans_with_either_kernels():
     afresh: ``plan(design, anatomy, **options)`` returns ``[numba plan, NumPy plan]``
     (both with NumPy's without numba); the numba kernels are in use again after."""
     import fluidrod as fr
-    from fluidrod import kernels
+    from fluidrod.numerics import kernels
 
     def plan(design, anatomy, **options):
         plans = []
         for compiled in (True, False):
             kernels.use_numba(compiled)
-            fr.insertion._FIELD_CACHE.clear()
+            fr.planning.insertion._FIELD_CACHE.clear()
             plans.append(fr.plan_insertion(design, anatomy, **options))
         kernels.use_numba(True)
         return plans

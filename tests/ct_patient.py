@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from fluidrod.curves import PlanarCurve
+from fluidrod.numerics.curves import PlanarCurve
 
 #: the spiral: radius r0 at its start, r = r0 exp(-b phi)
 SPIRAL_START_RADIUS = 8.0

@@ -4,20 +4,22 @@ import numpy as np
 import pytest
 
 import fluidrod as fr
-from fluidrod.calibration import TestCylinder as Cylinder
-from fluidrod.calibration import (
+from fluidrod.apps.calibration_files import write_calibration
+from fluidrod.calibration.fem import TestCylinder as Cylinder
+from fluidrod.calibration.fem import (
     calibrate,
     cylinder_mesh,
     effective_modulus,
     fit_circle,
 )
-from fluidrod.hyperelastic import (
+from fluidrod.calibration.hyperelastic import (
     MODELS,
     SILICONES,
     drucker_unstable,
     fit_material,
     nominal_stress,
 )
+from fluidrod.io.cache import JsonCache
 
 LAM = np.linspace(1.0, 2.5, 25)
 
@@ -65,7 +67,7 @@ def test_drucker_warning():
 
 def test_neo_hooke_tube_inflation_limit():
     """The plane-strain thick tube: small-strain stiffness, then the limit mu ln(B/A)."""
-    from fluidrod.calibration import neo_hooke_tube_pressure
+    from fluidrod.calibration.fem import neo_hooke_tube_pressure
 
     mu, a, b = 0.826 / 3, 0.95, 2.7
     p = neo_hooke_tube_pressure([1.0, 1.0001, 2.0, 50.0, 500.0], mu, a, b)
@@ -162,10 +164,10 @@ def test_half_model_gives_the_whole_models_solution():
 def test_fem_small_pressure_cap_load_gives_small_strain_modulus(tmp_path):
     """Pressure on the cap only (the rod model's load): E(p -> 0) close to 3 mu."""
     mu = 0.826 / 3
-    res = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path, load="cap")
+    res = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache=JsonCache(tmp_path), load="cap")
     assert res.effective_modulus[0] == pytest.approx(3 * mu, rel=0.10)
     assert res.fit_residual[0] < 1e-3
-    again = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache_dir=tmp_path, load="cap")
+    again = calibrate([0.01], shear_modulus=mu, mesh="tiny", cache=JsonCache(tmp_path), load="cap")
     assert again.curvature[0] == res.curvature[0]  # from the cache
 
 
@@ -182,7 +184,7 @@ def test_fem_walls_and_cap_hardly_bend_at_small_pressure():
 def test_cli_calibrate_fit_and_fem(tmp_path, capsys):
     import json
 
-    from fluidrod.cli import main
+    from fluidrod.apps.cli import main
 
     lam = np.linspace(1.0, 2.0, 12)
     ux = tmp_path / "ux.csv"
@@ -230,7 +232,7 @@ def test_cli_calibrate_without_the_fibre_hardly_bends(capsys):
     (--fibre-stiffness) the cap load bends it 100 times less than the rod model says."""
     import json
 
-    from fluidrod.cli import main
+    from fluidrod.apps.cli import main
 
     args = ["calibrate", "--pressures", "0.1bar", "--load", "cap", "--json", "-q"]
     assert main([*args, "--fibre-stiffness", "1e-6 N"]) == 0
@@ -251,13 +253,13 @@ def test_cli_calibrate_without_the_fibre_hardly_bends(capsys):
 
 def test_fem_yeoh_without_stiffening_is_neo_hooke(tmp_path):
     mu = 0.826 / 3
-    neo = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap", cache_dir=tmp_path)
+    neo = calibrate([0.01], shear_modulus=mu, mesh="tiny", load="cap", cache=JsonCache(tmp_path))
     yeoh = calibrate(
         [0.01],
         mesh="tiny",
         load="cap",
         law=("yeoh", {"C10": mu / 2, "C20": 0.0, "C30": 0.0}),
-        cache_dir=tmp_path,
+        cache=JsonCache(tmp_path),
     )
     # the law is part of the cache key: the second run is not the first one's cache
     assert len(list(tmp_path.glob("calibration-*.json"))) == 2
@@ -268,8 +270,8 @@ def test_fem_yeoh_without_stiffening_is_neo_hooke(tmp_path):
 
 def test_fem_modulus_table_drives_the_rod_model(tmp_path):
     """The E(p) table that calibrate writes is read by design files and used by shape."""
-    res = calibrate([0.01], mesh="tiny", load="cap", cache_dir=tmp_path / "cache")
-    res.write(tmp_path)
+    res = calibrate([0.01], mesh="tiny", load="cap", cache=JsonCache(tmp_path / "cache"))
+    write_calibration(res, tmp_path)
     design = tmp_path / "d.toml"
     design.write_text(
         'kind = "straight"\nlength = "40 mm"\ncavity_radius = "0.95 mm"\n'
@@ -309,7 +311,7 @@ def test_symmetric_solver_matches_a_general_solve():
     import scipy.sparse as sp
     from scipy.sparse.linalg import spsolve
 
-    from fluidrod.calibration import _SymmetricPardiso
+    from fluidrod.calibration.fem import _SymmetricPardiso
 
     rng = np.random.default_rng(5)
     a = sp.random(300, 300, density=0.02, random_state=rng)
@@ -365,7 +367,7 @@ def test_symmetric_solver_matches_a_general_solve():
 def test_closed_form_yeoh_equals_automatic_differentiation():
     """Stress and tangent of the closed-form Yeoh against felupe's tensortrax version."""
     fem = pytest.importorskip("felupe")
-    from fluidrod.calibration import _isochoric_yeoh
+    from fluidrod.calibration.fem import _isochoric_yeoh
 
     rng = np.random.default_rng(11)
     # more cells than felupe's chunk of cells, so that chunked evaluation is covered
@@ -429,13 +431,13 @@ def test_every_measured_silicone_file_reads_as_published(capsys):
     import json
     from pathlib import Path
 
-    from fluidrod.cli import main
+    from fluidrod.apps.cli import main
 
-    folder = (
-        Path(__file__).resolve().parents[2] / "shared" / "data" / "soft-robotics-materials-database"
-    )
+    # the copies in tests/data (with the database's README: source and licence)
+    folder = Path(__file__).resolve().parent / "data" / "soft-robotics-materials-database"
     shipped = Path(fr.__file__).parent / "data" / "SortaClear 40.csv"
-    files = sorted(folder.glob("*.csv")) if folder.is_dir() else []
+    files = sorted(folder.glob("*.csv"))
+    assert len(files) == 4
     for path in [*files, shipped]:
         assert (
             main(
@@ -462,8 +464,8 @@ def test_every_measured_silicone_file_reads_as_published(capsys):
 def test_builtin_sortaclear_is_the_fit_of_the_shipped_file():
     from pathlib import Path
 
-    from fluidrod.hyperelastic import SILICONES, fit_material
-    from fluidrod.testdata import read_test_data
+    from fluidrod.calibration.hyperelastic import SILICONES, fit_material
+    from fluidrod.io.testdata import read_test_data
 
     data = read_test_data(Path(fr.__file__).parent / "data" / "SortaClear 40.csv").limited(3.0)
     fit = fit_material("yeoh", {"uniaxial": (data.stretch, data.stress)})
@@ -476,7 +478,7 @@ def test_builtin_sortaclear_is_the_fit_of_the_shipped_file():
 
 
 def test_plain_csv_with_units_and_strain_in_percent(tmp_path):
-    from fluidrod.testdata import read_test_data
+    from fluidrod.io.testdata import read_test_data
 
     path = tmp_path / "ux.csv"
     path.write_text("strain [%],stress [kPa]\n0,0\n10,80\n20,150\n50,320\n")

@@ -2,7 +2,7 @@ import json
 
 import pytest
 
-from fluidrod.cli import main
+from fluidrod.apps.cli import main
 
 
 def run(capsys, *args):
@@ -175,7 +175,8 @@ def test_command_line_kernels_follow_fluidrod_numba(monkeypatch, capsys, setting
     """A command plans with the NumPy kernels unless FLUIDROD_NUMBA=1 asks for numba's
     (loading them costs more than one plan saves); the choice before is restored."""
     pytest.importorskip("numba")
-    from fluidrod import insertion, kernels
+    from fluidrod.numerics import kernels
+    from fluidrod.planning import insertion
 
     seen = []
     plan = insertion.plan_insertion
@@ -199,8 +200,8 @@ def test_command_line_kernels_follow_fluidrod_numba(monkeypatch, capsys, setting
 def test_friction_defaults_are_the_contact_models():
     """The command line's --friction defaults (literals, so that the parser does not
     import the contact model) are the contact model's DEFAULT_FRICTION."""
-    from fluidrod.cli import build_parser
-    from fluidrod.contact import DEFAULT_FRICTION
+    from fluidrod.apps.cli import build_parser
+    from fluidrod.planning.contact import DEFAULT_FRICTION
 
     parser = build_parser()
     commands = next(a for a in parser._actions if isinstance(getattr(a, "choices", None), dict))

@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fluidrod as fr
-from fluidrod.cli import main
-from fluidrod.curves import point_to_polyline_distance
+from fluidrod.apps.cli import main
+from fluidrod.numerics.curves import point_to_polyline_distance
 
 
 def sample(curve, count, noise, seed):

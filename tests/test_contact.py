@@ -14,10 +14,15 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
 import fluidrod as fr
-from fluidrod.cli import main
-from fluidrod.contact import ContactWall, carrier_contact, contact_equilibrium, forces_at_scale
-from fluidrod.curves import PlanarCurve, WallDistance
-from fluidrod.rod import FreePart
+from fluidrod.apps.cli import main
+from fluidrod.model.rod import FreePart
+from fluidrod.numerics.curves import PlanarCurve, WallDistance
+from fluidrod.planning.contact import (
+    ContactWall,
+    carrier_contact,
+    contact_equilibrium,
+    forces_at_scale,
+)
 
 E = 0.826
 RI, H, R, L = 0.95, 1.65, 3.0, 100.0
@@ -119,8 +124,8 @@ def test_no_contact_gives_exactly_zero_and_the_free_shape():
 
 
 def _paper_part(design, anatomy, free_length):
-    from fluidrod.rod import resolutions
-    from fluidrod.stylet import stylet_tip
+    from fluidrod.model.rod import resolutions
+    from fluidrod.planning.stylet import stylet_tip
 
     anat = anatomy.at_scale(design.scale)
     origin, direction = stylet_tip(anat, design.target_offset, 0.0)
@@ -209,7 +214,7 @@ def test_similar_carriers_have_similar_shapes_and_forces_by_the_square(scale):
 
 
 def test_gap_jacobian_against_finite_differences():
-    from fluidrod.contact import _Chain, _wall_normals
+    from fluidrod.planning.contact import _Chain, _wall_normals
 
     d = fr.load_design("synth-curved")
     part = _paper_part(d, fr.get_anatomy("paper-basal-turn"), 50.0)
@@ -363,7 +368,7 @@ def test_both_quadratic_programme_solvers_give_the_same_equilibrium(case, monkey
     """Lawson and Hanson's least-distance programme (the default) and the primal active
     set (the fallback where the linearised constraints cannot all hold) solve the same
     programmes: the same equilibrium."""
-    import fluidrod.contact as contact
+    import fluidrod.planning.contact as contact
 
     g = cylinder()
     part = FreePart(g, fr.ConstantModulus(E), L, 400)
@@ -401,8 +406,8 @@ def test_a_solve_that_runs_out_of_rounds_says_so(capsys):
     the total force moves over the last rounds, and the command line prints it. The
     benchmark's tip contact converges."""
     import fluidrod as fr
-    from fluidrod.cli import main
-    from fluidrod.contact import carrier_contact
+    from fluidrod.apps.cli import main
+    from fluidrod.planning.contact import carrier_contact
 
     anatomy = fr.get_anatomy("paper-basal-turn")
     straight = fr.load_design("synth-straight")

@@ -9,7 +9,7 @@ import fluidrod as fr
 if importlib.util.find_spec("elastica") is None:  # the extra is optional by design
     pytest.skip("PyElastica (the validation extra) is not installed", allow_module_level=True)
 
-from fluidrod.crosscheck import elastica_shape
+from pyelastica_model import elastica_shape
 
 
 def test_unpressurised_curved_carrier_stays_at_rest():
@@ -34,11 +34,11 @@ def test_tip_contact_force_converges_to_pyelasticas():
     damped relaxation with a penalty wall. Its tip force approaches the contact model's
     as its elements are refined (6.7 % low at 10, 2.4 % at 20 when written)."""
     import numpy as np
+    from pyelastica_model import elastica_tip_contact
     from test_contact import E, H, L, R, cylinder, flat_wall, free_tip_surface
 
-    from fluidrod.contact import contact_equilibrium
-    from fluidrod.crosscheck import elastica_tip_contact
-    from fluidrod.rod import FreePart
+    from fluidrod.model.rod import FreePart
+    from fluidrod.planning.contact import contact_equilibrium
 
     g = cylinder()
     p = 0.002

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 import fluidrod as fr
-from fluidrod.designfile import design_from_dict, load_design, save_design
+from fluidrod.io.designfile import design_from_dict, load_design, save_design
 from fluidrod.units import parse_fraction_or_length, parse_pressure_list, parse_quantity
 
 BASE = {

@@ -21,7 +21,7 @@ def test_site_builds_strictly_with_every_command(tmp_path):
         text=True,
     )
     assert done.returncode == 0, done.stderr[-3000:]
-    from fluidrod.cli import build_parser
+    from fluidrod.apps.cli import build_parser
 
     commands = next(a for a in build_parser()._actions if a.dest == "command").choices
     cli = (site / "cli" / "index.html").read_text(encoding="utf-8")

@@ -8,8 +8,8 @@ import pypdfium2 as pdfium
 import pytest
 
 import fluidrod as fr
-from fluidrod.cli import main
-from fluidrod.experiment import (
+from fluidrod.apps.cli import main
+from fluidrod.apps.experiment import (
     compare_measurements,
     evenly_spaced_pressures,
     line_spacing,

@@ -6,9 +6,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fluidrod as fr
-from fluidrod.cli import main
+from fluidrod.apps.cli import main
 from fluidrod.errors import InputError
-from fluidrod.export import (
+from fluidrod.io.export import (
     CHORDAL_FRACTION,
     FILM_FRACTION,
     SPRUE_FRACTION,
@@ -73,7 +73,9 @@ def test_mould_with_features(design):
 
 def test_drawings_round_trip_through_ezdxf(tmp_path):
     design = fr.load_design("paper-curved")
-    fr_manifest = __import__("fluidrod.export", fromlist=["export"]).export(design, "all", tmp_path)
+    fr_manifest = __import__("fluidrod.io.export", fromlist=["export"]).export(
+        design, "all", tmp_path
+    )
     assert fr_manifest["core"]["wire_diameter_mm"] == pytest.approx(1.9)
     pts, length, _ = core_form(design)
     doc = ezdxf.readfile(tmp_path / "core-form.dxf")
@@ -86,7 +88,7 @@ def test_drawings_round_trip_through_ezdxf(tmp_path):
     outline = film_outline(design)
     assert np.allclose(np.array([(p[0], p[1]) for p in film.get_points()]), outline, atol=1e-9)
     # the film's inner edge is the fibre line: at h from the cavity axis
-    d, _, _ = fr.curves.point_to_polyline_distance(outline[:50], pts)
+    d, _, _ = fr.numerics.curves.point_to_polyline_distance(outline[:50], pts)
     assert np.allclose(d[5:45], design.geometry.fibre_offset, atol=1e-3)
     for name in (
         "carrier.stl",
@@ -190,3 +192,19 @@ def test_cli_export_sizes(tmp_path, capsys):
     manifest = __import__("json").loads(capsys.readouterr().out)
     assert manifest["mould"]["sprue_diameter_mm"] == pytest.approx(0.5)
     assert manifest["tolerance_of_smallest_radius"] == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize("name", ["paper-curved", "synth-curved", "synth-straight"])
+def test_default_tolerance_keeps_the_volume_within_the_documented_fraction(name):
+    """At the default chordal tolerance (1 % of the smallest radius) the carrier's mesh is
+    within 0.7 % of the annulus integral, below it (inscribed), and the same fraction at
+    1:1 and 9.5:1 (the tolerance scales with the carrier): docs/patient.md's figure."""
+    design = fr.load_design(name)
+    losses = []
+    for factor in (1.0, 1 / 9.5):
+        scaled = design if factor == 1.0 else design.scaled(factor)
+        mesh = carrier_mesh(scaled, slot_width=0.0)
+        exact = expected_volume(scaled)
+        losses.append((exact - mesh.volume) / exact)
+    assert 0.0 < losses[0] <= 0.007
+    assert losses[1] == pytest.approx(losses[0], rel=1e-5)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fluidrod as fr
-from fluidrod.designfile import design_from_dict
+from fluidrod.io.designfile import design_from_dict
 
 
 @pytest.fixture(scope="module")

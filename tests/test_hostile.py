@@ -22,7 +22,7 @@ import pytest
 from child_process import sigint_default
 
 import fluidrod as fr
-from fluidrod.cli import main
+from fluidrod.apps.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -613,7 +613,7 @@ def test_usage_error_is_one_line_with_a_hint(capsys):
 
 
 def test_no_abbreviations_anywhere():
-    from fluidrod.cli import build_parser
+    from fluidrod.apps.cli import build_parser
 
     parser = build_parser()
     seen = []

@@ -13,7 +13,7 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.spatial import cKDTree
 
 import fluidrod as fr
-from fluidrod.curves import PlanarCurve
+from fluidrod.numerics.curves import PlanarCurve
 
 STEP = 0.05 * fr.BAR
 
@@ -119,17 +119,28 @@ def test_planner_against_a_brute_force_planner(name, steps):
     plan = fr.plan_insertion(design, anat, steps=steps)
     brute = brute_force_plan(design, anat, steps=steps)
     assert any(p is not None for p in brute)
+    compared = disagreements = 0
     for step, p in zip(plan.steps, brute, strict=True):
-        if p is None or step.pressure_grid is None:
-            # a step without an admissible grid pressure in one may have one within a grid
-            # step of an edge in the other; both must then be near the window's edge
-            assert (p is None) == (step.pressure_grid is None) or step.window is not None
+        if p is None and step.pressure_grid is None:
+            continue  # both: no admissible grid pressure
+        if (p is None) != (step.pressure_grid is None):
+            # one finds an admissible grid pressure, the other none: a window narrower
+            # than a grid step, or an edge within the two wall models' difference of a
+            # grid pressure. The pressure found lies within a grid step of the planner's
+            # window edges
+            found = p if p is not None else step.pressure_grid
+            edges = [edge for window in step.windows for edge in window]
+            assert edges, (step.index, found)
+            assert min(abs(found - e) for e in edges) <= STEP + 1e-12, (step.index, found)
+            disagreements += 1
             continue
+        compared += 1
         assert abs(step.pressure_grid - p) <= STEP + 1e-12, (step.index, step.pressure_grid, p)
+    assert compared >= 1 and disagreements <= 1, (compared, disagreements)
 
 
 def test_brute_force_planner_on_a_designed_patient():
-    from fluidrod.designer import design_carrier
+    from fluidrod.design.designer import design_carrier
 
     anat = fr.escude_anatomy(9.0, turn=math.radians(300))
     length = min(126.0, 0.9 * anat.inner.length * 9.5)
@@ -228,7 +239,7 @@ def test_tabulated_modulus_from_a_design_file_is_used_above_zero(tmp_path):
 # --------------------------------------------------------------------------- headline numbers
 def test_headline_numbers_of_the_docs():
     """The numbers README and docs/model.md state, to the digits they give."""
-    from fluidrod.designfile import builtin_synthesis
+    from fluidrod.io.designfile import builtin_synthesis
 
     syn = builtin_synthesis("curved", "paper")
     assert round(float(syn.exact_radius[0]), 2) == 3.88  # base radius of Eq. 6 at a = 5.7

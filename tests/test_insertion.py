@@ -49,12 +49,12 @@ def test_reported_clearances_are_the_exact_distance_of_the_outline(paper_anatomy
     """Every reported clearance is the smallest exact signed distance of the step's
     outline to the wall polyline (brute force), also when no pressure is admissible and
     the outline lies deep beyond a wall."""
-    from fluidrod.curves import point_to_polyline_distance
+    from fluidrod.numerics.curves import point_to_polyline_distance
 
     design = fr.load_design("synth-straight")
-    fr.insertion._FIELD_CACHE.clear()
+    fr.planning.insertion._FIELD_CACHE.clear()
     plan = fr.plan_insertion(design, paper_anatomy, steps=10, max_pressure=0.1 * BAR)
-    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    inner, outer = next(iter(fr.planning.insertion._FIELD_CACHE.values()))
     deep = 0
     for step in plan.steps:
         for reported, wall in ((step.inner, inner), (step.outer, outer)):
@@ -180,7 +180,7 @@ def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(
         if c.window is not None:
             assert a.window is not None and a.window[0] <= c.window[0] + 1e-9
     assert any("no outer wall" in w for w in plans[0].warnings)
-    fr.insertion._FIELD_CACHE.clear()  # other tests take the cached tables of the full one
+    fr.planning.insertion._FIELD_CACHE.clear()  # other tests take the cached tables of the full one
 
 
 def test_best_margins_are_the_centred_plans_within_the_tables_error():
@@ -189,7 +189,7 @@ def test_best_margins_are_the_centred_plans_within_the_tables_error():
     the plan's pressure grid is finer), at least the smaller tabulated clearance at the
     ends of the pressure range less the required clearance (the best is at least as good
     as an end), and each step's alone (the same whichever others are asked for)."""
-    from fluidrod.insertion import best_margins, plan_walls
+    from fluidrod.planning.insertion import best_margins, plan_walls
 
     design = fr.load_design("synth-curved")
     anat = fr.get_anatomy("paper-basal-turn")

@@ -5,8 +5,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from fluidrod import kernels
-from fluidrod.curves import PlanarCurve, WallDistance, _Grid, point_to_polyline_distance
+from fluidrod.numerics import kernels
+from fluidrod.numerics.curves import PlanarCurve, WallDistance, _Grid, point_to_polyline_distance
 
 numba = pytest.importorskip("numba")  # part of the `fast` extra, which `dev` installs
 
@@ -21,9 +21,9 @@ def _planned_walls(design, anatomy):
     short plan), its stylet tip (mm) and direction (rad)."""
     import fluidrod as fr
 
-    fr.insertion._FIELD_CACHE.clear()
+    fr.planning.insertion._FIELD_CACHE.clear()
     assert fr.plan_insertion(design, anatomy, steps=2).steps  # builds the tables
-    inner, outer = next(iter(fr.insertion._FIELD_CACHE.values()))
+    inner, outer = next(iter(fr.planning.insertion._FIELD_CACHE.values()))
     a = design.target_offset
     x0, y0, t0 = anatomy.at_scale(design.scale).inner.at(0.0)
     return inner, outer, (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0))), float(t0)
@@ -65,7 +65,7 @@ def test_projection_numba_equals_numpy(seed, turn, n, free_side):
 
 
 def test_the_numba_loops_read_the_wall_table_in_its_order():
-    from fluidrod import _numba_loops
+    from fluidrod.numerics import _numba_loops
 
     positions = [getattr(_numba_loops, "_" + name.upper()) for name in kernels.WallTable._fields]
     assert positions == list(range(len(kernels.WallTable._fields)))
@@ -237,15 +237,15 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
         args = (design, lf, origin, t0, inner, outer, 3e-4, 6 * BAR)
         # a required clearance that some scanned values are within the table's error of
         kernels.use_numba(False)
-        tabulated = fr.insertion._StepModel(*args).clearances(grid, -1e9)[0]
-        assert np.all(fr.insertion._StepModel(*args).clearances(grid, -1e9)[2])
+        tabulated = fr.planning.insertion._StepModel(*args).clearances(grid, -1e9)[0]
+        assert np.all(fr.planning.insertion._StepModel(*args).clearances(grid, -1e9)[2])
         req = float(tabulated[60])
         kernels.use_numba(True)
-        fused = fr.insertion._StepModel(*args)
+        fused = fr.planning.insertion._StepModel(*args)
         scan = fused.clearances(grid, req)
         single = [fused.clearance(p, w) for p in (0.0, 0.31, 0.6) for w in (inner, outer)]
         kernels.use_numba(False)
-        steps = fr.insertion._StepModel(*args)
+        steps = fr.planning.insertion._StepModel(*args)
         ref = steps.clearances(grid, req)
         ref_single = [steps.clearance(p, w) for p in (0.0, 0.31, 0.6) for w in (inner, outer)]
         kernels.use_numba(True)
@@ -256,7 +256,7 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
             np.testing.assert_allclose(c[computed], r[computed], rtol=0, atol=1e-9)
             np.testing.assert_array_equal(c >= req, r >= req)
         # computing every pressure gives the NumPy steps' values everywhere
-        every = fr.insertion._StepModel(*args).clearances(grid, req, infer=False)
+        every = fr.planning.insertion._StepModel(*args).clearances(grid, req, infer=False)
         assert np.all(every[2])
         for c, r in zip(every[:2], ref[:2], strict=True):
             np.testing.assert_allclose(c, r, rtol=0, atol=1e-9)
@@ -274,7 +274,7 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
             for k in ks:
                 assert compiled_edge(k) == brent_edge(k)
         # the scan and its edges in one compiled call: the same values and edges
-        one_call = fr.insertion._StepModel(*args)
+        one_call = fr.planning.insertion._StepModel(*args)
         joint = one_call.clearances(grid, req, xtol=1e-5)
         for c, r in zip(joint[:2], scan[:2], strict=True):
             np.testing.assert_array_equal(c, r)
@@ -298,11 +298,11 @@ def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
     import fluidrod as fr
 
     design = fr.load_design("paper-curved")
-    fr.insertion._FIELD_CACHE.clear()
+    fr.planning.insertion._FIELD_CACHE.clear()
     plain = fr.plan_insertion(design, paper_anatomy, steps=4)
     assert not kernels.numba_in_use()
     kernels.use_numba(True)
-    fr.insertion._FIELD_CACHE.clear()
+    fr.planning.insertion._FIELD_CACHE.clear()
     compiled = fr.plan_insertion(design, paper_anatomy, steps=4)
     for a, b in zip(plain.steps, compiled.steps, strict=True):
         assert a.pressure_grid == b.pressure_grid
@@ -429,7 +429,7 @@ def test_compiled_brent_gives_scipys_brentq_root_bit_for_bit(a, b, c, wiggle, lo
     of evaluations (a cubic with a wiggle: interpolation, extrapolation and bisection)."""
     from scipy.optimize import brentq
 
-    from fluidrod import _numba_loops
+    from fluidrod.numerics import _numba_loops
 
     hi = lo + width
     data = (a, b, c, wiggle)
@@ -447,7 +447,7 @@ def test_compiled_brent_gives_scipys_brentq_root_bit_for_bit(a, b, c, wiggle, lo
 
 
 def test_compiled_brent_reports_no_sign_change_and_nan():
-    from fluidrod import _numba_loops
+    from fluidrod.numerics import _numba_loops
 
     root_of = _numba_loops.brent_root_of(_cubic_with_wiggle)
     data = (0.0, 0.0, 1.0, 0.0)  # x^3 + x: one root, at 0
@@ -466,7 +466,7 @@ def test_compiled_root_search_says_where_the_table_misled_it(paper_anatomy):
 
     design = fr.load_design("paper-curved")
     inner, outer, origin, t0 = _planned_walls(design, paper_anatomy)
-    model = fr.insertion._StepModel(
+    model = fr.planning.insertion._StepModel(
         design, 0.5 * design.length, origin, t0, inner, outer, 3e-4, 6 * BAR
     )
     pressures = np.array([0.0, 0.1 * BAR])
@@ -524,8 +524,8 @@ def test_outline_point_rates_numba_equal_the_free_parts(
 ):
     """The scan kernel's outline point speeds are FreePart.outline_point_rates, bit for bit."""
     import fluidrod as fr
-    from fluidrod import _numba_loops
-    from fluidrod.rod import FreePart
+    from fluidrod.model.rod import FreePart
+    from fluidrod.numerics import _numba_loops
 
     length = 126.0
     geo = fr.CarrierGeometry(
@@ -550,7 +550,7 @@ def test_outline_distances_equal_the_separate_kernels(paper_anatomy):
 
     design = fr.load_design("paper-curved")
     inner, outer, origin, t0 = _planned_walls(design, paper_anatomy)
-    model = fr.insertion._StepModel(
+    model = fr.planning.insertion._StepModel(
         design, 0.7 * design.length, origin, t0, inner, outer, 3e-4, 0.6
     )
     pressure = 0.37
@@ -579,7 +579,7 @@ def test_each_fused_kernel_off_gives_the_same_plan_bit_for_bit(off, paper_anatom
     design = fr.load_design("synth-curved")
 
     def plan():
-        fr.insertion._FIELD_CACHE.clear()
+        fr.planning.insertion._FIELD_CACHE.clear()
         steps = fr.plan_insertion(design, paper_anatomy, steps=6, rule="centred").steps
         return [
             (s.pressure_grid, s.pressure_exact, s.window, s.windows, s.window_reason)
@@ -609,13 +609,15 @@ def test_tabulated_scan_computes_every_row_with_either_kernels(paper_anatomy):
 
     design = fr.load_design("paper-curved")
     plan = fr.plan_insertion(design, paper_anatomy, steps=3)
-    (inner, outer), parts, origin, direction = fr.insertion.plan_walls(design, paper_anatomy, plan)
+    (inner, outer), parts, origin, direction = fr.planning.insertion.plan_walls(
+        design, paper_anatomy, plan
+    )
     pressures = np.linspace(0.0, 0.6, 50)
     lf = plan.steps[-1].free_length
     args = (design, lf, origin, direction, inner, outer, 3e-4, 0.6, 5, parts[-1])
-    compiled = fr.insertion._StepModel(*args).tabulated(pressures)
+    compiled = fr.planning.insertion._StepModel(*args).tabulated(pressures)
     with kernels.fused_kernels_off("outline_clearances"):
-        twin = fr.insertion._StepModel(*args).tabulated(pressures)
+        twin = fr.planning.insertion._StepModel(*args).tabulated(pressures)
     np.testing.assert_allclose(compiled, twin, rtol=0, atol=1e-12)
     # the clearance changes along the scan (it is not one row held)
     assert np.ptp(compiled, axis=1).max() > 0.1 * design.length * 0.01
@@ -626,7 +628,7 @@ def test_design_search_finds_the_same_offset_with_either_kernels():
     the largest tabulated margins, not the exact one where round-off puts the peak
     (they once differed by 0.04 mm of offset)."""
     import fluidrod as fr
-    from fluidrod.designer import design_carrier
+    from fluidrod.design.designer import design_carrier
 
     anatomy = fr.escude_anatomy(9.23, turn=np.radians(300.0))
     length = min(126.0, 0.9 * anatomy.inner.length * 9.5)
@@ -634,7 +636,7 @@ def test_design_search_finds_the_same_offset_with_either_kernels():
     for numba in (True, False):
         kernels.use_numba(numba)
         try:
-            fr.insertion._FIELD_CACHE.clear()
+            fr.planning.insertion._FIELD_CACHE.clear()
             r = design_carrier(anatomy, kind="curved", length=length)
         finally:
             kernels.use_numba(True)
@@ -655,14 +657,16 @@ def test_peak_scan_computes_every_row_near_the_largest_clearance(design_name, pa
 
     design = fr.load_design(design_name)
     plan = fr.plan_insertion(design, paper_anatomy, steps=4)
-    (inner, outer), parts, origin, direction = fr.insertion.plan_walls(design, paper_anatomy, plan)
+    (inner, outer), parts, origin, direction = fr.planning.insertion.plan_walls(
+        design, paper_anatomy, plan
+    )
     pressures = np.linspace(0.0, 0.6, 121)
     req = plan.required_clearance
     error = max(inner.table_error, outer.table_error)
     skipped = 0
     for lf, part in zip([s.free_length for s in plan.steps], parts, strict=True):
         args = (design, lf, origin, direction, inner, outer, 3e-4, 0.6, 5, part)
-        model = fr.insertion._StepModel(*args)
+        model = fr.planning.insertion._StepModel(*args)
         ratio = part.load_ratio(pressures)
         full = kernels.outline_clearances(
             ratio, model._rod, req, False, model._tables([inner, outer])

@@ -8,9 +8,9 @@ import pytest
 from ct_patient import log_spiral_walls, segmented_points, write_points
 
 import fluidrod as fr
-from fluidrod.cli import main
-from fluidrod.curves import WallDistance
-from fluidrod.designer import design_carrier
+from fluidrod.apps.cli import main
+from fluidrod.design.designer import design_carrier
+from fluidrod.numerics.curves import WallDistance
 
 ENTRY = 2.0
 
@@ -175,19 +175,31 @@ def test_escude_patients_get_insertable_carriers(value, kind):
 
 
 def test_builtin_designed_carriers_are_insertable_and_a57_is_not(paper_anatomy):
-    from fluidrod.designfile import DESIGNED_OFFSETS
+    from fluidrod.io.designfile import DESIGNED_OFFSETS
 
     for name in ("synth-curved", "synth-straight"):
         plan = fr.plan_insertion(fr.load_design(name), paper_anatomy)
         assert plan.feasible, name
     plan = fr.plan_insertion(fr.load_design("synth-curved-a5.7"), paper_anatomy)
     assert not any(s.pressure_exact is not None for s in plan.steps)
-    # for the stated reason: at the stylet tip the gap to the inner wall, a - h - r2, is
-    # 0.22 mm against 1.26 mm required, whatever the pressure
+    # for the stated reason: at the stylet tip the gap to the inner wall is a - h - r at
+    # the carrier's point held there (s = L - Lf), whatever the pressure: 1.18 mm at the
+    # first step down to a - h - r2 = 0.22 mm at full insertion, always below the 1.26 mm
+    # required (the carrier's base points, the first and last of its outline, at 7
+    # pressures up to the limit)
+    from fluidrod.planning.insertion import plan_walls
+
     d = fr.load_design("synth-curved-a5.7")
-    gap = 5.7 - 1.65 - float(d.geometry.radius(0.0))
-    assert gap == pytest.approx(0.22, abs=0.01)
-    assert all(s.inner.clearance <= gap + 1e-6 for s in plan.steps)
+    g = d.geometry
+    assert 5.7 - 1.65 - float(g.radius(0.0)) == pytest.approx(0.22, abs=0.01)
+    walls, parts, _, _ = plan_walls(d, paper_anatomy, plan)
+    pressures = np.linspace(0.0, plan.max_pressure, 7)
+    for step, part in zip(plan.steps, parts, strict=True):
+        base = part(pressures).outline(5)[:, [0, -1]].reshape(-1, 2)
+        at_tip = walls[0](base)[0].reshape(len(pressures), 2).min(axis=1)
+        gap = 5.7 - 1.65 - float(g.radius(g.length - step.free_length))
+        np.testing.assert_allclose(at_tip, gap, atol=1e-6)
+        assert gap < plan.required_clearance
     # the stored offsets are what the design search finds (to its tolerance)
     for kind in ("curved", "straight"):
         found = design_carrier(paper_anatomy, kind=kind, profile="cone-least-squares")
@@ -327,7 +339,7 @@ def test_where_an_earlier_step_binds_the_search_is_repeated_on_every_step(monkey
     """Where the chosen offset's plan shows an earlier step binding, the search is
     repeated on the public objective (every step's margin): the offset it then chooses
     is that objective's optimum on a grid, and the offsets tried are the repeat's."""
-    import fluidrod.designer as designer
+    import fluidrod.design.designer as designer
 
     anatomy = fr.get_anatomy("escude-A9.23")
     monkeypatch.setattr(designer, "_binds_before_the_last", lambda plan: True)

@@ -7,7 +7,7 @@ import pytest
 from matplotlib.figure import Figure
 
 import fluidrod as fr
-from fluidrod import plots
+from fluidrod.apps import plots
 
 
 @pytest.fixture(scope="module")

@@ -7,8 +7,8 @@ import sys
 from importlib import metadata
 
 import fluidrod as fr
-from fluidrod.cli import main
-from fluidrod.outputs import command_line_inputs, provenance, recorded_command
+from fluidrod.apps.cli import main
+from fluidrod.io.outputs import command_line_inputs, provenance, recorded_command
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -82,7 +82,7 @@ def test_command_line_inputs_are_existing_files_not_outputs(tmp_path):
 
 
 def test_written_json_files_carry_provenance(tmp_path):
-    from fluidrod.tables import write_json
+    from fluidrod.io.tables import write_json
 
     path = write_json(tmp_path / "r.json", {"value": 0.1 + 0.2}, inputs=[])
     data = json.loads(path.read_text())

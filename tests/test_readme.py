@@ -6,8 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from fluidrod.cli import main
-from fluidrod.report import REPORT_FILES
+from fluidrod.apps.cli import main
+from fluidrod.apps.report import REPORT_FILES
 
 ROOT = Path(__file__).resolve().parents[1]
 README = (ROOT / "README.md").read_text(encoding="utf-8")

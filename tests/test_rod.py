@@ -8,8 +8,8 @@ from hypothesis import strategies as st
 from scipy.integrate import quad
 
 import fluidrod as fr
-from fluidrod.geometry import pressure_curvature_coefficient
-from fluidrod.rod import FreePart, ProfileFibre, pressure_angle
+from fluidrod.model.geometry import pressure_curvature_coefficient
+from fluidrod.model.rod import FreePart, ProfileFibre, pressure_angle
 
 
 def uniform_rod(r=2.5, ri=0.95, h=1.65, length=126.0, kind="straight"):

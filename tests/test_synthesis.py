@@ -4,8 +4,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import fluidrod as fr
-from fluidrod.curves import WallDistance
-from fluidrod.synthesis import exact_radius, max_reachable_curvature
+from fluidrod.design.synthesis import exact_radius, max_reachable_curvature
+from fluidrod.numerics.curves import WallDistance
 
 INPUTS = dict(
     pressure=0.6,
@@ -111,7 +111,7 @@ def test_builtin_synth_designs():
 def test_radius_fit_is_the_bounded_optimum():
     from scipy.optimize import least_squares
 
-    from fluidrod.synthesis import _fit_radii
+    from fluidrod.design.synthesis import _fit_radii
 
     def residuals(target):
         # a smooth nonlinear fit with its optimum at ``target``

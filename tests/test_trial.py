@@ -17,10 +17,10 @@ import pytest
 from child_process import sigint_default
 
 import fluidrod as fr
-from fluidrod.cli import main
-from fluidrod.insertion import plan_walls
-from fluidrod.trial import TrialSpec, read_trial, run_trial
-from fluidrod.uncertainty import Perturbations, Uncertainty, plan_robustness
+from fluidrod.apps.cli import main
+from fluidrod.apps.trial import TrialSpec, read_trial, run_trial
+from fluidrod.planning.insertion import plan_walls
+from fluidrod.planning.uncertainty import Perturbations, Uncertainty, plan_robustness
 
 
 def _table(folder):
@@ -49,7 +49,7 @@ def test_robustness_against_a_plain_loop(paper_anatomy):
     perturbed carrier (modulus, radius), the stylet moved along the wall, the walls
     displaced, each step's exact clearances at the plan's pressure (plus the pressure
     error)."""
-    from fluidrod.uncertainty import _stylet_tips, _wall_shift
+    from fluidrod.planning.uncertainty import _stylet_tips, _wall_shift
 
     d = fr.load_design("synth-straight")
     plan = fr.plan_insertion(d, paper_anatomy, rule="centred", steps=4)
@@ -97,22 +97,37 @@ def test_robustness_against_a_plain_loop(paper_anatomy):
     del origin, direction
 
 
-def test_robustness_is_fast_enough_to_vectorise(paper_anatomy):
+def test_robustness_is_the_fraction_of_perturbed_insertions_that_stay_clear(paper_anatomy):
+    """1,000 perturbations in one vectorised call: the probability is the fraction whose
+    every step keeps the required clearance; an independent sample agrees within four
+    binomial standard errors; the same generator state gives the same result."""
     d = fr.load_design("synth-curved")
     plan = fr.plan_insertion(d, paper_anatomy, rule="centred")
     r = plan_robustness(d, paper_anatomy, plan, count=1000, rng=3)
-    assert r.count == 1000 and 0.0 <= r.probability_clear <= 1.0
-    assert r.step_margins.shape == (1000, 10)
-    # the same generator state gives the same perturbations and result
+    assert r.count == 1000 and r.step_margins.shape == (1000, 10)
+    assert r.probability_clear == np.mean(np.all(r.step_margins >= 0.0, axis=1))
+    np.testing.assert_array_equal(r.smallest_margin, r.step_margins.min(axis=1))
+    other = plan_robustness(d, paper_anatomy, plan, count=1000, rng=4)
+    p = 0.5 * (r.probability_clear + other.probability_clear)
+    assert 0.05 < p < 0.95  # neither always nor never clear: the estimate is informative
+    assert abs(r.probability_clear - other.probability_clear) <= 4 * math.sqrt(
+        2 * p * (1 - p) / 1000
+    )
     again = plan_robustness(d, paper_anatomy, plan, count=1000, rng=3)
     np.testing.assert_array_equal(r.smallest_margin, again.smallest_margin)
 
 
 def test_forces_where_perturbations_touch(paper_anatomy):
+    """With ``forces``, the contact forces of the first perturbations that touch a wall
+    (a margin below minus the required clearance): as many as asked for where that many
+    touch, each pushing (a positive force)."""
     d = fr.load_design("synth-curved-a5.7")
     plan = fr.plan_insertion(d, paper_anatomy, rule="centred", steps=3)
     r = plan_robustness(d, paper_anatomy, plan, count=40, rng=2, forces=3)
-    assert r.forces_evaluated >= 0 and (r.max_force is None or r.max_force >= 0)
+    touching = np.flatnonzero((r.step_margins + plan.required_clearance < 0.0).any(axis=1))
+    assert touching.size >= 1
+    assert r.forces_evaluated == min(3, touching.size)
+    assert r.max_force is not None and 0.0 < r.max_force < 1.0  # N at 9.5:1
 
 
 # --------------------------------------------------------------------------- trials
@@ -248,7 +263,7 @@ def test_the_command_lines_default_trial_is_the_apis(tmp_path):
     """The same inputs give one digest from the command line and from the Python API
     (the pressure SD's default once differed in the last bit: 0.1 * BAR against the
     parsed "0.1bar"), so a trial begun from one can be finished from the other."""
-    from fluidrod.trial import TrialSpec
+    from fluidrod.apps.trial import TrialSpec
 
     out = tmp_path / "t"
     args = ["trial", "--patients", "2", "--perturbations", "2", "--seed", "0", "-q"]

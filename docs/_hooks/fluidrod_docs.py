@@ -62,7 +62,7 @@ def _parsers():
     """(command, parser) for every command and sub-command, depth first."""
     import argparse
 
-    from fluidrod.cli import build_parser
+    from fluidrod.apps.cli import build_parser
 
     def walk(name, parser):
         yield name, parser
@@ -96,7 +96,7 @@ def _keys(data, prefix="") -> list[str]:
 
 
 def _json_keys() -> str:
-    from fluidrod.cli import main
+    from fluidrod.apps.cli import main
 
     parts = []
     with tempfile.TemporaryDirectory() as tmp:

@@ -14,20 +14,21 @@ Units: mm, N, MPa (pressures in the API are MPa; 1 bar = 0.1 MPa = ``fluidrod.BA
 2.546
 """
 
-from ._version import __version__
-from .anatomy_file import get_anatomy, load_anatomy_file, save_anatomy
-from .cochlea import Anatomy, escude_anatomy, polynomial_wall
-from .curves import PlanarCurve, WallDistance, integrate_tangent
-from .design import Design
-from .designfile import builtin_designs, design_to_toml, load_design, save_design
-from .errors import (
+from fluidrod._version import __version__
+from fluidrod.anatomy.cochlea import Anatomy, escude_anatomy, polynomial_wall
+from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
+from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
+from fluidrod.errors import (
     AnatomyError,
     DesignError,
     FluidrodError,
     InputError,
     UnreachableTargetError,
 )
-from .geometry import (
+from fluidrod.io.anatomy_file import get_anatomy, load_anatomy_file, read_wall_points, save_anatomy
+from fluidrod.io.designfile import builtin_designs, design_to_toml, load_design, save_design
+from fluidrod.model.design import Design
+from fluidrod.model.geometry import (
     CarrierGeometry,
     ConicalProfile,
     ConstantCurvature,
@@ -38,12 +39,11 @@ from .geometry import (
     pressure_moment,
     second_moment_of_area,
 )
-from .insertion import InsertionPlan, InsertionStep, plan_insertion
-from .material import ConstantModulus, TabulatedModulus
-from .rod import Shape, conical_pressure_angle, shape
-from .synthesis import SynthesisResult, exact_radius, synthesize
-from .units import BAR, parse_quantity
-from .wallfit import WallFit, anatomy_from_points, fit_wall, read_wall_points
+from fluidrod.model.material import ConstantModulus, TabulatedModulus
+from fluidrod.model.rod import Shape, conical_pressure_angle, shape
+from fluidrod.numerics.curves import PlanarCurve, WallDistance, integrate_tangent
+from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
+from fluidrod.units import BAR, parse_quantity
 
 __all__ = [
     "BAR",

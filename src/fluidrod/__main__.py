@@ -1,7 +1,7 @@
-"""``python -m fluidrod``: the command line (:mod:`fluidrod.cli`)."""
+"""``python -m fluidrod``: the command line (:mod:`fluidrod.apps.cli`)."""
 
 import sys
 
-from .cli import main
+from fluidrod.apps.cli import main
 
 sys.exit(main())

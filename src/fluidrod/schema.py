@@ -12,7 +12,7 @@ import math
 from collections.abc import Iterable
 from typing import Any
 
-from .errors import InputError
+from fluidrod.errors import InputError
 
 __all__ = ["check_count", "check_keys", "check_table", "nearest"]
 

@@ -14,7 +14,7 @@ import re
 from functools import lru_cache
 from typing import Any
 
-from .errors import InputError
+from fluidrod.errors import InputError
 
 __all__ = [
     "BAR",

@@ -1,0 +1,478 @@
+"""Figures (matplotlib, headless): PNG, SVG or PDF by the file's extension.
+
+Every function takes the result object(s) and a path and returns the path. Lengths are
+drawn in mm, pressures in bar.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from fluidrod.errors import InputError
+from fluidrod.io.outputs import atomic_write
+
+if TYPE_CHECKING:
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+    from fluidrod.anatomy.cochlea import Anatomy
+    from fluidrod.anatomy.wallfit import WallFit
+    from fluidrod.design.synthesis import SynthesisResult
+    from fluidrod.model.rod import Shape
+    from fluidrod.planning.insertion import InsertionPlan
+
+__all__ = [
+    "animate_insertion",
+    "figure",
+    "plot_cochlea",
+    "plot_fit",
+    "plot_insertion",
+    "plot_pressures",
+    "plot_shape",
+    "plot_synthesis_profile",
+    "plot_synthesis_shapes",
+    "save_figure",
+]
+
+_FORMATS = {".png", ".svg", ".pdf"}
+
+
+def figure(width: float = 7.0, height: float = 5.0) -> Figure:
+    """A new matplotlib figure of ``width`` x ``height`` inches, constrained layout (not
+    attached to pyplot: no display, safe in worker processes)."""
+    from matplotlib.figure import Figure
+
+    return Figure(figsize=(width, height), layout="constrained")
+
+
+def _axes(ax, width: float = 7.0, height: float = 5.0) -> tuple[Figure, Axes]:
+    """The figure and axes to draw on: ``ax``'s, or a new figure of ``width`` x
+    ``height`` inches."""
+    if ax is not None:
+        return ax.figure, ax
+    fig = figure(width, height)
+    return fig, fig.add_subplot()
+
+
+def _panels(ax, count: int, width: float, height: float) -> tuple[Figure, Sequence[Axes]]:
+    """``count`` axes side by side: the sequence ``ax`` given, or a new figure's."""
+    if ax is not None:
+        axes = list(ax) if isinstance(ax, (list, tuple)) else [ax]
+        if len(axes) != count:
+            raise InputError(f"ax: this figure has {count} panels; give {count} axes")
+        return axes[0].figure, axes
+    fig = figure(width, height)
+    return fig, list(fig.subplots(1, count))
+
+
+def _finish(fig: Figure, path: str | os.PathLike | None) -> Figure:
+    """Save the figure if ``path`` is given (the format by its extension); return it."""
+    if path is not None:
+        save_figure(fig, path)
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
+    """Save ``fig`` atomically; the format follows the extension (.png, .svg, .pdf)."""
+    path = Path(path)
+    ext = path.suffix.lower()
+    if ext not in _FORMATS:
+        raise InputError(f"plot: {path.name}: unknown format {ext!r}; use .png, .svg or .pdf")
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=150, format=ext[1:]))
+
+
+def _walls(ax: Axes, anatomy: Anatomy | None, label: bool = True) -> None:
+    if anatomy is None:
+        return
+    ax.plot(
+        anatomy.inner.x, anatomy.inner.y, color="0.2", lw=1.5, label="inner wall" if label else None
+    )
+    if anatomy.outer is not None:
+        ax.plot(
+            anatomy.outer.x,
+            anatomy.outer.y,
+            color="0.5",
+            lw=1.5,
+            label="outer wall" if label else None,
+        )
+
+
+def _outline(ax: Axes, outline: np.ndarray, color, alpha: float = 1.0, label=None) -> None:
+    closed = np.vstack([outline, outline[:1]])
+    ax.fill(closed[:, 0], closed[:, 1], color=color, alpha=0.15 * alpha, lw=0)
+    ax.plot(closed[:, 0], closed[:, 1], color=color, lw=0.8, alpha=alpha, label=label)
+
+
+def plot_shape(
+    shape: Shape,
+    path: str | os.PathLike | None = None,
+    *,
+    anatomy: Anatomy | None = None,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
+    """Fibre and outline of a carrier at each pressure of ``shape`` (mm)."""
+    import matplotlib as mpl
+
+    fig, ax = _axes(ax)
+    _walls(ax, anatomy)
+    cmap = mpl.colormaps["viridis"]
+    outline = shape.outline()
+    count = len(shape.pressures)
+    for i, p in enumerate(shape.pressures):
+        color = cmap(i / max(count - 1, 1))
+        _outline(ax, outline[i], color, alpha=0.7)
+        ax.plot(shape.x[i], shape.y[i], color=color, lw=1.2, label=f"{p * 10:.3g} bar")
+    ax.plot([0], [0], "k+", ms=10)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.set_title(title or f"free length {shape.free_length:.4g} mm")
+    if count <= 12:
+        ax.legend(fontsize=7, loc="best")
+    return _finish(fig, path)
+
+
+def plot_cochlea(
+    anatomy: Anatomy,
+    path: str | os.PathLike | None = None,
+    *,
+    offset: float | None = None,
+    ax: Sequence[Axes] | None = None,
+) -> Figure:
+    """The walls (and the fibre target at ``offset``, mm) and the inner wall's curvature
+    (two panels; ``ax``: two axes)."""
+    fig, (px, bx) = _panels(ax, 2, 10, 4.5)
+    _walls(px, anatomy)
+    if offset is not None:
+        t = anatomy.fibre_target(offset)
+        px.plot(t.x, t.y, "C1--", lw=1, label=f"fibre target (a = {offset:g} mm)")
+    px.plot([0], [0], "k+", ms=10)
+    px.set_aspect("equal")
+    px.set_xlabel("x (mm)")
+    px.set_ylabel("y (mm)")
+    px.legend(fontsize=8)
+    px.set_title(f"{anatomy.name} (scale {anatomy.scale:g}:1)")
+    bx.plot(anatomy.inner.s, anatomy.inner.curvature, label="inner wall")
+    if anatomy.outer is not None:
+        bx.plot(anatomy.outer.s, anatomy.outer.curvature, label="outer wall")
+    if np.isfinite(anatomy.valid_length):
+        bx.axvline(anatomy.valid_length, color="0.6", ls=":", label="valid length")
+    bx.set_xlabel("arc length s (mm)")
+    bx.set_ylabel("curvature (1/mm)")
+    bx.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_fit(
+    fit: WallFit, path: str | os.PathLike | None = None, *, ax: Sequence[Axes] | None = None
+) -> Figure:
+    """Fitted wall over the points, with the deviation and the curvature (three panels;
+    ``ax``: three axes)."""
+    from fluidrod.numerics.curves import WallDistance
+
+    fig, (px, bx, cx) = _panels(ax, 3, 11, 4.2)
+    wall = fit.curve.extended(fit.entry_length)
+    px.plot(fit.points[:, 0], fit.points[:, 1], ".", ms=2, color="0.5", label="points")
+    entry = f" after a {fit.entry_length:.3g} mm entry" if fit.entry_length else ""
+    px.plot(wall.x, wall.y, "C0", lw=1.2, label=f"degree {fit.degree} fit{entry}")
+    px.plot([0.0], [0.0], "k+", ms=8, label="origin (stylet tip)")
+    px.set_aspect("equal")
+    px.set_xlabel("x (mm)")
+    px.set_ylabel("y (mm)")
+    px.legend(fontsize=8)
+    signed, s = WallDistance(wall, free_side=1.0)(fit.points)
+    bx.plot(s, abs(signed), ".", ms=2)
+    bx.axhline(fit.tolerance, color="C3", ls="--", label="tolerance")
+    bx.set_xlabel("arc length (mm)")
+    bx.set_ylabel("distance to fit (mm)")
+    bx.legend(fontsize=8)
+    # the points' curvature as the turn of the smoothed points over 30 stretches (the
+    # pointwise curvature of noisy points is mostly noise)
+    edges = np.linspace(fit.smoothed.s[0], fit.smoothed.s[-1], 31)
+    turn = np.interp(edges, fit.smoothed.s, fit.smoothed.theta)
+    mean = np.diff(turn) / np.diff(edges)
+    if fit.mirrored:
+        mean = -mean
+    cx.step(edges[:-1] - fit.entry_length, mean, where="post", color="0.5", label="points (mean)")
+    bx.set_title("deviation", fontsize=9)
+    cx.plot(wall.s, wall.curvature, "C0", label="fitted wall model")
+    cx.set_xlabel("arc length (mm)")
+    cx.set_ylabel("curvature (1/mm)")
+    cx.legend(fontsize=8)
+    return _finish(fig, path)
+
+
+def plot_synthesis_profile(
+    result: SynthesisResult,
+    path: str | os.PathLike | None = None,
+    extra: Sequence[tuple[str, object]] = (),
+    *,
+    ax: Axes | None = None,
+) -> Figure:
+    """Outer radius along the carrier: exact and approximations (like the paper's Fig. 7).
+
+    ``extra`` adds ``(label, design)`` pairs, e.g. the paper's stated cone.
+    """
+    fig, ax = _axes(ax)
+    s = result.arc_length
+    ax.plot(s, result.exact_radius, "k", lw=2, label="exact r(s) (Eq. 6)")
+    for a in result.approximations[1:]:
+        ax.plot(s, a.design.geometry.radius(s), lw=1.2, label=a.label)
+    for label, design in extra:
+        ax.plot(s, design.geometry.radius(s), "--", lw=1.2, label=label)  # type: ignore[attr-defined]
+    ax.axhline(result.fibre_offset, color="0.6", ls=":", label="fibre offset h")
+    ax.axhline(result.cavity_radius, color="0.8", ls=":", label="cavity radius ri")
+    ax.set_xlabel("s from the base (mm)")
+    ax.set_ylabel("outer radius (mm)")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{result.kind} carrier, design pressure {result.pressure * 10:g} bar")
+    return _finish(fig, path)
+
+
+def plot_synthesis_shapes(
+    result: SynthesisResult,
+    path: str | os.PathLike | None = None,
+    extra: Sequence[tuple[str, object]] = (),
+    *,
+    ax: Axes | None = None,
+) -> Figure:
+    """Fibre shapes at zero and design pressure over the target (like the paper's Fig. 8)."""
+    from fluidrod.model.rod import shape
+
+    fig, ax = _axes(ax)
+    length = result.arc_length[-1]
+    keep = result.target.s <= length
+    ax.plot(
+        result.target.x[keep],
+        result.target.y[keep],
+        "k",
+        lw=3,
+        alpha=0.3,
+        label="target (over the carrier's length)",
+    )
+    designs = [(a.label, a.design) for a in result.approximations] + list(extra)
+    for i, (label, design) in enumerate(designs):
+        sh = shape(design.geometry, design.material, [0.0, result.pressure])  # type: ignore[attr-defined]
+        ax.plot(sh.x[0], sh.y[0], color=f"C{i}", lw=1, ls=":")
+        ax.plot(
+            sh.x[1],
+            sh.y[1],
+            color=f"C{i}",
+            lw=1.2,
+            label=f"{label}: 0 (dotted) / {result.pressure * 10:g} bar",
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(fontsize=7)
+    return _finish(fig, path)
+
+
+def plot_insertion(
+    plan: InsertionPlan,
+    anatomy: Anatomy,
+    path: str | os.PathLike | None = None,
+    *,
+    ax: Axes | None = None,
+) -> Figure:
+    """The carrier at every step inside the walls (like the paper's Figs. 10-11)."""
+    import matplotlib as mpl
+
+    fig, ax = _axes(ax, 7, 6)
+    anat = anatomy.at_scale(plan.scale)
+    _walls(ax, anat)
+    cmap = mpl.colormaps["plasma"]
+    n = len(plan.steps)
+    largest = max((s.max_contact_force for s in plan.steps), default=0.0)
+    arrow = 0.08 * plan.length
+    for i, step in enumerate(plan.steps):
+        color = cmap(i / max(n - 1, 1))
+        p = step.pressure_exact
+        label = f"{step.free_length_fraction:.0%}: " + ("—" if p is None else f"{p * 10:.2f} bar")
+        if step.contact_checked and step.window is None and step.contact_pressure is not None:
+            cp = step.contact_pressure
+            label = (
+                f"{step.free_length_fraction:.0%}: {cp * 10:.2f} bar, "
+                f"{step.max_contact_force:.3g} N"
+            )
+        if step.contact is not None:
+            _outline(ax, step.contact.outline, color, label=label)
+            _contact_arrows(ax, step.contact, arrow / max(largest, 1e-300))
+        else:
+            _outline(ax, step.outline, color, label=label)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    title = f"{plan.design}: insertion in {plan.anatomy}"
+    if largest > 0:
+        title += f"\ncontact forces (arrows; largest {largest:.3g} N)"
+    ax.set_title(title)
+    ax.legend(fontsize=7, loc="best")
+    return _finish(fig, path)
+
+
+def _contact_arrows(ax: Axes, eq, per_newton: float) -> None:
+    """The contact forces as arrows onto the carrier, length ``per_newton`` mm per N."""
+    for c in eq.contacts:
+        dx, dy = c.direction
+        length = c.force * per_newton
+        ax.annotate(
+            "",
+            xy=c.point,
+            xytext=(c.point[0] - dx * length, c.point[1] - dy * length),
+            arrowprops={"arrowstyle": "->", "color": "C3", "lw": 1.2},
+        )
+        ax.plot(*c.point, "o", color="C3", ms=3)
+
+
+def plot_contact(
+    eq,
+    anatomy: Anatomy,
+    path: str | os.PathLike | None = None,
+    *,
+    title: str = "",
+    ax: Axes | None = None,
+) -> Figure:
+    """The free part in equilibrium against the walls, its contact forces as arrows."""
+    fig, ax = _axes(ax, 7, 6)
+    _walls(ax, anatomy)
+    _outline(
+        ax, eq.outline, "C0", label=f"{eq.pressure * 10:.3g} bar, Lf = {eq.free_length:.4g} mm"
+    )
+    ax.plot(eq.x, eq.y, color="C0", lw=0.6, ls="--", label="fibre")
+    if eq.contacts:
+        _contact_arrows(ax, eq, 0.15 * eq.free_length / max(eq.max_force, 1e-300))
+        for c in eq.contacts:
+            ax.annotate(
+                f"{c.force:.3g} N",
+                c.point,
+                fontsize=7,
+                xytext=(4, 4),
+                textcoords="offset points",
+                color="C3",
+            )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    d = eq.to_dict()
+    ax.set_title(
+        (f"{title}: " if title else "")
+        + f"{len(eq.contacts)} contact(s), total {eq.normal_force:.3g} N "
+        f"({d['normal_force_at_1to1_mN']:.3g} mN at 1:1)",
+        fontsize=9,
+    )
+    ax.legend(fontsize=7, loc="best")
+    return _finish(fig, path)
+
+
+def plot_contact_forces(
+    plans: Sequence[tuple[str, InsertionPlan]],
+    path: str | os.PathLike | None = None,
+    *,
+    ax: Axes | None = None,
+) -> Figure:
+    """The largest contact force per step of least-force plans (N at the model's scale,
+    mN at 1:1 on the right)."""
+    fig, ax = _axes(ax, 7, 4.5)
+    scale = plans[0][1].scale if plans else 1.0
+    for label, plan in plans:
+        lf = [s.free_length_fraction for s in plan.steps]
+        ax.plot(lf, [s.max_contact_force for s in plan.steps], "o-", label=label)
+    ax.set_xlabel("free length / L")
+    ax.set_ylabel(f"largest contact force (N, {scale:g}:1)")
+    factor = 1e3 / scale**2
+
+    def to_mn(force):
+        return np.asarray(force, dtype=float) * factor
+
+    def to_n(millinewton):
+        return np.asarray(millinewton, dtype=float) / factor
+
+    right = ax.secondary_yaxis("right", functions=(to_mn, to_n))
+    right.set_ylabel("at 1:1 (mN)")
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=8)
+    ax.set_title("least-force insertion: the largest contact force per step", fontsize=9)
+    return _finish(fig, path)
+
+
+def plot_pressures(
+    plans: Sequence[InsertionPlan], path: str | os.PathLike | None = None, *, ax: Axes | None = None
+) -> Figure:
+    """Pressure against free length for several plans, windows shaded (Figs. 12-13 style)."""
+    fig, ax = _axes(ax)
+    for i, plan in enumerate(plans):
+        color = f"C{i}"
+        frac = np.array([s.free_length_fraction for s in plan.steps])
+        lo = np.array([np.nan if s.window is None else s.window[0] * 10 for s in plan.steps])
+        hi = np.array([np.nan if s.window is None else s.window[1] * 10 for s in plan.steps])
+        ax.fill_between(
+            frac,
+            lo,
+            hi,
+            color=color,
+            alpha=0.15,
+            step=None,
+            label=f"{plan.design}: admissible window",
+        )
+        ax.plot(frac, plan.pressures_exact * 10, "-", color=color, label=f"{plan.design}: exact")
+        ax.plot(
+            frac,
+            plan.pressures_grid * 10,
+            "o",
+            color=color,
+            ms=4,
+            label=f"{plan.design}: paper procedure",
+        )
+        empty = [s.free_length_fraction for s in plan.steps if s.window is None]
+        if empty:
+            ax.plot(
+                empty,
+                [0] * len(empty),
+                "x",
+                color=color,
+                ms=8,
+                label=f"{plan.design}: no admissible pressure",
+            )
+    ax.set_xlabel("free length Lf / L")
+    ax.set_ylabel("pressure (bar)")
+    ax.set_xlim(0, 1.02)
+    ax.set_ylim(bottom=0)
+    ax.legend(fontsize=7)
+    return _finish(fig, path)
+
+
+def animate_insertion(
+    plan: InsertionPlan, anatomy: Anatomy, path: str | os.PathLike, fps: int = 3
+) -> Path:
+    """A GIF of the insertion, one frame per step."""
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    path = Path(path)
+    if path.suffix.lower() != ".gif":
+        raise InputError(f"animate: {path.name}: expected a .gif file")
+    fig = figure(6, 5)
+    ax = fig.add_subplot()
+    anatomy = anatomy.at_scale(plan.scale)
+
+    def draw(k: int) -> None:
+        ax.clear()
+        _walls(ax, anatomy, label=False)
+        step = plan.steps[k]
+        _outline(ax, step.outline, "C3")
+        p = step.pressure_exact
+        ax.set_title(
+            f"{plan.design}: Lf = {step.free_length:.3g} mm, "
+            + ("no admissible pressure" if p is None else f"p = {p * 10:.2f} bar")
+        )
+        ax.set_aspect("equal")
+
+    anim = FuncAnimation(fig, draw, frames=len(plan.steps))
+    return atomic_write(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))

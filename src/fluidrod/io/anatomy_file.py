@@ -1,0 +1,443 @@
+"""Anatomy files (TOML): a patient's walls as a file the user owns, and every way to
+name an anatomy (:func:`get_anatomy`).
+
+``fluidrod cochlea fit INNER.csv --outer OUTER.csv --out patient.toml`` writes::
+
+    # fluidrod anatomy file
+    name = "patient-07"
+    scale = 1.0                        # model scale of the numbers in this file
+    description = "..."
+
+    [inner]                            # the fitted inner wall, from the origin
+    polynomial_per_mm = [0.116, 1.09e-2, 6.27e-4]   # kappa(s) = sum c_k s^k, s in mm
+    length = "13.3 mm"
+    entry_length = "1.5 mm"            # the straight entry before the origin (record)
+
+    [inner.fit]                        # record of the fit (not read back)
+    degree = 2
+    ...
+    [inner.source]                     # the points it came from (not read back)
+    file = "inner.csv"
+    sha256 = "..."
+
+    [outer]                            # the outer wall in the same frame (mm)
+    x_mm = [...]
+    y_mm = [...]
+
+Other forms of ``[inner]``: ``polynomial = [...]`` with ``length_unit = "um"`` (``s``
+in that unit, ``c_k`` per unit^(k+1)); ``points = "inner.csv"`` with ``tolerance``
+(fitted when read); ``x_mm``/``y_mm`` (a polyline). Of ``[outer]``: ``width = "1.8
+mm"``, ``width_table = {arc_length_mm = [...], width_mm = [...]}``, ``points =
+"outer.csv"`` (with inner points), ``x_mm``/``y_mm``; without ``[outer]``, the
+scala-tympani width of :func:`fluidrod.anatomy.cochlea.scala_tympani_width`. A parametric
+model instead: ``model = "escude"``, ``a_value = "9.1 mm"``, ``turn_deg = 360``.
+
+Paths are relative to the file. Every table's keys are checked: an unknown key is an
+error that names the file, the table and the nearest valid key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from fluidrod.anatomy.cochlea import (
+    Anatomy,
+    builtin_anatomies,
+    builtin_anatomy,
+    escude_anatomy,
+    is_builtin_anatomy,
+    polynomial_wall,
+    scala_tympani_width,
+)
+from fluidrod.anatomy.wallfit import anatomy_from_points
+from fluidrod.errors import AnatomyError, FluidrodError, InputError
+from fluidrod.io.outputs import atomic_write, provenance
+from fluidrod.io.tables import read_columns
+from fluidrod.numerics.curves import PlanarCurve
+from fluidrod.schema import check_keys, check_table
+from fluidrod.units import parse_quantity
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "anatomy_to_toml",
+    "file_sha256",
+    "get_anatomy",
+    "load_anatomy_file",
+    "read_wall_points",
+    "save_anatomy",
+]
+
+
+def read_wall_points(path: str | Path) -> np.ndarray:
+    """Wall points ``(N, 2)`` in mm from a CSV with columns ``x, y`` (unit in the header)."""
+    cols = read_columns(path, ["x", "y"], length_columns=["x", "y"])
+    return np.column_stack([cols["x"], cols["y"]])
+
+
+_TOP_KEYS = {
+    "name",
+    "scale",
+    "description",
+    "source",
+    "inner",
+    "outer",
+    "model",
+    "a_value",
+    "turn_deg",
+    "provenance",
+    "notes",
+}
+_INNER_KEYS = {
+    "polynomial_per_mm",
+    "polynomial",
+    "length_unit",
+    "length",
+    "entry_length",
+    "points",
+    "tolerance",
+    "max_degree",
+    "x_mm",
+    "y_mm",
+    "fit",
+    "source",
+}
+_OUTER_KEYS = {"width", "width_table", "points", "x_mm", "y_mm", "source"}
+
+
+def file_sha256(path: str | Path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def get_anatomy(name_or_path: str | Path, base_dir: str | Path | None = None) -> Anatomy:
+    """A built-in anatomy by name, or one read from a TOML anatomy file or a wall CSV
+    (inner wall points, fitted within 0.1 mm). A relative path is taken from
+    ``base_dir`` (default the working folder)."""
+    text = str(name_or_path)
+    if is_builtin_anatomy(text):
+        return builtin_anatomy(text)
+    path = Path(text)
+    if base_dir is not None and not path.is_absolute():
+        path = Path(base_dir) / path
+    if path.suffix.lower() == ".toml" and path.is_file():
+        return load_anatomy_file(path)
+    if path.suffix.lower() == ".csv" and path.is_file():
+        source = {"inner": {"file": str(path), "sha256": file_sha256(path)}}
+        return anatomy_from_points(read_wall_points(path), name=path.stem, sources=source)
+    raise InputError(
+        f"anatomy: {text!r} is neither a built-in anatomy "
+        f"({', '.join(builtin_anatomies())}) nor an existing .toml or .csv file"
+        + (f" (looked for {path})" if base_dir is not None else "")
+    )
+
+
+def load_anatomy_file(path: str | Path) -> Anatomy:
+    """Read an anatomy file; errors name the file and the key."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise InputError(f"{path}: not a valid TOML file ({exc})") from None
+    try:
+        return _from_dict(data, path.parent, path.stem)
+    except FluidrodError as exc:
+        raise type(exc)(f"{path}: {exc}") from None
+
+
+def _length(value: object, field: str) -> float:
+    length = parse_quantity(value, "length", field)
+    if not length > 0:
+        raise AnatomyError(f"{field}: {value!r}; expected a positive length")
+    return length
+
+
+def _numbers(value: object, field: str) -> np.ndarray:
+    if not isinstance(value, list) or not value:
+        raise AnatomyError(f"{field}: expected a non-empty list of numbers")
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise AnatomyError(f"{field}: expected a list of numbers")
+    array = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(array)):
+        raise AnatomyError(f"{field}: expected finite numbers")
+    return array
+
+
+def _polyline(table: dict, where: str) -> PlanarCurve:
+    x = _numbers(table.get("x_mm"), f"{where}.x_mm")
+    y = _numbers(table.get("y_mm"), f"{where}.y_mm")
+    if len(x) != len(y) or len(x) < 8:
+        raise AnatomyError(f"{where}: x_mm and y_mm need the same length, at least 8 points")
+    return PlanarCurve.from_points(x, y)
+
+
+def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
+    check_keys(d, _TOP_KEYS, "top level", AnatomyError)
+    name = str(d.get("name", default_name))
+    scale = d.get("scale", 1.0)
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
+        raise AnatomyError(f"scale: {scale!r}; expected a positive number")
+    if not math.isfinite(scale):
+        raise AnatomyError(f"scale: {scale!r}; expected a finite number")
+    description = str(d.get("description", ""))
+    if "model" in d:
+        check_keys(
+            d,
+            {
+                "name",
+                "scale",
+                "description",
+                "source",
+                "model",
+                "a_value",
+                "turn_deg",
+                "provenance",
+                "notes",
+            },
+            "top level (model)",
+            AnatomyError,
+        )
+        if d["model"] != "escude":
+            raise AnatomyError(f"model: {d['model']!r}; expected 'escude'")
+        a_value = parse_quantity(d.get("a_value"), "length", "a_value")
+        turn_deg = d.get("turn_deg", 360.0)
+        if isinstance(turn_deg, bool) or not isinstance(turn_deg, (int, float)):
+            raise AnatomyError(f"turn_deg: {turn_deg!r}; expected a number of degrees")
+        anat = escude_anatomy(a_value, math.radians(float(turn_deg)))
+        return Anatomy(
+            name=name,
+            inner=anat.inner,
+            outer=anat.outer,
+            scale=1.0,
+            valid_length=anat.valid_length,
+            description=description or anat.description,
+            source=anat.source,
+            extra=anat.extra,
+        ).at_scale(float(scale))
+    if "inner" not in d:
+        raise AnatomyError("inner: missing; expected an [inner] table")
+    inner = check_table(d["inner"], "[inner]", AnatomyError)
+    check_keys(inner, _INNER_KEYS, "[inner]", AnatomyError)
+    outer = check_table(d.get("outer", {}), "[outer]", AnatomyError)
+    check_keys(outer, _OUTER_KEYS, "[outer]", AnatomyError)
+    if sum(k in outer for k in ("width", "width_table", "points", "x_mm")) > 1:
+        raise AnatomyError("[outer]: give one of width, width_table, points and x_mm/y_mm")
+    extra: dict = {}
+    if "points" in inner:
+        tol = parse_quantity(inner.get("tolerance", "0.1 mm"), "length", "inner.tolerance")
+        max_degree = inner.get("max_degree", 8)
+        if isinstance(max_degree, bool) or not isinstance(max_degree, int):
+            raise AnatomyError(f"inner.max_degree: {max_degree!r}; expected a whole number")
+        inner_file = base / str(inner["points"])
+        sources = {"inner": {"file": str(inner["points"]), "sha256": file_sha256(inner_file)}}
+        pts = read_wall_points(inner_file)
+        opts = None
+        if "points" in outer:
+            outer_file = base / str(outer["points"])
+            opts = read_wall_points(outer_file)
+            sources["outer"] = {"file": str(outer["points"]), "sha256": file_sha256(outer_file)}
+        anat = anatomy_from_points(
+            pts,
+            opts,
+            tolerance=tol,
+            name=name,
+            scale=float(scale),
+            max_degree=max_degree,
+            sources=sources,
+        )
+        if description:
+            anat = replace(anat, description=description)
+        if opts is None and outer:
+            anat = replace(anat, outer=_outer(anat, outer))
+        return anat
+    coeffs: list[float] | None = None
+    if "polynomial" in inner:
+        if "polynomial_per_mm" in inner:
+            raise AnatomyError("[inner]: give polynomial or polynomial_per_mm, not both")
+        # coefficients in (length unit)^-(k+1) with s in that unit
+        if "length_unit" not in inner:
+            raise InputError(
+                "inner.length_unit: missing; polynomial needs the unit of s, e.g. 'mm' or 'um'"
+            )
+        unit = parse_quantity(f"1 {inner['length_unit']}", "length", "inner.length_unit")
+        raw = _numbers(inner["polynomial"], "inner.polynomial")
+        coeffs = [float(c) / unit ** (k + 1) for k, c in enumerate(raw)]
+    elif "polynomial_per_mm" in inner:
+        coeffs = [float(c) for c in _numbers(inner["polynomial_per_mm"], "inner.polynomial_per_mm")]
+    entry = (
+        parse_quantity(inner["entry_length"], "length", "inner.entry_length")
+        if "entry_length" in inner
+        else 0.0
+    )
+    if not entry >= 0:
+        raise AnatomyError(f"inner.entry_length: {entry:g} mm; expected >= 0")
+    if coeffs is not None:
+        length = _length(inner.get("length"), "inner.length")
+        wall = polynomial_wall(coeffs, length)
+        valid = length
+    elif "x_mm" in inner:
+        wall = _polyline(inner, "inner")
+        valid = wall.length
+    else:
+        raise AnatomyError(
+            "inner: expected polynomial_per_mm (with length), polynomial with length_unit, "
+            "points, or x_mm and y_mm"
+        )
+    for key in ("fit", "source"):
+        if key in inner:
+            extra[key if key == "fit" else "sources"] = (
+                inner[key] if key == "fit" else {"inner": inner[key]}
+            )
+    if "source" in outer:
+        extra.setdefault("sources", {})["outer"] = outer["source"]
+    if "notes" in d:
+        extra["notes"] = [str(n) for n in d["notes"]] if isinstance(d["notes"], list) else []
+    anat = Anatomy(
+        name=name,
+        inner=wall,
+        outer=None,
+        scale=float(scale),
+        valid_length=valid,
+        description=description,
+        source=str(d.get("source", "anatomy file")),
+        inner_polynomial=None if coeffs is None else tuple(coeffs),
+        entry_length=entry,
+        extra=extra,
+    )
+    if outer or "outer" not in d:
+        anat = replace(anat, outer=_outer(anat, outer))
+    return anat
+
+
+def _outer(anat: Anatomy, outer: dict) -> PlanarCurve:
+    inner = anat.inner
+    if "x_mm" in outer or "y_mm" in outer:
+        return _polyline(outer, "outer")
+    if "width" in outer:
+        width = np.full(inner.s.shape, _length(outer["width"], "outer.width"))
+    elif "width_table" in outer:
+        t = check_table(outer["width_table"], "[outer.width_table]", AnatomyError)
+        check_keys(t, {"arc_length_mm", "width_mm"}, "[outer.width_table]", AnatomyError)
+        s = _numbers(t.get("arc_length_mm"), "outer.width_table.arc_length_mm")
+        w = _numbers(t.get("width_mm"), "outer.width_table.width_mm")
+        if len(s) != len(w) or np.any(np.diff(s) <= 0):
+            raise AnatomyError(
+                "outer.width_table: arc_length_mm (increasing) and width_mm of one length"
+            )
+        width = np.interp(inner.s, s, w)
+    elif "points" in outer:
+        raise AnatomyError("outer.points: needs inner.points too (one frame)")
+    else:
+        width = scala_tympani_width(inner.theta) * anat.scale
+    if np.any(width <= 0):
+        raise AnatomyError("outer: the width must be positive")
+    return inner.offset(-width)
+
+
+# --------------------------------------------------------------------------- writing
+def _array(values, digits: str = "r", per_line: int = 6) -> str:
+    """A TOML array of numbers, ``per_line`` a line (``digits``: 'r' for repr, else a
+    format spec such as '.6f', used only if every value reads back the same)."""
+    floats = [float(v) for v in values]
+    if digits != "r" and any(float(format(v, digits)) != v for v in floats):
+        digits = "r"
+    text = [repr(v) if digits == "r" else format(v, digits) for v in floats]
+    if len(text) <= per_line:
+        return "[" + ", ".join(text) + "]"
+    lines = [", ".join(text[i : i + per_line]) for i in range(0, len(text), per_line)]
+    return "[\n    " + ",\n    ".join(lines) + ",\n]"
+
+
+def _string(value: str) -> str:
+    import json
+
+    return json.dumps(value, ensure_ascii=False)
+
+
+def _scalar(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value) if isinstance(value, float) else str(value)
+    if isinstance(value, str):
+        return _string(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_scalar(v) for v in value) + "]"
+    return _string(str(value))
+
+
+def anatomy_to_toml(anatomy: Anatomy) -> str:
+    """The anatomy as a self-contained anatomy file (reads back to the same walls)."""
+    lines = [
+        "# fluidrod anatomy file: the walls of a scala tympani in the anatomy frame",
+        "# (origin at the end of the inner wall's straight entry, tangent +x, turning left)",
+        f"name = {_string(anatomy.name)}",
+        f"scale = {float(anatomy.scale)!r}",
+    ]
+    if anatomy.description:
+        lines.append(f"description = {_string(anatomy.description)}")
+    if anatomy.source:
+        lines.append(f"source = {_string(anatomy.source)}")
+    notes = anatomy.extra.get("notes") or []
+    if notes:
+        lines.append(f"notes = {_scalar(list(notes))}")
+    lines += ["", "[inner]"]
+    if anatomy.inner_polynomial is not None:
+        length = anatomy.inner.length
+        lines.append(f"polynomial_per_mm = {_array(anatomy.inner_polynomial)}")
+        lines.append(f'length = "{length!r} mm"')
+    else:
+        lines.append(f"x_mm = {_array(anatomy.inner.x, '.6f')}")
+        lines.append(f"y_mm = {_array(anatomy.inner.y, '.6f')}")
+    if anatomy.entry_length:
+        lines.append(f'entry_length = "{anatomy.entry_length!r} mm"')
+    fit = anatomy.extra.get("fit")
+    if fit:
+        lines += ["", "[inner.fit]  # how the wall was fitted (a record, not read back)"]
+        for key in (
+            "degree",
+            "entry_length_mm",
+            "max_deviation_mm",
+            "rms_deviation_mm",
+            "tolerance_mm",
+            "points",
+            "reversed",
+        ):
+            if key in fit:
+                lines.append(f"{key} = {_scalar(fit[key])}")
+        pose = fit.get("pose", {})
+        for key, value in pose.items():
+            lines.append(f"{key} = {_scalar(value)}")
+    sources = anatomy.extra.get("sources") or {}
+    if "inner" in sources:
+        lines += ["", "[inner.source]"]
+        lines += [f"{k} = {_scalar(v)}" for k, v in sources["inner"].items()]
+    if anatomy.outer is not None:
+        lines += ["", "[outer]"]
+        lines.append(f"x_mm = {_array(anatomy.outer.x, '.6f')}")
+        lines.append(f"y_mm = {_array(anatomy.outer.y, '.6f')}")
+        if "outer" in sources:
+            lines += ["", "[outer.source]"]
+            lines += [f"{k} = {_scalar(v)}" for k, v in sources["outer"].items()]
+    lines += ["", "[provenance]  # what wrote this file (a record, not read back)"]
+    made = provenance()
+    lines.append(f"fluidrod = {_string(made['fluidrod'])}")
+    lines.append(f"command = {_scalar(made['command'])}")
+    lines.append(f"python = {_string(made['python'])}")
+    deps = ", ".join(f"{k} = {_string(v)}" for k, v in made["dependencies"].items())
+    lines.append(f"dependencies = {{ {deps} }}")
+    return "\n".join(lines) + "\n"
+
+
+def save_anatomy(anatomy: Anatomy, path: str | Path) -> Path:
+    """Write an anatomy file atomically."""
+    return atomic_write(path, anatomy_to_toml(anatomy))

@@ -1,0 +1,1468 @@
+r"""Insertion planning with a stylet and fluidic actuation (SPEC §7).
+
+The stylet holds the proximal part straight and stays put at the stylet tip while the
+carrier is pushed on, so at step ``i`` of ``n`` a distal free length
+``Lf = i L / n`` has left it. The free part is clamped at the stylet tip, tangent to the
+stylet axis, with the carrier's own radius and intrinsic curvature at each material
+point (:func:`fluidrod.model.rod.shape`). For each step fluidrod finds
+
+1. the pressure of the paper's procedure: raise ``p`` from 0 in steps ``dp``; at the
+   first violation of the clearance take the previous step. A straight carrier takes
+   the **highest** admissible pressure so reached, a curved carrier the **lowest**
+   admissible one. (When ``p = 0`` itself is not admissible, the search first raises
+   ``p`` until it is; the paper's text does not cover that case.)
+2. the exact admissible window ``[p_min, p_max]`` from both walls, by Brent root
+   finding on the clearances bracketed on the same grid, and the exact pressure at
+   its edge (``p_max`` straight, ``p_min`` curved).
+
+The clearance is the smallest signed distance from the carrier's outline in the plane
+(both sides along the whole free part and the tip face) to each wall; penetration is
+negative. Inner and outer stylets are modelled alike (both clamp the carrier at the
+stylet tip, tangent to its axis); the choice is recorded. Lengths in mm, pressures in
+MPa (reported also in bar).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from fluidrod.anatomy.cochlea import Anatomy
+from fluidrod.errors import InputError
+from fluidrod.model.design import Design
+from fluidrod.model.material import ConstantModulus, TabulatedModulus
+from fluidrod.model.rod import FreePart, Shape, resolutions
+from fluidrod.numerics.curves import WallDistance
+from fluidrod.numerics.kernels import (
+    LoadLaw,
+    OutlineArrays,
+    WallTable,
+    clearance_roots,
+    fused_kernel_in_use,
+    outline_clearances,
+    outline_distances,
+    peak_clearances,
+    step_scan,
+)
+from fluidrod.planning.contact import (
+    DEFAULT_FRICTION,
+    ContactEquilibrium,
+    ContactWall,
+    contact_equilibrium,
+    forces_at_scale,
+)
+from fluidrod.planning.stylet import facing_walls, stylet_tip
+from fluidrod.schema import check_count
+from fluidrod.units import BAR, as_internal
+
+__all__ = [
+    "MAX_GRID",
+    "MAX_STEPS",
+    "InsertionPlan",
+    "InsertionStep",
+    "WallClearance",
+    "best_margins",
+    "plan_insertion",
+    "plan_walls",
+]
+
+#: Most steps of a plan.
+MAX_STEPS = 1000
+#: Most pressures of a step's scan (the pressure limit over the pressure step).
+MAX_GRID = 100_000
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class WallClearance:
+    """Smallest clearance to one wall and where it occurs.
+
+    Attributes
+    ----------
+    clearance : float
+        Signed smallest distance (mm); negative means penetration.
+    carrier_s : float
+        Free coordinate (mm from the stylet tip) of the carrier point where it occurs.
+    side : str
+        ``"left"``, ``"right"`` or ``"tip"`` of the carrier's outline.
+    point : tuple
+        That point (mm).
+    wall_s : float
+        Arc length of the nearest wall point (mm, negative on the straight part).
+    """
+
+    clearance: float
+    carrier_s: float
+    side: str
+    point: tuple[float, float]
+    wall_s: float
+
+    def to_dict(self) -> dict:
+        return {
+            "clearance_mm": self.clearance,
+            "carrier_s_mm": self.carrier_s,
+            "side": self.side,
+            "point_mm": list(self.point),
+            "wall_s_mm": self.wall_s,
+        }
+
+
+@dataclass(frozen=True, repr=False)
+class InsertionStep:
+    """One step of an insertion plan (pressures in MPa, lengths in mm)."""
+
+    index: int
+    free_length: float
+    free_length_fraction: float
+    pressure_grid: float | None
+    pressure_exact: float | None
+    window: tuple[float, float] | None
+    windows: tuple[tuple[float, float], ...]
+    window_reason: str
+    inner: WallClearance
+    outer: WallClearance | None
+    inner_at_grid: float | None
+    outer_at_grid: float | None
+    outline: FloatArray = field(repr=False)
+    fibre: FloatArray = field(repr=False)
+    #: smallest clearance to both walls less the required one (mm) at ``pressure_exact``
+    #: (with the centred rule where there is no window: at the least bad pressure)
+    margin: float | None = None
+    #: the pressure (MPa) of ``margin``: ``pressure_exact``, or with the centred rule and
+    #: no window the pressure of the largest (negative) margin
+    margin_pressure: float | None = None
+    #: with the centred rule: the largest smallest margin (mm) over all pressures (the
+    #: centred pressure's ``margin`` is within 10 % of it)
+    best_margin: float | None = None
+    #: with contact: the equilibrium against the walls at ``contact_pressure`` (None for a
+    #: step with a window, whose force is 0, or without contact at that pressure)
+    contact: ContactEquilibrium | None = field(default=None, repr=False)
+    #: with contact: the pressure (MPa) of the step: ``pressure_exact`` where there is a
+    #: window, else the one with the smallest largest contact force
+    contact_pressure: float | None = None
+    contact_checked: bool = False
+
+    @property
+    def contact_force(self) -> float:
+        """Sum of the normal contact forces (N, model scale); 0 without contact."""
+        return 0.0 if self.contact is None else self.contact.normal_force
+
+    @property
+    def max_contact_force(self) -> float:
+        """The largest contact force (N, model scale); 0 without contact."""
+        return 0.0 if self.contact is None else self.contact.max_force
+
+    def __repr__(self) -> str:
+        p = "no pressure" if self.pressure_exact is None else f"{self.pressure_exact / BAR:.3g} bar"
+        window = (
+            "no window"
+            if self.window is None
+            else f"window {self.window[0] / BAR:.3g}-{self.window[1] / BAR:.3g} bar"
+        )
+        margin = "" if self.margin is None else f", margin {self.margin:.3g} mm"
+        return (
+            f"InsertionStep({self.index}, free length {self.free_length:.4g} mm, {p}, "
+            f"{window}{margin})"
+        )
+
+    def to_dict(self, with_contour: bool = False, scale: float = 1.0) -> dict:
+        """JSON-ready (``scale``: the plan's model scale, for the forces at 1:1)."""
+
+        def bar(p: float | None) -> float | None:
+            return None if p is None else p / BAR
+
+        out: dict = {
+            "step": self.index,
+            "free_length_mm": self.free_length,
+            "free_length_fraction": self.free_length_fraction,
+            "pressure_bar": bar(self.pressure_grid),
+            "pressure_exact_bar": bar(self.pressure_exact),
+            "window_bar": None if self.window is None else [bar(v) for v in self.window],
+            "windows_bar": [[bar(a), bar(b)] for a, b in self.windows],
+            "window_reason": self.window_reason,
+            "clearance_inner_mm": self.inner.clearance,
+            "clearance_outer_mm": None if self.outer is None else self.outer.clearance,
+            "inner": self.inner.to_dict(),
+            "outer": None if self.outer is None else self.outer.to_dict(),
+            "clearance_inner_at_grid_pressure_mm": self.inner_at_grid,
+            "clearance_outer_at_grid_pressure_mm": self.outer_at_grid,
+            "margin_mm": self.margin,
+            "margin_pressure_bar": bar(self.margin_pressure),
+            "best_margin_mm": self.best_margin,
+        }
+        if self.contact_checked:
+            out["contact_pressure_bar"] = bar(self.contact_pressure)
+            out["contact_force_N"] = self.contact_force
+            out["max_contact_force_N"] = self.max_contact_force
+            out["contact_force_at_1to1_mN"] = 1e3 * forces_at_scale(self.contact_force, scale)
+            out["max_contact_force_at_1to1_mN"] = 1e3 * forces_at_scale(
+                self.max_contact_force, scale
+            )
+            out["insertion_force_N"] = 0.0 if self.contact is None else self.contact.insertion_force
+            out["contacts"] = (
+                [] if self.contact is None else [c.to_dict(scale) for c in self.contact.contacts]
+            )
+        if with_contour:
+            out["outline_mm"] = self.outline.tolist()
+            out["fibre_mm"] = self.fibre.tolist()
+        return out
+
+
+def _bar_list(pressures: FloatArray) -> str:
+    """``[0.54, 1.02, -, ...]``: pressures (MPa) in bar, '-' where there is none."""
+    return "[" + ", ".join("-" if np.isnan(p) else f"{p / BAR:.3g}" for p in pressures) + "]"
+
+
+_HTML_COLUMNS = (
+    "step",
+    "free_length_mm",
+    "pressure_exact_bar",
+    "window_min_bar",
+    "window_max_bar",
+    "clearance_inner_mm",
+    "clearance_outer_mm",
+    "margin_mm",
+)
+
+
+@dataclass(frozen=True, repr=False)
+class InsertionPlan:
+    """A whole insertion plan (see module docstring)."""
+
+    design: str
+    anatomy: str
+    kind: str
+    stylet: str
+    length: float
+    required_clearance: float
+    pressure_step: float
+    max_pressure: float
+    stylet_position: float
+    scale: float
+    steps: tuple[InsertionStep, ...]
+    warnings: tuple[str, ...] = ()
+    #: how each step's pressure is chosen: ``"paper"`` (the window's edge) or
+    #: ``"centred"`` (the largest smallest margin to both walls)
+    rule: str = "paper"
+    #: the fibre-to-inner-wall offset at the stylet tip (mm) and the quadrature's
+    #: tolerance the plan used (to rebuild its steps: :func:`plan_walls`)
+    offset: float | None = None
+    tolerance: float = 3e-4
+    field_spacing: float = 1 / 80
+
+    @property
+    def feasible(self) -> bool:
+        """Whether every step has an admissible pressure."""
+        return all(s.pressure_exact is not None for s in self.steps)
+
+    @property
+    def min_margin(self) -> float | None:
+        """Smallest margin (mm) over the steps (``None`` if some step has none)."""
+        margins = [s.margin for s in self.steps]
+        return None if any(m is None for m in margins) else min(margins)  # type: ignore[type-var]
+
+    @property
+    def pressures_grid(self) -> FloatArray:
+        return np.array(
+            [np.nan if s.pressure_grid is None else s.pressure_grid for s in self.steps]
+        )
+
+    @property
+    def pressures_exact(self) -> FloatArray:
+        return np.array(
+            [np.nan if s.pressure_exact is None else s.pressure_exact for s in self.steps]
+        )
+
+    def to_dict(self, with_contour: bool = False) -> dict:
+        return {
+            "design": self.design,
+            "anatomy": self.anatomy,
+            "kind": self.kind,
+            "stylet": self.stylet,
+            "length_mm": self.length,
+            "required_clearance_mm": self.required_clearance,
+            "required_clearance_percent_of_L": 100 * self.required_clearance / self.length,
+            "pressure_step_bar": self.pressure_step / BAR,
+            "max_pressure_bar": self.max_pressure / BAR,
+            "stylet_position_mm": self.stylet_position,
+            "scale": self.scale,
+            "rule": self.rule,
+            "feasible": self.feasible,
+            "feasible_steps": sum(s.pressure_exact is not None for s in self.steps),
+            "min_margin_mm": self.min_margin,
+            "warnings": list(self.warnings),
+            "steps": [s.to_dict(with_contour, self.scale) for s in self.steps],
+        }
+
+    def __repr__(self) -> str:
+        feasible = sum(s.pressure_exact is not None for s in self.steps)
+        margin = "" if self.min_margin is None else f", smallest margin {self.min_margin:.3g} mm"
+        return (
+            f"InsertionPlan({self.design!r} in {self.anatomy!r}, {self.rule} rule, "
+            f"{feasible}/{len(self.steps)} steps feasible{margin}, "
+            f"pressures {_bar_list(self.pressures_exact)} bar)"
+        )
+
+    def _repr_html_(self) -> str:
+        from fluidrod.display import html_table
+
+        header, rows = self.csv_rows()
+        keep = [header.index(k) for k in _HTML_COLUMNS]
+        return html_table(
+            [header[i] for i in keep],
+            ([r[i] for i in keep] for r in rows),
+            caption=repr(self),
+        )
+
+    def to_frame(self) -> Any:
+        """One row per step (the columns of the plan's CSV): a pandas DataFrame."""
+        from fluidrod.display import data_frame
+
+        return data_frame(*self.csv_rows())
+
+    def csv_rows(self) -> tuple[list[str], list[list[object]]]:
+        header = [
+            "step",
+            "free_length_mm",
+            "free_length_fraction",
+            "pressure_bar",
+            "pressure_exact_bar",
+            "window_min_bar",
+            "window_max_bar",
+            "clearance_inner_mm",
+            "inner_at_s_mm",
+            "clearance_outer_mm",
+            "outer_at_s_mm",
+            "margin_mm",
+            "window_reason",
+        ]
+        rows = []
+        for s in self.steps:
+            d = s.to_dict()
+            rows.append(
+                [
+                    s.index,
+                    s.free_length,
+                    s.free_length_fraction,
+                    d["pressure_bar"],
+                    d["pressure_exact_bar"],
+                    None if s.window is None else s.window[0] / BAR,
+                    None if s.window is None else s.window[1] / BAR,
+                    s.inner.clearance,
+                    s.inner.carrier_s,
+                    None if s.outer is None else s.outer.clearance,
+                    None if s.outer is None else s.outer.carrier_s,
+                    s.margin,
+                    s.window_reason,
+                ]
+            )
+        return header, rows
+
+
+class _StepModel:
+    """Clearances of one step's free part as a function of pressure (vectorised)."""
+
+    def __init__(
+        self,
+        design: Design,
+        free_length: float,
+        origin: tuple[float, float],
+        direction: float,
+        inner: WallDistance,
+        outer: WallDistance | None,
+        tolerance: float,
+        max_pressure: float,
+        tip_points: int = 5,
+        free_part: FreePart | None = None,
+    ) -> None:
+        self.inner = inner
+        self.outer = outer
+        #: the walls present (the inner one, and the outer one if the anatomy has it)
+        self._walls = [w for w in (inner, outer) if w is not None]
+        self.tip_points = tip_points
+        self._exact: dict[tuple[int, float], float] = {}
+        #: :meth:`exact`'s results by pressure (MPa)
+        self._records: dict[float, tuple] = {}
+        if free_part is None:
+            free_part = _free_parts(
+                design, [free_length], origin, direction, tolerance, max_pressure
+            )[0]
+        self.free_part = free_part
+        g = design.geometry
+        part = self.free_part
+        self._rod = OutlineArrays(
+            part.s,
+            part.angle0,
+            part.angle_per_load,
+            float(origin[0]),
+            float(origin[1]),
+            part.radius,
+            float(g.fibre_offset),
+            float(g.fibre_side),
+            tip_points,
+        )
+        self._law = _load_law(part)
+        #: the last scan (pressures, required, clearances, exact flags) and its edges
+        self._scanned: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
+        self._roots_of: tuple[float, FloatArray | None] | None = None
+        #: the last :meth:`peak_rows` scan: (pressures, required, clearances (W, P), which
+        #: rows it computed for every wall)
+        self._peak_scan: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
+
+    def shape(self, pressures: FloatArray) -> Shape:
+        return self.free_part(pressures)
+
+    def clearances(
+        self,
+        pressures: FloatArray,
+        required: float,
+        infer: bool = True,
+        xtol: float | None = None,
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+        """Smallest signed clearance (mm) to the inner and the outer wall per pressure,
+        and where both are computed.
+
+        Taken from the tabulated distances, except that every value within the table's
+        error of ``required`` (mm) is recomputed exactly, so that no decision against
+        the required clearance depends on the table. With the numba kernels and
+        ``infer``, a wall's value is not computed at a pressure where the outline
+        cannot have moved far enough since the last computed one to bring it to the
+        other side of ``required`` (see :func:`fluidrod.numerics.kernels.outline_clearances`):
+        it holds that one's value, which is on the same side. With ``xtol`` (MPa) too,
+        the window edges (:meth:`edges`) are found in the same compiled call.
+        """
+        walls = self._walls
+        fused = None
+        roots = None
+        tables = self._tables(walls)
+        law = self._law
+        if infer and xtol is not None and tables is not None and law is not None:
+            ratio = self.free_part.load_ratio(pressures)
+            stepped = step_scan(pressures, ratio, required, law, xtol, self._rod, tables)
+            if stepped is not None:
+                fused, roots = stepped[:3], stepped[3]
+        if fused is None:
+            fused = self._fused(pressures, required, False, walls, infer)
+        c_all: list[FloatArray] = []
+        near_all: list[NDArray[np.bool_]] = []
+        computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
+        if fused is not None:  # the numba kernel: the same steps, compiled
+            c_all, near_all = list(fused[0]), list(fused[1])
+            computed = _all_walls(fused[2])
+            self._scanned = (pressures, required, fused[0], fused[1])
+            self._roots_of = None if roots is None else (float(xtol), roots)  # type: ignore[arg-type]
+        else:
+            c_all, near_all = self._numpy_rows(pressures, required)
+        if roots is None:  # kept: Brent's method (brentq) starts from these pressures
+            for wall, c, near in zip(walls, c_all, near_all, strict=True):
+                for p, value in zip(pressures[near], c[near], strict=True):
+                    self._exact[(id(wall), float(p))] = float(value)
+        inf = np.full(len(pressures), np.inf)
+        return c_all[0], (c_all[1] if self.outer is not None else inf), computed
+
+    def _tables(self, walls: list[WallDistance]) -> list[WallTable] | None:
+        """The walls' tables as the fused numba kernels take them; ``None`` without them."""
+        tables = [wall.kernel_table() for wall in walls]
+        present = [table for table in tables if table is not None]
+        return present if len(present) == len(tables) else None
+
+    def _fused(
+        self,
+        pressures: FloatArray,
+        required: float,
+        exact_all: bool,
+        walls: list[WallDistance],
+        infer: bool = False,
+    ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
+        """The clearances ``(W, P)`` to ``walls`` by the fused numba kernel (outlines and
+        walls in one pass), which are exact and which computed; ``None`` without it."""
+        tables = self._tables(walls)
+        if tables is None:
+            return None
+        ratio = self.free_part.load_ratio(pressures)
+        return outline_clearances(ratio, self._rod, required, exact_all, tables, infer)
+
+    def edges(
+        self, pressures: FloatArray, wall: WallDistance, required: float, xtol: float
+    ) -> Callable[[int], float]:
+        """The window edges of one wall: for a change of side of its scanned clearance
+        between ``pressures`` k-1 and k (MPa), the pressure where its exact clearance
+        equals ``required`` (mm; Brent's method to ``xtol`` MPa), as a function of k.
+
+        With the numba kernels, after :meth:`clearances` of these pressures, the roots of
+        both walls at once (when the first edge is asked for) by the compiled search: the
+        same roots as :func:`scipy.optimize.brentq` on :meth:`clearance`; else ``brentq``."""
+
+        def excess(p: float) -> float:
+            return self.clearance(p, wall) - required
+
+        def search(k: int) -> float:
+            return float(brentq(excess, pressures[k - 1], pressures[k], xtol=xtol))
+
+        scanned = self._scanned
+        if scanned is None or scanned[0] is not pressures or scanned[1] != required:
+            return search
+        w = self._walls.index(wall)
+
+        def compiled(k: int) -> float:
+            roots = self._compiled_roots(xtol)
+            return search(k) if roots is None else float(roots[w, k])
+
+        return compiled
+
+    def _compiled_roots(self, xtol: float) -> FloatArray | None:
+        """Both walls' window edges (W, P) MPa of the last scan by the compiled search,
+        nan where the side does not change (computed once per tolerance); ``None`` for
+        a material whose modulus it cannot evaluate."""
+        if self._roots_of is not None and self._roots_of[0] == xtol:
+            return self._roots_of[1]
+        assert self._scanned is not None  # (edges() hands out this search only after a scan)
+        pressures, required, clearance, exact = self._scanned
+        tables = self._tables(self._walls)
+        law = self._law
+        roots = None
+        if tables is not None and law is not None:
+            roots = clearance_roots(
+                pressures, clearance, exact, required, law, xtol, self._rod, tables
+            )
+        self._roots_of = (xtol, roots)
+        return roots
+
+    def tabulated(self, pressures: FloatArray) -> FloatArray:
+        """The smallest clearance (mm) to each wall (W, P) at ``pressures`` (MPa) from the
+        walls' tables (within their ``table_error``), none recomputed."""
+        fused = self._fused(pressures, -math.inf, False, self._walls)
+        if fused is not None:  # the numba kernel: the same steps, compiled
+            return np.asarray(fused[0], dtype=float)
+        outlines = self.shape(pressures).outline(self.tip_points)
+        return np.array([wall.signed(outlines).min(axis=1) for wall in self._walls])
+
+    def peak_rows(
+        self, pressures: FloatArray, required: float, known: float | None = None
+    ) -> FloatArray:
+        """The smallest clearance (mm) to both walls at ``pressures`` (MPa), as the full
+        scan gives it (from the tables, exact within their error of ``required``, mm),
+        wherever it could be near its largest: at or above ``R = min(M, 0.9 M + 0.1
+        required)``, M its largest on every tenth pressure, which is no more than the
+        largest on all of them nor than the centred rule's target (the best less a tenth
+        of its margin). Elsewhere the value is below ``R``, not the scan's: with the
+        numba kernels those rows are not computed where a wall's exact clearance is
+        proved below ``R`` less the tables' error (:func:`fluidrod.numerics.kernels.
+        peak_clearances`; within the tables' band, where their values are within their
+        error of the exact ones). What the centred rule and the least force read: the
+        largest, and every pressure within 10 % of it with its neighbours. ``known``
+        (mm): the smallest clearance as the full scan gives it at one of ``pressures``,
+        if known; then M is that value (no pressure computed to find it)."""
+        walls = self._walls
+        tables = self._tables(walls)
+        if tables is not None and fused_kernel_in_use("peak_clearances"):
+            ratio = self.free_part.load_ratio(pressures)
+            top = known
+            if top is None:
+                coarse = outline_clearances(ratio[::10], self._rod, required, False, tables)
+                top = None if coarse is None else float(coarse[0].min(axis=0).max())
+            if top is not None:
+                side = min(top, 0.9 * top + 0.1 * required) if math.isfinite(required) else top
+                error = max(wall.table_error for wall in walls)
+                band = min(wall.band for wall in walls)
+                if math.isfinite(side) and abs(side) + error < band:
+                    fused = peak_clearances(ratio, self._rod, required, side - error, tables)
+                    if fused is not None:
+                        self._peak_scan = (pressures, required, fused[0], _all_walls(fused[2]))
+                        return np.asarray(fused[0].min(axis=0), dtype=float)
+        fused = self._fused(pressures, required, False, walls)
+        if fused is not None:  # every row, compiled
+            self._peak_scan = (pressures, required, fused[0], _all_walls(fused[2]))
+            return np.asarray(fused[0].min(axis=0), dtype=float)
+        rows = np.array(self._numpy_rows(pressures, required)[0])
+        self._peak_scan = (pressures, required, rows, np.ones(len(pressures), dtype=bool))
+        return np.min(rows, axis=0)
+
+    def peak_row(
+        self, pressures: FloatArray, required: float, k: int
+    ) -> tuple[float, float | None] | None:
+        """The clearances (mm) to the inner and the outer wall (None without it) at
+        ``pressures[k]`` as the full scan gives them (exact within the tables' error of
+        ``required``, mm), if the last :meth:`peak_rows` of these pressures computed
+        that row; else None."""
+        scan = self._peak_scan
+        if scan is None or scan[0] is not pressures or scan[1] != required or not scan[3][k]:
+            return None
+        rows = scan[2]
+        return float(rows[0, k]), (float(rows[1, k]) if self.outer is not None else None)
+
+    def _numpy_rows(
+        self, pressures: FloatArray, required: float
+    ) -> tuple[list[FloatArray], list[NDArray[np.bool_]]]:
+        """Every row's clearance (mm) to each wall from the tables, exact within their
+        error of ``required`` (mm), and which are exact: the NumPy steps."""
+        outlines = self.shape(pressures).outline(self.tip_points)
+        c_all, near_all = [], []
+        for wall in self._walls:
+            c = wall.signed(outlines).min(axis=1)
+            near = np.abs(c - required) <= wall.table_error
+            if np.any(near):
+                c[near] = wall.smallest(outlines[near])[0]
+            c_all.append(c)
+            near_all.append(near)
+        return c_all, near_all
+
+    def smallest_exact(self, pressure: float) -> float:
+        """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
+        p = float(pressure)
+        keys = [(id(wall), p) for wall in self._walls]
+        if (
+            any(key not in self._exact for key in keys)
+            and fused_kernel_in_use("outline_clearances")
+            and fused_kernel_in_use("outline_distances")
+            and self._tables(self._walls) is not None
+        ):
+            # the compiled outline distances (the same values as the clearances' kernel
+            # with every point exact, bit for bit), kept for the step's record there
+            _, _, inner, outer = self.exact(p)
+            for key, near in zip(keys, (inner, outer), strict=False):
+                self._exact[key] = float(near.clearance)  # type: ignore[union-attr]
+        if any(key not in self._exact for key in keys):
+            fused = self._fused(np.array([p]), 0.0, True, self._walls)
+            if fused is None:
+                return min(self.clearance(p, wall) for wall in self._walls)
+            for key, value in zip(keys, fused[0][:, 0], strict=True):
+                self._exact[key] = float(value)
+        return min(self._exact[key] for key in keys)
+
+    def clearance(self, pressure: float, wall: WallDistance) -> float:
+        """Smallest exact signed clearance (mm) to one wall at one pressure."""
+        key = (id(wall), float(pressure))
+        if key not in self._exact:
+            p = np.array([pressure])
+            fused = self._fused(p, 0.0, True, [wall])
+            if fused is not None:  # the numba kernel: the same steps, compiled
+                self._exact[key] = float(fused[0][0, 0])
+            else:
+                outline = self.shape(p).outline(self.tip_points)
+                self._exact[key] = float(wall.smallest(outline)[0][0])
+        return self._exact[key]
+
+    def exact(
+        self, pressure: float
+    ) -> tuple[FloatArray, FloatArray, WallClearance, WallClearance | None]:
+        """Fibre (N, 2) mm, outline (M, 2) mm and exact clearances (distance to the wall
+        polylines from every outline point: the reported clearance is exact however deep
+        the outline lies beyond the wall) at one pressure."""
+        key = float(pressure)
+        if key in self._records:
+            return self._records[key]
+        walls = self._walls
+        tables = self._tables(walls)
+        fused = None
+        if tables is not None:
+            ratio = float(self.free_part.load_ratio(pressure)[0])
+            fused = outline_distances(ratio, self._rod, tables)
+        if fused is not None:  # the numba kernel: the same steps, compiled
+            x, y, outline, signed, foot = fused
+            fibre = np.column_stack([x, y])
+            distances = list(zip(signed, foot, strict=True))
+        else:
+            sh = self.shape(np.array([pressure]))
+            outline = sh.outline(self.tip_points)[0]
+            fibre = sh.fibre(0)
+            distances = [wall(outline) for wall in walls]
+        inner = self._nearest(outline, *distances[0])
+        outer = None if self.outer is None else self._nearest(outline, *distances[1])
+        self._records[key] = (fibre, outline, inner, outer)
+        return fibre, outline, inner, outer
+
+    def _nearest(self, outline: FloatArray, signed: FloatArray, foot: FloatArray) -> WallClearance:
+        """The smallest of the outline's signed distances ``signed`` (mm) to a wall, with
+        the foot arc lengths ``foot`` (mm), and where it occurs."""
+        k = int(np.argmin(signed))
+        s = self.free_part.s
+        n = len(s)
+        if k < n:
+            side, carrier_s = "left", float(s[k])
+        elif k < n + self.tip_points:
+            side, carrier_s = "tip", float(s[-1])
+        else:
+            side, carrier_s = "right", float(s[2 * n + self.tip_points - 1 - k])
+        return WallClearance(
+            float(signed[k]),
+            carrier_s,
+            side,
+            (float(outline[k, 0]), float(outline[k, 1])),
+            float(foot[k]),
+        )
+
+
+def _load_law(part: FreePart) -> LoadLaw | None:
+    """The load ratio's law of a free part for the compiled root search (``None`` for a
+    material that is neither a constant nor a tabulated modulus)."""
+    material = part.material
+    side = float(part.geometry.fibre_side)
+    if isinstance(material, ConstantModulus):
+        return LoadLaw(np.zeros(1), np.array([material.youngs_modulus]), side)
+    if isinstance(material, TabulatedModulus):
+        return LoadLaw(material.pressures, material.moduli, side)
+    return None
+
+
+def _free_parts(
+    design: Design,
+    free_lengths: list[float],
+    origin: tuple[float, float],
+    direction: float,
+    tolerance: float,
+    max_pressure: float,
+) -> list[FreePart]:
+    """The steps' free parts (set up in one pass), each at the resolution that meets
+    ``tolerance`` over the whole pressure range up to ``max_pressure`` (MPa)."""
+    g, material = design.geometry, design.material
+    intervals = resolutions(g, material, [0.0, max_pressure], free_lengths, tolerance)
+    return FreePart.of_lengths(g, material, free_lengths, intervals, origin, direction)
+
+
+def _feasible_intervals(
+    g: FloatArray, edge: Callable[[int], float], top: float
+) -> list[tuple[float, float]]:
+    """Intervals of ``[0, top]`` (MPa) where the clearance is at least the required one,
+    from its excess ``g`` (mm) on the scanned pressures and ``edge(k)``, the pressure
+    where it changes side between pressures k-1 and k."""
+    intervals = []
+    ok = g >= 0
+    start = 0.0 if ok[0] else None
+    for k in np.nonzero(ok[1:] != ok[:-1])[0] + 1:  # where the sign changes
+        root = edge(int(k))
+        if ok[k]:
+            start = root
+        else:
+            intervals.append((start if start is not None else 0.0, root))
+            start = None
+    if start is not None:
+        intervals.append((start, top))
+    return intervals
+
+
+def _intersect(
+    a: list[tuple[float, float]], b: list[tuple[float, float]]
+) -> list[tuple[float, float]]:
+    out = []
+    for lo1, hi1 in a:
+        for lo2, hi2 in b:
+            lo, hi = max(lo1, lo2), min(hi1, hi2)
+            if lo <= hi:
+                out.append((lo, hi))
+    return sorted(out)
+
+
+def _describe_sets(name: str, intervals: list[tuple[float, float]], top: float) -> str:
+    if not intervals:
+        return f"the {name} wall admits no pressure up to {top / BAR:.4g} bar"
+    parts = [f"{lo / BAR:.4g}-{hi / BAR:.4g} bar" for lo, hi in intervals]
+    return f"the {name} wall admits {', '.join(parts)}"
+
+
+_FIELD_CACHE: dict[tuple, tuple[WallDistance, WallDistance | None]] = {}
+
+
+def _wall_distances(
+    anat: Anatomy,
+    length: float,
+    foot: tuple[float, float],
+    reach: float,
+    spacing: float,
+    band: float,
+) -> tuple[WallDistance, WallDistance | None]:
+    """Distance to both walls, tabulated once per anatomy, scale, carrier length and
+    stylet position.
+
+    The grid covers every place the carrier can reach (``reach`` mm around ``foot``,
+    the stylet's foot on the inner wall, rounded up to a quarter of ``length`` and
+    widened to a lattice of ten spacings) at a spacing of ``spacing`` × L within
+    ``band`` mm of the walls; there the
+    tabulated distance is within √2 spacing of the exact one (bilinear
+    interpolation of a 1-Lipschitz function), and about spacing²/(8R) for a smooth wall
+    (R: distance to the wall's centre of curvature; measured in benchmarks/results.md).
+    Centred on the foot, not the stylet tip, and with the reach rounded up, the box is
+    the same for the offsets and radii a design search tries: one table per patient.
+    """
+    walls = [anat.inner] + ([anat.outer] if anat.outer is not None else [])
+    # the tables' corners on a lattice of their coarse step: a foot moved by a rounding
+    # error (an offset read back from a file) gives the same tables
+    step = 10.0 * spacing * length
+    # (at least 1.5 L: a carrier's offset and four radii are less than half its length)
+    quarter = 0.25 * length
+    reach = max(1.5 * length, math.ceil(reach / quarter - 1e-9) * quarter)
+    lower = np.floor((np.asarray(foot) - reach) / step) * step
+    upper = np.ceil((np.asarray(foot) + reach) / step) * step
+    key = (
+        anat.name,
+        anat.scale,
+        length,
+        tuple(lower.tolist()),
+        tuple(upper.tolist()),
+        spacing,
+        band,
+        *(hash(np.ascontiguousarray(w.points).tobytes()) for w in walls),
+    )
+    if key not in _FIELD_CACHE:
+        if len(_FIELD_CACHE) > 16:
+            _FIELD_CACHE.clear()
+        inner = anat.inner_distance(extension=length)
+        outer = None if anat.outer is None else anat.outer_distance(extension=length)
+        for wall in (inner, outer):
+            if wall is not None:
+                wall.build_field(lower, upper, spacing=spacing * length, band=band)
+        _FIELD_CACHE[key] = (inner, outer)
+    return _FIELD_CACHE[key]
+
+
+def _design_walls(
+    design: Design,
+    anat: Anatomy,
+    offset: float,
+    stylet_position: float,
+    required: float,
+    field_spacing: float,
+) -> tuple[tuple[float, float], float, Anatomy, float, WallDistance, WallDistance | None]:
+    """A plan's stylet tip (mm), clamp angle (rad), facing walls, target length (mm) and
+    the walls' tabulated distances, for a carrier at ``offset`` (mm) from the inner wall
+    with the stylet at ``stylet_position`` (mm) and ``required`` clearance (mm)."""
+    length = design.length
+    origin, direction = stylet_tip(anat, offset, stylet_position)
+    foot, _ = stylet_tip(anat, 0.0, stylet_position)
+    radius = float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
+    reach = length + abs(offset) + 4.0 * radius
+    facing, target_length = facing_walls(anat, offset, stylet_position, length)
+    # the table is exact-noded to well past the required clearance; any scanned value
+    # within the table's error of the required clearance is recomputed exactly
+    band = max(0.03 * length, required + 4.0 * field_spacing * length)
+    inner, outer = _wall_distances(facing, length, foot, reach, field_spacing, band)
+    return origin, direction, facing, target_length, inner, outer
+
+
+@dataclass(frozen=True)
+class _PlanSetup:
+    """What every step of a plan shares (lengths mm, pressures MPa)."""
+
+    anat: Anatomy
+    facing: Anatomy
+    offset: float
+    length: float
+    required: float
+    top: float
+    pressure_step: float
+    xtol: float
+    free_lengths: list[float]
+    grid: FloatArray
+    grid_exact: FloatArray
+    origin: tuple[float, float]
+    direction: float
+    inner: WallDistance
+    outer: WallDistance | None
+    parts: list[FreePart]
+    warnings: list[str]
+
+
+def _plan_setup(
+    design: Design,
+    anatomy: Anatomy,
+    steps: int,
+    free_lengths: Sequence[float] | None,
+    pressure_step: float,
+    clearance: float | None,
+    max_pressure: float | None,
+    stylet: str,
+    stylet_position: float,
+    offset: float | None,
+    tolerance: float,
+    field_spacing: float,
+    pressure_tolerance: float | None,
+) -> _PlanSetup:
+    """The inputs of :func:`plan_insertion` checked and converted, and what its steps
+    share: the pressure grid, the walls' tables and the steps' free parts."""
+    if stylet not in ("inner", "outer"):
+        raise InputError(f"stylet: {stylet!r}; expected 'inner' or 'outer'")
+    pressure_step = _finite(
+        as_internal(pressure_step, "pressure", "pressure_step"), "pressure_step"
+    )
+    clearance = (
+        None
+        if clearance is None
+        else _finite(as_internal(clearance, "length", "clearance"), "clearance")
+    )
+    max_pressure = (
+        None
+        if max_pressure is None
+        else _finite(as_internal(max_pressure, "pressure", "max_pressure"), "max_pressure")
+    )
+    stylet_position = _finite(
+        as_internal(stylet_position, "length", "stylet_position"), "stylet_position"
+    )
+    offset = None if offset is None else _finite(as_internal(offset, "length", "offset"), "offset")
+    length = design.length
+    anat = anatomy.at_scale(design.scale)
+    a = design.target_offset if offset is None else offset
+    if a is None:
+        raise InputError(
+            f"design {design.name!r} has no target_offset; give the fibre-to-inner-wall offset"
+        )
+    req = 0.01 * length if clearance is None else float(clearance)
+    if not req >= 0:
+        raise InputError(f"clearance: {req!r} mm; expected >= 0")
+    top = max_pressure if max_pressure is not None else (design.design_pressure or 6 * BAR)
+    if not top > 0:
+        raise InputError(f"max_pressure: {top!r}; expected > 0")
+    if not pressure_step > 0:
+        raise InputError(f"pressure_step: {pressure_step!r}; expected > 0")
+    if not 0 < field_spacing <= 0.1:
+        raise InputError(f"field_spacing: {field_spacing!r}; expected a fraction of L in (0, 0.1]")
+    xtol = 1e-4 * BAR if pressure_tolerance is None else float(pressure_tolerance)
+    if not xtol > 0:
+        raise InputError(f"pressure_tolerance: {pressure_tolerance!r}; expected > 0")
+    if free_lengths is None:
+        steps = check_count(steps, "steps", 1, MAX_STEPS)
+        lfs = [length * (i + 1) / steps for i in range(steps)]
+    else:
+        lfs = [float(v) for v in np.atleast_1d(as_internal(free_lengths, "length", "free_lengths"))]
+        # (``L i / n`` may exceed L by a rounding error, as the steps' own free lengths)
+        if not 0 < len(lfs) <= MAX_STEPS or any(not (0 < v <= length * (1 + 1e-12)) for v in lfs):
+            raise InputError(f"free_lengths: expected 1-{MAX_STEPS} values in (0, {length:g}] mm")
+    if top / pressure_step > MAX_GRID:
+        raise InputError(
+            f"pressure_step: {pressure_step / BAR:g} bar up to {top / BAR:g} bar is "
+            f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
+        )
+    origin, direction, facing, target_length, inner, outer = _design_walls(
+        design, anat, a, stylet_position, req, field_spacing
+    )
+    count = math.floor(top / pressure_step + 1e-9)
+    # (not above the limit by a rounding error: 120 x 0.005 is 0.6000000000000001)
+    grid = np.minimum(np.arange(count + 1) * pressure_step, top)
+    if grid[-1] < top - 1e-12:
+        grid_exact = np.append(grid, top)
+    else:
+        grid_exact = grid
+    warnings: list[str] = []
+    if anat.outer is None:
+        warnings.append(f"anatomy {anat.name} has no outer wall: only the inner wall is checked")
+    if facing.inner.length < anat.inner.length or target_length < length:
+        warnings.append(
+            "the walls are used up to "
+            f"{math.degrees(float(facing.inner.theta[-1])):.0f}° of turn; a carrier that "
+            "reaches farther is not checked there"
+        )
+    parts = _free_parts(design, lfs, origin, direction, tolerance, top)
+    return _PlanSetup(
+        anat,
+        facing,
+        a,
+        length,
+        req,
+        top,
+        pressure_step,
+        xtol,
+        lfs,
+        grid,
+        grid_exact,
+        origin,
+        direction,
+        inner,
+        outer,
+        parts,
+        warnings,
+    )
+
+
+def plan_insertion(
+    design: Design,
+    anatomy: Anatomy,
+    *,
+    steps: int = 10,
+    free_lengths: Sequence[float] | None = None,
+    pressure_step: float = 0.05 * BAR,
+    clearance: float | None = None,
+    max_pressure: float | None = None,
+    stylet: str = "inner",
+    stylet_position: float = 0.0,
+    offset: float | None = None,
+    tolerance: float = 3e-4,
+    field_spacing: float = 1 / 80,
+    pressure_tolerance: float | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    rule: str = "paper",
+    contact: bool = False,
+    friction: float = DEFAULT_FRICTION,
+) -> InsertionPlan:
+    """Plan a stylet-assisted insertion (SPEC §7).
+
+    Parameters
+    ----------
+    design
+        The carrier; its ``target_offset`` places the stylet tip (or give ``offset``).
+    anatomy
+        The walls; brought to the design's scale.
+    steps
+        Number of steps ``n`` (``Lf = i L / n``), unless ``free_lengths`` (mm) is given.
+    pressure_step
+        Step of the paper's search (MPa); default 0.05 bar.
+    clearance
+        Required clearance (mm); default 1 % of ``L``.
+    max_pressure
+        Upper bound of the pressure (MPa); default the design pressure, else 6 bar.
+    stylet
+        ``"inner"`` (hollow stylet) or ``"outer"`` (sheath); modelled alike.
+    stylet_position
+        Arc length of the inner wall (mm, at the design's scale) where the stylet tip sits.
+    offset
+        Fibre-to-inner-wall distance at the stylet tip (mm); default the design's.
+    tolerance
+        Position accuracy of the rod quadrature, relative to the free length (the
+        default 3e-4 keeps clearances within 0.01 % of L: benchmarks/results.md).
+    field_spacing
+        Spacing of the tabulated wall distances the pressure scan uses, relative to
+        ``L`` (default 1/80). It sets the speed, not the decisions: every scanned
+        clearance within the table's measured error of the required clearance, every
+        window edge and the clearances at the chosen pressure are computed exactly; only
+        the clearances reported at the paper's grid pressure (``inner_at_grid``,
+        ``outer_at_grid``) are the scan's tabulated ones, within the table's error.
+    pressure_tolerance
+        Accuracy (MPa) of the window edges found by Brent's method; default 1e-4 bar
+        (0.1 mbar, finer than a pressure controller sets).
+    progress
+        Called as ``progress(done, total)`` after each step.
+    rule
+        How a step's pressure is chosen within its admissible window: ``"paper"`` (the
+        paper's: the highest for a straight carrier, the lowest for a curved one; on the
+        window's edge, so one wall is exactly at the required clearance) or
+        ``"centred"`` (the pressure with the largest smallest margin to both walls:
+        every clearance as far above the required one as the window allows; where there
+        is no window, the step's ``margin`` is the largest negative one and
+        ``margin_pressure`` where it is reached). Its scan computes every grid
+        pressure where the smallest clearance could be near its largest (the same
+        values as computing them all; ``_StepModel.peak_rows``).
+    contact
+        Also the contact forces (:mod:`fluidrod.planning.contact`): a step with an admissible
+        window has none (0 N); a step without one gets the pressure with the smallest
+        largest contact force (``contact_pressure``; among pressures without contact,
+        the one with the largest clearance), its equilibrium and forces.
+    friction
+        Coulomb's coefficient for the contact's insertion force (default 0.3).
+
+    Notes
+    -----
+    Quantities may be given as pint Quantities (converted); plain numbers are in mm
+    and MPa.
+    """
+    if rule not in ("paper", "centred"):
+        raise InputError(f"rule: {rule!r}; expected 'paper' or 'centred'")
+    setup = _plan_setup(
+        design,
+        anatomy,
+        steps,
+        free_lengths,
+        pressure_step,
+        clearance,
+        max_pressure,
+        stylet,
+        stylet_position,
+        offset,
+        tolerance,
+        field_spacing,
+        pressure_tolerance,
+    )
+    anat, facing, a, length = setup.anat, setup.facing, setup.offset, setup.length
+    req, top, xtol, pressure_step = setup.required, setup.top, setup.xtol, setup.pressure_step
+    lfs, grid, grid_exact = setup.free_lengths, setup.grid, setup.grid_exact
+    origin, direction, inner, outer = setup.origin, setup.direction, setup.inner, setup.outer
+    parts, warnings = setup.parts, setup.warnings
+    results = []
+    for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
+        model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
+        # (the windows need only each wall's side of the required clearance: the rows
+        # that cannot change it are inferred; the centred rule reads the smallest
+        # clearance near its largest, :meth:`_StepModel.peak_rows`)
+        c_in, c_out, computed = model.clearances(grid_exact, req, infer=True, xtol=xtol)
+        ok = (c_in >= req) & (c_out >= req)
+        ok_grid = ok[: len(grid)]
+        # 1. the paper's procedure
+        p_grid: float | None = None
+        k_grid: int | None = None
+        if np.any(ok_grid):
+            k0 = int(np.argmax(ok_grid))
+            if design.kind == "curved":
+                k_grid = k0
+            else:
+                bad_after = np.nonzero(~ok_grid[k0:])[0]
+                k_grid = k0 + (int(bad_after[0]) - 1 if bad_after.size else len(ok_grid) - 1 - k0)
+            p_grid = float(grid[k_grid])
+
+        # 2. exact windows
+        set_in = _feasible_intervals(c_in - req, model.edges(grid_exact, inner, req, xtol), top)
+        set_out = (
+            _feasible_intervals(c_out - req, model.edges(grid_exact, outer, req, xtol), top)
+            if outer is not None
+            else [(0.0, top)]
+        )
+        windows = _intersect(set_in, set_out)
+        if windows:
+            window = windows[0]
+            p_exact = window[1] if design.kind == "straight" else window[0]
+            lo_by = (
+                "0 bar"
+                if window[0] == 0.0
+                else "inner wall"
+                if any(abs(window[0] - lo) < 1e-12 for lo, _ in set_in)
+                else "outer wall"
+            )
+            hi_by = (
+                "pressure limit"
+                if window[1] >= top
+                else "inner wall"
+                if any(abs(window[1] - hi) < 1e-12 for _, hi in set_in)
+                else "outer wall"
+            )
+            reason = f"p_min set by {lo_by}, p_max by {hi_by}"
+        else:
+            window, p_exact = None, None
+            reason = "no admissible pressure: " + "; ".join(
+                [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
+            )
+        at = p_exact if p_exact is not None else 0.0
+        best_margin = None
+        if rule == "centred":
+            # (the inferring scan's rows computed for both walls are the full scan's)
+            both = np.minimum(c_in, c_out)[computed]
+            m = model.peak_rows(grid_exact, req, float(both.max()) if both.size else None)
+            at, best, peak = _centred_pressure(model, grid_exact, m, windows, req)
+            best_margin = peak - req
+            if windows and best >= req:
+                window = next((w for w in windows if w[0] <= at <= w[1]), window)
+                p_exact = at
+                reason += "; centred: the largest smallest margin"
+                inside = grid[(grid >= window[0]) & (grid <= window[1])]  # type: ignore[index]
+                p_grid = float(inside[np.argmin(np.abs(inside - at))]) if inside.size else None
+                k_grid = None if p_grid is None else round(p_grid / pressure_step)
+            else:
+                p_exact, window, p_grid, k_grid = None, None, None, None
+        contact_eq = None
+        contact_p = None
+        if contact:
+            if windows:
+                contact_p = p_exact
+            else:
+                contact_p, contact_eq = _least_force(
+                    model,
+                    part,
+                    grid_exact,
+                    req,
+                    xtol,
+                    friction,
+                    design.scale,
+                    (inner, outer),
+                )
+        # exact clearances at the chosen pressure (or at 0 when there is none; with the
+        # centred rule at the least bad one)
+        fibre_e, outline_e, inner_c, outer_c = model.exact(at)
+        margin = min(inner_c.clearance, math.inf if outer_c is None else outer_c.clearance) - req
+        # at the paper's pressure: the tabulated clearances of the grid scan
+        inner_g = outer_g = None
+        if k_grid is not None:
+            # (the grid scan may have inferred them, needing only their side: then from
+            # the centred rule's scan, which computes the rows near the largest, or here)
+            row = None if computed[k_grid] else model.peak_row(grid_exact, req, k_grid)
+            if row is not None:
+                inner_g, outer_g = row
+            else:
+                g_in_k, g_out_k = (
+                    (c_in[k_grid], c_out[k_grid])
+                    if computed[k_grid]
+                    else model.clearances(grid_exact[k_grid : k_grid + 1], req, infer=False)[:2]
+                )
+                inner_g = float(np.asarray(g_in_k).ravel()[0])
+                outer_g = None if outer is None else float(np.asarray(g_out_k).ravel()[0])
+        for wc, wall in ((inner_c, facing.inner), (outer_c, facing.outer)):
+            if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
+                warnings.append(
+                    f"step {i + 1}: the nearest wall point is the end of the modelled wall; "
+                    "the carrier reaches beyond the anatomy's extent"
+                )
+        results.append(
+            InsertionStep(
+                index=i + 1,
+                free_length=lf,
+                free_length_fraction=lf / length,
+                pressure_grid=p_grid,
+                pressure_exact=p_exact,
+                window=window,
+                windows=tuple(windows),
+                window_reason=reason,
+                inner=inner_c,
+                outer=outer_c,
+                inner_at_grid=inner_g,
+                outer_at_grid=outer_g,
+                outline=outline_e,
+                fibre=fibre_e,
+                margin=margin,
+                margin_pressure=at,
+                best_margin=best_margin,
+                contact=contact_eq,
+                contact_pressure=contact_p,
+                contact_checked=contact,
+            )
+        )
+        if progress is not None:
+            progress(i + 1, len(lfs))
+    return InsertionPlan(
+        design=design.name,
+        anatomy=anat.name,
+        kind=design.kind,
+        stylet=stylet,
+        length=length,
+        required_clearance=req,
+        pressure_step=pressure_step,
+        max_pressure=top,
+        stylet_position=stylet_position,
+        scale=design.scale,
+        steps=tuple(results),
+        warnings=tuple(warnings),
+        rule=rule,
+        offset=a,
+        tolerance=tolerance,
+        field_spacing=field_spacing,
+    )
+
+
+def best_margins(
+    design: Design,
+    anatomy: Anatomy,
+    *,
+    steps: int = 10,
+    free_lengths: Sequence[float] | None = None,
+    pressure_step: float = 0.25 * BAR,
+    clearance: float | None = None,
+    max_pressure: float | None = None,
+    stylet: str = "inner",
+    stylet_position: float = 0.0,
+    offset: float | None = None,
+    tolerance: float = 3e-4,
+    field_spacing: float = 1 / 80,
+) -> FloatArray:
+    """Each step's largest smallest margin (mm): over the pressures up to the limit, the
+    largest of the smaller clearance to the two walls, less the required one, as
+    :func:`plan_insertion` with ``rule="centred"`` finds the best pressure (the scan on
+    ``pressure_step``, MPa, then twice 9 pressures between the best one's neighbours,
+    as the plan does on its own grid), but read from the walls' tables (within their
+    measured error, ``table_error``), with no windows, edges or exact clearances: what a
+    design search maximises (:func:`fluidrod.design.designer.design_carrier`). The largest
+    tabulated value, unlike the exact clearance where it lies, does not depend on which
+    of two nearly equal peaks the round-off of the tables favours. The arguments are
+    :func:`plan_insertion`'s (lengths mm, pressures MPa)."""
+    setup = _plan_setup(
+        design,
+        anatomy,
+        steps,
+        free_lengths,
+        pressure_step,
+        clearance,
+        max_pressure,
+        stylet,
+        stylet_position,
+        offset,
+        tolerance,
+        field_spacing,
+        None,
+    )
+    margins = np.empty(len(setup.parts))
+    for i, (lf, part) in enumerate(zip(setup.free_lengths, setup.parts, strict=True)):
+        model = _StepModel(
+            design,
+            lf,
+            setup.origin,
+            setup.direction,
+            setup.inner,
+            setup.outer,
+            tolerance,
+            setup.top,
+            5,
+            part,
+        )
+        m = model.peak_rows(setup.grid_exact, -math.inf)
+        # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th)
+        peak = _tabulated_peak(model, setup.grid_exact, m)[1]
+        margins[i] = peak - setup.required
+    return margins
+
+
+def plan_walls(
+    design: Design, anatomy: Anatomy, plan: InsertionPlan
+) -> tuple[list[WallDistance | None], list[FreePart], tuple[float, float], float]:
+    """What a plan was computed with, rebuilt (the tables from the cache): the walls'
+    distances ``[inner, outer or None]`` (mm), each step's free part, the stylet tip (mm)
+    and the clamp's angle (rad)."""
+    anat = anatomy.at_scale(design.scale)
+    a = plan.offset if plan.offset is not None else design.target_offset
+    if a is None:
+        raise InputError("plan_walls: the plan has no offset")
+    origin, direction, _, _, inner, outer = _design_walls(
+        design, anat, a, plan.stylet_position, plan.required_clearance, plan.field_spacing
+    )
+    lfs = [s.free_length for s in plan.steps]
+    parts = _free_parts(design, lfs, origin, direction, plan.tolerance, plan.max_pressure)
+    return [inner, outer], parts, origin, direction
+
+
+def _least_force(
+    model: _StepModel,
+    part: FreePart,
+    pressures: FloatArray,
+    required: float,
+    xtol: float,
+    friction: float,
+    scale: float,
+    walls: tuple[WallDistance, WallDistance | None],
+) -> tuple[float, ContactEquilibrium | None]:
+    """A step without a window: the pressure (MPa) with the smallest largest contact force
+    and the equilibrium there (None if it does not touch). First the pressure of the
+    largest smallest clearance: if the carrier does not touch there, that one (0 N, the
+    most clearance there is). Else the grid pressures from there towards the smaller
+    largest force, then Brent's bounded search between the best one's neighbours (none
+    where the best is an end of the grid)."""
+    from scipy.optimize import minimize_scalar
+
+    m = model.peak_rows(pressures, required)
+    at, smallest, _ = _centred_pressure(model, pressures, m, [], required)
+    if smallest >= 0.0:
+        return at, None
+    contact_walls = [ContactWall("inner", walls[0])]
+    if walls[1] is not None:
+        contact_walls.append(ContactWall("outer", walls[1]))
+    cache: dict[float, ContactEquilibrium] = {}
+
+    def solve(p: float) -> ContactEquilibrium:
+        p = float(min(max(p, 0.0), pressures[-1]))
+        if p not in cache:
+            # from the equilibrium at the nearest pressure solved (fewer iterations)
+            near = min(cache, key=lambda q: abs(q - p)) if cache else None
+            cache[p] = contact_equilibrium(
+                part,
+                p,
+                contact_walls,
+                friction=friction,
+                scale=scale,
+                start=None if near is None else cache[near],
+            )
+        return cache[p]
+
+    k = int(np.argmin(np.abs(pressures - at)))
+    best = k
+    for direction in (-1, 1):
+        j = k
+        while 0 <= j + direction < len(pressures):
+            if solve(pressures[j + direction]).max_force < solve(pressures[j]).max_force:
+                j += direction
+            else:
+                break
+        if solve(pressures[j]).max_force < solve(pressures[best]).max_force:
+            best = j
+    # refined between the best grid pressure's neighbours; at an end of the grid (the
+    # force falling towards 0 bar or the pressure limit) the end is the best
+    if 0 < best < len(pressures) - 1:
+        lo, hi = float(pressures[best - 1]), float(pressures[best + 1])
+        minimize_scalar(
+            lambda p: solve(p).max_force,
+            bounds=(lo, hi),
+            method="bounded",
+            options={"xatol": xtol},
+        )
+    p_best = min(cache, key=lambda p: (cache[p].max_force, p))
+    eq = cache[p_best]
+    return p_best, (eq if eq.contacts else None)
+
+
+def _finite(value: object, field: str) -> float:
+    number = float(value)  # type: ignore[arg-type]
+    if not math.isfinite(number):
+        raise InputError(f"{field}: {value!r}; expected a finite number")
+    return number
+
+
+def _tabulated_peak(
+    model: _StepModel, pressures: FloatArray, m: FloatArray, points: int = 9, rounds: int = 2
+) -> tuple[float, float]:
+    """Where the smallest clearance ``m`` (mm) scanned on ``pressures`` (MPa) is largest,
+    refined ``rounds`` times on ``points`` pressures between the best one's neighbours,
+    and its value there (mm), both from the walls' tables."""
+    for _ in range(rounds):
+        k = int(np.argmax(m))
+        lo = float(pressures[max(k - 1, 0)])
+        hi = float(pressures[min(k + 1, len(pressures) - 1)])
+        pressures = np.linspace(lo, hi, points)
+        m = model.tabulated(pressures).min(axis=0)
+    j = int(np.argmax(m))
+    return float(pressures[j]), float(m[j])
+
+
+def _centred_pressure(
+    model: _StepModel,
+    pressures: FloatArray,
+    m: FloatArray,
+    windows: list[tuple[float, float]],
+    required: float,
+) -> tuple[float, float, float]:
+    """The centred pressure (MPa) of a step, its smallest clearance to both walls (mm,
+    exact), and the largest smallest clearance over all pressures (mm, exact at the
+    best pressure the tables show).
+
+    Searched on the walls' tables (the smallest clearance ``m`` on ``pressures``, as
+    :meth:`_StepModel.peak_rows` gives it, then twice 9 pressures between the best
+    one's neighbours: a quarter, then a 16th of a grid step apart); where the
+    smallest clearance stays within 10 % of its best margin over ``required`` (mm) on a
+    range of scanned pressures (it is often flat: a point near the clamp, which
+    pressure hardly moves, is the nearest), the middle between the lowest and the
+    highest such pressure, which is as far from both window edges as that allows and
+    does not jump between two nearly equal peaks. The clearance returned is computed exactly;
+    should it fall short of ``required`` although a window exists (one narrower than
+    the tables resolve), the middle of the best window is taken instead.
+    """
+    p_best, v_best = _tabulated_peak(model, pressures, m)
+    window = next((w for w in windows if w[0] <= p_best <= w[1]), None)
+    chosen = p_best
+    if window is not None and v_best > required:
+        target = v_best - 0.1 * (v_best - required)
+        slack = 1e-9 * max(window[1], 1.0)
+        within = (pressures >= window[0] - slack) & (pressures <= window[1] + slack)
+        inside = np.flatnonzero((m >= target) & within)
+        if inside.size:
+            ends = []
+            for end, beyond in ((inside[0], inside[0] - 1), (inside[-1], inside[-1] + 1)):
+                if beyond < 0 or beyond >= len(m) or not within[beyond] or m[beyond] >= target:
+                    ends.append(float(pressures[end]))
+                    continue
+                # where the scanned margin crosses the target between the two pressures
+                w = (m[end] - target) / (m[end] - m[beyond])
+                ends.append(float(pressures[end] + w * (pressures[beyond] - pressures[end])))
+            middle = min(max(0.5 * (ends[0] + ends[1]), window[0]), window[1])
+            # the middle of the pressures within 10 % of the best margin, if it is one of
+            # them (they need not be one range)
+            if float(np.interp(middle, pressures, m)) >= target:
+                chosen = middle
+    value = model.smallest_exact(chosen)
+    peak = value if chosen == p_best else max(value, model.smallest_exact(p_best))
+    if windows and value < required:
+        middles = [0.5 * (a + b) for a, b in windows]
+        exact = [model.smallest_exact(p) for p in middles]
+        best = int(np.argmax(exact))
+        if exact[best] > value:
+            return middles[best], exact[best], max(peak, exact[best])
+    return chosen, value, peak
+
+
+def _all_walls(computed: NDArray[np.bool_]) -> NDArray[np.bool_]:
+    """The rows (pressures) a scan computed for every wall, from its flags ``(W, P)``."""
+    return np.asarray(computed.all(axis=0), dtype=bool)
