@@ -1,0 +1,148 @@
+"""``fluidrod cochlea``: anatomies: list, show, fit segmented walls."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+from fluidrod.apps.cli._common import count_in, parse_factor, print_json
+from fluidrod.errors import InputError
+from fluidrod.units import parse_quantity
+
+
+def add_args(sub: argparse._SubParsersAction) -> None:
+    """The sub-command ``cochlea`` and its options."""
+    p = sub.add_parser("cochlea", help="anatomy: show built-ins, fit segmented walls")
+    csub = p.add_subparsers(dest="cochlea_command", metavar="ACTION")
+    csub.required = True
+    q = csub.add_parser("list", help="list the built-in anatomies")
+    q.set_defaults(func=run_list)
+    q = csub.add_parser("show", help="describe and plot an anatomy")
+    q.add_argument("anatomy", help="built-in name, .toml anatomy file or .csv wall points")
+    q.add_argument("--scale", help="bring to this model scale, e.g. 9.5")
+    q.add_argument("--offset", help="also draw the fibre target at this offset, e.g. '0.6mm'")
+    q.add_argument("--plot", metavar="FILE")
+    q.add_argument("--json", action="store_true")
+    q.add_argument("--points", action="store_true", help="with --json: include wall points")
+    q.set_defaults(func=run_show)
+    q = csub.add_parser(
+        "fit",
+        help="fit segmented wall points (straight entry + curvature polynomial) and write "
+        "an anatomy file",
+    )
+    q.add_argument("inner", help="CSV of the inner wall: columns x, y (mm, or unit in the header)")
+    q.add_argument("--outer", help="CSV of the outer wall (same frame)")
+    q.add_argument("--tolerance", default="0.1mm", help="largest deviation of a point")
+    q.add_argument("--max-degree", type=count_in(0, 12), default=8)
+    q.add_argument("--name", help="name of the anatomy (default: the file's stem)")
+    q.add_argument("--scale", help="model scale of the points (default 1, i.e. 1:1)")
+    q.add_argument("--out", metavar="FILE.toml", help="write the anatomy file")
+    q.add_argument("--json", action="store_true")
+    q.add_argument("--plot", metavar="FILE")
+    q.set_defaults(func=run_fit, out_is=(".toml",))
+
+
+def run_list(args: argparse.Namespace) -> int:
+    from fluidrod.anatomy.cochlea import builtin_anatomies
+
+    for name, text in builtin_anatomies().items():
+        print(f"{name:<18} {text}")
+    return 0
+
+
+def run_show(args: argparse.Namespace) -> int:
+    from fluidrod.io.anatomy_file import get_anatomy
+
+    anatomy = get_anatomy(args.anatomy)
+    if args.scale is not None:
+        anatomy = anatomy.at_scale(parse_factor(args.scale))
+    offset = None if args.offset is None else parse_quantity(args.offset, "length", "--offset")
+    if args.plot:
+        from fluidrod.apps.plots import plot_cochlea
+
+        plot_cochlea(anatomy, args.plot, offset=offset)
+    info = {
+        "name": anatomy.name,
+        "scale": anatomy.scale,
+        "description": anatomy.description,
+        "source": anatomy.source,
+        "inner_length_mm": anatomy.inner.length,
+        "inner_turn_deg": math.degrees(anatomy.inner.theta[-1] - anatomy.inner.theta[0]),
+        "outer_length_mm": None if anatomy.outer is None else anatomy.outer.length,
+        "valid_length_mm": None if math.isinf(anatomy.valid_length) else anatomy.valid_length,
+        "inner_polynomial_per_mm": anatomy.inner_polynomial,
+    }
+    if args.json:
+        print_json(anatomy.to_dict() if args.points else info)
+    else:
+        for key, value in info.items():
+            print(f"{key}: {value}")
+    return 0
+
+
+def run_fit(args: argparse.Namespace) -> int:
+    from fluidrod.anatomy.wallfit import anatomy_from_points
+    from fluidrod.io.anatomy_file import file_sha256, read_wall_points, save_anatomy
+
+    tol = parse_quantity(args.tolerance, "length", "--tolerance")
+    if not tol > 0:
+        raise InputError(f"--tolerance: {args.tolerance!r}; expected a positive length")
+    scale = 1.0 if args.scale is None else parse_factor(args.scale)
+    inner = read_wall_points(args.inner)
+    sources = {"inner": {"file": Path(args.inner).name, "sha256": file_sha256(args.inner)}}
+    outer = None
+    if args.outer:
+        outer = read_wall_points(args.outer)
+        sources["outer"] = {"file": Path(args.outer).name, "sha256": file_sha256(args.outer)}
+    anatomy = anatomy_from_points(
+        inner,
+        outer,
+        tolerance=tol,
+        max_degree=args.max_degree,
+        name=args.name or Path(args.inner).stem,
+        scale=scale,
+        sources=sources,
+    )
+    fit = anatomy.extra["fit"]
+    notes = anatomy.extra.get("notes", [])
+    for note in notes:
+        print(f"note: {note}", file=sys.stderr)
+    if args.out:
+        save_anatomy(anatomy, args.out)
+    if args.plot:
+        from fluidrod.anatomy.wallfit import fit_wall
+        from fluidrod.apps.plots import plot_fit
+
+        plot_fit(fit_wall(inner, tol, max_degree=args.max_degree), args.plot)
+    result = {
+        **fit,
+        "name": anatomy.name,
+        "scale": anatomy.scale,
+        "outer_length_mm": None if anatomy.outer is None else anatomy.outer.length,
+        "anatomy_file": args.out,
+        "notes": notes,
+    }
+    if args.json:
+        print_json(result)
+    else:
+        entry = (
+            f" after a straight entry of {fit['entry_length_mm']:.4g} mm"
+            if fit["entry_length_mm"]
+            else ""
+        )
+        print(
+            f"degree {fit['degree']}{entry}: max deviation {fit['max_deviation_mm']:.4g} mm "
+            f"(tolerance {tol:g} mm), rms {fit['rms_deviation_mm']:.3g} mm, length "
+            f"{fit['length_mm']:.4g} mm"
+        )
+        print(
+            "coefficients (1/mm^(k+1)): "
+            + ", ".join(f"{c:.6g}" for c in fit["coefficients_per_mm"])
+        )
+        if anatomy.outer is not None:
+            print(f"outer wall: {anatomy.outer.length:.4g} mm")
+        if args.out:
+            print(f"wrote {args.out}")
+    return 0

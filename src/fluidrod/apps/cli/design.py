@@ -1,0 +1,117 @@
+"""``fluidrod design``: a patient's carrier designed for insertability."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from fluidrod.apps.cli._common import count_in, length_range, parse_factor, print_json
+from fluidrod.schema import check_count
+from fluidrod.units import parse_fraction_or_length, parse_quantity
+
+
+def add_args(sub: argparse._SubParsersAction) -> None:
+    """The sub-command ``design`` and its options."""
+    p = sub.add_parser(
+        "design",
+        help="design a patient's carrier that inserts at every step (offset, profile)",
+        description="Choose the offset a (and the mouldable profile) so that the insertion "
+        "plan has an admissible pressure at every step with the largest smallest margin to "
+        "both walls (SPEC §9). Defaults are the paper's, scaled with --scale. Exit code 0 "
+        "also for an infeasible design (feasible: false and the binding constraint), 3 "
+        "with --strict.",
+    )
+    p.add_argument("anatomy", help="anatomy file (.toml), wall CSV or built-in name")
+    p.add_argument("--kind", choices=["curved", "straight"], default="curved")
+    p.add_argument("--scale", default="9.5", help="model scale of the carrier")
+    p.add_argument("--length", help="carrier length (default 126 mm at 9.5:1, or the wall's)")
+    p.add_argument("--clearance", default="1%", help="'1%%' of L or a length ('1.2mm')")
+    p.add_argument("--pressure", default="6bar", help="design pressure and pressure limit")
+    p.add_argument("--cavity-radius", help="ri (default 0.95 mm at 9.5:1, scaled)")
+    p.add_argument("--fibre-offset", help="h (default 1.65 mm at 9.5:1, scaled)")
+    p.add_argument("--modulus", default="0.826MPa", help="effective Young's modulus E")
+    p.add_argument(
+        "--profile",
+        default="cone-shape-optimal",
+        choices=["cone-shape-optimal", "cone-least-squares", "exact"],
+    )
+    p.add_argument("--steps", type=count_in(1, 1000), default=10)
+    p.add_argument("--stylet", choices=["inner", "outer"], default="inner")
+    p.add_argument("--min-wall", default="0mm", help="smallest wall thickness r - ri")
+    p.add_argument("--radius-range", help="mouldable MIN,MAX outer radius, e.g. '1mm,5mm'")
+    p.add_argument("--name", help="name of the design (default designed-KIND)")
+    p.add_argument("--out", metavar="DIR", help="write design.toml, the plan, a report")
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--strict", action="store_true", help="exit 3 if not feasible")
+    p.set_defaults(func=run, out_is="folder")
+
+
+def run(args: argparse.Namespace) -> int:
+    from fluidrod.design.designer import PAPER_INPUTS, design_carrier
+    from fluidrod.io.anatomy_file import get_anatomy
+    from fluidrod.model.material import ConstantModulus
+
+    anatomy = get_anatomy(args.anatomy)
+    scale = parse_factor(args.scale)
+    factor = scale / PAPER_INPUTS["scale"]
+    length = None if args.length is None else parse_quantity(args.length, "length", "--length")
+    reference = length if length is not None else PAPER_INPUTS["length"] * factor
+    reference = min(reference, anatomy.at_scale(scale).inner.length)
+    clearance = parse_fraction_or_length(args.clearance, "--clearance", reference)
+    pressure = parse_quantity(args.pressure, "pressure", "--pressure")
+    radius_range = length_range(args.radius_range, "--radius-range")
+    result = design_carrier(
+        anatomy,
+        kind=args.kind,
+        scale=scale,
+        length=length,
+        clearance=clearance,
+        pressure=pressure,
+        cavity_radius=None
+        if args.cavity_radius is None
+        else parse_quantity(args.cavity_radius, "length", "--cavity-radius"),
+        fibre_offset=None
+        if args.fibre_offset is None
+        else parse_quantity(args.fibre_offset, "length", "--fibre-offset"),
+        material=ConstantModulus(parse_quantity(args.modulus, "modulus", "--modulus")),
+        profile=args.profile,
+        steps=check_count(args.steps, "--steps", 1, 1000),
+        stylet=args.stylet,
+        min_wall_thickness=parse_quantity(args.min_wall, "length", "--min-wall"),
+        radius_range=radius_range,
+        name=args.name,
+    )
+    summary = result.to_dict()
+    summary["design_file"] = None
+    if args.out:
+        from fluidrod.apps.report import write_design_folder
+
+        files = write_design_folder(result, anatomy, args.anatomy, args.out)
+        summary["design_file"] = str(Path(args.out) / "design.toml")
+        summary["files"] = files
+    if args.json:
+        print_json(summary)
+    else:
+        state = "feasible" if result.feasible else "NOT feasible"
+        print(
+            f"{result.design.name} ({result.design.kind}) for {result.plan.anatomy}: {state}, "
+            f"{summary['feasible_steps']}/{summary['steps']} steps, offset a = "
+            f"{result.offset:.4g} mm, smallest margin {result.min_margin:.3g} mm "
+            f"(required clearance {result.plan.required_clearance:.3g} mm)"
+        )
+        g = result.design.geometry
+        print(
+            f"  outer radius {float(g.radius(0.0)):.4g} mm (base) to "
+            f"{float(g.radius(g.length)):.4g} mm (tip), {args.profile}; length {g.length:.4g} mm"
+        )
+        print(
+            "  pressures (bar): "
+            + ", ".join("-" if p is None else f"{p:.2f}" for p in summary["pressures_bar"])
+        )
+        if result.binding_constraint:
+            print(f"  binding constraint: {result.binding_constraint}")
+        if args.out:
+            print(f"wrote {args.out}/ (design.toml, plan.json, plan.csv, report.md, insertion.png)")
+    if args.strict and not result.feasible:
+        return 3
+    return 0

@@ -1,0 +1,138 @@
+"""``fluidrod insert``: the insertion plan."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from fluidrod.apps.cli._common import count_in, is_terminal, load_design_argument, print_json
+from fluidrod.units import BAR, parse_fraction_or_length, parse_quantity
+
+
+def add_args(sub: argparse._SubParsersAction) -> None:
+    """The sub-command ``insert`` and its options."""
+    p = sub.add_parser("insert", help="plan a stylet-assisted insertion")
+    p.add_argument("design")
+    p.add_argument("--anatomy", help="default: the design's, else paper-basal-turn")
+    p.add_argument("--steps", type=count_in(1, 1000), default=10)
+    p.add_argument("--pressure-step", default="0.05bar")
+    p.add_argument("--clearance", default="1%", help="'1%%' of L or a length ('1.2mm')")
+    p.add_argument("--max-pressure", help="pressure limit (default: design pressure)")
+    p.add_argument("--stylet", choices=["inner", "outer"], default="inner")
+    p.add_argument("--stylet-position", default="0mm", help="along the inner wall")
+    p.add_argument("--offset", help="fibre to inner wall at the stylet tip (default: design's)")
+    p.add_argument(
+        "--rule",
+        choices=["paper", "centred"],
+        default="paper",
+        help="a step's pressure: the window's edge (paper) or the largest smallest margin "
+        "to both walls (centred)",
+    )
+    p.add_argument(
+        "--contact",
+        action="store_true",
+        help="also the contact forces: a step without an admissible window gets the "
+        "pressure with the smallest largest contact force",
+    )
+    p.add_argument(
+        "--friction",
+        type=float,
+        default=0.3,  # contact.DEFAULT_FRICTION (not imported here: startup; tested equal)
+        help="with --contact: Coulomb's coefficient for the insertion force (default 0.3, "
+        "Dohr et al. 2021)",
+    )
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--contours", action="store_true", help="with --json: include outlines")
+    p.add_argument("--csv", metavar="FILE")
+    p.add_argument("--plot", metavar="FILE")
+    p.add_argument("--animate", metavar="FILE.gif")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+
+
+def _progress(args: argparse.Namespace):
+    """Progress on a terminal (none in a log or a pipe, none with -q)."""
+    if getattr(args, "quiet", False) or not is_terminal(sys.stderr):
+        return None
+
+    def report(done: int, total: int) -> None:
+        sys.stderr.write(f"\r  step {done}/{total}")
+        if done == total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+    return report
+
+
+def run(args: argparse.Namespace) -> int:
+    from fluidrod.io.anatomy_file import get_anatomy
+    from fluidrod.io.tables import write_csv
+    from fluidrod.planning.insertion import plan_insertion
+
+    design = load_design_argument(args.design)
+    anatomy_name = args.anatomy or design.anatomy or "paper-basal-turn"
+    anatomy = get_anatomy(anatomy_name)
+    clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
+    plan = plan_insertion(
+        design,
+        anatomy,
+        steps=args.steps,
+        pressure_step=parse_quantity(args.pressure_step, "pressure", "--pressure-step"),
+        clearance=clearance,
+        max_pressure=None
+        if args.max_pressure is None
+        else parse_quantity(args.max_pressure, "pressure", "--max-pressure"),
+        stylet=args.stylet,
+        stylet_position=parse_quantity(args.stylet_position, "length", "--stylet-position"),
+        offset=None if args.offset is None else parse_quantity(args.offset, "length", "--offset"),
+        progress=_progress(args),
+        rule=args.rule,
+        contact=args.contact,
+        friction=args.friction,
+    )
+    if args.csv:
+        header, rows = plan.csv_rows()
+        write_csv(args.csv, header, rows)
+    if args.plot:
+        from fluidrod.apps.plots import plot_insertion
+
+        plot_insertion(plan, anatomy, args.plot)
+    if args.animate:
+        from fluidrod.apps.plots import animate_insertion
+
+        animate_insertion(plan, anatomy, args.animate)
+    for w in plan.warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    if args.json:
+        print_json(plan.to_dict(with_contour=args.contours))
+    else:
+        print(
+            f"{design.name} ({design.kind}) in {plan.anatomy}: clearance "
+            f"{plan.required_clearance:.4g} mm, step {plan.pressure_step / BAR:g} bar, "
+            f"limit {plan.max_pressure / BAR:g} bar"
+        )
+        print(
+            " step  Lf (mm)  Lf/L   p paper  p exact  window (bar)      c_in (mm)  c_out (mm)"
+            "  margin (mm)"
+        )
+        for s in plan.steps:
+            d = s.to_dict()
+            w = "—" if s.window is None else f"[{s.window[0] / BAR:.3f}, {s.window[1] / BAR:.3f}]"
+            pg = "—" if d["pressure_bar"] is None else f"{d['pressure_bar']:.2f}"
+            pe = "—" if d["pressure_exact_bar"] is None else f"{d['pressure_exact_bar']:.3f}"
+            co = "—" if s.outer is None else f"{s.outer.clearance:.3f}"
+            margin = "—" if s.margin is None else f"{s.margin:.3f}"
+            print(
+                f" {s.index:4d} {s.free_length:8.3f} {s.free_length_fraction:5.2f} {pg:>8} "
+                f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10} {margin:>12}"
+            )
+            if s.window is None:
+                print(f"       {s.window_reason}")
+            if s.contact_checked and s.window is None:
+                cp = "—" if s.contact_pressure is None else f"{s.contact_pressure / BAR:.3f} bar"
+                print(
+                    f"       least contact force at {cp}: total {s.contact_force:.4g} N, "
+                    f"largest {s.max_contact_force:.4g} N "
+                    f"({1e3 * s.max_contact_force / plan.scale**2:.4g} mN at 1:1)"
+                )
+    return 0
