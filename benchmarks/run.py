@@ -15,6 +15,7 @@ Workloads
    a 10-step plan each, on 2 processes (throughput, projection to 10,000, peak memory);
    5b. the same with each carrier designed for insertability (fluidrod design);
 6. designing one patient's carrier (the offset search) against one synthesis and plan;
+2b and 6b: the plan and the design on the command line's path (the NumPy kernels);
 7. one contact equilibrium; 8. a 10-step least-force plan.
 Plus the resolution study of the insertion planner (clearance error against tolerance)
 and the study of its wall-distance table (error bound, cost, identical plans).
@@ -35,6 +36,7 @@ from scipy.integrate import solve_ivp
 
 import fluidrod as fr
 from fluidrod.design.synthesis import exact_radius
+from fluidrod.numerics import kernels
 from fluidrod.numerics.curves import WallDistance
 from fluidrod.units import BAR
 
@@ -184,8 +186,6 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
     import multiprocessing as mp
     import resource
 
-    from fluidrod.numerics import kernels
-
     before = kernels.numba_in_use()
     compiled = kernels.use_numba(numba)
     try:
@@ -289,6 +289,17 @@ def run(quick: bool, repeat: int) -> list[dict]:
             note="warm: the wall distance field is built once per anatomy and scale",
         )
     )
+    with kernels.numba_kernels(False):
+        t_cli = median_time(lambda: fr.plan_insertion(paper, anatomy), repeat)
+    rows.append(
+        dict(
+            workload="2b. the same plan on the command line's path (NumPy kernels)",
+            fluidrod=t_cli,
+            peer=t_plan,
+            peer_name=f"the same plan with the {kernel_names()} kernels",
+            note=f"warm (target: under 50 ms on this path: {'met' if t_cli < 0.05 else 'NOT met'})",
+        )
+    )
     # 3. synthesis
     inputs = dict(
         kind="curved",
@@ -334,7 +345,22 @@ def run(quick: bool, repeat: int) -> list[dict]:
             peer=median_time(fixed_offset, max(1, repeat // 2)),
             peer_name="one synthesis and centred plan at a fixed offset",
             note=f"{len(designed.evaluations)} offsets evaluated; a = {designed.offset:.3g} mm, "
-            f"smallest margin {designed.min_margin:.3g} mm (target: under 100 ms)",
+            f"smallest margin {designed.min_margin:.3g} mm",
+        )
+    )
+    t_design = rows[-1]["fluidrod"]
+    with kernels.numba_kernels(False):
+        t_cli = median_time(
+            lambda: design_carrier(patient, kind="curved", length=patient_length),
+            max(1, repeat // 2),
+        )
+    rows.append(
+        dict(
+            workload="6b. the same design on the command line's path (NumPy kernels)",
+            fluidrod=t_cli,
+            peer=t_design,
+            peer_name=f"the same design with the {kernel_names()} kernels",
+            note=f"target: under 100 ms on this path: {'met' if t_cli < 0.1 else 'NOT met'}",
         )
     )
     # 7. contact: one equilibrium, and a 10-step least-force plan
@@ -461,8 +487,6 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
 
 def kernel_names() -> str:
     """Which wall-distance kernels are in use."""
-    from fluidrod.numerics import kernels
-
     return "numba" if kernels.numba_in_use() else "NumPy"
 
 
@@ -515,7 +539,8 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
                 f"cone; run as a trial without perturbations, fluidrod.apps.trial): {d['count']} patients (A = {d['a_value_range_mm'][0]:.2f}-"
                 f"{d['a_value_range_mm'][1]:.2f} mm) on {d['workers']} processes: "
                 f"{d['wall']:.1f} s, mean {1e3 * d['median_patient']:.0f} ms per patient, "
-                f"projected for 10,000: {d['projected_10000']:.0f} s (target 120 s); "
+                f"projected for 10,000: {d['projected_10000']:.0f} s (no target: a "
+                "population of that size is a scale-out job, `fluidrod trial --executor dask`); "
                 f"{100 * d['all_steps_fraction']:.1f} % insertable at every step (mean "
                 f"feasible steps {d['feasible_steps_mean']:.2f}/10); smallest margin (mm) "
                 f"min {low:.2f}, 5 % {p5:.2f}, median {med:.2f}, 95 % {p95:.2f}, max "

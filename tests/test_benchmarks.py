@@ -41,6 +41,7 @@ def test_benchmarks_quick(tmp_path):
     assert errors[-1] < errors[0]
 
 
+@pytest.mark.slow
 def test_calibration_benchmark_quick(tmp_path):
     bench = _load("calibration.py", "bench_calibration")
     out = tmp_path / "calibration.md"

@@ -144,6 +144,7 @@ def test_half_mesh_is_the_whole_one_on_one_side_of_the_bending_plane():
     assert cavity_h.sum() == np.count_nonzero(cavity_w & (whole.points[:, 1] >= -1e-12))
 
 
+@pytest.mark.slow
 def test_half_model_gives_the_whole_models_solution():
     """Geometry, clamp and load are symmetric about the bending plane: the half model
     (normal displacement held on the plane, half the fibre's stiffness) must give the
@@ -407,6 +408,7 @@ def test_path_predictor_same_solution_in_fewer_iterations():
     assert predicted.newton_iterations[0] < plain.newton_iterations[0]
 
 
+@pytest.mark.slow
 def test_reduced_quadrature_has_spurious_unstable_modes_at_large_pressure():
     """Under the large wall stresses of 2 bar (Shore A 40 law), the reduced-integrated
     20-node brick's tangent has negative eigenvalues at the converged state (hourglass

@@ -57,6 +57,7 @@ def test_offset_curve_is_at_distance_a(paper_anatomy):
     assert target.curvature[0] == pytest.approx(k_inner / (1 + 0.6 * k_inner))
 
 
+@pytest.mark.slow
 @settings(max_examples=10)
 @given(angle=st.floats(-math.pi, math.pi), dx=st.floats(-50, 50), dy=st.floats(-50, 50))
 def test_rigid_motion_changes_only_the_pose(angle, dx, dy):

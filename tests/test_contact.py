@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import time
 
 import numpy as np
 import pytest
@@ -395,8 +396,11 @@ def test_a_lumen_narrower_than_the_carrier_is_refused_quickly():
     g = cylinder()
     part = FreePart(g, fr.ConstantModulus(E), L, 400)
     walls = [drum_wall(40.0, 150.0, (R - H) - 3.0), flat_wall(-(R + H) - 2.0, lower=True)]
-    with pytest.raises(fr.FluidrodError, match="no room"):  # (in about 2 s when written)
+    start = time.perf_counter()
+    with pytest.raises(fr.FluidrodError, match="no room"):
         contact_equilibrium(part, 0.0, walls)
+    # 2-15 s on 2 busy cores with the compiled kernels; minutes before the check
+    assert time.perf_counter() - start < 60.0
 
 
 def test_a_solve_that_runs_out_of_rounds_says_so(capsys):

@@ -12,12 +12,14 @@ if importlib.util.find_spec("elastica") is None:  # the extra is optional by des
 from pyelastica_model import elastica_shape
 
 
+@pytest.mark.slow
 def test_unpressurised_curved_carrier_stays_at_rest():
     design = fr.load_design("paper-curved")
     result = elastica_shape(design, 0.0, elements=20)
     assert result.max_distance_percent < 0.2  # the rest shape at 20 elements
 
 
+@pytest.mark.slow
 def test_agreement_converges_with_elements():
     """At 2 bar the distance to fluidrod's shape falls as 1/n (first order): the remaining
     difference is PyElastica's discretisation."""
@@ -28,6 +30,7 @@ def test_agreement_converges_with_elements():
     assert fine.max_distance_percent == pytest.approx(coarse.max_distance_percent / 2, rel=0.1)
 
 
+@pytest.mark.slow
 def test_tip_contact_force_converges_to_pyelasticas():
     """The peer of the contact model: a straight cylinder curled by 0.02 bar with its tip
     against a flat wall at half its free rise (tests/test_contact.py), by PyElastica's

@@ -109,6 +109,7 @@ def brute_force_plan(design, anatomy, steps=10):
     return chosen
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "steps"),
     [("paper-curved", 10), ("synth-straight-gap", 10), ("synth-curved", 5), ("synth-straight", 5)],
@@ -139,6 +140,7 @@ def test_planner_against_a_brute_force_planner(name, steps):
     assert compared >= 1 and disagreements <= 1, (compared, disagreements)
 
 
+@pytest.mark.slow
 def test_brute_force_planner_on_a_designed_patient():
     from fluidrod.design.designer import design_carrier
 

@@ -351,3 +351,19 @@ def test_where_an_earlier_step_binds_the_search_is_repeated_on_every_step(monkey
     for a, m in result.evaluations:
         if a != result.offset:
             assert m == pytest.approx(result.best_margin_at(a), abs=1e-12)
+
+
+def test_a_tolerance_far_below_the_points_scatter_is_refused_quickly(ct_walls):
+    """A tolerance 10^4 times below what any degree reaches: the fit stops where the
+    deviation levels off (two degrees gaining under 10 % each) and says so, instead of
+    trying every degree (18 s before on this machine)."""
+    import time
+
+    points = ct_walls[2]
+    start = time.perf_counter()
+    with pytest.raises(fr.AnatomyError, match="levels off"):
+        fr.fit_wall(points, 1e-6, max_degree=8)
+    assert time.perf_counter() - start < 30.0
+    # a tolerance within reach is met as before
+    fit = fr.fit_wall(points, 0.1, max_degree=8)
+    assert fit.max_deviation <= 0.1

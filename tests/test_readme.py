@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from fluidrod.apps.cli import main
 from fluidrod.apps.report import REPORT_FILES
 
@@ -32,6 +34,7 @@ def test_quick_start_is_two_make_commands():
     assert "make test" in ci
 
 
+@pytest.mark.slow
 def test_demo_runs_and_writes_every_file(tmp_path):
     """``make demo`` runs ``fluidrod reproduce``; run that command as the demo does."""
     makefile = (ROOT / "Makefile").read_text()

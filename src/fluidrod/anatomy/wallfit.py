@@ -315,6 +315,22 @@ class _Model:
         return PlanarCurve.from_angle(sigma, self.angle(sigma, pt, e, coeffs), kappa, (px, py))
 
 
+#: A fit whose deviation is this many times the tolerance and improved by less than
+#: :data:`LEVEL_GAIN` (relative) at each of the last two degrees is not continued: the
+#: deviation has levelled off at the points' scatter, far above the tolerance.
+HOPELESS = 100.0
+LEVEL_GAIN = 0.1
+
+
+def _levelled_off(deviations: dict[int, float], tolerance: float) -> bool:
+    """Whether the deviations (mm) by degree have levelled off far above ``tolerance``."""
+    if len(deviations) < 3:
+        return False
+    d = [deviations[k] for k in sorted(deviations)][-3:]
+    gains = [1.0 - d[1] / d[0], 1.0 - d[2] / d[1]]
+    return d[2] > HOPELESS * tolerance and all(g < LEVEL_GAIN for g in gains)
+
+
 def fit_wall(
     points: ArrayLike,
     tolerance: float = 0.1,
@@ -419,13 +435,23 @@ def fit_wall(
         if accepted:
             chosen = (model, params, dist)
             break
+        if _levelled_off(deviations, tolerance):
+            break
     if chosen is None:
         reached = ", ".join(f"degree {k}: {v:.3g} mm" for k, v in deviations.items())
+        last = max(deviations)
+        hopeless = (
+            f" (the deviation levels off at {deviations[last]:.3g} mm, "
+            f"{deviations[last] / tolerance:.3g} times the tolerance; "
+            "higher degrees were not tried)"
+            if last < max_degree
+            else ""
+        )
         raise AnatomyError(
             f"{what}: no wall model (straight entry + curvature polynomial) up to degree "
-            f"{max_degree} stays within {tolerance:g} mm of the points with a positive "
-            f"curvature (best: {reached}); loosen the tolerance, raise the degree or check "
-            "the segmentation"
+            f"{last if hopeless else max_degree} stays within {tolerance:g} mm of the points "
+            f"with a positive curvature (best: {reached}){hopeless}; loosen the tolerance, "
+            "raise the degree or check the segmentation"
         )
     model, params, dist = chosen
     _, _, _, _, e, coeffs = model.unpack(params)
