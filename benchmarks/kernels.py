@@ -102,7 +102,6 @@ def main(argv: list[str] | None = None) -> int:
         """One patient in one configuration: its time (s) and its results."""
         kernels.use_numba(numba)
         with kernels.fused_kernels_off(*off):
-            fr.planning.insertion._FIELD_CACHE.clear()
             t0 = time.perf_counter()
             prints = work(i)
             wall = time.perf_counter() - t0

@@ -38,6 +38,7 @@ import fluidrod as fr
 from fluidrod.design.synthesis import exact_radius
 from fluidrod.numerics import kernels
 from fluidrod.numerics.curves import WallDistance
+from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
 
 
@@ -278,7 +279,8 @@ def run(quick: bool, repeat: int) -> list[dict]:
                 )
             )
     # 2. the insertion plan
-    t_plan = median_time(lambda: fr.plan_insertion(paper, anatomy), repeat)
+    tables = WallTables()  # warm: the walls' tables built once, as for a patient's plans
+    t_plan = median_time(lambda: fr.plan_insertion(paper, anatomy, tables=tables), repeat)
     t_direct = median_time(lambda: direct_plan(paper, anatomy), 1) if not quick else float("nan")
     rows.append(
         dict(
@@ -290,7 +292,7 @@ def run(quick: bool, repeat: int) -> list[dict]:
         )
     )
     with kernels.numba_kernels(False):
-        t_cli = median_time(lambda: fr.plan_insertion(paper, anatomy), repeat)
+        t_cli = median_time(lambda: fr.plan_insertion(paper, anatomy, tables=tables), repeat)
     rows.append(
         dict(
             workload="2b. the same plan on the command line's path (NumPy kernels)",
@@ -371,7 +373,9 @@ def run(quick: bool, repeat: int) -> list[dict]:
     rows.append(
         dict(
             workload="7. one contact equilibrium (synth-curved-a5.7, Lf = 63 mm, 0 bar)",
-            fluidrod=median_time(lambda: carrier_contact(a57, anatomy, 63.0, 0.0), repeat),
+            fluidrod=median_time(
+                lambda: carrier_contact(a57, anatomy, 63.0, 0.0, tables=tables), repeat
+            ),
             peer=median_time(lambda: fr.shape(a57.geometry, a57.material, [0.0], 63.0), repeat),
             peer_name="the contact-free shape (fr.shape)",
             note=f"{len(one.contacts)} contact, {one.normal_force:.3g} N, "
@@ -383,10 +387,14 @@ def run(quick: bool, repeat: int) -> list[dict]:
         dict(
             workload="8. 10-step least-force plan (synth-curved-a5.7, pump limit 1 bar)",
             fluidrod=median_time(
-                lambda: fr.plan_insertion(a57, anatomy, contact=True, max_pressure=0.1),
+                lambda: fr.plan_insertion(
+                    a57, anatomy, contact=True, max_pressure=0.1, tables=tables
+                ),
                 max(1, repeat // 4),
             ),
-            peer=median_time(lambda: fr.plan_insertion(a57, anatomy, max_pressure=0.1), repeat),
+            peer=median_time(
+                lambda: fr.plan_insertion(a57, anatomy, max_pressure=0.1, tables=tables), repeat
+            ),
             peer_name="the same plan without contact",
             note=f"largest force {max(s.max_contact_force for s in weak.steps):.3g} N "
             "(target: under 200 ms)",
@@ -466,11 +474,10 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
     for spacing in spacings:
         times = []
         for _ in range(1 if quick else 3):
-            insertion._FIELD_CACHE.clear()
             t0 = time.perf_counter()
-            plan = fr.plan_insertion(paper, anatomy, field_spacing=spacing)
+            plan = fr.plan_insertion(paper, anatomy, field_spacing=spacing)  # its own tables
             times.append(time.perf_counter() - t0)
-        (inner, outer), *_ = insertion._FIELD_CACHE.values()
+        (inner, outer), *_ = insertion.plan_walls(paper, anatomy, plan)
         key = [(s.pressure_grid, s.window) for s in plan.steps]
         reference = key if reference is None else reference
         out.append(

@@ -41,7 +41,6 @@ def plans_with_either_kernels():
         plans = []
         for compiled in (True, False):
             kernels.use_numba(compiled)
-            fr.planning.insertion._FIELD_CACHE.clear()
             plans.append(fr.plan_insertion(design, anatomy, **options))
         kernels.use_numba(True)
         return plans

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import pytest
 
-import fluidrod as fr
 from fluidrod.numerics import kernels
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -60,7 +59,6 @@ def test_population_plans_are_the_same_with_either_kernels(a_value, plans_with_e
     kernels' full scan to the last bit."""
     anatomy, result = _bench().population_patient(a_value)
     plans = plans_with_either_kernels(result.cone, anatomy, steps=10)
-    fr.planning.insertion._FIELD_CACHE.clear()
     assert any(s.window is not None for s in plans[0].steps)
     for a, b in zip(plans[0].steps, plans[1].steps, strict=True):
         assert (a.pressure_grid, a.window, a.windows, a.window_reason) == (

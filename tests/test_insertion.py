@@ -52,9 +52,8 @@ def test_reported_clearances_are_the_exact_distance_of_the_outline(paper_anatomy
     from fluidrod.numerics.curves import point_to_polyline_distance
 
     design = fr.load_design("synth-straight")
-    fr.planning.insertion._FIELD_CACHE.clear()
     plan = fr.plan_insertion(design, paper_anatomy, steps=10, max_pressure=0.1 * BAR)
-    inner, outer = next(iter(fr.planning.insertion._FIELD_CACHE.values()))
+    (inner, outer), *_ = fr.planning.insertion.plan_walls(design, paper_anatomy, plan)
     deep = 0
     for step in plan.steps:
         for reported, wall in ((step.inner, inner), (step.outer, outer)):
@@ -180,7 +179,6 @@ def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(
         if c.window is not None:
             assert a.window is not None and a.window[0] <= c.window[0] + 1e-9
     assert any("no outer wall" in w for w in plans[0].warnings)
-    fr.planning.insertion._FIELD_CACHE.clear()  # other tests take the cached tables of the full one
 
 
 def test_best_margins_are_the_centred_plans_within_the_tables_error():

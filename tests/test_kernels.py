@@ -7,6 +7,7 @@ from hypothesis import strategies as st
 
 from fluidrod.numerics import kernels
 from fluidrod.numerics.curves import PlanarCurve, WallDistance, _Grid, point_to_polyline_distance
+from fluidrod.planning.walls import WallTables
 
 numba = pytest.importorskip("numba")  # part of the `fast` extra, which `dev` installs
 
@@ -21,9 +22,9 @@ def _planned_walls(design, anatomy):
     short plan), its stylet tip (mm) and direction (rad)."""
     import fluidrod as fr
 
-    fr.planning.insertion._FIELD_CACHE.clear()
-    assert fr.plan_insertion(design, anatomy, steps=2).steps  # builds the tables
-    inner, outer = next(iter(fr.planning.insertion._FIELD_CACHE.values()))
+    tables = WallTables()
+    plan = fr.plan_insertion(design, anatomy, steps=2, tables=tables)  # builds the tables
+    (inner, outer), *_ = fr.planning.insertion.plan_walls(design, anatomy, plan, tables)
     a = design.target_offset
     x0, y0, t0 = anatomy.at_scale(design.scale).inner.at(0.0)
     return inner, outer, (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0))), float(t0)
@@ -298,11 +299,9 @@ def test_numpy_kernels_give_the_same_plan(numpy_kernels, paper_anatomy):
     import fluidrod as fr
 
     design = fr.load_design("paper-curved")
-    fr.planning.insertion._FIELD_CACHE.clear()
     plain = fr.plan_insertion(design, paper_anatomy, steps=4)
     assert not kernels.numba_in_use()
     kernels.use_numba(True)
-    fr.planning.insertion._FIELD_CACHE.clear()
     compiled = fr.plan_insertion(design, paper_anatomy, steps=4)
     for a, b in zip(plain.steps, compiled.steps, strict=True):
         assert a.pressure_grid == b.pressure_grid
@@ -579,7 +578,6 @@ def test_each_fused_kernel_off_gives_the_same_plan_bit_for_bit(off, paper_anatom
     design = fr.load_design("synth-curved")
 
     def plan():
-        fr.planning.insertion._FIELD_CACHE.clear()
         steps = fr.plan_insertion(design, paper_anatomy, steps=6, rule="centred").steps
         return [
             (s.pressure_grid, s.pressure_exact, s.window, s.windows, s.window_reason)
@@ -636,7 +634,6 @@ def test_design_search_finds_the_same_offset_with_either_kernels():
     for numba in (True, False):
         kernels.use_numba(numba)
         try:
-            fr.planning.insertion._FIELD_CACHE.clear()
             r = design_carrier(anatomy, kind="curved", length=length)
         finally:
             kernels.use_numba(True)

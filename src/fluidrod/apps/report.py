@@ -21,6 +21,7 @@ from fluidrod.io.outputs import ensure_folder, write_manifest
 from fluidrod.io.tables import atomic_write_text, write_csv, write_json
 from fluidrod.model.rod import shape
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
+from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
 
 __all__ = ["REPORT_FILES", "reproduce"]
@@ -112,9 +113,10 @@ def reproduce(
     sh_paper = shape(paper.geometry, paper.material, [0.0, paper.design_pressure or 0.6])
     paper_straightness = float(np.max(np.abs(sh_paper.y[1])))
     plans: dict[str, InsertionPlan] = {}
+    tables = WallTables()  # the built-in cochlea's walls, for every plan of the report
     for name in CASES:
         tick(f"insertion: {name}, {steps} steps")
-        plans[name] = plan_insertion(designs[name], anatomy, steps=steps)
+        plans[name] = plan_insertion(designs[name], anatomy, steps=steps, tables=tables)
         header, rows = plans[name].csv_rows()
         write_csv(out / f"plan_{name}.csv", header, rows)
     tick("figures 10-13: insertion steps and pressures")
@@ -135,6 +137,7 @@ def reproduce(
             steps=steps,
             contact=True,
             max_pressure=limit * BAR,
+            tables=tables,
         )
         for limit in (1.0, 0.5)
     }
@@ -160,7 +163,9 @@ def reproduce(
         for limit, plan in weak.items()
     }
     summary["centred_min_margin_mm"] = {
-        name: plan_insertion(designs[name], anatomy, steps=steps, rule="centred").min_margin
+        name: plan_insertion(
+            designs[name], anatomy, steps=steps, rule="centred", tables=tables
+        ).min_margin
         for name in ("synth-curved", "synth-straight")
     }
     write_json(out / "summary.json", summary)

@@ -45,6 +45,7 @@ from fluidrod.errors import InputError, OutputError
 from fluidrod.io.outputs import atomic_write, ensure_folder, write_manifest
 from fluidrod.io.tables import meaningful, with_provenance
 from fluidrod.planning.uncertainty import DEFAULT_UNCERTAINTY, Uncertainty
+from fluidrod.planning.walls import WallTables
 
 __all__ = [
     "TrialSpec",
@@ -186,8 +187,14 @@ def patient_row(spec: TrialSpec, index: int) -> dict:
             anatomy = escude_anatomy(a, turn=math.radians(spec.turn_deg))
         row["anatomy"] = anatomy.name
         length = min(126.0 * spec.scale / 9.5, 0.9 * anatomy.inner.length * spec.scale)
+        tables = WallTables()  # the patient's walls, for the design and its perturbations
         result = design_carrier(
-            anatomy, kind=spec.kind, scale=spec.scale, length=length, steps=spec.steps
+            anatomy,
+            kind=spec.kind,
+            scale=spec.scale,
+            length=length,
+            steps=spec.steps,
+            tables=tables,
         )
         row.update(
             feasible=bool(result.feasible),
@@ -204,6 +211,7 @@ def patient_row(spec: TrialSpec, index: int) -> dict:
                 count=spec.perturbations,
                 rng=rng,
                 forces=spec.forces,
+                tables=tables,
             )
             p = robust.margin_percentiles((5, 50))
             row.update(

@@ -48,6 +48,7 @@ from fluidrod.model.design import Design
 from fluidrod.model.material import ConstantModulus, Material
 from fluidrod.numerics.curves import PlanarCurve, WallDistance
 from fluidrod.planning.insertion import InsertionPlan, InsertionStep, best_margins, plan_insertion
+from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR, as_internal
 
 __all__ = ["PAPER_INPUTS", "DesignResult", "design_carrier"]
@@ -195,6 +196,7 @@ def design_carrier(
     radius_range: tuple[float, float] | None = None,
     name: str | None = None,
     offset_tolerance: float | None = None,
+    tables: WallTables | None = None,
 ) -> DesignResult:
     """Design a carrier for ``anatomy`` that inserts at every step (see module docstring).
 
@@ -230,6 +232,10 @@ def design_carrier(
         Name of the design (default ``designed-<kind>``).
     offset_tolerance
         Accuracy of the offset (mm); default 1e-3 of ``L``.
+    tables
+        The walls' tables (:class:`fluidrod.planning.walls.WallTables`), shared by every
+        offset's plan (the walls are the same for all); default the design's own. Pass
+        the patient's to reuse them in later plans (a trial does).
     """
     if kind not in ("curved", "straight"):
         raise InputError(f"kind: {kind!r}; expected 'curved' or 'straight'")
@@ -327,6 +333,7 @@ def design_carrier(
         min_wall_thickness,
         radius_range,
         name,
+        WallTables() if tables is None else tables,
     )
     if a_lo <= a_hi:
         lo, hi = a_lo, a_hi
@@ -468,6 +475,8 @@ class _Problem:
     min_wall_thickness: float
     radius_range: tuple[float, float] | None
     name: str
+    #: the walls' tables of every offset's plan (the same walls for all)
+    tables: WallTables = field(compare=False, repr=False)
     #: the carriers made so far, by offset (the chosen one is planned again)
     made: dict = field(default_factory=dict, compare=False, repr=False)
 
@@ -523,6 +532,7 @@ class _Problem:
             clearance=self.clearance,
             stylet=self.stylet,
             pressure_step=SEARCH_PRESSURE_STEP,
+            tables=self.tables,
         )
         return self._mouldable(design, float(np.min(margins)))
 
@@ -541,6 +551,7 @@ class _Problem:
             clearance=self.clearance,
             rule="centred",
             stylet=self.stylet,
+            tables=self.tables,
         )
         # the smallest of the steps' best margins (each step's largest smallest margin
         # over all pressures): unlike the margins at the centred pressures (within 10 %

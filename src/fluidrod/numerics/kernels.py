@@ -578,25 +578,12 @@ class OutlineArrays(NamedTuple):
     tip_points: int
 
 
-#: the last walls' flattened fields, by the tables' identities (the tables are kept with
-#: them, so that the identities cannot be reused while cached)
-_FIELDS: dict[tuple[int, ...], tuple[tuple, tuple]] = {}
-
-
 def _wall_fields(tables: Sequence[WallTable]) -> tuple:
     """The fields of one or two walls' tables, one after the other, as the fused kernels
     take them (numba types a flat argument list, not a tuple of tuples, in Python)."""
-    key = tuple(id(table) for table in tables)
-    cached = _FIELDS.get(key)
-    if cached is not None:
-        return cached[1]
     if len(tables) not in (1, 2):
         raise ValueError(f"tables: {len(tables)} walls; expected 1 or 2")
-    fields = tuple(field for table in tables for field in table)
-    if len(_FIELDS) > 8:
-        _FIELDS.clear()
-    _FIELDS[key] = (tuple(tables), fields)
-    return fields
+    return tuple(field for table in tables for field in table)
 
 
 def outline_clearances(

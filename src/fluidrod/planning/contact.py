@@ -52,6 +52,7 @@ from fluidrod.model.design import Design
 from fluidrod.model.geometry import second_moment_of_area
 from fluidrod.model.rod import FreePart
 from fluidrod.numerics.curves import WallDistance
+from fluidrod.planning.walls import WallTables, walls_key
 from fluidrod.units import as_internal
 
 __all__ = [
@@ -238,26 +239,21 @@ def forces_at_scale(force: float, scale: float) -> float:
     return force / scale**2
 
 
-def anatomy_walls(anatomy: Anatomy, length: float) -> list[ContactWall]:
+def anatomy_walls(
+    anatomy: Anatomy, length: float, tables: WallTables | None = None
+) -> list[ContactWall]:
     """The anatomy's walls for contact, extended straight back by ``length`` mm (as the
-    planner's); kept for the same anatomy object and length (the facing walls of a
-    carrier are one object: :func:`fluidrod.planning.stylet.facing_walls` keeps them)."""
-    key = (id(anatomy), float(length))
-    kept = _WALLS.get(key)
-    if kept is not None and kept[0] is anatomy:
-        return list(kept[1])
-    walls = [ContactWall("inner", anatomy.inner_distance(extension=length))]
-    if anatomy.outer is not None:
-        walls.append(ContactWall("outer", anatomy.outer_distance(extension=length)))
-    if len(_WALLS) > 16:
-        _WALLS.clear()
-    _WALLS[key] = (anatomy, tuple(walls))
-    return walls
+    planner's); kept in ``tables`` for the next call with the same walls and length
+    (:class:`fluidrod.planning.walls.WallTables`)."""
 
+    def build() -> tuple[ContactWall, ...]:
+        walls = [ContactWall("inner", anatomy.inner_distance(extension=length))]
+        if anatomy.outer is not None:
+            walls.append(ContactWall("outer", anatomy.outer_distance(extension=length)))
+        return tuple(walls)
 
-#: the walls of recent anatomies, by (id, length), with the anatomy (its id is only
-#: trusted while it is the same object)
-_WALLS: dict[tuple[int, float], tuple[Anatomy, tuple[ContactWall, ...]]] = {}
+    key = ("contact", walls_key(anatomy), float(length))
+    return list((WallTables() if tables is None else tables).get(key, build))
 
 
 def carrier_contact(
@@ -272,13 +268,15 @@ def carrier_contact(
     tolerance: float = 3e-4,
     penetration_tolerance: float | None = None,
     max_pressure: float | None = None,
+    tables: WallTables | None = None,
 ) -> ContactEquilibrium:
     """A carrier's free part of ``free_length`` (mm) at ``pressure`` (MPa) in equilibrium
     against the walls of ``anatomy`` (brought to the design's scale), clamped at the
     stylet tip as in the insertion plan (SPEC §7; ``offset`` default the design's,
     ``stylet_position`` along the inner wall, mm). ``tolerance`` sets the free part's
     resolution as the planner's does for pressures up to ``max_pressure`` (MPa; default
-    the design pressure): the same nodes as the plan's step."""
+    the design pressure): the same nodes as the plan's step. ``tables`` keeps the walls
+    for the next call (:class:`fluidrod.planning.walls.WallTables`)."""
     from fluidrod.model.rod import resolutions
     from fluidrod.planning.stylet import facing_walls, stylet_tip
 
@@ -295,7 +293,8 @@ def carrier_contact(
     if a is None:
         raise InputError(f"design {design.name!r} has no target_offset; give the offset")
     origin, direction = stylet_tip(anat, a, stylet_position)
-    facing, _ = facing_walls(anat, a, stylet_position, length)
+    tables = WallTables() if tables is None else tables
+    facing, _ = facing_walls(anat, a, stylet_position, length, tables)
     top = max(pressure, (design.design_pressure or 0.0) if max_pressure is None else max_pressure)
     intervals = resolutions(design.geometry, design.material, [0.0, top], [free_length], tolerance)
     part = FreePart.of_lengths(
@@ -304,7 +303,7 @@ def carrier_contact(
     return contact_equilibrium(
         part,
         pressure,
-        anatomy_walls(facing, length),
+        anatomy_walls(facing, length, tables),
         friction=friction,
         penetration_tolerance=penetration_tolerance,
         scale=design.scale,

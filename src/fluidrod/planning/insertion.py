@@ -58,6 +58,7 @@ from fluidrod.planning.contact import (
     forces_at_scale,
 )
 from fluidrod.planning.stylet import facing_walls, stylet_tip
+from fluidrod.planning.walls import WallTables, walls_key
 from fluidrod.schema import check_count
 from fluidrod.units import BAR, as_internal
 
@@ -767,9 +768,6 @@ def _describe_sets(name: str, intervals: list[tuple[float, float]], top: float) 
     return f"the {name} wall admits {', '.join(parts)}"
 
 
-_FIELD_CACHE: dict[tuple, tuple[WallDistance, WallDistance | None]] = {}
-
-
 def _wall_distances(
     anat: Anatomy,
     length: float,
@@ -777,9 +775,10 @@ def _wall_distances(
     reach: float,
     spacing: float,
     band: float,
+    tables: WallTables,
 ) -> tuple[WallDistance, WallDistance | None]:
     """Distance to both walls, tabulated once per anatomy, scale, carrier length and
-    stylet position.
+    stylet position (kept in ``tables``).
 
     The grid covers every place the carrier can reach (``reach`` mm around ``foot``,
     the stylet's foot on the inner wall, rounded up to a quarter of ``length`` and
@@ -791,7 +790,6 @@ def _wall_distances(
     Centred on the foot, not the stylet tip, and with the reach rounded up, the box is
     the same for the offsets and radii a design search tries: one table per patient.
     """
-    walls = [anat.inner] + ([anat.outer] if anat.outer is not None else [])
     # the tables' corners on a lattice of their coarse step: a foot moved by a rounding
     # error (an offset read back from a file) gives the same tables
     step = 10.0 * spacing * length
@@ -801,25 +799,24 @@ def _wall_distances(
     lower = np.floor((np.asarray(foot) - reach) / step) * step
     upper = np.ceil((np.asarray(foot) + reach) / step) * step
     key = (
-        anat.name,
-        anat.scale,
+        "distances",
+        walls_key(anat),
         length,
         tuple(lower.tolist()),
         tuple(upper.tolist()),
         spacing,
         band,
-        *(hash(np.ascontiguousarray(w.points).tobytes()) for w in walls),
     )
-    if key not in _FIELD_CACHE:
-        if len(_FIELD_CACHE) > 16:
-            _FIELD_CACHE.clear()
+
+    def build() -> tuple[WallDistance, WallDistance | None]:
         inner = anat.inner_distance(extension=length)
         outer = None if anat.outer is None else anat.outer_distance(extension=length)
         for wall in (inner, outer):
             if wall is not None:
                 wall.build_field(lower, upper, spacing=spacing * length, band=band)
-        _FIELD_CACHE[key] = (inner, outer)
-    return _FIELD_CACHE[key]
+        return inner, outer
+
+    return tables.get(key, build)
 
 
 def _design_walls(
@@ -829,6 +826,7 @@ def _design_walls(
     stylet_position: float,
     required: float,
     field_spacing: float,
+    tables: WallTables,
 ) -> tuple[tuple[float, float], float, Anatomy, float, WallDistance, WallDistance | None]:
     """A plan's stylet tip (mm), clamp angle (rad), facing walls, target length (mm) and
     the walls' tabulated distances, for a carrier at ``offset`` (mm) from the inner wall
@@ -838,11 +836,11 @@ def _design_walls(
     foot, _ = stylet_tip(anat, 0.0, stylet_position)
     radius = float(np.max(design.geometry.radius(design.geometry.sample_points(65))))
     reach = length + abs(offset) + 4.0 * radius
-    facing, target_length = facing_walls(anat, offset, stylet_position, length)
+    facing, target_length = facing_walls(anat, offset, stylet_position, length, tables)
     # the table is exact-noded to well past the required clearance; any scanned value
     # within the table's error of the required clearance is recomputed exactly
     band = max(0.03 * length, required + 4.0 * field_spacing * length)
-    inner, outer = _wall_distances(facing, length, foot, reach, field_spacing, band)
+    inner, outer = _wall_distances(facing, length, foot, reach, field_spacing, band, tables)
     return origin, direction, facing, target_length, inner, outer
 
 
@@ -883,6 +881,7 @@ def _plan_setup(
     tolerance: float,
     field_spacing: float,
     pressure_tolerance: float | None,
+    tables: WallTables | None,
 ) -> _PlanSetup:
     """The inputs of :func:`plan_insertion` checked and converted, and what its steps
     share: the pressure grid, the walls' tables and the steps' free parts."""
@@ -939,7 +938,13 @@ def _plan_setup(
             f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
         )
     origin, direction, facing, target_length, inner, outer = _design_walls(
-        design, anat, a, stylet_position, req, field_spacing
+        design,
+        anat,
+        a,
+        stylet_position,
+        req,
+        field_spacing,
+        WallTables() if tables is None else tables,
     )
     count = math.floor(top / pressure_step + 1e-9)
     # (not above the limit by a rounding error: 120 x 0.005 is 0.6000000000000001)
@@ -998,6 +1003,7 @@ def plan_insertion(
     rule: str = "paper",
     contact: bool = False,
     friction: float = DEFAULT_FRICTION,
+    tables: WallTables | None = None,
 ) -> InsertionPlan:
     """Plan a stylet-assisted insertion (SPEC §7).
 
@@ -1053,6 +1059,9 @@ def plan_insertion(
         the one with the largest clearance), its equilibrium and forces.
     friction
         Coulomb's coefficient for the contact's insertion force (default 0.3).
+    tables
+        The walls' tables to read and keep (:class:`fluidrod.planning.walls.WallTables`):
+        pass one to several plans of a patient to build them once; default a plan's own.
 
     Notes
     -----
@@ -1075,6 +1084,7 @@ def plan_insertion(
         tolerance,
         field_spacing,
         pressure_tolerance,
+        tables,
     )
     anat, facing, a, length = setup.anat, setup.facing, setup.offset, setup.length
     req, top, xtol, pressure_step = setup.required, setup.top, setup.xtol, setup.pressure_step
@@ -1252,6 +1262,7 @@ def best_margins(
     offset: float | None = None,
     tolerance: float = 3e-4,
     field_spacing: float = 1 / 80,
+    tables: WallTables | None = None,
 ) -> FloatArray:
     """Each step's largest smallest margin (mm): over the pressures up to the limit, the
     largest of the smaller clearance to the two walls, less the required one, as
@@ -1277,6 +1288,7 @@ def best_margins(
         tolerance,
         field_spacing,
         None,
+        tables,
     )
     margins = np.empty(len(setup.parts))
     for i, (lf, part) in enumerate(zip(setup.free_lengths, setup.parts, strict=True)):
@@ -1300,17 +1312,24 @@ def best_margins(
 
 
 def plan_walls(
-    design: Design, anatomy: Anatomy, plan: InsertionPlan
+    design: Design, anatomy: Anatomy, plan: InsertionPlan, tables: WallTables | None = None
 ) -> tuple[list[WallDistance | None], list[FreePart], tuple[float, float], float]:
-    """What a plan was computed with, rebuilt (the tables from the cache): the walls'
-    distances ``[inner, outer or None]`` (mm), each step's free part, the stylet tip (mm)
-    and the clamp's angle (rad)."""
+    """What a plan was computed with, rebuilt (the walls' tables from ``tables`` where it
+    has them, :class:`fluidrod.planning.walls.WallTables`): the walls' distances
+    ``[inner, outer or None]`` (mm), each step's free part, the stylet tip (mm) and the
+    clamp's angle (rad)."""
     anat = anatomy.at_scale(design.scale)
     a = plan.offset if plan.offset is not None else design.target_offset
     if a is None:
         raise InputError("plan_walls: the plan has no offset")
     origin, direction, _, _, inner, outer = _design_walls(
-        design, anat, a, plan.stylet_position, plan.required_clearance, plan.field_spacing
+        design,
+        anat,
+        a,
+        plan.stylet_position,
+        plan.required_clearance,
+        plan.field_spacing,
+        WallTables() if tables is None else tables,
     )
     lfs = [s.free_length for s in plan.steps]
     parts = _free_parts(design, lfs, origin, direction, plan.tolerance, plan.max_pressure)

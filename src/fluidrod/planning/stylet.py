@@ -16,6 +16,7 @@ import numpy as np
 from fluidrod.anatomy.cochlea import Anatomy
 from fluidrod.errors import InputError
 from fluidrod.numerics.curves import PlanarCurve
+from fluidrod.planning.walls import WallTables, walls_key
 
 __all__ = ["FACING_MARGIN", "facing_walls", "stylet_tip"]
 
@@ -36,11 +37,12 @@ def stylet_tip(
 FACING_MARGIN = math.pi / 2
 
 
-_FACING_CACHE: dict[tuple, tuple[Anatomy, float]] = {}
-
-
 def facing_walls(
-    anat: Anatomy, offset: float, stylet_position: float, length: float
+    anat: Anatomy,
+    offset: float,
+    stylet_position: float,
+    length: float,
+    tables: WallTables | None = None,
 ) -> tuple[Anatomy, float]:
     """The walls up to ``FACING_MARGIN`` beyond the turn the carrier reaches on its target.
 
@@ -52,21 +54,18 @@ def facing_walls(
     the wall is longer per turn; so the walls are the same for every offset); the walls
     are used up to ``θ_reach + FACING_MARGIN`` of turn (rounded up to 10°), and never
     more than three quarters of a turn past the stylet. Returns the clipped anatomy and
-    the length (mm) of the fibre target.
+    the length (mm) of the fibre target. ``tables`` keeps them for the next call with
+    the same walls and inputs (:class:`fluidrod.planning.walls.WallTables`).
     """
-    key = (
-        anat.name,
-        anat.scale,
-        offset,
-        stylet_position,
-        length,
-        hash(np.ascontiguousarray(anat.inner.points).tobytes()),
-        None if anat.outer is None else hash(np.ascontiguousarray(anat.outer.points).tobytes()),
+    key = ("facing", walls_key(anat), offset, stylet_position, length)
+    return (WallTables() if tables is None else tables).get(
+        key, lambda: _facing_walls(anat, offset, stylet_position, length)
     )
-    if key in _FACING_CACHE:
-        return _FACING_CACHE[key]
-    if len(_FACING_CACHE) > 64:
-        _FACING_CACHE.clear()
+
+
+def _facing_walls(
+    anat: Anatomy, offset: float, stylet_position: float, length: float
+) -> tuple[Anatomy, float]:
     target = anat.fibre_target(offset)
     # the turn reached along the inner wall itself: a fibre target lateral of it is
     # longer per turn, so this bounds every offset's reach, and the walls a design
@@ -89,6 +88,4 @@ def facing_walls(
             *(getattr(curve, k)[keep] for k in ("s", "x", "y", "theta", "curvature"))
         )
 
-    result = replace(anat, inner=clip(anat.inner), outer=clip(anat.outer)), target.length
-    _FACING_CACHE[key] = result
-    return result
+    return replace(anat, inner=clip(anat.inner), outer=clip(anat.outer)), target.length

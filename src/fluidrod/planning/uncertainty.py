@@ -45,6 +45,7 @@ from fluidrod.model.rod import FreePart
 from fluidrod.numerics.curves import integrate_tangent
 from fluidrod.numerics.kernels import rod_outline
 from fluidrod.planning.insertion import InsertionPlan, plan_walls
+from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
 
 __all__ = ["DEFAULT_UNCERTAINTY", "Robustness", "Uncertainty", "plan_robustness"]
@@ -225,6 +226,7 @@ def plan_robustness(
     rng: np.random.Generator | int | None = 0,
     perturbations: Perturbations | None = None,
     forces: int = 0,
+    tables: WallTables | None = None,
 ) -> Robustness:
     """The plan's robustness (see module docstring).
 
@@ -245,6 +247,9 @@ def plan_robustness(
         With the contact model: for up to this many perturbations that touch a wall,
         the largest contact force (each is one equilibrium per touching step; the walls
         as segmented, their perturbation left out).
+    tables
+        The walls' tables the plan was made with, where they are kept
+        (:class:`fluidrod.planning.walls.WallTables`); default built again.
 
     Notes
     -----
@@ -255,7 +260,7 @@ def plan_robustness(
     if perturbations is None:
         generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         perturbations = Perturbations.sample(uncertainty, count, generator, scale)
-    walls, parts, origin, direction = plan_walls(design, anatomy, plan)
+    walls, parts, origin, direction = plan_walls(design, anatomy, plan, tables)
     anat = anatomy.at_scale(scale)
     centre = np.mean(anat.inner.points, axis=0)
     required = plan.required_clearance
