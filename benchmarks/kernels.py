@@ -34,12 +34,6 @@ from fluidrod.numerics import kernels
 
 ROOT = Path(__file__).resolve().parent
 
-#: The fused kernels that each saved under 5 % in both workloads when turned off alone
-#: (docs/kernels.md); some are each other's fallbacks, so they are also turned off
-#: together: what retiring all of them would cost.
-UNDER_5_ALONE = ("polyline_distance", "clearance_roots", "step_scan", "outline_distances")
-
-
 def _population_patient():
     spec = importlib.util.spec_from_file_location("bench_run", ROOT / "run.py")
     assert spec is not None and spec.loader is not None
@@ -69,8 +63,6 @@ def main(argv: list[str] | None = None) -> int:
     configs: list[tuple[str, bool, tuple[str, ...]]] = [("all fused kernels", True, ())]
     if compiled:
         configs += [(f"without {name}", True, (name,)) for name in kernels.FUSED_KERNELS]
-        if set(UNDER_5_ALONE) <= set(kernels.FUSED_KERNELS):
-            configs += [("without " + ", ".join(UNDER_5_ALONE), True, UNDER_5_ALONE)]
         configs += [("without any fused kernel", True, kernels.FUSED_KERNELS)]
     configs += [("NumPy kernels", False, ())]
     from fluidrod.apps.trial import TrialSpec, patient_row

@@ -224,7 +224,7 @@ def test_fine_table_numba_equals_numpy(seed, turn, spacing, band):
 
 @pytest.mark.parametrize("name", ["paper-curved", "synth-straight"])
 def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
-    """The planner's pressure scan and root search by the fused kernels (outline and
+    """The planner's pressure scan by the fused kernels (outline and
     clearances of each load in one pass) give the values of the separate NumPy steps
     where they compute them, and the same side of the required clearance where they
     infer it from the outline's rate."""
@@ -267,26 +267,6 @@ def test_fused_step_clearances_equal_the_separate_kernels(name, paper_anatomy):
         change = np.nonzero(joint[1:] != joint[:-1])[0]
         assert np.all(computed[change]) and np.all(computed[change + 1])
         assert computed[0] and computed[-1]
-        # the window edges by the compiled root search: brentq's on the exact clearance
-        for wall, c in zip((inner, outer), scan[:2], strict=True):
-            ks = np.nonzero((c[1:] >= req) != (c[:-1] >= req))[0] + 1
-            compiled_edge = fused.edges(grid, wall, req, 1e-5)
-            brent_edge = steps.edges(grid, wall, req, 1e-5)
-            for k in ks:
-                assert compiled_edge(k) == brent_edge(k)
-        # the scan and its edges in one compiled call: the same values and edges
-        one_call = fr.planning.insertion._StepModel(*args)
-        joint = one_call.clearances(grid, req, xtol=1e-5)
-        for c, r in zip(joint[:2], scan[:2], strict=True):
-            np.testing.assert_array_equal(c, r)
-        np.testing.assert_array_equal(joint[2], scan[2])
-        assert one_call._roots_of is not None  # found with the scan
-        for wall, c in zip((inner, outer), scan[:2], strict=True):
-            ks = np.nonzero((c[1:] >= req) != (c[:-1] >= req))[0] + 1
-            for k in ks:
-                assert one_call.edges(grid, wall, req, 1e-5)(k) == fused.edges(
-                    grid, wall, req, 1e-5
-                )(k)
         # the exact values kept for the root search: at pressures the NumPy steps keep
         # too (fewer where inferred), the same values
         assert len(steps._exact) > 6  # scanned values near the required clearance too
@@ -406,90 +386,10 @@ def test_rod_outline_numba_equals_numpy(seed, rows, n, tip_points, side):
     np.testing.assert_allclose(out_nb, out_np, rtol=0, atol=1e-12)
 
 
-@numba.njit
-def _cubic_with_wiggle(x, data):
-    a, b, c, wiggle = data
-    return ((x - a) * (x - b) + c) * (x - a) + wiggle * np.sin(7.0 * x)
-
-
-@settings(max_examples=60, deadline=None)
-@given(
-    a=st.floats(-2.0, 2.0),
-    b=st.floats(-3.0, 3.0),
-    c=st.floats(0.0, 2.0),
-    wiggle=st.floats(0.0, 0.3),
-    lo=st.floats(-5.0, 0.0),
-    width=st.floats(0.1, 10.0),
-    xtol=st.sampled_from([1e-12, 1e-6, 1e-3]),
-)
-def test_compiled_brent_gives_scipys_brentq_root_bit_for_bit(a, b, c, wiggle, lo, width, xtol):
-    """The planner's compiled root search takes the steps of scipy.optimize.brentq: the
-    same function and bracket give the same root, to the last bit, and the same number
-    of evaluations (a cubic with a wiggle: interpolation, extrapolation and bisection)."""
-    from scipy.optimize import brentq
-
-    from fluidrod.numerics import _numba_loops
-
-    hi = lo + width
-    data = (a, b, c, wiggle)
-    fa, fb = _cubic_with_wiggle(lo, data), _cubic_with_wiggle(hi, data)
-    if fa * fb > 0:
-        return
-    root_of = _numba_loops.brent_root_of(_cubic_with_wiggle)
-    root, status, calls = root_of(data, lo, hi, fa, fb, xtol, kernels.BRENT_RTOL, 100)
-    expected, info = brentq(
-        _cubic_with_wiggle, lo, hi, args=(data,), xtol=xtol, full_output=True, disp=False
-    )
-    assert status == (0 if info.converged else -2)  # (x^3 at 0 does not converge in 100)
-    assert root == expected
-    assert calls + 2 == info.function_calls
-
-
-def test_compiled_brent_reports_no_sign_change_and_nan():
-    from fluidrod.numerics import _numba_loops
-
-    root_of = _numba_loops.brent_root_of(_cubic_with_wiggle)
-    data = (0.0, 0.0, 1.0, 0.0)  # x^3 + x: one root, at 0
-    assert root_of(data, 1.0, 2.0, 2.0, 10.0, 1e-9, kernels.BRENT_RTOL, 100)[1] == -1
-    assert root_of(data, -1.0, 2.0, np.nan, 10.0, 1e-9, kernels.BRENT_RTOL, 100)[1] == -3
-    assert root_of(data, -1.0, 2.0, -2.0, 10.0, 1e-9, kernels.BRENT_RTOL, 1)[1] == -2
-    root, status, _ = root_of(data, -1.0, 2.0, -2.0, 10.0, 1e-12, kernels.BRENT_RTOL, 100)
-    assert status == 0 and abs(root) < 1e-12
-
-
-def test_compiled_root_search_says_where_the_table_misled_it(paper_anatomy):
-    """A scan whose sides contradict the exact clearances (as a table beyond its error
-    bound would make them) is an error, not a silent edge."""
-    import fluidrod as fr
-    from fluidrod.units import BAR
-
-    design = fr.load_design("paper-curved")
-    inner, outer, origin, t0 = _planned_walls(design, paper_anatomy)
-    model = fr.planning.insertion._StepModel(
-        design, 0.5 * design.length, origin, t0, inner, outer, 3e-4, 6 * BAR
-    )
-    pressures = np.array([0.0, 0.1 * BAR])
-    true = [model.clearance(p, inner) for p in pressures]
-    req = min(true) - 1.0  # both exact clearances clear of it
-    fake = np.array([[req + 1.0, req - 1.0]])  # but the scan says it changes side
-    law = model._law
-    with pytest.raises(ValueError, match="on one side"):
-        kernels.clearance_roots(
-            pressures,
-            fake,
-            np.zeros((1, 2), bool),
-            req,
-            law,
-            1e-6,
-            model._rod,
-            [inner.kernel_table()],
-        )
-
-
 def test_plan_with_a_tabulated_modulus_is_the_same_with_either_kernels(
     paper_anatomy, plans_with_either_kernels
 ):
-    """The compiled root search interpolates E(p) as NumPy does: the same plan."""
+    """The compiled scan interpolates E(p) as NumPy does: the same plan."""
     from dataclasses import replace
 
     import fluidrod as fr

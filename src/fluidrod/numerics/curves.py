@@ -26,7 +26,6 @@ from fluidrod.numerics.kernels import (
     integrate_tangent_arcs,
     nearest_vertex,
     nearest_vertex_on_grid,
-    polyline_distance,
     project_on_segments,
     vertex_boxes,
 )
@@ -529,14 +528,8 @@ class WallDistance:
         p = np.asarray(points, dtype=float)
         shape = p.shape[:-1]
         p = p.reshape(-1, 2)
-        fused = polyline_distance(
-            p, self._pts, self._boxes, self._seg, self._seg_len2, self._vertex_s, self.free_side
-        )
-        if fused is not None:  # the numba kernel: the same steps, compiled
-            signed, foot_s = fused
-        else:
-            k = nearest_vertex(p, self._pts, self._boxes, self._tree)
-            signed, foot_s = self._project(p, k)
+        k = nearest_vertex(p, self._pts, self._boxes, self._tree)
+        signed, foot_s = self._project(p, k)
         return signed.reshape(shape), foot_s.reshape(shape)
 
     def _project(

@@ -25,18 +25,16 @@ selects the NumPy versions.
 
 and, in numba only (each returns ``None`` without it, and its caller takes the same
 steps with the kernels above): :func:`fine_table`, the values of a wall distance's fine
-table and their measured error; :func:`polyline_distance`, :func:`nearest_vertex` and
-:func:`project_on_segments` in one pass; and for the insertion planner: :func:`outline_clearances` (a
-rod's shape and outline at many loads and their clearances to one or two walls in one
-pass, inferring the rows it need not compute), :func:`clearance_roots` (the window edges
-of such a scan by Brent's method, the roots of :func:`scipy.optimize.brentq`),
-:func:`step_scan` (both in one call), :func:`peak_clearances` (such a scan computing
-only the rows where the smaller clearance can be near its largest, for the centred rule
-and the design search) and :func:`outline_distances` (a step's exact clearances from
-every outline point). The numba loops are in :mod:`fluidrod.numerics._numba_loops`.
-(A fused ``smallest_clearance``, the steps of
-:meth:`fluidrod.numerics.curves.WallDistance.smallest` in one call, was retired: it saved 2.6 %
-of the population run and cost 4.6 % of the designed one, benchmarks/kernels.md.)
+table and their measured error; and for the insertion planner: :func:`outline_clearances`
+(a rod's shape and outline at many loads and their clearances to one or two walls in one
+pass, inferring the rows it need not compute), :func:`peak_clearances` (such a scan
+computing only the rows where the smaller clearance can be near its largest, for the
+centred rule and the design search) and :func:`outline_distances` (a step's exact
+clearances from every outline point). The numba loops are in
+:mod:`fluidrod.numerics._numba_loops`. The window edges are found by
+:func:`scipy.optimize.brentq` on the exact clearance. Fused kernels that saved under 5 %
+were retired (``smallest_clearance``; ``polyline_distance``, ``clearance_roots`` with its
+compiled clone of Brent's method, and ``step_scan``: docs/kernels.md).
 """
 
 from __future__ import annotations
@@ -264,10 +262,7 @@ class _Compiled(NamedTuple):
     rod_outline: Callable[..., Any]
     vertex_boxes: Callable[..., Any]
     outline_clearances: Callable[..., Any]
-    clearance_roots: Callable[..., Any]
-    polyline_distance: Callable[..., Any]
     outline_distances: Callable[..., Any]
-    step_scan: Callable[..., Any]
 
 
 @functools.cache
@@ -287,10 +282,7 @@ def _compiled() -> _Compiled | None:
         rod_outline=loops.rod_outline,
         vertex_boxes=loops.vertex_boxes,
         outline_clearances=loops.outline_clearances,
-        clearance_roots=loops.clearance_roots,
-        polyline_distance=loops.polyline_distance,
         outline_distances=loops.outline_distances,
-        step_scan=loops.step_scan,
     )
 
 
@@ -305,11 +297,8 @@ def _kernels() -> _Compiled | None:
 #: the numba-only kernels that fuse the steps of the twins above into one call
 FUSED_KERNELS = (
     "fine_table",
-    "polyline_distance",
     "outline_clearances",
     "peak_clearances",
-    "clearance_roots",
-    "step_scan",
     "outline_distances",
 )
 _FUSED_OFF: frozenset[str] = frozenset()
@@ -459,37 +448,6 @@ def nearest_vertex(
         LEAF_SIZE,
     )
     return index
-
-
-def polyline_distance(
-    points: FloatArray,
-    vertices: FloatArray,
-    boxes: Callable[[], VertexBoxes],
-    segments: FloatArray,
-    segment_length2: FloatArray,
-    vertex_s: FloatArray,
-    free_side: float,
-) -> tuple[FloatArray, FloatArray] | None:
-    """Signed distance (mm) and foot arc length (mm) of ``points`` (N, 2) mm to the
-    polyline: :func:`nearest_vertex` and :func:`project_on_segments` in one compiled pass
-    (the same values); ``None`` when the numba kernels are not in use."""
-    compiled = _fused_kernel("polyline_distance")
-    if compiled is None:
-        return None
-    b = boxes()
-    result: tuple[FloatArray, FloatArray] = compiled.polyline_distance(
-        np.ascontiguousarray(points, dtype=np.float64),
-        vertices,
-        b.lower,
-        b.upper,
-        int(b.depth),
-        LEAF_SIZE,
-        segments,
-        segment_length2,
-        vertex_s,
-        float(free_side),
-    )
-    return result
 
 
 def integrate_tangent_arcs(
@@ -687,123 +645,6 @@ def outline_distances(
         compiled.outline_distances(float(load_ratio), *rod, *_wall_fields(tables))
     )
     return result
-
-
-class LoadLaw(NamedTuple):
-    """The load ratio ``side · p / E(p)`` as the compiled root search evaluates it: the
-    modulus ``moduli`` (MPa) at ``pressures`` (MPa), linearly interpolated (one entry:
-    constant), and the fibre side ``side`` (±1)."""
-
-    pressures: FloatArray
-    moduli: FloatArray
-    side: float
-
-
-#: SciPy's brentq defaults: the smallest relative tolerance and the iterations
-BRENT_RTOL = 4 * np.finfo(float).eps
-BRENT_MAXITER = 100
-
-
-def _root_search(law: LoadLaw, xtol: float) -> tuple:
-    """The compiled root search's arguments: the load law, the absolute tolerance
-    ``xtol`` (MPa), SciPy's relative tolerance and iterations."""
-    return (
-        np.ascontiguousarray(law.pressures, dtype=np.float64),
-        np.ascontiguousarray(law.moduli, dtype=np.float64),
-        float(law.side),
-        float(xtol),
-        float(BRENT_RTOL),
-        BRENT_MAXITER,
-    )
-
-
-def clearance_roots(
-    pressures: FloatArray,
-    clearance: FloatArray,
-    exact: NDArray[np.bool_],
-    required: float,
-    law: LoadLaw,
-    xtol: float,
-    rod: OutlineArrays,
-    tables: Sequence[WallTable],
-) -> FloatArray | None:
-    """Where the scanned ``clearance`` (W, P) mm to each of ``tables`` changes side of
-    ``required`` (mm) between ``pressures`` (P,) MPa k-1 and k, the pressure (MPa) where
-    the exact clearance (as :func:`outline_clearances` with ``exact_all``) equals
-    ``required``, at position k of the result (W, P); nan elsewhere.
-
-    Brent's method with the steps and tests of :func:`scipy.optimize.brentq` (absolute
-    tolerance ``xtol`` MPa, its default relative tolerance and iterations), compiled with
-    the clearance, so that the roots are those of ``brentq`` on the same function; the
-    scan's exact values (``exact``) are reused at the ends of the brackets. Raises
-    ValueError where the exact clearances at a bracket's ends are on one side (the
-    table's error bound failed), RuntimeError if the search does not converge.
-
-    ``None`` when the numba kernels are not in use.
-    """
-    compiled = _fused_kernel("clearance_roots")
-    if compiled is None:
-        return None
-    roots, status = compiled.clearance_roots(
-        np.ascontiguousarray(pressures, dtype=np.float64),
-        np.ascontiguousarray(clearance, dtype=np.float64),
-        np.ascontiguousarray(exact, dtype=np.bool_),
-        float(required),
-        *_root_search(law, xtol),
-        *rod,
-        *_wall_fields(tables),
-    )
-    _check_edges(status, pressures)
-    result: FloatArray = roots
-    return result
-
-
-def _check_edges(status: NDArray[np.intp], pressures: FloatArray) -> None:
-    """Raise for a failed root search of the compiled window edges (``status`` (W, P))."""
-    if not status.any():
-        return
-    for code, error, what in (
-        (-1, ValueError, "the exact clearances at its ends are on one side of the required one"),
-        (-3, ValueError, "a clearance is not a number"),
-        (-2, RuntimeError, f"no convergence in {BRENT_MAXITER} iterations"),
-    ):
-        if np.any(status == code):
-            w, k = np.argwhere(status == code)[0]
-            raise error(
-                f"window edge between {pressures[k - 1] * 10:.6g} and {pressures[k] * 10:.6g} "
-                f"bar (wall {w}): {what}"
-            )
-    raise AssertionError(f"unknown status of the root search: {status.max()}")  # pragma: no cover
-
-
-def step_scan(
-    pressures: FloatArray,
-    load_ratio: FloatArray,
-    required: float,
-    law: LoadLaw,
-    xtol: float,
-    rod: OutlineArrays,
-    tables: Sequence[WallTable],
-) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_], FloatArray] | None:
-    """A planner's step in one compiled call: :func:`outline_clearances` of ``pressures``
-    (MPa, at load ratios ``load_ratio``) inferring the rows it need not compute, then
-    :func:`clearance_roots` of that scan. Returns the clearances (W, P) mm, which are
-    exact and which computed, and the window edges (W, P) MPa (nan where none); ``None``
-    when the numba kernels are not in use."""
-    compiled = _fused_kernel("step_scan")
-    if compiled is None:
-        return None
-    pressures = np.ascontiguousarray(pressures, dtype=np.float64)
-    clearance, exact, computed, roots, status = compiled.step_scan(
-        pressures,
-        np.ascontiguousarray(load_ratio, dtype=np.float64),
-        *_root_search(law, xtol),
-        *rod,
-        float(required),
-        *_wall_fields(tables),
-    )
-    _check_edges(status, pressures)
-    return clearance, exact, computed, roots
 
 
 def fine_table(

@@ -36,19 +36,15 @@ from scipy.optimize import brentq
 from fluidrod.anatomy.cochlea import Anatomy
 from fluidrod.errors import InputError
 from fluidrod.model.design import Design
-from fluidrod.model.material import ConstantModulus, TabulatedModulus
 from fluidrod.model.rod import FreePart, Shape, resolutions
 from fluidrod.numerics.curves import WallDistance
 from fluidrod.numerics.kernels import (
-    LoadLaw,
     OutlineArrays,
     WallTable,
-    clearance_roots,
     fused_kernel_in_use,
     outline_clearances,
     outline_distances,
     peak_clearances,
-    step_scan,
 )
 from fluidrod.planning.contact import (
     DEFAULT_FRICTION,
@@ -409,10 +405,7 @@ class _StepModel:
             float(g.fibre_side),
             tip_points,
         )
-        self._law = _load_law(part)
         #: the last scan (pressures, required, clearances, exact flags) and its edges
-        self._scanned: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
-        self._roots_of: tuple[float, FloatArray | None] | None = None
         #: the last :meth:`peak_rows` scan: (pressures, required, clearances (W, P), which
         #: rows it computed for every wall)
         self._peak_scan: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
@@ -425,7 +418,6 @@ class _StepModel:
         pressures: FloatArray,
         required: float,
         infer: bool = True,
-        xtol: float | None = None,
     ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
         """Smallest signed clearance (mm) to the inner and the outer wall per pressure,
         and where both are computed.
@@ -436,35 +428,22 @@ class _StepModel:
         ``infer``, a wall's value is not computed at a pressure where the outline
         cannot have moved far enough since the last computed one to bring it to the
         other side of ``required`` (see :func:`fluidrod.numerics.kernels.outline_clearances`):
-        it holds that one's value, which is on the same side. With ``xtol`` (MPa) too,
-        the window edges (:meth:`edges`) are found in the same compiled call.
+        it holds that one's value, which is on the same side.
         """
         walls = self._walls
-        fused = None
-        roots = None
-        tables = self._tables(walls)
-        law = self._law
-        if infer and xtol is not None and tables is not None and law is not None:
-            ratio = self.free_part.load_ratio(pressures)
-            stepped = step_scan(pressures, ratio, required, law, xtol, self._rod, tables)
-            if stepped is not None:
-                fused, roots = stepped[:3], stepped[3]
-        if fused is None:
-            fused = self._fused(pressures, required, False, walls, infer)
+        fused = self._fused(pressures, required, False, walls, infer)
         c_all: list[FloatArray] = []
         near_all: list[NDArray[np.bool_]] = []
         computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
         if fused is not None:  # the numba kernel: the same steps, compiled
             c_all, near_all = list(fused[0]), list(fused[1])
             computed = _all_walls(fused[2])
-            self._scanned = (pressures, required, fused[0], fused[1])
-            self._roots_of = None if roots is None else (float(xtol), roots)  # type: ignore[arg-type]
         else:
             c_all, near_all = self._numpy_rows(pressures, required)
-        if roots is None:  # kept: Brent's method (brentq) starts from these pressures
-            for wall, c, near in zip(walls, c_all, near_all, strict=True):
-                for p, value in zip(pressures[near], c[near], strict=True):
-                    self._exact[(id(wall), float(p))] = float(value)
+        # kept: Brent's method starts from these pressures
+        for wall, c, near in zip(walls, c_all, near_all, strict=True):
+            for p, value in zip(pressures[near], c[near], strict=True):
+                self._exact[(id(wall), float(p))] = float(value)
         inf = np.full(len(pressures), np.inf)
         return c_all[0], (c_all[1] if self.outer is not None else inf), computed
 
@@ -495,11 +474,8 @@ class _StepModel:
     ) -> Callable[[int], float]:
         """The window edges of one wall: for a change of side of its scanned clearance
         between ``pressures`` k-1 and k (MPa), the pressure where its exact clearance
-        equals ``required`` (mm; Brent's method to ``xtol`` MPa), as a function of k.
-
-        With the numba kernels, after :meth:`clearances` of these pressures, the roots of
-        both walls at once (when the first edge is asked for) by the compiled search: the
-        same roots as :func:`scipy.optimize.brentq` on :meth:`clearance`; else ``brentq``."""
+        equals ``required`` (mm; :func:`scipy.optimize.brentq` to ``xtol`` MPa on
+        :meth:`clearance`, from the scan's exact values at the ends), as a function of k."""
 
         def excess(p: float) -> float:
             return self.clearance(p, wall) - required
@@ -507,34 +483,7 @@ class _StepModel:
         def search(k: int) -> float:
             return float(brentq(excess, pressures[k - 1], pressures[k], xtol=xtol))
 
-        scanned = self._scanned
-        if scanned is None or scanned[0] is not pressures or scanned[1] != required:
-            return search
-        w = self._walls.index(wall)
-
-        def compiled(k: int) -> float:
-            roots = self._compiled_roots(xtol)
-            return search(k) if roots is None else float(roots[w, k])
-
-        return compiled
-
-    def _compiled_roots(self, xtol: float) -> FloatArray | None:
-        """Both walls' window edges (W, P) MPa of the last scan by the compiled search,
-        nan where the side does not change (computed once per tolerance); ``None`` for
-        a material whose modulus it cannot evaluate."""
-        if self._roots_of is not None and self._roots_of[0] == xtol:
-            return self._roots_of[1]
-        assert self._scanned is not None  # (edges() hands out this search only after a scan)
-        pressures, required, clearance, exact = self._scanned
-        tables = self._tables(self._walls)
-        law = self._law
-        roots = None
-        if tables is not None and law is not None:
-            roots = clearance_roots(
-                pressures, clearance, exact, required, law, xtol, self._rod, tables
-            )
-        self._roots_of = (xtol, roots)
-        return roots
+        return search
 
     def tabulated(self, pressures: FloatArray) -> FloatArray:
         """The smallest clearance (mm) to each wall (W, P) at ``pressures`` (MPa) from the
@@ -699,18 +648,6 @@ class _StepModel:
             (float(outline[k, 0]), float(outline[k, 1])),
             float(foot[k]),
         )
-
-
-def _load_law(part: FreePart) -> LoadLaw | None:
-    """The load ratio's law of a free part for the compiled root search (``None`` for a
-    material that is neither a constant nor a tabulated modulus)."""
-    material = part.material
-    side = float(part.geometry.fibre_side)
-    if isinstance(material, ConstantModulus):
-        return LoadLaw(np.zeros(1), np.array([material.youngs_modulus]), side)
-    if isinstance(material, TabulatedModulus):
-        return LoadLaw(material.pressures, material.moduli, side)
-    return None
 
 
 def _free_parts(
@@ -1097,7 +1034,7 @@ def plan_insertion(
         # (the windows need only each wall's side of the required clearance: the rows
         # that cannot change it are inferred; the centred rule reads the smallest
         # clearance near its largest, :meth:`_StepModel.peak_rows`)
-        c_in, c_out, computed = model.clearances(grid_exact, req, infer=True, xtol=xtol)
+        c_in, c_out, computed = model.clearances(grid_exact, req, infer=True)
         ok = (c_in >= req) & (c_out >= req)
         ok_grid = ok[: len(grid)]
         # 1. the paper's procedure
