@@ -34,6 +34,7 @@ from fluidrod.numerics import kernels
 
 ROOT = Path(__file__).resolve().parent
 
+
 def _population_patient():
     spec = importlib.util.spec_from_file_location("bench_run", ROOT / "run.py")
     assert spec is not None and spec.loader is not None
