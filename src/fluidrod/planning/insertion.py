@@ -793,6 +793,7 @@ class _PlanSetup:
     top: float
     pressure_step: float
     xtol: float
+    tolerance: float
     free_lengths: list[float]
     grid: FloatArray
     grid_exact: FloatArray
@@ -909,6 +910,7 @@ def _plan_setup(
         top,
         pressure_step,
         xtol,
+        tolerance,
         lfs,
         grid,
         grid_exact,
@@ -1023,148 +1025,14 @@ def plan_insertion(
         pressure_tolerance,
         tables,
     )
-    anat, facing, a, length = setup.anat, setup.facing, setup.offset, setup.length
-    req, top, xtol, pressure_step = setup.required, setup.top, setup.xtol, setup.pressure_step
-    lfs, grid, grid_exact = setup.free_lengths, setup.grid, setup.grid_exact
-    origin, direction, inner, outer = setup.origin, setup.direction, setup.inner, setup.outer
-    parts, warnings = setup.parts, setup.warnings
+    warnings = setup.warnings
     results = []
-    for i, (lf, part) in enumerate(zip(lfs, parts, strict=True)):
-        model = _StepModel(design, lf, origin, direction, inner, outer, tolerance, top, 5, part)
-        # (the windows need only each wall's side of the required clearance: the rows
-        # that cannot change it are inferred; the centred rule reads the smallest
-        # clearance near its largest, :meth:`_StepModel.peak_rows`)
-        c_in, c_out, computed = model.clearances(grid_exact, req, infer=True)
-        ok = (c_in >= req) & (c_out >= req)
-        ok_grid = ok[: len(grid)]
-        # 1. the paper's procedure
-        p_grid: float | None = None
-        k_grid: int | None = None
-        if np.any(ok_grid):
-            k0 = int(np.argmax(ok_grid))
-            if design.kind == "curved":
-                k_grid = k0
-            else:
-                bad_after = np.nonzero(~ok_grid[k0:])[0]
-                k_grid = k0 + (int(bad_after[0]) - 1 if bad_after.size else len(ok_grid) - 1 - k0)
-            p_grid = float(grid[k_grid])
-
-        # 2. exact windows
-        set_in = _feasible_intervals(c_in - req, model.edges(grid_exact, inner, req, xtol), top)
-        set_out = (
-            _feasible_intervals(c_out - req, model.edges(grid_exact, outer, req, xtol), top)
-            if outer is not None
-            else [(0.0, top)]
-        )
-        windows = _intersect(set_in, set_out)
-        if windows:
-            window = windows[0]
-            p_exact = window[1] if design.kind == "straight" else window[0]
-            lo_by = (
-                "0 bar"
-                if window[0] == 0.0
-                else "inner wall"
-                if any(abs(window[0] - lo) < 1e-12 for lo, _ in set_in)
-                else "outer wall"
-            )
-            hi_by = (
-                "pressure limit"
-                if window[1] >= top
-                else "inner wall"
-                if any(abs(window[1] - hi) < 1e-12 for _, hi in set_in)
-                else "outer wall"
-            )
-            reason = f"p_min set by {lo_by}, p_max by {hi_by}"
-        else:
-            window, p_exact = None, None
-            reason = "no admissible pressure: " + "; ".join(
-                [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
-            )
-        at = p_exact if p_exact is not None else 0.0
-        best_margin = None
-        if rule == "centred":
-            # (the inferring scan's rows computed for both walls are the full scan's)
-            both = np.minimum(c_in, c_out)[computed]
-            m = model.peak_rows(grid_exact, req, float(both.max()) if both.size else None)
-            at, best, peak = _centred_pressure(model, grid_exact, m, windows, req)
-            best_margin = peak - req
-            if windows and best >= req:
-                window = next((w for w in windows if w[0] <= at <= w[1]), window)
-                p_exact = at
-                reason += "; centred: the largest smallest margin"
-                inside = grid[(grid >= window[0]) & (grid <= window[1])]  # type: ignore[index]
-                p_grid = float(inside[np.argmin(np.abs(inside - at))]) if inside.size else None
-                k_grid = None if p_grid is None else round(p_grid / pressure_step)
-            else:
-                p_exact, window, p_grid, k_grid = None, None, None, None
-        contact_eq = None
-        contact_p = None
-        if contact:
-            if windows:
-                contact_p = p_exact
-            else:
-                contact_p, contact_eq = _least_force(
-                    model,
-                    part,
-                    grid_exact,
-                    req,
-                    xtol,
-                    friction,
-                    design.scale,
-                    (inner, outer),
-                )
-        # exact clearances at the chosen pressure (or at 0 when there is none; with the
-        # centred rule at the least bad one)
-        fibre_e, outline_e, inner_c, outer_c = model.exact(at)
-        margin = min(inner_c.clearance, math.inf if outer_c is None else outer_c.clearance) - req
-        # at the paper's pressure: the tabulated clearances of the grid scan
-        inner_g = outer_g = None
-        if k_grid is not None:
-            # (the grid scan may have inferred them, needing only their side: then from
-            # the centred rule's scan, which computes the rows near the largest, or here)
-            row = None if computed[k_grid] else model.peak_row(grid_exact, req, k_grid)
-            if row is not None:
-                inner_g, outer_g = row
-            else:
-                g_in_k, g_out_k = (
-                    (c_in[k_grid], c_out[k_grid])
-                    if computed[k_grid]
-                    else model.clearances(grid_exact[k_grid : k_grid + 1], req, infer=False)[:2]
-                )
-                inner_g = float(np.asarray(g_in_k).ravel()[0])
-                outer_g = None if outer is None else float(np.asarray(g_out_k).ravel()[0])
-        for wc, wall in ((inner_c, facing.inner), (outer_c, facing.outer)):
-            if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
-                warnings.append(
-                    f"step {i + 1}: the nearest wall point is the end of the modelled wall; "
-                    "the carrier reaches beyond the anatomy's extent"
-                )
-        results.append(
-            InsertionStep(
-                index=i + 1,
-                free_length=lf,
-                free_length_fraction=lf / length,
-                pressure_grid=p_grid,
-                pressure_exact=p_exact,
-                window=window,
-                windows=tuple(windows),
-                window_reason=reason,
-                inner=inner_c,
-                outer=outer_c,
-                inner_at_grid=inner_g,
-                outer_at_grid=outer_g,
-                outline=outline_e,
-                fibre=fibre_e,
-                margin=margin,
-                margin_pressure=at,
-                best_margin=best_margin,
-                contact=contact_eq,
-                contact_pressure=contact_p,
-                contact_checked=contact,
-            )
-        )
+    for i, (lf, part) in enumerate(zip(setup.free_lengths, setup.parts, strict=True)):
+        results.append(_plan_step(design, setup, i, lf, part, rule, contact, friction, warnings))
         if progress is not None:
-            progress(i + 1, len(lfs))
+            progress(i + 1, len(setup.free_lengths))
+    anat, a, length = setup.anat, setup.offset, setup.length
+    req, top, pressure_step = setup.required, setup.top, setup.pressure_step
     return InsertionPlan(
         design=design.name,
         anatomy=anat.name,
@@ -1183,6 +1051,185 @@ def plan_insertion(
         tolerance=tolerance,
         field_spacing=field_spacing,
     )
+
+
+def _plan_step(
+    design: Design,
+    setup: _PlanSetup,
+    i: int,
+    lf: float,
+    part: FreePart,
+    rule: str,
+    contact: bool,
+    friction: float,
+    warnings: list[str],
+) -> InsertionStep:
+    """Step ``i`` (from 0) of a plan, free length ``lf`` (mm): the paper's grid pressure,
+    the exact windows, the pressure by ``rule``, the contact forces (with ``contact``)
+    and the exact clearances there. Warnings are appended to ``warnings``."""
+    req, top, xtol = setup.required, setup.top, setup.xtol
+    grid, grid_exact, inner, outer = setup.grid, setup.grid_exact, setup.inner, setup.outer
+    model = _StepModel(
+        design, lf, setup.origin, setup.direction, inner, outer, setup.tolerance, top, 5, part
+    )
+    # (the windows need only each wall's side of the required clearance: the rows that
+    # cannot change it are inferred; the centred rule reads the smallest clearance near
+    # its largest, :meth:`_StepModel.peak_rows`)
+    c_in, c_out, computed = model.clearances(grid_exact, req, infer=True)
+    ok_grid = ((c_in >= req) & (c_out >= req))[: len(grid)]
+    k_grid = _paper_rule(ok_grid, design.kind)
+    p_grid = None if k_grid is None else float(grid[k_grid])
+    windows, set_in, set_out = _windows(model, c_in, c_out, setup)
+    window, p_exact, reason = _chosen_window(windows, set_in, set_out, design.kind, top)
+    at = p_exact if p_exact is not None else 0.0
+    best_margin = None
+    if rule == "centred":
+        # (the inferring scan's rows computed for both walls are the full scan's)
+        both = np.minimum(c_in, c_out)[computed]
+        m = model.peak_rows(grid_exact, req, float(both.max()) if both.size else None)
+        at, best, peak = _centred_pressure(model, grid_exact, m, windows, req)
+        best_margin = peak - req
+        if windows and best >= req:
+            window = next((w for w in windows if w[0] <= at <= w[1]), window)
+            p_exact = at
+            reason += "; centred: the largest smallest margin"
+            inside = grid[(grid >= window[0]) & (grid <= window[1])]  # type: ignore[index]
+            p_grid = float(inside[np.argmin(np.abs(inside - at))]) if inside.size else None
+            k_grid = None if p_grid is None else round(p_grid / setup.pressure_step)
+        else:
+            p_exact, window, p_grid, k_grid = None, None, None, None
+    contact_eq = None
+    contact_p = None
+    if contact:
+        if windows:
+            contact_p = p_exact
+        else:
+            contact_p, contact_eq = _least_force(
+                model, part, grid_exact, req, xtol, friction, design.scale, (inner, outer)
+            )
+    # exact clearances at the chosen pressure (or at 0 when there is none; with the
+    # centred rule at the least bad one)
+    fibre_e, outline_e, inner_c, outer_c = model.exact(at)
+    margin = min(inner_c.clearance, math.inf if outer_c is None else outer_c.clearance) - req
+    inner_g, outer_g = _grid_clearances(model, setup, k_grid, c_in, c_out, computed)
+    for wc, wall in ((inner_c, setup.facing.inner), (outer_c, setup.facing.outer)):
+        if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
+            warnings.append(
+                f"step {i + 1}: the nearest wall point is the end of the modelled wall; "
+                "the carrier reaches beyond the anatomy's extent"
+            )
+    return InsertionStep(
+        index=i + 1,
+        free_length=lf,
+        free_length_fraction=lf / setup.length,
+        pressure_grid=p_grid,
+        pressure_exact=p_exact,
+        window=window,
+        windows=tuple(windows),
+        window_reason=reason,
+        inner=inner_c,
+        outer=outer_c,
+        inner_at_grid=inner_g,
+        outer_at_grid=outer_g,
+        outline=outline_e,
+        fibre=fibre_e,
+        margin=margin,
+        margin_pressure=at,
+        best_margin=best_margin,
+        contact=contact_eq,
+        contact_pressure=contact_p,
+        contact_checked=contact,
+    )
+
+
+def _paper_rule(ok_grid: NDArray[np.bool_], kind: str) -> int | None:
+    """The paper's procedure (SPEC §7) on the grid: the index of the first admissible
+    pressure for a curved carrier; for a straight one, raised from there while the next
+    is admissible. None where no grid pressure is admissible."""
+    if not np.any(ok_grid):
+        return None
+    k0 = int(np.argmax(ok_grid))
+    if kind == "curved":
+        return k0
+    bad_after = np.nonzero(~ok_grid[k0:])[0]
+    return k0 + (int(bad_after[0]) - 1 if bad_after.size else len(ok_grid) - 1 - k0)
+
+
+def _windows(
+    model: _StepModel, c_in: FloatArray, c_out: FloatArray, setup: _PlanSetup
+) -> tuple[list[tuple[float, float]], list[tuple[float, float]], list[tuple[float, float]]]:
+    """The exact admissible windows (MPa) of a step, and each wall's admissible set: the
+    scan's changes of side refined to the exact edges (Brent's method)."""
+    req, top, xtol, grid_exact = setup.required, setup.top, setup.xtol, setup.grid_exact
+    set_in = _feasible_intervals(c_in - req, model.edges(grid_exact, setup.inner, req, xtol), top)
+    set_out = (
+        _feasible_intervals(c_out - req, model.edges(grid_exact, setup.outer, req, xtol), top)
+        if setup.outer is not None
+        else [(0.0, top)]
+    )
+    return _intersect(set_in, set_out), set_in, set_out
+
+
+def _chosen_window(
+    windows: list[tuple[float, float]],
+    set_in: list[tuple[float, float]],
+    set_out: list[tuple[float, float]],
+    kind: str,
+    top: float,
+) -> tuple[tuple[float, float] | None, float | None, str]:
+    """The first window, the paper rule's exact pressure in it (its upper edge for a
+    straight carrier, its lower one for a curved one; MPa) and what sets its edges, or
+    why there is none."""
+    if not windows:
+        reason = "no admissible pressure: " + "; ".join(
+            [_describe_sets("inner", set_in, top), _describe_sets("outer", set_out, top)]
+        )
+        return None, None, reason
+    window = windows[0]
+    p_exact = window[1] if kind == "straight" else window[0]
+    lo_by = (
+        "0 bar"
+        if window[0] == 0.0
+        else "inner wall"
+        if any(abs(window[0] - lo) < 1e-12 for lo, _ in set_in)
+        else "outer wall"
+    )
+    hi_by = (
+        "pressure limit"
+        if window[1] >= top
+        else "inner wall"
+        if any(abs(window[1] - hi) < 1e-12 for _, hi in set_in)
+        else "outer wall"
+    )
+    return window, p_exact, f"p_min set by {lo_by}, p_max by {hi_by}"
+
+
+def _grid_clearances(
+    model: _StepModel,
+    setup: _PlanSetup,
+    k_grid: int | None,
+    c_in: FloatArray,
+    c_out: FloatArray,
+    computed: NDArray[np.bool_],
+) -> tuple[float | None, float | None]:
+    """The tabulated clearances (mm) to the inner and the outer wall at the grid pressure
+    ``k_grid`` (None without one): the scan's where it computed that row, else the
+    centred rule's peak scan's or a scan of that row alone."""
+    if k_grid is None:
+        return None, None
+    row = None if computed[k_grid] else model.peak_row(setup.grid_exact, setup.required, k_grid)
+    if row is not None:
+        return row
+    g_in_k, g_out_k = (
+        (c_in[k_grid], c_out[k_grid])
+        if computed[k_grid]
+        else model.clearances(setup.grid_exact[k_grid : k_grid + 1], setup.required, infer=False)[
+            :2
+        ]
+    )
+    inner_g = float(np.asarray(g_in_k).ravel()[0])
+    outer_g = None if setup.outer is None else float(np.asarray(g_out_k).ravel()[0])
+    return inner_g, outer_g
 
 
 def best_margins(
