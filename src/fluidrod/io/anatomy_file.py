@@ -57,6 +57,7 @@ from fluidrod.anatomy.cochlea import (
 )
 from fluidrod.anatomy.wallfit import anatomy_from_points
 from fluidrod.errors import AnatomyError, FluidrodError, InputError
+from fluidrod.io.fields import Field, positive_number, read_fields
 from fluidrod.io.outputs import atomic_write, provenance
 from fluidrod.io.tables import read_columns
 from fluidrod.numerics.curves import PlanarCurve
@@ -180,49 +181,33 @@ def _polyline(table: dict, where: str) -> PlanarCurve:
     return PlanarCurve.from_points(x, y)
 
 
+#: the top-level keys of an anatomy file that are single values
+_TOP_FIELDS = (
+    Field("name", "text"),
+    Field("scale", default=1.0, check=positive_number()),
+    Field("description", "text", default=""),
+)
+#: the top-level keys of an anatomy file that names a parametric model
+_MODEL_KEYS = {
+    "name",
+    "scale",
+    "description",
+    "source",
+    "model",
+    "a_value",
+    "turn_deg",
+    "provenance",
+    "notes",
+}
+
+
 def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
+    """An anatomy from a file's table: a parametric model, wall points to fit, or the
+    inner wall's curve (a polynomial or a polyline) with an outer wall or width."""
     check_keys(d, _TOP_KEYS, "top level", AnatomyError)
-    name = str(d.get("name", default_name))
-    scale = d.get("scale", 1.0)
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
-        raise AnatomyError(f"scale: {scale!r}; expected a positive number")
-    if not math.isfinite(scale):
-        raise AnatomyError(f"scale: {scale!r}; expected a finite number")
-    description = str(d.get("description", ""))
+    top = read_fields(d, _TOP_FIELDS, AnatomyError, defaults={"name": default_name})
     if "model" in d:
-        check_keys(
-            d,
-            {
-                "name",
-                "scale",
-                "description",
-                "source",
-                "model",
-                "a_value",
-                "turn_deg",
-                "provenance",
-                "notes",
-            },
-            "top level (model)",
-            AnatomyError,
-        )
-        if d["model"] != "escude":
-            raise AnatomyError(f"model: {d['model']!r}; expected 'escude'")
-        a_value = parse_quantity(d.get("a_value"), "length", "a_value")
-        turn_deg = d.get("turn_deg", 360.0)
-        if isinstance(turn_deg, bool) or not isinstance(turn_deg, (int, float)):
-            raise AnatomyError(f"turn_deg: {turn_deg!r}; expected a number of degrees")
-        anat = escude_anatomy(a_value, math.radians(float(turn_deg)))
-        return Anatomy(
-            name=name,
-            inner=anat.inner,
-            outer=anat.outer,
-            scale=1.0,
-            valid_length=anat.valid_length,
-            description=description or anat.description,
-            source=anat.source,
-            extra=anat.extra,
-        ).at_scale(float(scale))
+        return _from_model(d, top)
     if "inner" not in d:
         raise AnatomyError("inner: missing; expected an [inner] table")
     inner = check_table(d["inner"], "[inner]", AnatomyError)
@@ -231,34 +216,70 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
     check_keys(outer, _OUTER_KEYS, "[outer]", AnatomyError)
     if sum(k in outer for k in ("width", "width_table", "points", "x_mm")) > 1:
         raise AnatomyError("[outer]: give one of width, width_table, points and x_mm/y_mm")
-    extra: dict = {}
     if "points" in inner:
-        tol = parse_quantity(inner.get("tolerance", "0.1 mm"), "length", "inner.tolerance")
-        max_degree = inner.get("max_degree", 8)
-        if isinstance(max_degree, bool) or not isinstance(max_degree, int):
-            raise AnatomyError(f"inner.max_degree: {max_degree!r}; expected a whole number")
-        inner_file = base / str(inner["points"])
-        sources = {"inner": {"file": str(inner["points"]), "sha256": file_sha256(inner_file)}}
-        pts = read_wall_points(inner_file)
-        opts = None
-        if "points" in outer:
-            outer_file = base / str(outer["points"])
-            opts = read_wall_points(outer_file)
-            sources["outer"] = {"file": str(outer["points"]), "sha256": file_sha256(outer_file)}
-        anat = anatomy_from_points(
-            pts,
-            opts,
-            tolerance=tol,
-            name=name,
-            scale=float(scale),
-            max_degree=max_degree,
-            sources=sources,
-        )
-        if description:
-            anat = replace(anat, description=description)
-        if opts is None and outer:
-            anat = replace(anat, outer=_outer(anat, outer))
-        return anat
+        return _from_points(inner, outer, base, top)
+    anat = _from_curve(d, inner, outer, top)
+    if outer or "outer" not in d:
+        anat = replace(anat, outer=_outer(anat, outer))
+    return anat
+
+
+def _from_model(d: dict, top: dict) -> Anatomy:
+    """Escudé's parametric cochlea (``model = "escude"``, ``a_value``, ``turn_deg``)."""
+    check_keys(d, _MODEL_KEYS, "top level (model)", AnatomyError)
+    if d["model"] != "escude":
+        raise AnatomyError(f"model: {d['model']!r}; expected 'escude'")
+    a_value = parse_quantity(d.get("a_value"), "length", "a_value")
+    turn_deg = d.get("turn_deg", 360.0)
+    if isinstance(turn_deg, bool) or not isinstance(turn_deg, (int, float)):
+        raise AnatomyError(f"turn_deg: {turn_deg!r}; expected a number of degrees")
+    anat = escude_anatomy(a_value, math.radians(float(turn_deg)))
+    return Anatomy(
+        name=top["name"],
+        inner=anat.inner,
+        outer=anat.outer,
+        scale=1.0,
+        valid_length=anat.valid_length,
+        description=top["description"] or anat.description,
+        source=anat.source,
+        extra=anat.extra,
+    ).at_scale(float(top["scale"]))
+
+
+def _from_points(inner: dict, outer: dict, base: Path, top: dict) -> Anatomy:
+    """Walls fitted to the CSV points the file names (``inner.points``, ``outer.points``),
+    each with its file's SHA-256 recorded."""
+    tol = parse_quantity(inner.get("tolerance", "0.1 mm"), "length", "inner.tolerance")
+    max_degree = inner.get("max_degree", 8)
+    if isinstance(max_degree, bool) or not isinstance(max_degree, int):
+        raise AnatomyError(f"inner.max_degree: {max_degree!r}; expected a whole number")
+    inner_file = base / str(inner["points"])
+    sources = {"inner": {"file": str(inner["points"]), "sha256": file_sha256(inner_file)}}
+    pts = read_wall_points(inner_file)
+    opts = None
+    if "points" in outer:
+        outer_file = base / str(outer["points"])
+        opts = read_wall_points(outer_file)
+        sources["outer"] = {"file": str(outer["points"]), "sha256": file_sha256(outer_file)}
+    anat = anatomy_from_points(
+        pts,
+        opts,
+        tolerance=tol,
+        name=top["name"],
+        scale=float(top["scale"]),
+        max_degree=max_degree,
+        sources=sources,
+    )
+    if top["description"]:
+        anat = replace(anat, description=top["description"])
+    if opts is None and outer:
+        anat = replace(anat, outer=_outer(anat, outer))
+    return anat
+
+
+def _from_curve(d: dict, inner: dict, outer: dict, top: dict) -> Anatomy:
+    """The inner wall as a curvature polynomial (with its length) or a polyline, without
+    its outer wall yet."""
     coeffs: list[float] | None = None
     if "polynomial" in inner:
         if "polynomial_per_mm" in inner:
@@ -292,6 +313,7 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
             "inner: expected polynomial_per_mm (with length), polynomial with length_unit, "
             "points, or x_mm and y_mm"
         )
+    extra: dict = {}
     for key in ("fit", "source"):
         if key in inner:
             extra[key if key == "fit" else "sources"] = (
@@ -301,21 +323,18 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
         extra.setdefault("sources", {})["outer"] = outer["source"]
     if "notes" in d:
         extra["notes"] = [str(n) for n in d["notes"]] if isinstance(d["notes"], list) else []
-    anat = Anatomy(
-        name=name,
+    return Anatomy(
+        name=top["name"],
         inner=wall,
         outer=None,
-        scale=float(scale),
+        scale=float(top["scale"]),
         valid_length=valid,
-        description=description,
+        description=top["description"],
         source=str(d.get("source", "anatomy file")),
         inner_polynomial=None if coeffs is None else tuple(coeffs),
         entry_length=entry,
         extra=extra,
     )
-    if outer or "outer" not in d:
-        anat = replace(anat, outer=_outer(anat, outer))
-    return anat
 
 
 def _outer(anat: Anatomy, outer: dict) -> PlanarCurve:

@@ -45,6 +45,7 @@ import numpy as np
 from fluidrod.anatomy.cochlea import is_builtin_anatomy
 from fluidrod.errors import DesignError, FluidrodError, InputError
 from fluidrod.io.anatomy_file import get_anatomy
+from fluidrod.io.fields import Field, choice, positive_number, read_fields
 from fluidrod.io.outputs import provenance
 from fluidrod.io.tables import atomic_write_text, read_columns
 from fluidrod.model.design import Design
@@ -52,6 +53,7 @@ from fluidrod.model.geometry import (
     CarrierGeometry,
     ConicalProfile,
     ConstantCurvature,
+    CurvatureLaw,
     PolynomialCurvature,
     TabulatedCurvature,
     TabulatedProfile,
@@ -147,29 +149,24 @@ def design_from_dict(data: dict, source: str = "design", base_dir: Path | None =
         raise type(exc)(msg if msg.startswith(where) else where + msg) from None
 
 
+#: the top-level keys of a design file that are single values, in the order they are read
+_DESIGN_FIELDS = (
+    Field("name", "text", default="design"),
+    Field("kind", default="straight", check=choice("straight", "curved")),
+    Field("length", "length", required=True),
+    Field("cavity_radius", "length", required=True),
+    Field("fibre_offset", "length", required=True),
+    Field("min_wall_thickness", "length", default="0 mm"),
+    Field("scale", default=1.0, check=positive_number(" (e.g. 9.5 for 9.5:1)")),
+    Field("design_pressure", "pressure"),
+    Field("target_offset", "length"),
+    Field("description", "text", default=""),
+)
+
+
 def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
     check_keys(d, _TOP_KEYS, "top level", DesignError)
-    name = str(d.get("name", "design"))
-    kind = d.get("kind", "straight")
-    if kind not in ("straight", "curved"):
-        raise DesignError(f"kind: {kind!r}; expected 'straight' or 'curved'")
-    length = parse_quantity(_need(d, "length", ""), "length", "length")
-    ri = parse_quantity(_need(d, "cavity_radius", ""), "length", "cavity_radius")
-    h = parse_quantity(_need(d, "fibre_offset", ""), "length", "fibre_offset")
-    min_wall = parse_quantity(d.get("min_wall_thickness", "0 mm"), "length", "min_wall_thickness")
-    scale = d.get("scale", 1.0)
-    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not scale > 0:
-        raise DesignError(f"scale: {scale!r}; expected a positive number (e.g. 9.5 for 9.5:1)")
-    pressure = (
-        parse_quantity(d["design_pressure"], "pressure", "design_pressure")
-        if "design_pressure" in d
-        else None
-    )
-    offset = (
-        parse_quantity(d["target_offset"], "length", "target_offset")
-        if "target_offset" in d
-        else None
-    )
+    v = read_fields(d, _DESIGN_FIELDS, DesignError)
     anatomy = d.get("anatomy")
     if anatomy is not None:
         if not isinstance(anatomy, str) or not anatomy.strip():
@@ -177,144 +174,135 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
         if not is_builtin_anatomy(anatomy):
             # a path is relative to the design file
             anatomy = str((base_dir / anatomy).resolve())
-    # outer radius
-    outer = check_table(_need(d, "outer_radius", ""), "[outer_radius]", DesignError)
+    geometry = CarrierGeometry(
+        length=v["length"],
+        cavity_radius=v["cavity_radius"],
+        fibre_offset=v["fibre_offset"],
+        outer_radius=_outer_radius(_need(d, "outer_radius", ""), v["length"]),
+        intrinsic_curvature=_intrinsic_curvature(
+            d.get("intrinsic_curvature", {"shape": "zero"}),
+            anatomy,
+            v["target_offset"],
+            float(v["scale"]),
+        ),
+        kind=v["kind"],
+        rigid_segments=_rigid_segments(d.get("rigid_segments", [])),
+        min_wall_thickness=v["min_wall_thickness"],
+    )
+    return Design(
+        name=v["name"],
+        geometry=geometry,
+        material=_material(_need(d, "material", ""), base_dir),
+        scale=float(v["scale"]),
+        design_pressure=v["design_pressure"],
+        target_offset=v["target_offset"],
+        anatomy=None if anatomy is None else str(anatomy),
+        description=v["description"],
+    )
+
+
+def _outer_radius(value: Any, length: float) -> ConicalProfile | TabulatedProfile:
+    """The ``[outer_radius]`` table: a cone (tip and base radius) or a table of r(s)."""
+    outer = check_table(value, "[outer_radius]", DesignError)
     shape = outer.get("shape", "conical")
     if shape in _PROFILE_KEYS:
         check_keys(outer, _PROFILE_KEYS[shape], f"[outer_radius] (shape {shape!r})", DesignError)
-    profile: ConicalProfile | TabulatedProfile
     if shape == "conical":
-        profile = ConicalProfile(
+        return ConicalProfile(
             parse_quantity(_need(outer, "tip", "outer_radius."), "length", "outer_radius.tip"),
             parse_quantity(_need(outer, "base", "outer_radius."), "length", "outer_radius.base"),
             length,
         )
-    elif shape == "table":
+    if shape == "table":
         s = _number_list(
             _need(outer, "arc_length_mm", "outer_radius."), "outer_radius.arc_length_mm"
         )
         r = _number_list(_need(outer, "radius_mm", "outer_radius."), "outer_radius.radius_mm")
-        profile = TabulatedProfile(s, r)
-    else:
-        raise DesignError(f"outer_radius.shape: {shape!r}; expected 'conical' or 'table'")
-    # intrinsic curvature
-    ic = check_table(
-        d.get("intrinsic_curvature", {"shape": "zero"}), "[intrinsic_curvature]", DesignError
-    )
+        return TabulatedProfile(s, r)
+    raise DesignError(f"outer_radius.shape: {shape!r}; expected 'conical' or 'table'")
+
+
+def _intrinsic_curvature(
+    value: Any, anatomy: str | None, offset: float | None, scale: float
+) -> CurvatureLaw:
+    """The ``[intrinsic_curvature]`` table: zero, constant, polynomial, a table, or the
+    target's curvature at ``offset`` (mm) in ``anatomy`` at ``scale``."""
+    ic = check_table(value, "[intrinsic_curvature]", DesignError)
     if "shape" not in ic and ic:
         check_keys(ic, {"shape"}, "[intrinsic_curvature]", DesignError)
-    ishape = ic.get("shape", "zero")
-    if ishape in _CURVATURE_KEYS:
+    shape = ic.get("shape", "zero")
+    if shape in _CURVATURE_KEYS:
         check_keys(
-            ic, _CURVATURE_KEYS[ishape], f"[intrinsic_curvature] (shape {ishape!r})", DesignError
+            ic, _CURVATURE_KEYS[shape], f"[intrinsic_curvature] (shape {shape!r})", DesignError
         )
-    law: Any
-    if ishape == "zero":
-        law = ZeroCurvature()
-    elif ishape == "constant":
-        law = ConstantCurvature(
-            parse_quantity(
-                _need(ic, "value", "intrinsic_curvature."), "curvature", "intrinsic_curvature.value"
-            )
+    where = "intrinsic_curvature."
+    if shape == "zero":
+        return ZeroCurvature()
+    if shape == "constant":
+        return ConstantCurvature(
+            parse_quantity(_need(ic, "value", where), "curvature", where + "value")
         )
-    elif ishape == "polynomial":
-        law = PolynomialCurvature(
-            tuple(
-                _number_list(
-                    _need(ic, "coefficients_per_mm", "intrinsic_curvature."),
-                    "intrinsic_curvature.coefficients_per_mm",
-                )
-            )
+    if shape == "polynomial":
+        field = "coefficients_per_mm"
+        return PolynomialCurvature(tuple(_number_list(_need(ic, field, where), where + field)))
+    if shape == "table":
+        return TabulatedCurvature(
+            _number_list(_need(ic, "arc_length_mm", where), where + "arc_length_mm"),
+            _number_list(_need(ic, "curvature_per_mm", where), where + "curvature_per_mm"),
         )
-    elif ishape == "table":
-        law = TabulatedCurvature(
-            _number_list(
-                _need(ic, "arc_length_mm", "intrinsic_curvature."),
-                "intrinsic_curvature.arc_length_mm",
-            ),
-            _number_list(
-                _need(ic, "curvature_per_mm", "intrinsic_curvature."),
-                "intrinsic_curvature.curvature_per_mm",
-            ),
-        )
-    elif ishape == "target":
+    if shape == "target":
         if anatomy is None or offset is None:
             raise DesignError(
                 "intrinsic_curvature.shape: 'target' needs the keys anatomy and target_offset"
             )
-        law = get_anatomy(anatomy).at_scale(float(scale)).target_curvature(offset)
-    else:
-        raise DesignError(
-            f"intrinsic_curvature.shape: {ishape!r}; expected zero, constant, polynomial, "
-            "table or target"
-        )
-    # material
-    mat = check_table(_need(d, "material", ""), "[material]", DesignError)
+        return get_anatomy(anatomy).at_scale(scale).target_curvature(offset)
+    raise DesignError(
+        f"intrinsic_curvature.shape: {shape!r}; expected zero, constant, polynomial, "
+        "table or target"
+    )
+
+
+def _material(value: Any, base_dir: Path) -> ConstantModulus | TabulatedModulus:
+    """The ``[material]`` table: a modulus, a table of E(p) or a CSV file of it."""
+    mat = check_table(value, "[material]", DesignError)
     check_keys(mat, {"name", "modulus", "table", "table_file"}, "[material]", DesignError)
     if sum(k in mat for k in ("modulus", "table", "table_file")) > 1:
         raise DesignError("[material]: give one of modulus, table and table_file")
-    material: ConstantModulus | TabulatedModulus
-    mname = str(mat.get("name", ""))
+    name = str(mat.get("name", ""))
     if "modulus" in mat:
-        material = ConstantModulus(
-            parse_quantity(mat["modulus"], "modulus", "material.modulus"), mname
-        )
-    elif "table" in mat:
+        return ConstantModulus(parse_quantity(mat["modulus"], "modulus", "material.modulus"), name)
+    if "table" in mat:
         t = check_table(mat["table"], "[material.table]", DesignError)
         check_keys(t, {"pressure_bar", "modulus_MPa"}, "[material.table]", DesignError)
-        material = TabulatedModulus(
-            _number_list(_need(t, "pressure_bar", "material.table."), "material.table.pressure_bar")
-            * BAR,
-            _number_list(_need(t, "modulus_MPa", "material.table."), "material.table.modulus_MPa"),
-            mname,
+        where = "material.table."
+        return TabulatedModulus(
+            _number_list(_need(t, "pressure_bar", where), where + "pressure_bar") * BAR,
+            _number_list(_need(t, "modulus_MPa", where), where + "modulus_MPa"),
+            name,
         )
-    elif "table_file" in mat:
+    if "table_file" in mat:
         path = base_dir / str(mat["table_file"])
         cols = read_columns(path, ["pressure", "modulus"])
-        material = TabulatedModulus(cols["pressure"] * BAR, cols["modulus"], mname or path.stem)
-    else:
-        raise DesignError(
-            "material: expected modulus = '0.826 MPa', a [material.table] or table_file"
-        )
-    rigid = []
-    segments = d.get("rigid_segments", [])
+        return TabulatedModulus(cols["pressure"] * BAR, cols["modulus"], name or path.stem)
+    raise DesignError("material: expected modulus = '0.826 MPa', a [material.table] or table_file")
+
+
+def _rigid_segments(segments: Any) -> tuple[tuple[float, float], ...]:
+    """The ``[[rigid_segments]]`` tables: start and end (mm) of each."""
     if not isinstance(segments, list):
         raise DesignError("rigid_segments: expected [[rigid_segments]] tables")
+    rigid = []
     for i, seg in enumerate(segments):
         seg = check_table(seg, f"[[rigid_segments]] {i + 1}", DesignError)
         check_keys(seg, {"start", "end"}, f"[[rigid_segments]] {i + 1}", DesignError)
+        where = f"rigid_segments[{i}]."
         rigid.append(
             (
-                parse_quantity(
-                    _need(seg, "start", f"rigid_segments[{i}]."),
-                    "length",
-                    f"rigid_segments[{i}].start",
-                ),
-                parse_quantity(
-                    _need(seg, "end", f"rigid_segments[{i}]."), "length", f"rigid_segments[{i}].end"
-                ),
+                parse_quantity(_need(seg, "start", where), "length", where + "start"),
+                parse_quantity(_need(seg, "end", where), "length", where + "end"),
             )
         )
-    geometry = CarrierGeometry(
-        length=length,
-        cavity_radius=ri,
-        fibre_offset=h,
-        outer_radius=profile,
-        intrinsic_curvature=law,
-        kind=kind,
-        rigid_segments=tuple(rigid),
-        min_wall_thickness=min_wall,
-    )
-    return Design(
-        name=name,
-        geometry=geometry,
-        material=material,
-        scale=float(scale),
-        design_pressure=pressure,
-        target_offset=offset,
-        anatomy=None if anatomy is None else str(anatomy),
-        description=str(d.get("description", "")),
-    )
+    return tuple(rigid)
 
 
 #: numbers per line of a table written to a design file, and their significant digits
