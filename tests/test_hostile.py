@@ -376,6 +376,13 @@ CASES = [
     ("insert paper-curved --pressure-step 0bar", "pressure_step"),
     ("insert paper-curved --pressure-step 1e-9bar", "at most"),
     ("insert paper-curved --max-pressure=-1bar", "max_pressure"),
+    # a decimal comma or a thousands separator is never read as another number
+    ("insert paper-curved --max-pressure 2,5bar", "not one number with a unit"),
+    ("insert paper-curved --clearance 1,5mm", "not one number with a unit"),
+    ("insert paper-curved --pressure-step 0,05bar", "not one number with a unit"),
+    ("shape paper-curved --pressure 0;3;6bar", "not one number with a unit"),
+    ("design escude-A9.23 --length 1,000mm", "not one number with a unit"),
+    ("design escude-A9.23 --length 1_000mm", "not one number with a unit"),
     ("insert paper-curved --stylet-position 1e6mm", "outside the inner wall"),
     ("insert paper-curved --animate x.png", "unknown format"),
     ("insert paper-curved --anatomy nowhere", "neither a built-in anatomy"),

@@ -71,3 +71,32 @@ def test_other_units_still_go_through_pint(text, kind, expected):
 def test_refusals_are_the_same_with_and_without_pint(text, message):
     with pytest.raises(InputError, match=message):
         units.parse_quantity(text, "pressure", "x")
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "2,5bar",
+        "2,5 bar",
+        "1,000 mm",
+        "1 000 mm",
+        "1'000 mm",
+        "1_000 mm",
+        "6 bar;7",
+        "1\u2019000 mm",
+    ],
+)
+def test_a_decimal_comma_or_a_thousands_separator_is_refused(text):
+    """One quantity is one number and a unit: "2,5bar" is not read as 25 bar (pint drops
+    the comma), nor "1 000 mm" as 0 mm; the message says what was read."""
+    kind = "pressure" if "bar" in text else "length"
+    with pytest.raises(InputError, match="not one number with a unit"):
+        units.parse_quantity(text, kind, "x")
+
+
+@pytest.mark.parametrize(
+    ("text", "kind", "expected"),
+    [("0.116 1/mm", "curvature", 0.116), ("3 N/mm**2", "pressure", 3.0), (".5mm", "length", 0.5)],
+)
+def test_a_unit_that_starts_with_a_digit_is_still_read(text, kind, expected):
+    assert units.parse_quantity(text, kind, "x") == pytest.approx(expected)

@@ -82,10 +82,12 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
         text = value.strip()
         if not text:
             raise InputError(f"{field}: empty value; expected a {kind}, e.g. {example!r}")
-        if not _NUMBER_FIRST.match(text):
+        first = _NUMBER_FIRST.match(text)
+        if not first:
             raise InputError(
                 f"{field}: {value!r} has no number; expected a {kind} with a unit, e.g. {example!r}"
             )
+        _check_one_number(text, first.end(), field, example)
         common = _common_quantity(text, kind)
         if common is not None:
             if not math.isfinite(common):
@@ -115,6 +117,20 @@ def parse_quantity(value: object, kind: str, field: str) -> float:
     if not math.isfinite(magnitude):
         raise InputError(f"{field}: {value!r} is not a finite number")
     return magnitude
+
+
+def _check_one_number(text: str, end: int, field: str, example: str) -> None:
+    """Refuse a quantity's text that is not one number (in ``text[:end]``) and a unit: a
+    decimal comma (``"2,5bar"`` would be read as 25 bar), a thousands separator
+    (``"1,000 mm"``, ``"1 000 mm"``, ``"1'000 mm"``, ``"1_000 mm"``) or a list."""
+    rest = text[end:].lstrip()
+    grouped = rest[:1].isdigit() and not rest.startswith("1/")
+    if "," in text or ";" in text or grouped or rest[:1] in ("_", "'", "\u2019", "."):
+        raise InputError(
+            f"{field}: {text!r} is not one number with a unit (read as {text[:end]!r} "
+            f"followed by {rest!r}): write a decimal point and no thousands separator, "
+            f"e.g. {example!r}"
+        )
 
 
 #: The units most inputs use, with pint's own conversion factors to the internal unit
