@@ -30,3 +30,20 @@ def test_example_plan_patient(tmp_path):
     assert (tmp_path / "out" / "plan.png").stat().st_size > 1000
     again = fluidrod.load_design(tmp_path / "out" / "design.toml")
     assert again.kind == "curved"
+
+
+def test_import_fluidrod_is_light_and_every_public_name_resolves():
+    """``import fluidrod`` imports no NumPy (the names load on first use), and every name
+    of ``__all__`` resolves, as do the subpackages as attributes."""
+    import subprocess
+    import sys
+
+    child = (
+        "import sys, fluidrod as fr; light = 'numpy' not in sys.modules; "
+        "[getattr(fr, n) for n in fr.__all__]; fr.planning.insertion; print(light)"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", child], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "True"

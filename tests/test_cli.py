@@ -209,3 +209,42 @@ def test_friction_defaults_are_the_contact_models():
         sub = commands.choices[name]
         friction = next(a for a in sub._actions if "--friction" in a.option_strings)
         assert friction.default == DEFAULT_FRICTION, name
+
+
+@pytest.mark.parametrize(("signame", "code"), [("SIGINT", 130), ("SIGTERM", 143)])
+def test_an_interrupt_while_the_commands_import_is_one_line(signame, code):
+    """A Ctrl-C (or SIGTERM) in the first instants, while the command line imports its
+    commands (NumPy, SciPy, the model): one line and the exit code, no traceback. The
+    signal is sent by an import hook when the dispatcher's import starts."""
+    import subprocess
+    import sys
+
+    child = f"""
+import os, signal, sys
+class Kick:
+    def find_spec(self, name, path=None, target=None):
+        if name == "fluidrod.apps.cli.dispatch":
+            os.kill(os.getpid(), signal.{signame})
+        return None
+sys.meta_path.insert(0, Kick())
+from fluidrod.apps.cli import main
+print("imported")
+"""
+    done = subprocess.run(
+        [sys.executable, "-c", child], capture_output=True, text=True, timeout=120
+    )
+    assert done.returncode == code, done.stderr
+    assert done.stderr.strip() == "fluidrod: error: interrupted"
+    assert "imported" not in done.stdout
+
+
+def test_an_interrupt_before_the_command_starts_is_one_line(monkeypatch, capsys):
+    """Ctrl-C while the parser is built: exit 130 and one line (it was a traceback)."""
+    from fluidrod.apps.cli import dispatch
+
+    def interrupted():
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(dispatch, "build_parser", interrupted)
+    assert dispatch.main(["designs"]) == 130
+    assert capsys.readouterr().err.strip() == "fluidrod: error: interrupted"

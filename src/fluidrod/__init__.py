@@ -14,36 +14,116 @@ Units: mm, N, MPa (pressures in the API are MPa; 1 bar = 0.1 MPa = ``fluidrod.BA
 2.546
 """
 
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from fluidrod._version import __version__
-from fluidrod.anatomy.cochlea import Anatomy, escude_anatomy, polynomial_wall
-from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
-from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
-from fluidrod.errors import (
-    AnatomyError,
-    DesignError,
-    FluidrodError,
-    InputError,
-    UnreachableTargetError,
-)
-from fluidrod.io.anatomy_file import get_anatomy, load_anatomy_file, read_wall_points, save_anatomy
-from fluidrod.io.designfile import builtin_designs, design_to_toml, load_design, save_design
-from fluidrod.model.design import Design
-from fluidrod.model.geometry import (
-    CarrierGeometry,
-    ConicalProfile,
-    ConstantCurvature,
-    PolynomialCurvature,
-    TabulatedCurvature,
-    TabulatedProfile,
-    ZeroCurvature,
-    pressure_moment,
-    second_moment_of_area,
-)
-from fluidrod.model.material import ConstantModulus, TabulatedModulus
-from fluidrod.model.rod import Shape, conical_pressure_angle, shape
-from fluidrod.numerics.curves import PlanarCurve, WallDistance, integrate_tangent
-from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
-from fluidrod.units import BAR, parse_quantity
+
+if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
+    from fluidrod.anatomy.cochlea import Anatomy, escude_anatomy, polynomial_wall
+    from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
+    from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
+    from fluidrod.errors import (
+        AnatomyError,
+        DesignError,
+        FluidrodError,
+        InputError,
+        UnreachableTargetError,
+    )
+    from fluidrod.io.anatomy_file import (
+        get_anatomy,
+        load_anatomy_file,
+        read_wall_points,
+        save_anatomy,
+    )
+    from fluidrod.io.designfile import builtin_designs, design_to_toml, load_design, save_design
+    from fluidrod.model.design import Design
+    from fluidrod.model.geometry import (
+        CarrierGeometry,
+        ConicalProfile,
+        ConstantCurvature,
+        PolynomialCurvature,
+        TabulatedCurvature,
+        TabulatedProfile,
+        ZeroCurvature,
+        pressure_moment,
+        second_moment_of_area,
+    )
+    from fluidrod.model.material import ConstantModulus, TabulatedModulus
+    from fluidrod.model.rod import Shape, conical_pressure_angle, shape
+    from fluidrod.numerics.curves import PlanarCurve, WallDistance, integrate_tangent
+    from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
+    from fluidrod.units import BAR, parse_quantity
+
+#: the public API: each name and the module it is imported from on first use, so that
+#: ``import fluidrod`` (and the command line's start, which installs its interrupt
+#: handling before anything heavy is imported) does not import NumPy, SciPy and the
+#: model up front
+_API = {
+    "Anatomy": "fluidrod.anatomy.cochlea",
+    "anatomy_from_points": "fluidrod.anatomy.wallfit",
+    "AnatomyError": "fluidrod.errors",
+    "BAR": "fluidrod.units",
+    "builtin_designs": "fluidrod.io.designfile",
+    "CarrierGeometry": "fluidrod.model.geometry",
+    "conical_pressure_angle": "fluidrod.model.rod",
+    "ConicalProfile": "fluidrod.model.geometry",
+    "ConstantCurvature": "fluidrod.model.geometry",
+    "ConstantModulus": "fluidrod.model.material",
+    "Design": "fluidrod.model.design",
+    "design_to_toml": "fluidrod.io.designfile",
+    "DesignError": "fluidrod.errors",
+    "escude_anatomy": "fluidrod.anatomy.cochlea",
+    "exact_radius": "fluidrod.design.synthesis",
+    "fit_wall": "fluidrod.anatomy.wallfit",
+    "FluidrodError": "fluidrod.errors",
+    "get_anatomy": "fluidrod.io.anatomy_file",
+    "InputError": "fluidrod.errors",
+    "InsertionPlan": "fluidrod.planning.insertion",
+    "InsertionStep": "fluidrod.planning.insertion",
+    "integrate_tangent": "fluidrod.numerics.curves",
+    "load_anatomy_file": "fluidrod.io.anatomy_file",
+    "load_design": "fluidrod.io.designfile",
+    "parse_quantity": "fluidrod.units",
+    "plan_insertion": "fluidrod.planning.insertion",
+    "PlanarCurve": "fluidrod.numerics.curves",
+    "polynomial_wall": "fluidrod.anatomy.cochlea",
+    "PolynomialCurvature": "fluidrod.model.geometry",
+    "pressure_moment": "fluidrod.model.geometry",
+    "read_wall_points": "fluidrod.io.anatomy_file",
+    "save_anatomy": "fluidrod.io.anatomy_file",
+    "save_design": "fluidrod.io.designfile",
+    "second_moment_of_area": "fluidrod.model.geometry",
+    "Shape": "fluidrod.model.rod",
+    "shape": "fluidrod.model.rod",
+    "SynthesisResult": "fluidrod.design.synthesis",
+    "synthesize": "fluidrod.design.synthesis",
+    "TabulatedCurvature": "fluidrod.model.geometry",
+    "TabulatedModulus": "fluidrod.model.material",
+    "TabulatedProfile": "fluidrod.model.geometry",
+    "UnreachableTargetError": "fluidrod.errors",
+    "WallDistance": "fluidrod.numerics.curves",
+    "WallFit": "fluidrod.anatomy.wallfit",
+    "ZeroCurvature": "fluidrod.model.geometry",
+}
+
+#: the subpackages, importable as attributes (``fr.planning.insertion``)
+_SUBPACKAGES = {"anatomy", "apps", "calibration", "design", "io", "model", "numerics", "planning"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API:
+        value = getattr(importlib.import_module(_API[name]), name)
+        globals()[name] = value
+        return value
+    if name in _SUBPACKAGES:
+        return importlib.import_module(f"fluidrod.{name}")
+    raise AttributeError(f"module 'fluidrod' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_API, *_SUBPACKAGES])
+
 
 __all__ = [
     "BAR",

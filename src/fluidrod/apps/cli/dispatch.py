@@ -122,6 +122,21 @@ def main(argv: Sequence[str] | None = None) -> int:
     refuses (one line on stderr); 130 interrupted (Ctrl-C), 143 terminated (SIGTERM);
     1 an unexpected failure (with its traceback).
     """
+    previous = _on_sigterm()
+    try:
+        return _run(argv)
+    except KeyboardInterrupt:  # before the command started (building the parser, ...)
+        _error("interrupted")
+        return 130
+    except _Terminated:
+        _error("interrupted")
+        return 143
+    finally:
+        _restore_sigterm(previous)
+
+
+def _run(argv: Sequence[str] | None) -> int:
+    """:func:`main` within its SIGTERM handling."""
     _plain_streams()
     parser = build_parser()
     try:
@@ -142,7 +157,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     from fluidrod.io.outputs import recorded_command
     from fluidrod.numerics.kernels import numba_kernels
 
-    previous = _on_sigterm()
     command = ["fluidrod", *(sys.argv[1:] if argv is None else argv)]
     try:
         with (
@@ -172,8 +186,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     except _Terminated:
         _error(_interrupted(args))
         return 143
-    finally:
-        _restore_sigterm(previous)
 
 
 def _check_backend() -> str | None:
