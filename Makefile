@@ -3,17 +3,27 @@
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
+CORE   := $(VENV)/.core
 STAMP  := $(VENV)/.installed
 
 .PHONY: demo test lint bench docs clean
 
-$(STAMP): pyproject.toml
+# the demo needs fluidrod and its core dependencies only (numpy, scipy, matplotlib, pint)
+$(CORE): pyproject.toml
+	@echo "make: setting up $(VENV) with fluidrod and its core dependencies"
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e .
+	touch $(CORE)
+
+# the tests, lint, docs and benchmarks need the extras (CAD, FEM, trials, numba, docs)
+$(STAMP): $(CORE) pyproject.toml
+	@echo "make: installing the extras for tests, lint and docs (a few minutes on a first run)"
 	$(BIN)/python -m pip install --quiet -e ".[dev]"
 	touch $(STAMP)
 
-demo: $(STAMP)
+demo: $(CORE)
+	@echo "make: running the paper's method on the built-in cases -> out/report/"
 	$(BIN)/fluidrod reproduce --out out/report
 
 test: $(STAMP)

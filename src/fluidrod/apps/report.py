@@ -73,7 +73,9 @@ def reproduce(
     out = ensure_folder(out)
     ensure_folder(out / "designs")
     say = progress or (lambda msg: log.info(msg))
-    total = 11
+    # the stages below: the cochlea, two syntheses, figures 7-8, each case's insertion,
+    # figures 10-13, contact, the animation, the summary
+    total = 8 + len(CASES)
     k = 0
 
     def tick(msg: str) -> None:
