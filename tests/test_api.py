@@ -3,7 +3,10 @@
 import importlib.util
 from pathlib import Path
 
+import pytest
+
 import fluidrod
+import fluidrod as fr
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -47,3 +50,20 @@ def test_import_fluidrod_is_light_and_every_public_name_resolves():
     )
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == "True"
+
+
+def test_the_api_takes_a_clearance_as_the_command_line_does(paper_anatomy):
+    """``clearance`` as a percentage of L, a string with a unit, a pint Quantity or mm:
+    the same plan; a bare number in a string is refused as on the command line."""
+    import pint
+
+    design = fr.load_design("synth-curved")
+    plans = [
+        fr.plan_insertion(design, paper_anatomy, steps=2, clearance=c)
+        for c in ("1%", "1.26 mm", 1.26, pint.UnitRegistry().Quantity(0.126, "cm"))
+    ]
+    assert {p.required_clearance for p in plans} == {1.26}
+    with pytest.raises(fr.InputError, match="1 % of L"):
+        fr.plan_insertion(design, paper_anatomy, steps=2, clearance="1")
+    result = fr.design_carrier(fr.get_anatomy("escude-A9.23"), clearance="2%", steps=3)
+    assert result.plan.required_clearance == pytest.approx(0.02 * result.design.length)

@@ -22,6 +22,7 @@ from fluidrod._version import __version__
 if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.anatomy.cochlea import Anatomy, escude_anatomy, polynomial_wall
     from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
+    from fluidrod.design.designer import DesignResult, design_carrier
     from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
     from fluidrod.errors import (
         AnatomyError,
@@ -53,6 +54,8 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.model.rod import Shape, conical_pressure_angle, shape
     from fluidrod.numerics.curves import PlanarCurve, WallDistance, integrate_tangent
     from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
+    from fluidrod.planning.uncertainty import Robustness, Uncertainty, plan_robustness
+    from fluidrod.planning.walls import WallTables
     from fluidrod.units import BAR, parse_quantity
 
 #: the public API: each name and the module it is imported from on first use, so that
@@ -60,6 +63,12 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
 #: handling before anything heavy is imported) does not import NumPy, SciPy and the
 #: model up front
 _API = {
+    "design_carrier": "fluidrod.design.designer",
+    "DesignResult": "fluidrod.design.designer",
+    "plan_robustness": "fluidrod.planning.uncertainty",
+    "Robustness": "fluidrod.planning.uncertainty",
+    "Uncertainty": "fluidrod.planning.uncertainty",
+    "WallTables": "fluidrod.planning.walls",
     "Anatomy": "fluidrod.anatomy.cochlea",
     "anatomy_from_points": "fluidrod.anatomy.wallfit",
     "AnatomyError": "fluidrod.errors",
@@ -135,25 +144,30 @@ __all__ = [
     "ConstantModulus",
     "Design",
     "DesignError",
+    "DesignResult",
     "FluidrodError",
     "InputError",
     "InsertionPlan",
     "InsertionStep",
     "PlanarCurve",
     "PolynomialCurvature",
+    "Robustness",
     "Shape",
     "SynthesisResult",
     "TabulatedCurvature",
     "TabulatedModulus",
     "TabulatedProfile",
+    "Uncertainty",
     "UnreachableTargetError",
     "WallDistance",
     "WallFit",
+    "WallTables",
     "ZeroCurvature",
     "__version__",
     "anatomy_from_points",
     "builtin_designs",
     "conical_pressure_angle",
+    "design_carrier",
     "design_to_toml",
     "escude_anatomy",
     "exact_radius",
@@ -164,6 +178,7 @@ __all__ = [
     "load_design",
     "parse_quantity",
     "plan_insertion",
+    "plan_robustness",
     "polynomial_wall",
     "pressure_moment",
     "read_wall_points",

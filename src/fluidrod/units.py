@@ -20,6 +20,7 @@ __all__ = [
     "BAR",
     "MAX_PRESSURES",
     "as_internal",
+    "as_length",
     "format_pressure",
     "parse_fraction_or_length",
     "parse_pressure_list",
@@ -197,6 +198,15 @@ def as_internal(value: object, kind: str, field: str) -> Any:
     if isinstance(value, str):
         return parse_quantity(value, kind, field)
     return value
+
+
+def as_length(value: object, field: str, reference_length: float) -> float:
+    """A length of the Python API in mm: a number (mm), a pint Quantity, a string with a
+    unit (``"1.26 mm"``) or a percentage of ``reference_length`` (mm; ``"1%"``), as the
+    command line takes it (:func:`parse_fraction_or_length`)."""
+    if isinstance(value, str):
+        return parse_fraction_or_length(value, field, reference_length)
+    return float(as_internal(value, "length", field))
 
 
 def parse_fraction_or_length(

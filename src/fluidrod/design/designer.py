@@ -49,7 +49,7 @@ from fluidrod.model.material import ConstantModulus, Material
 from fluidrod.numerics.curves import PlanarCurve, WallDistance
 from fluidrod.planning.insertion import InsertionPlan, InsertionStep, best_margins, plan_insertion
 from fluidrod.planning.walls import WallTables
-from fluidrod.units import BAR, as_internal
+from fluidrod.units import BAR, as_internal, as_length
 
 __all__ = ["PAPER_INPUTS", "DesignResult", "design_carrier"]
 
@@ -264,9 +264,7 @@ def design_carrier(
             f"length: {length:.4g} mm is longer than the inner wall of {anat.name} "
             f"({wall_length:.4g} mm at {scale:g}:1); give a shorter --length"
         )
-    req = (
-        0.01 * length if clearance is None else float(as_internal(clearance, "length", "clearance"))
-    )
+    req = 0.01 * length if clearance is None else as_length(clearance, "clearance", length)
     if not (math.isfinite(req) and req >= 0):
         raise InputError(f"clearance: {req!r} mm; expected a non-negative length")
     material = material or ConstantModulus(PAPER_INPUTS["modulus"], "E = 0.826 MPa (paper)")

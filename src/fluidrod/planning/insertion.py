@@ -56,7 +56,7 @@ from fluidrod.planning.contact import (
 from fluidrod.planning.stylet import facing_walls, stylet_tip
 from fluidrod.planning.walls import WallTables, walls_key
 from fluidrod.schema import check_count
-from fluidrod.units import BAR, as_internal
+from fluidrod.units import BAR, as_internal, as_length
 
 __all__ = [
     "MAX_GRID",
@@ -831,7 +831,7 @@ def _plan_setup(
     clearance = (
         None
         if clearance is None
-        else _finite(as_internal(clearance, "length", "clearance"), "clearance")
+        else _finite(as_length(clearance, "clearance", design.length), "clearance")
     )
     max_pressure = (
         None
