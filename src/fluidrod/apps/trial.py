@@ -370,7 +370,9 @@ def run_trial(
         if not overwrite:
             raise InputError(f"{folder}: holds chunks of an unknown trial; use --overwrite")
         shutil.rmtree(chunks, ignore_errors=True)
-    atomic_write(marker, json.dumps({"digest": digest, "spec": spec.to_dict()}, indent=2))
+    # (the spec's numbers for people, without float noise; the digest is of the spec itself)
+    record = meaningful({"digest": digest, "spec": spec.to_dict()})
+    atomic_write(marker, json.dumps(record, indent=2))
     ensure_folder(chunks)
     (folder / "manifest.json").unlink(missing_ok=True)
     count = spec.count
