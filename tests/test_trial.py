@@ -270,3 +270,36 @@ def test_the_command_lines_default_trial_is_the_apis(tmp_path):
     assert main([*args, "--out", str(out)]) == 0
     recorded = json.loads((out / "trial.json").read_text())["digest"]
     assert recorded == TrialSpec(patients=2, perturbations=2).digest()
+
+
+@pytest.mark.parametrize(("k", "n"), [(0, 10), (3, 10), (376, 1000), (1000, 1000), (1, 7)])
+def test_wilson_interval_is_scipys(k, n):
+    from scipy.stats import binomtest
+
+    from fluidrod.planning.uncertainty import wilson_interval
+
+    expected = binomtest(k, n).proportion_ci(confidence_level=0.95, method="wilson")
+    lo, hi = wilson_interval(k / n, n)
+    assert lo == pytest.approx(expected.low, abs=1e-12)
+    assert hi == pytest.approx(expected.high, abs=1e-12)
+
+
+def test_a_design_reports_how_likely_it_stays_clear(capsys):
+    """``fluidrod design`` reports P(every step keeps the clearance) and P(no step touches
+    a wall) with 95 % intervals from seeded perturbations: keeping the clearance implies
+    touching nothing, each interval holds its estimate, the same seed the same numbers,
+    and ``--perturbations 0`` none."""
+    from fluidrod.apps.cli import main
+
+    args = ["design", "escude-A9.23", "--steps", "4", "--perturbations", "300", "--json"]
+    assert main(args) == 0
+    first = json.loads(capsys.readouterr().out)
+    assert first["perturbations"] == 300 and first["seed"] == 0
+    assert 0.0 <= first["p_clear"] <= first["p_contact_free"] <= 1.0
+    for key in ("p_clear", "p_contact_free"):
+        lo, hi = first[f"{key}_ci"]
+        assert lo <= first[key] <= hi and hi - lo < 0.12
+    assert main(args) == 0
+    assert json.loads(capsys.readouterr().out)["p_clear"] == first["p_clear"]
+    assert main([*args[:-2], "0", "--json"]) == 0
+    assert "p_clear" not in json.loads(capsys.readouterr().out)

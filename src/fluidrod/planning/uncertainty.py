@@ -48,7 +48,7 @@ from fluidrod.planning.insertion import InsertionPlan, plan_walls
 from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
 
-__all__ = ["DEFAULT_UNCERTAINTY", "Robustness", "Uncertainty", "plan_robustness"]
+__all__ = ["DEFAULT_UNCERTAINTY", "Robustness", "Uncertainty", "plan_robustness", "wilson_interval"]
 
 FloatArray = NDArray[np.float64]
 
@@ -172,6 +172,8 @@ class Robustness:
         the model's scale), else None.
     forces_evaluated : int
         Perturbations whose contact forces were computed.
+    required_clearance : float
+        The plan's required clearance (mm): a margin above minus it is contact-free.
     """
 
     count: int
@@ -183,6 +185,25 @@ class Robustness:
     uncertainty: Uncertainty
     max_force: float | None = None
     forces_evaluated: int = 0
+    required_clearance: float = 0.0
+
+    @property
+    def probability_contact_free(self) -> float:
+        """Fraction of the perturbations at which no step touches a wall (every clearance
+        at least 0, not the required clearance); nan without perturbations."""
+        if self.count == 0:
+            return float("nan")
+        free = np.all(self.step_margins + self.required_clearance >= 0.0, axis=1)
+        return float(np.mean(free))
+
+    def intervals(self, confidence: float = 0.95) -> dict[str, tuple[float, float]]:
+        """Wilson score intervals of :attr:`probability_clear` and
+        :attr:`probability_contact_free` at ``confidence`` (binomial, the perturbations
+        independent)."""
+        return {
+            "clear": wilson_interval(self.probability_clear, self.count, confidence),
+            "contact_free": wilson_interval(self.probability_contact_free, self.count, confidence),
+        }
 
     def __repr__(self) -> str:
         return (
@@ -213,7 +234,24 @@ class Robustness:
             "max_force_N": self.max_force,
             "forces_evaluated": self.forces_evaluated,
             "uncertainty": self.uncertainty.to_dict(),
+            "probability_clear_ci95": list(self.intervals()["clear"]),
+            "probability_contact_free": self.probability_contact_free,
+            "probability_contact_free_ci95": list(self.intervals()["contact_free"]),
         }
+
+
+def wilson_interval(fraction: float, count: int, confidence: float = 0.95) -> tuple[float, float]:
+    """The Wilson score interval of a binomial proportion ``fraction`` of ``count`` trials
+    at ``confidence`` (within [0, 1], also at 0 and 1; nan, nan without trials)."""
+    if count == 0 or not math.isfinite(fraction):
+        return float("nan"), float("nan")
+    from scipy.stats import norm
+
+    z = float(norm.ppf(0.5 + 0.5 * confidence))
+    z2n = z * z / count
+    centre = (fraction + 0.5 * z2n) / (1.0 + z2n)
+    half = z * math.sqrt(fraction * (1.0 - fraction) / count + 0.25 * z2n / count) / (1.0 + z2n)
+    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def plan_robustness(
@@ -330,6 +368,7 @@ def plan_robustness(
         uncertainty=uncertainty,
         max_force=max_force,
         forces_evaluated=evaluated,
+        required_clearance=required,
     )
 
 

@@ -40,6 +40,14 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--min-wall", default="0mm", help="smallest wall thickness r - ri")
     p.add_argument("--radius-range", help="mouldable MIN,MAX outer radius, e.g. '1mm,5mm'")
     p.add_argument("--name", help="name of the design (default designed-KIND)")
+    p.add_argument(
+        "--perturbations",
+        type=count_in(0, 100_000),
+        default=1000,
+        help="perturbed insertions for the probability of staying clear (0: none; 1000 "
+        "give a 95%% interval of at most +-3.1 percentage points)",
+    )
+    p.add_argument("--seed", type=count_in(0, 2**32 - 1), default=0, help="of the perturbations")
     p.add_argument("--out", metavar="DIR", help="write design.toml, the plan, a report")
     p.add_argument("--json", action="store_true")
     p.add_argument("--strict", action="store_true", help="exit 3 if not feasible")
@@ -82,6 +90,23 @@ def run(args: argparse.Namespace) -> int:
         name=args.name,
     )
     summary = result.to_dict()
+    robust = None
+    if args.perturbations:
+        from fluidrod.planning.uncertainty import plan_robustness
+
+        robust = plan_robustness(
+            result.design, anatomy, result.plan, count=args.perturbations, rng=args.seed
+        )
+        ci = robust.intervals()
+        summary.update(
+            perturbations=robust.count,
+            seed=args.seed,
+            p_clear=robust.probability_clear,
+            p_clear_ci=list(ci["clear"]),
+            p_contact_free=robust.probability_contact_free,
+            p_contact_free_ci=list(ci["contact_free"]),
+            uncertainty=robust.uncertainty.to_dict(),
+        )
     summary["design_file"] = None
     if args.out:
         from fluidrod.apps.report import write_design_folder
@@ -110,6 +135,16 @@ def run(args: argparse.Namespace) -> int:
         )
         if result.binding_constraint:
             print(f"  binding constraint: {result.binding_constraint}")
+        if robust is not None:
+            ci = robust.intervals()
+            print(
+                f"  under the lab's tolerances ({robust.count} perturbed insertions, seed "
+                f"{args.seed}): every step keeps the clearance in "
+                f"{100 * robust.probability_clear:.1f} % (95 % CI {100 * ci['clear'][0]:.1f}-"
+                f"{100 * ci['clear'][1]:.1f} %), touches no wall in "
+                f"{100 * robust.probability_contact_free:.1f} % "
+                f"({100 * ci['contact_free'][0]:.1f}-{100 * ci['contact_free'][1]:.1f} %)"
+            )
         if args.out:
             print(f"wrote {args.out}/ (design.toml, plan.json, plan.csv, report.md, insertion.png)")
     if args.strict and not result.feasible:
