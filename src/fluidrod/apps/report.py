@@ -21,6 +21,7 @@ from fluidrod.io.outputs import ensure_folder, write_manifest
 from fluidrod.io.tables import atomic_write_text, write_csv, write_json
 from fluidrod.model.rod import shape
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
+from fluidrod.planning.uncertainty import Robustness
 from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
 
@@ -405,12 +406,17 @@ def _report(summary: dict) -> str:
 
 # --------------------------------------------------------------------------- a patient's design
 def write_design_folder(
-    result: DesignResult, anatomy: Anatomy, anatomy_ref: str, out: str | Path
+    result: DesignResult,
+    anatomy: Anatomy,
+    anatomy_ref: str,
+    out: str | Path,
+    robustness: Robustness | None = None,
 ) -> dict[str, str]:
     """Write a designed carrier to ``out``: ``design.toml`` (its anatomy by path,
     relative to the folder, or by built-in name), ``plan.json``, ``plan.csv``,
-    ``insertion.png``, ``report.md`` and, last, ``manifest.json``. Returns the files
-    with their descriptions."""
+    ``insertion.png``, ``report.md`` (with how likely the plan stays clear, where
+    ``robustness`` is given) and, last, ``manifest.json``. Returns the files with their
+    descriptions."""
     from dataclasses import replace
 
     from fluidrod.anatomy.cochlea import is_builtin_anatomy
@@ -421,11 +427,14 @@ def write_design_folder(
     design = replace(result.design, anatomy=reference)
     save_design(design, folder / "design.toml")
     plan = result.plan
-    write_json(folder / "plan.json", {**plan.to_dict(), "design_summary": result.to_dict()})
+    summary = result.to_dict()
+    if robustness is not None:
+        summary["robustness"] = robustness.to_dict()
+    write_json(folder / "plan.json", {**plan.to_dict(), "design_summary": summary})
     header, rows = plan.csv_rows()
     write_csv(folder / "plan.csv", header, rows)
     plots.plot_insertion(plan, anatomy, folder / "insertion.png")
-    atomic_write_text(folder / "report.md", _design_report(result))
+    atomic_write_text(folder / "report.md", _design_report(result, robustness))
     files = {
         "design.toml": "the carrier (design file; its anatomy by path)",
         "plan.json": "the insertion plan (centred pressures) and the design summary",
@@ -438,7 +447,7 @@ def write_design_folder(
     return files
 
 
-def _design_report(result: DesignResult) -> str:
+def _design_report(result: DesignResult, robustness: Robustness | None = None) -> str:
     d = result.to_dict()
     plan = result.plan
     state = (
@@ -482,6 +491,18 @@ def _design_report(result: DesignResult) -> str:
             f"| {s.index} | {s.free_length:.4g} | {_fmt(None if s.pressure_exact is None else s.pressure_exact / BAR)} "
             f"| {window} | {s.inner.clearance:.3f} | {outer} | {_fmt(s.margin, 3)} |"
         )
+    if robustness is not None:
+        ci = robustness.intervals()
+        lines += [
+            "",
+            f"Under the lab's tolerances ({robustness.count} perturbed insertions of this "
+            "plan: modulus, pump pressure, stylet stop, moulded radius and walls at random, "
+            f"seeded), every step keeps the required clearance in "
+            f"{100 * robustness.probability_clear:.1f} % of them (95 % interval "
+            f"{100 * ci['clear'][0]:.1f}-{100 * ci['clear'][1]:.1f} %), and no step touches "
+            f"a wall in {100 * robustness.probability_contact_free:.1f} % "
+            f"({100 * ci['contact_free'][0]:.1f}-{100 * ci['contact_free'][1]:.1f} %).",
+        ]
     lines += [
         "",
         "![insertion](insertion.png)",

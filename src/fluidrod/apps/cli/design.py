@@ -111,7 +111,7 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         from fluidrod.apps.report import write_design_folder
 
-        files = write_design_folder(result, anatomy, args.anatomy, args.out)
+        files = write_design_folder(result, anatomy, args.anatomy, args.out, robust)
         summary["design_file"] = str(Path(args.out) / "design.toml")
         summary["files"] = files
     if args.json:
