@@ -58,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from fluidrod.design.designer import PAPER_INPUTS, design_carrier
     from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.model.material import ConstantModulus
+    from fluidrod.planning.walls import WallTables
 
     anatomy = get_anatomy(args.anatomy)
     scale = parse_factor(args.scale)
@@ -68,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     clearance = parse_fraction_or_length(args.clearance, "--clearance", reference)
     pressure = parse_quantity(args.pressure, "pressure", "--pressure")
     radius_range = length_range(args.radius_range, "--radius-range")
+    tables = WallTables()  # the patient's walls, for the design and its perturbations
     result = design_carrier(
         anatomy,
         kind=args.kind,
@@ -88,6 +90,7 @@ def run(args: argparse.Namespace) -> int:
         min_wall_thickness=parse_quantity(args.min_wall, "length", "--min-wall"),
         radius_range=radius_range,
         name=args.name,
+        tables=tables,
     )
     summary = result.to_dict()
     robust = None
@@ -95,7 +98,12 @@ def run(args: argparse.Namespace) -> int:
         from fluidrod.planning.uncertainty import plan_robustness
 
         robust = plan_robustness(
-            result.design, anatomy, result.plan, count=args.perturbations, rng=args.seed
+            result.design,
+            anatomy,
+            result.plan,
+            count=args.perturbations,
+            rng=args.seed,
+            tables=tables,
         )
         ci = robust.intervals()
         summary.update(
