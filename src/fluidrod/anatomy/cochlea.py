@@ -1,4 +1,4 @@
-r"""The target: walls of the scala tympani and the fibre's target curve (SPEC §4).
+r"""The target: walls of the scala tympani and the fibre's target curve (docs/model.md, cochlea).
 
 Frame: the anatomy's origin is the inner (modiolar) wall's point at the end of the
 straight part of the basal turn, with the wall's tangent along +x there; the cochlea
@@ -13,7 +13,7 @@ Sources
 -------
 * Zentner, Griebel, Hügl, Mechanism and Machine Theory 142 (2019) 103590, Eq. 3: the
   curvature polynomial of the inner wall of the basal turn (read at 1:1 with ``s`` in mm,
-  SPEC §4).
+  the cochlea model).
 * Escudé et al., *The size of the cochlea and predictions of insertion depth angles for
   cochlear implant electrodes*, Audiol. Neurotol. 11 Suppl. 1 (2006) 27-33: lateral-wall
   length :math:`L(\theta) = 2.62\,A\,\ln(1 + \theta/235°)`, with the basal-turn diameter
@@ -51,7 +51,7 @@ __all__ = [
 
 FloatArray = NDArray[np.float64]
 
-#: Paper Eq. 3, coefficients of kappaC(s) in mm^-(k+1), s in mm, at 1:1 (SPEC §4 reading).
+#: Paper Eq. 3, coefficients of kappaC(s) in mm^-(k+1), s in mm, at 1:1 (our reading: docs/model.md, cochlea).
 PAPER_EQ3_COEFFICIENTS = (1.16e-1, 1.09e-2, 6.27e-4, 2.04e-5)
 #: Length of inner wall over which Eq. 3 is taken as valid (mm, 1:1): 126 mm / 9.5.
 PAPER_EQ3_VALID_LENGTH = 126.0 / 9.5
@@ -139,7 +139,7 @@ class Anatomy:
         )
 
     def scaled(self, factor: float) -> Anatomy:
-        """The anatomy with all lengths times ``factor`` (SPEC §3)."""
+        """The anatomy with all lengths times ``factor`` (docs/model.md, scaling)."""
         if not (factor > 0 and math.isfinite(factor)):
             raise AnatomyError(f"factor: {factor!r}; expected a positive finite number")
         poly = None
@@ -164,7 +164,7 @@ class Anatomy:
 
         Curvature :math:`\kappa_{0D} = \kappa_C/(1 + a\,\kappa_C)` (paper Eq. 4) as a
         function of the target's **own** arc length :math:`s_D = s_C + a\,\theta_C(s_C)`,
-        so the curve is an exact offset (SPEC §4: "that of an offset curve").
+        so the curve is an exact offset (docs/model.md, cochlea: "that of an offset curve").
         """
         if not offset >= 0:
             raise AnatomyError(f"offset: {offset!r} mm; expected >= 0")

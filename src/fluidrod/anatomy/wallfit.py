@@ -1,7 +1,7 @@
 r"""Walls from segmented points (CT): the lowest-order curvature model within a tolerance.
 
 A real basal turn starts with a nearly straight entry (the hook region, which the stylet
-holds straight), then curls with a growing curvature (SPEC §4, §9). The wall model is
+holds straight), then curls with a growing curvature (docs/model.md, cochlea; docs/model.md, design for insertability). The wall model is
 a straight entry of length :math:`e \ge 0` followed by a curvature polynomial of the
 arc length after it,
 

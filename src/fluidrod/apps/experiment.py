@@ -1,4 +1,4 @@
-"""Experiments (SPEC §8): true-scale templates and measured-against-model comparison.
+"""Experiments (docs/patient.md): true-scale templates and measured-against-model comparison.
 
 A **template** is the model's fibre lines at several pressures drawn at 1:1 on paper, so
 a demonstrator clamped over it can be pressurised until it covers each line. It carries

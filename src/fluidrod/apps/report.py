@@ -92,7 +92,9 @@ def reproduce(
     )
     tick("synthesis: curved carrier (paper Eq. 6) for the paper's inputs and its cones")
     syn_c = builtin_synthesis("curved", "paper")
-    tick("synthesis: the carriers designed for insertability (SPEC §9)")
+    tick(
+        "synthesis: the carriers designed for insertability (docs/model.md, design for insertability)"
+    )
     syn_s = builtin_synthesis("straight")
     syn_d = builtin_synthesis("curved")
     designs = {name: load_design(name) for name in CASES}
@@ -277,7 +279,7 @@ def _report(summary: dict) -> str:
         "from straight (it is too thin, so it over-bends), ours "
         f"{cmp_['synthesis_cone_max_distance_from_straight_at_6bar_percent_of_L']:.2f} % of L. "
         "Nothing was tuned to make them agree; the difference comes from the units of Eq. 3 "
-        "(SPEC §4), which the paper does not state.",
+        "(docs/model.md, cochlea), which the paper does not state.",
         "",
         "| approximation | kind | deviation at design pressure (% of L) | unpressurised (% of L) |",
         "|---|---|---|---|",
@@ -323,7 +325,7 @@ def _report(summary: dict) -> str:
         "![curved](fig11_insertion_paper-curved.png) "
         "![curved](fig11_insertion_synth-curved.png)",
         "",
-        "## The questions of SPEC §7, answered in our numbers",
+        "## The paper's questions about the insertion, answered in our numbers",
         "",
     ]
     pc, ss = stats["paper-curved"], stats["synth-straight"]
@@ -344,7 +346,7 @@ def _report(summary: dict) -> str:
     )
     lines.append(
         "* *Does the curved carrier need pressure at the end?* The paper's design claim "
-        "(SPEC §5): unpressurised it rests in the target. paper-curved at full insertion: "
+        "(docs/model.md, synthesis): unpressurised it rests in the target. paper-curved at full insertion: "
         f"{_fmt(pc['final_pressure_bar'])} bar; synth-curved: {_fmt(sc['final_pressure_bar'])} bar."
     )
     lines.append(
@@ -356,7 +358,7 @@ def _report(summary: dict) -> str:
     dd = summary["designs"]["synth-curved"]
     lines += [
         "",
-        "## Design for insertability (SPEC §9)",
+        "## Design for insertability (docs/model.md, design for insertability)",
         "",
         "The paper chooses the offset a by hand (5.7 mm). With our synthesis the carrier is "
         f"thicker (base radius {d57['base_radius_mm']:.2f} mm), so with a = 5.7 mm its gap to "
@@ -379,7 +381,7 @@ def _report(summary: dict) -> str:
         "",
         "![curved](fig11_insertion_synth-curved-a5.7.png)",
         "",
-        "## Contact (SPEC §10)",
+        "## Contact (docs/model.md, contact)",
         "",
         "synth-curved-a5.7 does not meet the 1 % clearance, but it does not touch either: at "
         "every step some pressure keeps it off both walls (`insert --contact` reports 0 N). "
@@ -465,7 +467,7 @@ def _design_report(result: DesignResult, robustness: Robustness | None = None) -
         f"| scale | {d['scale']:g}:1 |",
         f"| length L | {d['length_mm']:.4g} mm |",
         f"| offset a (fibre to inner wall at the stylet tip) | {d['offset_mm']:.4g} mm |",
-        f"| allowed by the base (SPEC §9) | {d['offset_range_mm'][0]:.4g} to "
+        f"| allowed by the base (docs/model.md, design for insertability) | {d['offset_range_mm'][0]:.4g} to "
         f"{d['offset_range_mm'][1]:.4g} mm |",
         f"| outer radius, base to tip ({d['profile']}) | {d['base_radius_mm']:.4g} to "
         f"{d['tip_radius_mm']:.4g} mm |",

@@ -1,4 +1,4 @@
-r"""Virtual trials: many patients, each designed, planned and perturbed (SPEC §9, §11).
+r"""Virtual trials: many patients, each designed, planned and perturbed (docs/model.md, design for insertability; docs/trial.md).
 
 For each patient: the anatomy (an Escudé cochlea from its A-value, or an anatomy file),
 a carrier designed for insertability (:func:`fluidrod.design.designer.design_carrier`), its

@@ -1,4 +1,4 @@
-r"""Calibration: FEM of a test cylinder and the effective modulus ``E(p)`` (SPEC §6).
+r"""Calibration: FEM of a test cylinder and the effective modulus ``E(p)`` (docs/calibration.md).
 
 A straight cylinder with a cylindrical cavity, closed at the distal end by a cap,
 clamped at the proximal end, with the fibre embedded at ``h`` from the axis, under an
@@ -9,7 +9,7 @@ elements (felupe ``TrussBody``) sharing the solid's nodes, so it is inextensible
 its stiffness, which the result is shown not to depend on. The pressure is applied in
 increments with Newton iterations (felupe ``Job``). From the deformed fibre the
 curvature is fitted (a circle, away from the clamp and the cap, with its residual), and
-SPEC §2 is inverted for the effective modulus:
+the rod model is inverted for the effective modulus:
 
 .. math:: E(p) = \frac{h\,p\,\pi r_i^2}{I_3\,\kappa(p)}
 
@@ -344,7 +344,7 @@ def neo_hooke_tube_pressure(
 
 
 def effective_modulus(cyl: TestCylinder, pressures: ArrayLike, curvature: ArrayLike) -> FloatArray:
-    """Invert SPEC §2 for a straight test cylinder: ``E = h p π ri² / (I3 κ)`` (MPa)."""
+    """Invert the rod model for a straight test cylinder: ``E = h p π ri² / (I3 κ)`` (MPa)."""
     p = np.asarray(pressures, dtype=float)
     k = np.asarray(curvature, dtype=float)
     return pressure_moment(p, cyl.cavity_radius, cyl.fibre_offset) / (cyl.second_moment * k)
@@ -624,8 +624,8 @@ def calibrate(
     max_step
         Largest pressure increment (MPa); more increments are inserted as needed.
     load
-        ``"walls-and-cap"`` (SPEC §6: the follower pressure on the whole cavity) or
-        ``"cap"`` (only on the end cap: the load the rod model of SPEC §2 assumes).
+        ``"walls-and-cap"`` (docs/calibration.md: the follower pressure on the whole cavity) or
+        ``"cap"`` (only on the end cap: the load the rod model assumes).
     law
         A strain-stiffening law for the silicone as ``(model, parameters)`` with model
         ``"mooney-rivlin"`` (C10, C01), ``"yeoh"`` (C10, C20, C30) or ``"ogden"``

@@ -1,4 +1,4 @@
-r"""Hyperelastic material laws and their fit to test data (SPEC §6, step 1).
+r"""Hyperelastic material laws and their fit to test data (docs/calibration.md, step 1).
 
 Incompressible isotropic models; stresses are **nominal** (force per undeformed area,
 MPa) as functions of the stretch ``λ`` in the three standard tests:

@@ -1,7 +1,7 @@
-r"""Design for insertability: a patient's carrier that inserts without touching (SPEC §9).
+r"""Design for insertability: a patient's carrier that inserts without touching (docs/model.md, design for insertability).
 
 The paper chooses the offset ``a`` between the inner wall and the fibre by hand. Here
-it is chosen so that the insertion plan (SPEC §7) has an admissible pressure at every
+it is chosen so that the insertion plan (docs/model.md, insertion) has an admissible pressure at every
 step with the **largest smallest margin**: over all steps and both walls, the smallest
 clearance less the required one, each step at its centred pressure (the pressure with
 the largest smallest margin, :func:`fluidrod.planning.insertion.plan_insertion` with
@@ -9,7 +9,7 @@ the largest smallest margin, :func:`fluidrod.planning.insertion.plan_insertion` 
 
 .. math:: F(a) = \min_{\text{steps}}\ \max_{p \in [0, p_{max}]}\ \min(c_{in}(p), c_{out}(p)) - c.
 
-The carrier for each ``a`` is the synthesis of SPEC §5 (paper Eq. 6 and its mouldable
+The carrier for each ``a`` is the synthesis (docs/model.md, synthesis: paper Eq. 6 and its mouldable
 approximation, the shape-optimal cone by default). Two bounds follow from the base,
 where the stylet holds the carrier parallel to the wall: for a curved carrier (fibre on
 the convex side, the axis at ``a - h`` from the inner wall)

@@ -1,6 +1,6 @@
-r"""Synthesis: the outer-radius profile that makes a carrier take a target shape (SPEC §5).
+r"""Synthesis: the outer-radius profile that makes a carrier take a target shape (docs/model.md, synthesis).
 
-Solving the curvature equation of SPEC §2 for the outer radius at every point gives
+Solving the curvature equation of the rod model for the outer radius at every point gives
 (paper Eq. 6)
 
 .. math:: r(S) = \sqrt{\sqrt{\frac{4 h p r_i^2}{|\kappa_{0D}(S)|\,E}
@@ -252,7 +252,7 @@ def synthesize(
     points: int = 401,
     deviations: bool = True,
 ) -> SynthesisResult:
-    """Synthesise a carrier for a target (SPEC §5).
+    """Synthesise a carrier for a target (docs/model.md, synthesis).
 
     Parameters
     ----------
@@ -576,7 +576,7 @@ def straight_offset_for_gap(
     ``a - (r2 - h)``, with ``r2`` the base radius of the least-squares cone synthesised for
     that very ``a``. The equation ``a - r2(a) + h = gap`` is solved by Brent's method;
     each evaluation synthesises the exact profile on ``points`` points and fits the cone
-    (SPEC §5); use the same ``points`` as the synthesis that follows.
+    (docs/model.md, synthesis); use the same ``points`` as the synthesis that follows.
     """
     scale = anatomy.scale if scale is None else scale
     anat = anatomy.at_scale(scale)

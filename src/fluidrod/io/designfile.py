@@ -423,7 +423,7 @@ DESIGNED_OFFSETS = {"curved": 10.041054921258842, "straight": 6.43802809029432}
 def _synth(kind: str, offset_rule: str):
     """The synthesis of a built-in carrier: ``offset_rule`` "designed" (the offset for
     insertability), "paper" (curved: the paper's a = 5.7 mm) or "gap" (straight: the
-    SPEC §5 stand-in, the base gap of the paper's stated curved carrier)."""
+    straight stand-in, the base gap of the paper's stated curved carrier)."""
     from fluidrod.design.synthesis import straight_offset_for_gap, synthesize
 
     anatomy = get_anatomy("paper-basal-turn")
@@ -433,7 +433,7 @@ def _synth(kind: str, offset_rule: str):
     elif offset_rule == "paper":
         offset = PAPER_OFFSET
     else:
-        # SPEC §5: the gap at the base equals the curved design's a - h - r2; we take the
+        # the straight stand-in: the gap at the base equals the curved design's a - h - r2; we take the
         # paper's stated curved carrier (r2 = 2.7 mm): 1.35 mm = 1.07 % of L.
         gap = PAPER_OFFSET - PAPER_H - 2.7
         offset = straight_offset_for_gap(
@@ -487,7 +487,7 @@ _BUILTIN_HELP = {
     "a = 10.04 mm chosen for insertability (fluidrod design); least-squares cone",
     "synth-curved-exact": "synth-curved with the exact, non-conical profile r(s)",
     "synth-curved-optimal": "synth-curved with the shape-optimal cone",
-    "synth-straight": "stand-in for the paper's straight carrier (SPEC §5), the offset "
+    "synth-straight": "stand-in for the paper's straight carrier (docs/model.md, synthesis), the offset "
     "a = 6.44 mm chosen for insertability; least-squares cone",
     "synth-straight-exact": "synth-straight with the exact profile r(s)",
     "synth-straight-optimal": "synth-straight with the shape-optimal cone",
@@ -496,7 +496,7 @@ _BUILTIN_HELP = {
     "clearance: no admissible pressure at any step",
     "synth-curved-a5.7-exact": "synth-curved-a5.7 with the exact profile r(s)",
     "synth-curved-a5.7-optimal": "synth-curved-a5.7 with the shape-optimal cone",
-    "synth-straight-gap": "the straight stand-in with the offset of SPEC §5 (the base gap of "
+    "synth-straight-gap": "the straight stand-in with the offset that gives the base gap (that of "
     "the paper's stated curved carrier, 1.35 mm)",
     "synth-straight-gap-exact": "synth-straight-gap with the exact profile r(s)",
     "synth-straight-gap-optimal": "synth-straight-gap with the shape-optimal cone",

@@ -1,4 +1,4 @@
-"""Manufacturing geometry (SPEC §8): carrier solid, two-part mould, core form, slot film.
+"""Manufacturing geometry (docs/patient.md): carrier solid, two-part mould, core form, slot film.
 
 The demonstrators of the paper were injection-moulded in 3D-printed mould halves around
 a shape-memory-alloy wire core (annealed in a milled form to the cavity's curve), with a

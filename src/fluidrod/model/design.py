@@ -29,7 +29,7 @@ class Design:
         Model scale relative to the patient (1.0 is 1:1, 9.5 the paper's demonstrator).
     design_pressure : float or None
         Pressure the carrier was designed for (MPa); also the default upper bound of
-        insertion pressures (the pressure source and seals, SPEC §7).
+        insertion pressures (the pressure source and seals, the insertion procedure).
     target_offset : float or None
         ``a``: distance of the fibre from the inner wall at the stylet tip (mm).
     anatomy : str or None
@@ -76,7 +76,7 @@ class Design:
         return self.geometry.length
 
     def scaled(self, factor: float, name: str | None = None) -> Design:
-        """The geometrically similar design (all lengths times ``factor``, SPEC §3).
+        """The geometrically similar design (all lengths times ``factor``, the scaling rule).
 
         The material and the pressures do not change; nor do the shapes' angles.
         """

@@ -6,7 +6,7 @@ Conventions (used throughout fluidrod):
   **base** (proximal end, ``S = 0``) to the **tip** (distal end, ``S = L``);
 * curvature is signed in the plane of bending, **positive turning left
   (counter-clockwise)**, which in an anatomy frame is towards the modiolus (the inner
-  wall). Pressure bends the rod towards its fibre (SPEC §1), so its curvature
+  wall). Pressure bends the rod towards its fibre (docs/model.md), so its curvature
   increment has the sign :attr:`CarrierGeometry.fibre_side`: ``+1`` for a straight
   carrier (fibre on the modiolar side: pressure curls it), ``-1`` for a curved carrier
   (fibre on the convex side of its pre-curve: pressure straightens it). In the paper's
@@ -332,7 +332,7 @@ class TabulatedCurvature:
 # --------------------------------------------------------------------------- the carrier
 @dataclass(frozen=True)
 class CarrierGeometry:
-    """The geometry of a fluidic bending actuator (SPEC §1).
+    """The geometry of a fluidic bending actuator (docs/model.md).
 
     Parameters
     ----------
@@ -492,7 +492,7 @@ class CarrierGeometry:
         return mask
 
     def scaled(self, factor: float) -> CarrierGeometry:
-        """The geometrically similar carrier, all lengths times ``factor`` (SPEC §3)."""
+        """The geometrically similar carrier, all lengths times ``factor`` (docs/model.md, scaling)."""
         if not (factor > 0 and math.isfinite(factor)):
             raise DesignError(f"factor: {factor!r}; expected a positive finite number")
         return CarrierGeometry(

@@ -1,4 +1,4 @@
-"""Effective Young's modulus of the silicone: constant or pressure dependent (SPEC §2, §6).
+"""Effective Young's modulus of the silicone: constant or pressure dependent (docs/model.md, rod model; docs/calibration.md).
 
 Moduli and pressures in MPa.
 """

@@ -1,4 +1,4 @@
-r"""The rod model: large-deflection shape of a pressurised carrier (SPEC §2, §7).
+r"""The rod model: large-deflection shape of a pressurised carrier (docs/model.md, rod model; docs/model.md, insertion).
 
 With no load on the free part but the pressure on the cavity's end cap, the bending
 moment about the fibre is constant (paper Eqs. 1, 7), so the curvature is explicit:
@@ -11,7 +11,7 @@ with :math:`\sigma = \pm 1` the fibre side (see :mod:`fluidrod.model.geometry`).
 its integral (closed form for a cone, Simpson quadrature otherwise) and the coordinates
 are a quadrature of the angle (paper Eqs. 9-10): no ODE, no iteration.
 
-The **free length** ``Lf`` (SPEC §7) is the distal part of the carrier that has left the
+The **free length** ``Lf`` (docs/model.md, insertion) is the distal part of the carrier that has left the
 stylet; it is clamped at its proximal end. The free coordinate ``s`` runs from the clamp
 (``s = 0``) to the tip (``s = Lf``) and meets the material coordinate at
 ``S = L - Lf + s``. Units: mm, MPa, rad.
@@ -339,7 +339,7 @@ def shape(
     direction: float = 0.0,
     intervals: int | None = None,
 ) -> Shape:
-    """Shape of the free part of a carrier at one or many pressures (SPEC §2, §7).
+    """Shape of the free part of a carrier at one or many pressures (docs/model.md, rod model; docs/model.md, insertion).
 
     Parameters
     ----------

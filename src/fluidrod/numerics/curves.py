@@ -169,7 +169,7 @@ class PlanarCurve:
         return PlanarCurve(self.s, self.x, -self.y, -self.theta, -self.curvature)
 
     def scaled(self, factor: float) -> PlanarCurve:
-        """All lengths times ``factor``; curvature divided by it (SPEC §3)."""
+        """All lengths times ``factor``; curvature divided by it (docs/model.md, scaling)."""
         return PlanarCurve(
             self.s * factor, self.x * factor, self.y * factor, self.theta, self.curvature / factor
         )

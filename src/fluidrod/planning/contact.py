@@ -1,7 +1,7 @@
 r"""Contact of the carrier's free part with the walls: the forces when contact cannot be
-avoided (SPEC §10).
+avoided (docs/model.md, contact).
 
-The free part is the rod of the model (SPEC §2): clamped at the stylet tip, its
+The free part is the rod of the model (docs/model.md, rod model): clamped at the stylet tip, its
 pressure a constant bending moment about the fibre, i.e. a change of its natural
 curvature. Without friction its equilibrium against rigid walls is the minimum of the
 bending energy over the shapes whose outline stays inside the lumen,
@@ -272,7 +272,7 @@ def carrier_contact(
 ) -> ContactEquilibrium:
     """A carrier's free part of ``free_length`` (mm) at ``pressure`` (MPa) in equilibrium
     against the walls of ``anatomy`` (brought to the design's scale), clamped at the
-    stylet tip as in the insertion plan (SPEC §7; ``offset`` default the design's,
+    stylet tip as in the insertion plan (docs/model.md, insertion; ``offset`` default the design's,
     ``stylet_position`` along the inner wall, mm). ``tolerance`` sets the free part's
     resolution as the planner's does for pressures up to ``max_pressure`` (MPa; default
     the design pressure): the same nodes as the plan's step. ``tables`` keeps the walls

@@ -1,4 +1,4 @@
-r"""Insertion planning with a stylet and fluidic actuation (SPEC §7).
+r"""Insertion planning with a stylet and fluidic actuation (docs/model.md, insertion).
 
 The stylet holds the proximal part straight and stays put at the stylet tip while the
 carrier is pushed on, so at step ``i`` of ``n`` a distal free length
@@ -944,7 +944,7 @@ def plan_insertion(
     friction: float = DEFAULT_FRICTION,
     tables: WallTables | None = None,
 ) -> InsertionPlan:
-    """Plan a stylet-assisted insertion (SPEC §7).
+    """Plan a stylet-assisted insertion (docs/model.md, insertion).
 
     Parameters
     ----------
@@ -1143,7 +1143,7 @@ def _plan_step(
 
 
 def _paper_rule(ok_grid: NDArray[np.bool_], kind: str) -> int | None:
-    """The paper's procedure (SPEC §7) on the grid: the index of the first admissible
+    """The paper's procedure (docs/model.md, insertion) on the grid: the index of the first admissible
     pressure for a curved carrier; for a straight one, raised from there while the next
     is admissible. None where no grid pressure is admissible."""
     if not np.any(ok_grid):

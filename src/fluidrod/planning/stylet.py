@@ -1,4 +1,4 @@
-"""Where the stylet puts the carrier, and which walls it can face (SPEC §7).
+"""Where the stylet puts the carrier, and which walls it can face (docs/model.md, insertion).
 
 The stylet holds the proximal part straight and stays put; the free part is clamped at
 the stylet tip, which sits on the inner wall's normal at arc length ``position`` of the

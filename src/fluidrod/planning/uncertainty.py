@@ -1,5 +1,5 @@
 r"""How likely a plan is to stay clear when the carrier, the pump or the anatomy are a
-little off (SPEC §11).
+little off (docs/trial.md).
 
 A plan is computed with nominal numbers; the real insertion differs. The robustness of
 a plan is the probability, over random perturbations, that every step keeps the
@@ -17,7 +17,7 @@ distribution of its smallest margin. The perturbations, each Gaussian and indepe
   k = 0..3, with N(0, 1) weights) / 2`` (so its SD is ``sd`` at every angle), the inner
   and the outer wall independently.
 
-Lengths are at 1:1 and scaled to the plan's scale. The defaults follow SPEC §11: 10 %
+Lengths are at 1:1 and scaled to the plan's scale. The defaults follow the lab's tolerances: 10 %
 (modulus), 0.1 bar (the upper end of 0.05-0.1 bar), 0.5 mm (stylet), 0.03 mm (the
 middle of 0.02-0.05 mm for the radius), 0.1 mm (the walls: the paper's fit tolerance).
 
@@ -65,15 +65,15 @@ class Uncertainty:
     Attributes
     ----------
     modulus : float
-        Relative SD of the effective modulus (batch and cure, SPEC §11: some 10 %).
+        Relative SD of the effective modulus (batch and cure, the lab's tolerances: some 10 %).
     pressure : float
-        SD of the applied pressure (MPa; pump and gauge, SPEC §11: 0.05-0.1 bar).
+        SD of the applied pressure (MPa; pump and gauge, the lab's tolerances: 0.05-0.1 bar).
     stylet : float
-        SD of the stylet's stop along the inner wall (mm at 1:1; SPEC §11: ~0.5 mm).
+        SD of the stylet's stop along the inner wall (mm at 1:1; the lab's tolerances: ~0.5 mm).
     radius : float
-        SD of the moulded outer radius (mm at 1:1; SPEC §11: 0.02-0.05 mm).
+        SD of the moulded outer radius (mm at 1:1; the lab's tolerances: 0.02-0.05 mm).
     walls : float
-        SD of the segmented walls' position (mm at 1:1; SPEC §11: ~0.1 mm, the fit's
+        SD of the segmented walls' position (mm at 1:1; the lab's tolerances: ~0.1 mm, the fit's
         tolerance).
     """
 
@@ -274,7 +274,7 @@ def plan_robustness(
         The carrier, its walls and its plan (the pressures evaluated: each step's
         ``pressure_exact``, or where there is none its ``margin_pressure``).
     uncertainty
-        The SDs (default SPEC §11's).
+        The SDs (default the lab's tolerances of docs/trial.md).
     count
         Number of perturbations (0-1,000,000).
     rng

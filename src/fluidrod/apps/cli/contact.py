@@ -16,7 +16,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         "contact",
         help="the free part's equilibrium against the walls: contact points and forces",
         description="The carrier's free part, clamped at the stylet tip, in frictionless "
-        "equilibrium against rigid walls at one pressure (SPEC §10): contact points, normal "
+        "equilibrium against rigid walls at one pressure (docs/model.md, contact): contact points, normal "
         "forces (N at the model's scale, mN at 1:1), their Coulomb bound on the insertion "
         "force. Planar, quasi-static, rigid walls.",
     )

@@ -17,7 +17,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         help="design a patient's carrier that inserts at every step (offset, profile)",
         description="Choose the offset a (and the mouldable profile) so that the insertion "
         "plan has an admissible pressure at every step with the largest smallest margin to "
-        "both walls (SPEC §9). Defaults are the paper's, scaled with --scale. Exit code 0 "
+        "both walls (docs/model.md, design for insertability). Defaults are the paper's, scaled with --scale. Exit code 0 "
         "also for an infeasible design (feasible: false and the binding constraint), 3 "
         "with --strict.",
     )

@@ -19,7 +19,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         description="For each patient (Escudé cochleas from an A-value distribution, or the "
         "anatomy files of a folder): a carrier designed for insertability, its plan at the "
         "centred pressures, and the probability that every step stays clear of both walls "
-        "under K random perturbations (SPEC §11). Chunks are written as they finish; the "
+        "under K random perturbations (docs/trial.md). Chunks are written as they finish; the "
         "same command again finishes an interrupted trial. The same seed gives the same "
         "table with any executor, worker count or chunking.",
     )
