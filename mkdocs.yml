@@ -14,6 +14,7 @@ nav:
   - The model and our readings: model.md
   - Calibration: calibration.md
   - Trials: trial.md
+  - Glossary: glossary.md
   - File formats:
       - Design and anatomy files, tables, JSON: formats.md
       - The anatomy file: anatomy-file.md
@@ -23,6 +24,7 @@ nav:
   - Benchmarks:
       - Overview: benchmarks/README.md
       - Results: benchmarks/results.md
+      - The design search: benchmarks/design_search.md
       - Trials: benchmarks/trial.md
       - Calibration: benchmarks/calibration.md
       - Cross-check with PyElastica: benchmarks/crosscheck.md
