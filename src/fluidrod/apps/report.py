@@ -449,6 +449,21 @@ def write_design_folder(
     return files
 
 
+def robustness_sentence(robustness: Robustness, seed: int | None = None) -> str:
+    """How likely a plan stays clear, in one sentence: both probabilities and their 95 %
+    intervals (the design report's, and ``fluidrod design``'s line)."""
+    ci = robustness.intervals()
+    drawn = "seeded" if seed is None else f"seed {seed}"
+    return (
+        f"Under the lab's tolerances ({robustness.count} perturbed insertions of the plan: "
+        f"modulus, pump pressure, stylet stop, moulded radius and walls at random, {drawn}), "
+        f"every step keeps the required clearance in {100 * robustness.probability_clear:.1f} % "
+        f"of them (95 % interval {100 * ci['clear'][0]:.1f}-{100 * ci['clear'][1]:.1f} %), "
+        f"and no step touches a wall in {100 * robustness.probability_contact_free:.1f} % "
+        f"({100 * ci['contact_free'][0]:.1f}-{100 * ci['contact_free'][1]:.1f} %)."
+    )
+
+
 def _design_report(result: DesignResult, robustness: Robustness | None = None) -> str:
     d = result.to_dict()
     plan = result.plan
@@ -494,17 +509,7 @@ def _design_report(result: DesignResult, robustness: Robustness | None = None) -
             f"| {window} | {s.inner.clearance:.3f} | {outer} | {_fmt(s.margin, 3)} |"
         )
     if robustness is not None:
-        ci = robustness.intervals()
-        lines += [
-            "",
-            f"Under the lab's tolerances ({robustness.count} perturbed insertions of this "
-            "plan: modulus, pump pressure, stylet stop, moulded radius and walls at random, "
-            f"seeded), every step keeps the required clearance in "
-            f"{100 * robustness.probability_clear:.1f} % of them (95 % interval "
-            f"{100 * ci['clear'][0]:.1f}-{100 * ci['clear'][1]:.1f} %), and no step touches "
-            f"a wall in {100 * robustness.probability_contact_free:.1f} % "
-            f"({100 * ci['contact_free'][0]:.1f}-{100 * ci['contact_free'][1]:.1f} %).",
-        ]
+        lines += ["", robustness_sentence(robustness)]
     lines += [
         "",
         "![insertion](insertion.png)",

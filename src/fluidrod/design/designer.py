@@ -383,7 +383,7 @@ def design_carrier(
 
 def _search(
     objective: Callable[[float], float], lo: float, hi: float, xatol: float, points: int = 5
-) -> float:
+) -> tuple[float, dict[float, float]]:
     """The offset (mm) in ``[lo, hi]`` with the largest ``objective`` (mm), to ``xatol``.
 
     The objective (a smallest margin) is a kink between a rising and a falling branch
@@ -391,7 +391,7 @@ def _search(
     ``points`` evenly spaced interior offsets bracket the maximum; bounded Brent's method
     (golden section and parabolas, :func:`scipy.optimize.minimize_scalar`) then finds it
     within the best point's neighbours to ``xatol``, which is above the ripple. Returns
-    the best offset evaluated.
+    the best offset evaluated and every offset evaluated with its objective.
     """
     values: dict[float, float] = {}
 
@@ -413,7 +413,7 @@ def _search(
             method="bounded",
             options={"xatol": xatol},
         )
-    return max(values, key=lambda a: values[a])
+    return max(values, key=lambda a: values[a]), values
 
 
 def _search_offsets(
@@ -423,13 +423,7 @@ def _search_offsets(
     offsets ``[lo, hi]`` (mm): the best offset (mm) and every offset tried with its
     margin (mm)."""
     indices = list(steps)
-    tried: dict[float, float] = {}
-
-    def objective(a: float) -> float:
-        tried[a] = problem.search_margin(a, indices)[0]
-        return tried[a]
-
-    return _search(objective, lo, hi, xatol), tried
+    return _search(lambda a: problem.search_margin(a, indices)[0], lo, hi, xatol)
 
 
 def _binds_before_the_last(plan: InsertionPlan) -> bool:

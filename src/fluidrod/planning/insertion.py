@@ -1031,23 +1031,21 @@ def plan_insertion(
         results.append(_plan_step(design, setup, i, lf, part, rule, contact, friction, warnings))
         if progress is not None:
             progress(i + 1, len(setup.free_lengths))
-    anat, a, length = setup.anat, setup.offset, setup.length
-    req, top, pressure_step = setup.required, setup.top, setup.pressure_step
     return InsertionPlan(
         design=design.name,
-        anatomy=anat.name,
+        anatomy=setup.anat.name,
         kind=design.kind,
         stylet=stylet,
-        length=length,
-        required_clearance=req,
-        pressure_step=pressure_step,
-        max_pressure=top,
+        length=setup.length,
+        required_clearance=setup.required,
+        pressure_step=setup.pressure_step,
+        max_pressure=setup.top,
         stylet_position=stylet_position,
         scale=design.scale,
         steps=tuple(results),
         warnings=tuple(warnings),
         rule=rule,
-        offset=a,
+        offset=setup.offset,
         tolerance=tolerance,
         field_spacing=field_spacing,
     )

@@ -219,6 +219,7 @@ class Robustness:
 
     def to_dict(self) -> dict:
         p = self.margin_percentiles()
+        ci = self.intervals()
         return {
             "perturbations": self.count,
             "probability_clear": self.probability_clear,
@@ -234,9 +235,9 @@ class Robustness:
             "max_force_N": self.max_force,
             "forces_evaluated": self.forces_evaluated,
             "uncertainty": self.uncertainty.to_dict(),
-            "probability_clear_ci95": list(self.intervals()["clear"]),
+            "probability_clear_ci95": list(ci["clear"]),
             "probability_contact_free": self.probability_contact_free,
-            "probability_contact_free_ci95": list(self.intervals()["contact_free"]),
+            "probability_contact_free_ci95": list(ci["contact_free"]),
         }
 
 

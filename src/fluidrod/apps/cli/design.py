@@ -144,15 +144,9 @@ def run(args: argparse.Namespace) -> int:
         if result.binding_constraint:
             print(f"  binding constraint: {result.binding_constraint}")
         if robust is not None:
-            ci = robust.intervals()
-            print(
-                f"  under the lab's tolerances ({robust.count} perturbed insertions, seed "
-                f"{args.seed}): every step keeps the clearance in "
-                f"{100 * robust.probability_clear:.1f} % (95 % CI {100 * ci['clear'][0]:.1f}-"
-                f"{100 * ci['clear'][1]:.1f} %), touches no wall in "
-                f"{100 * robust.probability_contact_free:.1f} % "
-                f"({100 * ci['contact_free'][0]:.1f}-{100 * ci['contact_free'][1]:.1f} %)"
-            )
+            from fluidrod.apps.report import robustness_sentence
+
+            print("  " + robustness_sentence(robust, args.seed))
         if args.out:
             print(f"wrote {args.out}/ (design.toml, plan.json, plan.csv, report.md, insertion.png)")
     if args.strict and not result.feasible:
