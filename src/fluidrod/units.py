@@ -22,6 +22,7 @@ __all__ = [
     "as_internal",
     "as_length",
     "format_pressure",
+    "parse_angle",
     "parse_fraction_or_length",
     "parse_pressure_list",
     "parse_quantity",
@@ -309,3 +310,37 @@ def _trailing_unit(item: str, field: str, whole: str) -> str:
 def format_pressure(p_mpa: float) -> str:
     """Format a pressure (MPa) in bar for labels, e.g. ``"4.6 bar"``."""
     return f"{p_mpa / BAR:.3g} bar"
+
+
+_ANGLE_UNITS = {
+    "deg": math.pi / 180,
+    "degree": math.pi / 180,
+    "degrees": math.pi / 180,
+    "°": math.pi / 180,
+    "rad": 1.0,
+    "radian": 1.0,
+    "radians": 1.0,
+    "turn": 2 * math.pi,
+    "turns": 2 * math.pi,
+}
+
+
+def parse_angle(value: object, field: str) -> float:
+    """An angle with its unit (``"360deg"``, ``"450 °"``, ``"1.25 turns"``, ``"2 rad"``)
+    in rad. A bare number is rejected: the unit must be explicit."""
+    if not isinstance(value, str):
+        raise InputError(f"{field}: {value!r}; expected an angle with a unit, e.g. '360deg'")
+    text = value.strip()
+    first = _NUMBER_FIRST.match(text)
+    if not first:
+        raise InputError(f"{field}: {value!r} has no number; expected an angle, e.g. '360deg'")
+    _check_one_number(text, first.end(), field, "360deg")
+    unit = text[first.end() :].strip().lower()
+    if unit not in _ANGLE_UNITS:
+        raise InputError(
+            f"{field}: {value!r}; expected an angle in deg, rad or turns, e.g. '360deg'"
+        )
+    angle = float(first.group(0)) * _ANGLE_UNITS[unit]
+    if not math.isfinite(angle):
+        raise InputError(f"{field}: {value!r} is not a finite number")
+    return angle

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -37,6 +38,9 @@ from numpy.typing import ArrayLike, NDArray
 from fluidrod.errors import AnatomyError, InputError
 from fluidrod.model.geometry import TabulatedCurvature
 from fluidrod.numerics.curves import PlanarCurve, WallDistance
+
+if TYPE_CHECKING:
+    from fluidrod.anatomy.lumen import Lumen, PlanarPose
 
 __all__ = [
     "PAPER_EQ3_COEFFICIENTS",
@@ -114,6 +118,11 @@ class Anatomy:
         The walls are extended straight back from the origin in every clearance check.
     extra : dict
         The record of how the anatomy was made (its fit, source files, notes).
+    lumen : Lumen or None
+        The 3D scala tympani (CCS, mm at 1:1) where the anatomy was made from one
+        (:func:`fluidrod.anatomy.lumen_anatomy.anatomy_from_lumen`), else None.
+    lumen_pose : PlanarPose or None
+        How the planar walls' frame (at 1:1) lies in the lumen's CCS.
     """
 
     name: str
@@ -126,6 +135,8 @@ class Anatomy:
     inner_polynomial: tuple[float, ...] | None = None
     entry_length: float = 0.0
     extra: dict = field(default_factory=dict)
+    lumen: Lumen | None = field(default=None, compare=False)
+    lumen_pose: PlanarPose | None = field(default=None, compare=False)
     #: the fibre targets computed so far, by offset (a design search asks for each one
     #: several times: its synthesis and its plan); not copied by ``replace``
     _targets: dict = field(default_factory=dict, init=False, compare=False, repr=False)
@@ -133,9 +144,10 @@ class Anatomy:
     def __repr__(self) -> str:
         outer = "no outer wall" if self.outer is None else f"outer {self.outer.length:.4g} mm"
         turn = math.degrees(float(self.inner.theta[-1] - self.inner.theta[0]))
+        lumen = "" if self.lumen is None else f", 3D lumen of {len(self.lumen.faces)} triangles"
         return (
             f"Anatomy({self.name!r}, scale {self.scale:g}:1, inner {self.inner.length:.4g} mm "
-            f"turning {turn:.0f}°, {outer})"
+            f"turning {turn:.0f}°, {outer}{lumen})"
         )
 
     def scaled(self, factor: float) -> Anatomy:
@@ -216,6 +228,7 @@ class Anatomy:
         if self.outer is not None:
             out["outer"] = {"x_mm": self.outer.x.tolist(), "y_mm": self.outer.y.tolist()}
         out.update(self.extra)
+        out["lumen"] = None if self.lumen is None else self.lumen.to_dict()
         return out
 
 

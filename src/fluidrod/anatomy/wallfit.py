@@ -37,7 +37,7 @@ from scipy.optimize import least_squares
 
 from fluidrod.anatomy.cochlea import Anatomy, polynomial_wall
 from fluidrod.errors import AnatomyError, InputError
-from fluidrod.numerics.curves import PlanarCurve, WallDistance, integrate_tangent
+from fluidrod.numerics.curves import PlanarCurve, WallDistance, first_crossing, integrate_tangent
 
 __all__ = [
     "FIT_POINTS",
@@ -568,15 +568,17 @@ def outer_wall_from_points(
     x = _rounded(np.interp(u, s, q[:, 0]))
     y = _rounded(np.interp(u, s, q[:, 1]))
     outer = PlanarCurve.from_points(x, y)
-    inner = WallDistance(fit.curve.extended(max(fit.entry_length, s[-1])), free_side=-1.0)
-    gap, foot = inner(outer.points)
-    inside = foot < fit.curve.s[-1]
-    if np.any(gap[inside] <= 0.0):
-        i = int(np.flatnonzero(inside)[np.argmin(gap[inside])])
+    # the walls must not cross (exact segment intersection: beyond about one turn the
+    # nearest inner-wall point of an apical outer-wall point lies in the basal turn), and
+    # the outer wall starts on the lumen side
+    inner_line = fit.curve.extended(max(fit.entry_length, 1.0))
+    crossing = first_crossing(outer.points, inner_line.points)
+    start_gap = WallDistance(inner_line, free_side=-1.0)(outer.points[:1])[0][0]
+    if crossing is not None or start_gap <= 0.0:
+        i = 0 if crossing is None else crossing[0]
         raise AnatomyError(
-            f"{what}: crosses the inner wall (at x = {x[i]:.4g}, y = {y[i]:.4g} mm in the "
-            f"anatomy frame it lies {-gap[i]:.3g} mm on the modiolar side); the walls must "
-            "not cross"
+            f"{what}: crosses the inner wall (near x = {x[i]:.4g}, y = {y[i]:.4g} mm in the "
+            "anatomy frame); the walls must not cross"
         )
     return outer, notes
 

@@ -24,14 +24,17 @@ if TYPE_CHECKING:
     from fluidrod.anatomy.wallfit import WallFit
     from fluidrod.design.synthesis import SynthesisResult
     from fluidrod.model.rod import Shape
+    from fluidrod.planning.clearance3d import PlanClearance3D
     from fluidrod.planning.insertion import InsertionPlan
 
 __all__ = [
     "animate_insertion",
     "figure",
+    "plot_clearance_3d",
     "plot_cochlea",
     "plot_fit",
     "plot_insertion",
+    "plot_lumen",
     "plot_pressures",
     "plot_shape",
     "plot_synthesis_profile",
@@ -476,3 +479,84 @@ def animate_insertion(
 
     anim = FuncAnimation(fig, draw, frames=len(plan.steps))
     return atomic_write(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=fps)))
+
+
+def plot_lumen(
+    anatomy: Anatomy, path: str | os.PathLike | None = None, *, ax: Sequence[Axes] | None = None
+) -> Figure:
+    """A 3D lumen (three panels; ``ax``: three axes): the plan view of its modiolar and
+    lateral walls and centre line in the CCS (mm, 1:1); the centre line's rise z and the
+    section's floor and roof against the angular depth; its height and width."""
+    import math
+
+    lumen = anatomy.lumen
+    if lumen is None:
+        raise InputError(f"anatomy {anatomy.name!r} has no 3D lumen")
+    fig, (px, zx, hx) = _panels(ax, 3, 13, 4.2)
+    for which, style in (("modiolar", "C0-"), ("lateral", "C3-"), ("centre", "k:")):
+        p = lumen.wall_points(which)
+        px.plot(
+            p[:, 0],
+            p[:, 1],
+            style,
+            lw=1,
+            label=f"{which} wall" if which != "centre" else "centre line",
+        )
+    px.plot([0], [0], "k+", ms=10, label="modiolar axis")
+    px.set_aspect("equal")
+    px.set_xlabel("x (mm, CCS)")
+    px.set_ylabel("y (mm, CCS)")
+    px.legend(fontsize=7)
+    px.set_title(f"{anatomy.name}: plan view (1:1)")
+    prof = lumen.profile
+    deg = np.degrees(prof["theta_rad"])
+    z = prof["z_mm"]
+    zx.fill_between(
+        deg, prof["floor_z_mm"], prof["roof_z_mm"], color="C0", alpha=0.2, label="floor to roof"
+    )
+    zx.plot(deg, z, "k-", lw=1, label="centre line z(θ)")
+    zx.set_xlabel("angular depth θ from the round window (°)")
+    zx.set_ylabel("z along the modiolar axis (mm)")
+    zx.legend(fontsize=7)
+    zx.set_title("rise (1:1)")
+    hx.plot(deg, prof["height_mm"], label="height")
+    hx.plot(deg, prof["width_mm"], label="width")
+    hx.set_xlabel("angular depth θ (°)")
+    hx.set_ylabel("mm (1:1)")
+    hx.legend(fontsize=7)
+    hx.set_title(
+        f"section; duct {lumen.duct_length('lateral'):.1f} mm lateral, {math.degrees(lumen.depth_range[1]):.0f}°"
+    )
+    return _finish(fig, path)
+
+
+def plot_clearance_3d(
+    clearance: PlanClearance3D, path: str | os.PathLike | None = None, *, ax: Axes | None = None
+) -> Figure:
+    """Each step's 3D clearance d - r along its free part (mm, at the plan's scale) with
+    the required clearance; the smallest of each step marked with its binding part."""
+    fig, (cx,) = _panels(ax, 1, 8, 4.5)
+    for st in clearance.steps:
+        if st is None:
+            continue
+        (line,) = cx.plot(st.s, st.clearance_along, lw=1, label=f"step {st.step}")
+        k = int(np.argmin(st.clearance_along))
+        cx.plot(st.s[k], st.clearance_along[k], "o", ms=4, color=line.get_color())
+        cx.annotate(
+            st.binding,
+            (st.s[k], st.clearance_along[k]),
+            fontsize=6,
+            xytext=(2, -8),
+            textcoords="offset points",
+        )
+    cx.axhline(clearance.required_clearance, color="C3", ls="--", lw=1, label="required")
+    cx.axhline(0.0, color="k", lw=0.8)
+    cx.set_xlabel("s from the stylet tip (mm)")
+    cx.set_ylabel("3D clearance d - r (mm)")
+    p = clearance.plane
+    cx.set_title(
+        f"3D clearance at {clearance.scale:g}:1 (plane z = {p.height:.3g} mm, roll "
+        f"{np.degrees(p.roll):.1f}°)"
+    )
+    cx.legend(fontsize=6, ncol=2)
+    return _finish(fig, path)

@@ -97,6 +97,16 @@ _TOP_KEYS = {
     "turn_deg",
     "provenance",
     "notes",
+    "lumen",
+}
+_LUMEN_KEYS = {
+    "file",
+    "sha256",
+    "source",
+    "planar_pose",
+    "frame",
+    "profile",
+    "summary",
 }
 _INNER_KEYS = {
     "polynomial_per_mm",
@@ -202,6 +212,61 @@ _MODEL_KEYS = {
 
 
 def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
+    """An anatomy from a file's table (:func:`_planar_from_dict`), with its 3D lumen
+    where the file has a ``[lumen]`` table."""
+    anat = _planar_from_dict(d, base, default_name)
+    if "lumen" not in d:
+        return anat
+    return _with_lumen(anat, check_table(d["lumen"], "[lumen]", AnatomyError), base)
+
+
+def _with_lumen(anat: Anatomy, table: dict, base: Path) -> Anatomy:
+    """The anatomy with the lumen of its sidecar (checked against its SHA-256) and the
+    planar walls' pose in the lumen's CCS."""
+    from fluidrod.anatomy.lumen import PlanarPose
+    from fluidrod.io.lumen_file import load_lumen
+
+    check_keys(table, _LUMEN_KEYS, "[lumen]", AnatomyError)
+    for key in ("file", "sha256", "planar_pose"):
+        if key not in table:
+            raise AnatomyError(f"lumen.{key}: missing")
+    path = base / str(table["file"])
+    if not path.is_file():
+        raise AnatomyError(f"lumen.file: {path} does not exist (the lumen's sidecar)")
+    if file_sha256(path) != str(table["sha256"]):
+        raise AnatomyError(
+            f"lumen.file: {path} has changed since the anatomy was written (SHA-256 differs)"
+        )
+    pose_table = check_table(table["planar_pose"], "[lumen.planar_pose]", AnatomyError)
+    check_keys(
+        pose_table,
+        {"rotation_rad", "translation_mm", "mirrored"},
+        "[lumen.planar_pose]",
+        AnatomyError,
+    )
+    try:
+        rotation = float(pose_table["rotation_rad"])
+        tx, ty = (float(v) for v in pose_table["translation_mm"])
+        mirrored = pose_table["mirrored"]
+    except (KeyError, TypeError, ValueError):
+        raise AnatomyError(
+            "[lumen.planar_pose]: expected rotation_rad, translation_mm = [x, y], mirrored"
+        ) from None
+    if not isinstance(mirrored, bool) or not all(map(math.isfinite, (rotation, tx, ty))):
+        raise AnatomyError("[lumen.planar_pose]: expected finite numbers and mirrored = true/false")
+    extra = dict(anat.extra)
+    extra["lumen_source"] = {
+        k: v for k, v in table.items() if k not in ("planar_pose", "profile", "file", "sha256")
+    }
+    return replace(
+        anat,
+        lumen=load_lumen(path),
+        lumen_pose=PlanarPose(rotation, (tx, ty), mirrored),
+        extra=extra,
+    )
+
+
+def _planar_from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
     """An anatomy from a file's table: a parametric model, wall points to fit, or the
     inner wall's curve (a polynomial or a polyline) with an outer wall or width."""
     check_keys(d, _TOP_KEYS, "top level", AnatomyError)
@@ -394,8 +459,65 @@ def _scalar(value: object) -> str:
     return _string(str(value))
 
 
-def anatomy_to_toml(anatomy: Anatomy) -> str:
-    """The anatomy as a self-contained anatomy file (reads back to the same walls)."""
+def _lumen_lines(anatomy: Anatomy, lumen_file: str, lumen_sha256: str) -> list[str]:
+    lumen, pose = anatomy.lumen, anatomy.lumen_pose
+    assert lumen is not None and pose is not None
+    summary = lumen.to_dict()
+    source = anatomy.extra.get("lumen_source", {})
+    lines = [
+        "",
+        "[lumen]  # the 3D scala tympani; its surface (CCS, mm, 1:1) is in the sidecar file",
+        f"file = {_string(lumen_file)}",
+        f"sha256 = {_string(lumen_sha256)}",
+    ]
+    for key in ("source", "frame"):
+        if key in source:
+            value = source[key]
+            if isinstance(value, dict):
+                continue
+            lines.append(f"{key} = {_scalar(value)}")
+    lines += [
+        "",
+        "[lumen.planar_pose]  # planar frame = mirror?(R(rotation) (x, y)_CCS + translation)",
+    ]
+    lines += [f"{k} = {_scalar(v)}" for k, v in pose.to_dict().items()]
+    lines += ["", "[lumen.summary]  # measured on the surface (a record, not read back)"]
+    for key, value in summary.items():
+        if key == "frame":
+            continue
+        lines.append(f"{key} = {_scalar(value)}")
+    lines.append(f"ccs_rotation = {_scalar(lumen.frame.rotation.tolist())}")
+    lines.append(f"ccs_origin_mm = {_scalar(lumen.frame.origin.tolist())}")
+    lines.append(f"mm_per_unit = {_scalar(lumen.frame.mm_per_unit)}")
+    if "planar_walls" in anatomy.extra:
+        lines.append(f"planar_walls = {_string(anatomy.extra['planar_walls'])}")
+    for key in ("source", "frame"):
+        value = source.get(key)
+        if isinstance(value, dict):
+            lines += ["", f"[lumen.{key}]"]
+            lines += [f"{k} = {_scalar(v)}" for k, v in value.items()]
+    prof = lumen.profile
+    every = max(
+        1,
+        round(
+            10 * (len(prof["theta_rad"]) - 1) / max(math.degrees(np.ptp(prof["theta_rad"])), 1e-9)
+        ),
+    )
+    rows = slice(None, None, every)
+    lines += ["", "[lumen.profile]  # every 10°: depth from the round window, centre line, section"]
+    lines.append(
+        f"theta_deg = {_array(np.round(np.degrees(prof['theta_rad'][rows]), 3), per_line=10)}"
+    )
+    for key in ("r_mm", "z_mm", "height_mm", "width_mm", "area_mm2"):
+        lines.append(f"{key} = {_array(np.round(prof[key][rows], 4), per_line=10)}")
+    return lines
+
+
+def anatomy_to_toml(
+    anatomy: Anatomy, lumen_file: str | None = None, lumen_sha256: str | None = None
+) -> str:
+    """The anatomy as a self-contained anatomy file (reads back to the same walls); an
+    anatomy with a lumen names its sidecar ``lumen_file`` with its SHA-256."""
     lines = [
         "# fluidrod anatomy file: the walls of a scala tympani in the anatomy frame",
         "# (origin at the end of the inner wall's straight entry, tangent +x, turning left)",
@@ -447,6 +569,10 @@ def anatomy_to_toml(anatomy: Anatomy) -> str:
         if "outer" in sources:
             lines += ["", "[outer.source]"]
             lines += [f"{k} = {_scalar(v)}" for k, v in sources["outer"].items()]
+    if anatomy.lumen is not None:
+        if lumen_file is None or lumen_sha256 is None:
+            raise AnatomyError("an anatomy with a lumen needs its sidecar file (save_anatomy)")
+        lines += _lumen_lines(anatomy, lumen_file, lumen_sha256)
     lines += ["", "[provenance]  # what wrote this file (a record, not read back)"]
     made = provenance()
     lines.append(f"fluidrod = {_string(made['fluidrod'])}")
@@ -458,5 +584,13 @@ def anatomy_to_toml(anatomy: Anatomy) -> str:
 
 
 def save_anatomy(anatomy: Anatomy, path: str | Path) -> Path:
-    """Write an anatomy file atomically."""
-    return atomic_write(path, anatomy_to_toml(anatomy))
+    """Write an anatomy file atomically; with a lumen, its sidecar ``<stem>.lumen.npz``
+    beside it first."""
+    path = Path(path)
+    if anatomy.lumen is None:
+        return atomic_write(path, anatomy_to_toml(anatomy))
+    from fluidrod.io.lumen_file import save_lumen
+
+    sidecar = path.with_name(path.stem + ".lumen.npz")
+    save_lumen(anatomy.lumen, sidecar)
+    return atomic_write(path, anatomy_to_toml(anatomy, sidecar.name, file_sha256(sidecar)))

@@ -44,6 +44,7 @@ import math
 from dataclasses import dataclass, replace
 from functools import partial
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
@@ -53,6 +54,10 @@ from fluidrod.io.outputs import atomic_write, ensure_folder, write_manifest
 from fluidrod.io.tables import atomic_write_text
 from fluidrod.model.design import Design
 from fluidrod.model.rod import shape
+
+if TYPE_CHECKING:
+    from fluidrod.anatomy.cochlea import Anatomy
+    from fluidrod.planning.clearance3d import PlanClearance3D
 
 __all__ = [
     "CHORDAL_FRACTION",
@@ -565,3 +570,46 @@ def export(
     files = manifest.pop("files")
     written = json.loads(write_manifest(out, files, extra=manifest).read_text(encoding="utf-8"))
     return {**written, "files": files}
+
+
+def export_plan_3d(check: PlanClearance3D, anatomy: Anatomy, out: str | Path) -> dict:
+    """Each step's free part as a closed STL tube (``step-NN.stl``) at 1:1 in the frame
+    and unit of the lumen's source file, so that it overlays the segmentation (e.g. in
+    3D Slicer), with a ``manifest.json``; returns the manifest."""
+    lumen = anatomy.lumen
+    if lumen is None:
+        raise InputError(f"anatomy {anatomy.name!r} has no 3D lumen")
+    folder = ensure_folder(out)
+    normal = check.plane_normal
+    files = {}
+    for st in check.steps:
+        if st is None:
+            continue
+        centre = st.centreline_ccs / check.scale
+        radius = st.radius / check.scale
+        tangent = np.gradient(centre, axis=0)
+        tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+        lift = normal - (tangent @ normal)[:, None] * tangent
+        lift /= np.linalg.norm(lift, axis=1, keepdims=True)
+        side = np.cross(tangent, lift)
+        k = _around(float(radius.min()), 0.005)
+        phi = 2 * np.pi * np.arange(k) / k
+        rings = centre[:, None, :] + radius[:, None, None] * (
+            np.cos(phi)[None, :, None] * side[:, None, :]
+            + np.sin(phi)[None, :, None] * lift[:, None, :]
+        )
+        mesh = _loft(rings)
+        mesh.vertices = lumen.frame.from_ccs(np.asarray(mesh.vertices))
+        name = f"step-{st.step:02d}.stl"
+        _export_mesh(mesh, "stl", folder / name)
+        files[name] = (
+            f"step {st.step}: the free part at {10 * st.pressure:.3f} bar, 1:1, in the "
+            "source file's frame and unit"
+        )
+    extra = {
+        "plane": check.plane.to_dict(),
+        "frame": lumen.frame.to_dict(),
+        "source": anatomy.extra.get("lumen_source", {}).get("source"),
+    }
+    write_manifest(folder, files, extra=extra)
+    return {"files": files, **extra}

@@ -33,6 +33,8 @@ from fluidrod.numerics.kernels import (
 __all__ = [
     "PlanarCurve",
     "WallDistance",
+    "crossings",
+    "first_crossing",
     "integrate_tangent",
     "point_to_polyline_distance",
 ]
@@ -546,3 +548,49 @@ class WallDistance:
             self._vertex_s,
             self.free_side,
         )
+
+
+def first_crossing(p: ArrayLike, q: ArrayLike) -> tuple[int, int] | None:
+    """The first segment of polyline ``p`` (N, 2) that crosses a segment of polyline
+    ``q`` (M, 2), as the pair of segment indices ``(i, j)``, or None (see
+    :func:`crossings`)."""
+    i, j = crossings(p, q)
+    if i.size == 0:
+        return None
+    k = int(np.argmin(i))
+    return int(i[k]), int(j[k])
+
+
+def crossings(p: ArrayLike, q: ArrayLike) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """Every pair of crossing segments ``(i, j)`` of polylines ``p`` (N, 2) and ``q``
+    (M, 2) (mm): exact segment intersection, touching ends not counted; the candidate
+    pairs are those whose midpoints are within half their lengths' sum (a k-d tree), so
+    the work is near linear in the points. For one polyline against itself, pass it
+    twice (neighbouring segments share an end and do not count)."""
+    from scipy.spatial import cKDTree
+
+    a = np.asarray(p, dtype=float)
+    b = np.asarray(q, dtype=float)
+    none = np.zeros(0, dtype=np.intp)
+    if len(a) < 2 or len(b) < 2:
+        return none, none
+    da, db = np.diff(a, axis=0), np.diff(b, axis=0)
+    la, lb = np.hypot(*da.T), np.hypot(*db.T)
+    ma, mb = a[:-1] + 0.5 * da, b[:-1] + 0.5 * db
+    reach = 0.5 * (float(la.max()) + float(lb.max()))
+    pairs = cKDTree(ma).query_ball_tree(cKDTree(mb), reach)
+    i = np.repeat(np.arange(len(ma)), [len(x) for x in pairs])
+    if i.size == 0:
+        return none, none
+    j = np.concatenate([np.asarray(x, dtype=np.intp) for x in pairs])
+
+    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
+        return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+
+    r = b[j] - a[i]
+    denom = cross(da[i], db[j])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = cross(r, db[j]) / denom
+        u = cross(r, da[i]) / denom
+    hit = (denom != 0) & (t > 0) & (t < 1) & (u > 0) & (u < 1)
+    return i[hit], j[hit]

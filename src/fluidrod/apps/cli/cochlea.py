@@ -9,7 +9,7 @@ from pathlib import Path
 
 from fluidrod.apps.cli._common import count_in, parse_factor, print_json
 from fluidrod.errors import InputError
-from fluidrod.units import parse_quantity
+from fluidrod.units import parse_angle, parse_quantity
 
 
 def add_args(sub: argparse._SubParsersAction) -> None:
@@ -42,6 +42,28 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     q.add_argument("--json", action="store_true")
     q.add_argument("--plot", metavar="FILE")
     q.set_defaults(func=run_fit, out_is=(".toml",))
+    q = csub.add_parser(
+        "import",
+        help="import a segmented 3D scala tympani (STL, PLY, OBJ, OFF): its frame, "
+        "sections and planar walls, as an anatomy file with the lumen beside it",
+    )
+    q.add_argument("surface", help="closed triangulated surface of the scala tympani")
+    q.add_argument(
+        "--frame",
+        choices=["found", "ccs"],
+        default="found",
+        help="found: find the modiolar axis (default); ccs: the file is in the cochlear "
+        "coordinate system (z the modiolar axis through the origin)",
+    )
+    q.add_argument("--units", choices=["mm", "m", "um"], help="the file's length unit (default mm)")
+    q.add_argument("--tolerance", default="0.1mm", help="the planar inner wall's fit tolerance")
+    q.add_argument("--depth", help="planar walls to this angular depth, e.g. '450deg'")
+    q.add_argument("--name", help="name of the anatomy (default: the file's stem)")
+    q.add_argument("--out", metavar="FILE.toml", help="write the anatomy file (and FILE.lumen.npz)")
+    q.add_argument("--csv", metavar="FILE", help="the lumen's profile per degree")
+    q.add_argument("--plot", metavar="FILE", help="the lumen: plan view, rise, height and width")
+    q.add_argument("--json", action="store_true")
+    q.set_defaults(func=run_import, out_is=(".toml",))
 
 
 def run_list(args: argparse.Namespace) -> int:
@@ -145,4 +167,91 @@ def run_fit(args: argparse.Namespace) -> int:
             print(f"outer wall: {anatomy.outer.length:.4g} mm")
         if args.out:
             print(f"wrote {args.out}")
+    return 0
+
+
+def run_import(args: argparse.Namespace) -> int:
+    from fluidrod.io.anatomy_file import save_anatomy
+    from fluidrod.io.lumen_file import import_cochlea
+    from fluidrod.io.tables import write_csv
+
+    tol = parse_quantity(args.tolerance, "length", "--tolerance")
+    if not tol > 0:
+        raise InputError(f"--tolerance: {args.tolerance!r}; expected a positive length")
+    depth = None
+    if args.depth is not None:
+        depth = parse_angle(args.depth, "--depth")
+        if not depth > 0:
+            raise InputError(f"--depth: {args.depth!r}; expected a positive angle")
+    anatomy = import_cochlea(
+        args.surface,
+        units=args.units,
+        frame=args.frame,
+        name=args.name,
+        tolerance=tol,
+        depth=depth,
+    )
+    lumen = anatomy.lumen
+    assert lumen is not None
+    if args.out:
+        save_anatomy(anatomy, args.out)
+    if args.csv:
+        prof = lumen.profile
+        keys = [k for k in prof if k != "theta_rad"]
+        header = ["theta_deg", *keys]
+        rows = [
+            [round(math.degrees(t), 6), *(float(prof[k][i]) for k in keys)]
+            for i, t in enumerate(prof["theta_rad"])
+        ]
+        write_csv(args.csv, header, rows)
+    if args.plot:
+        from fluidrod.apps.plots import plot_lumen
+
+        plot_lumen(anatomy, args.plot)
+    summary = lumen.to_dict()
+    frame = anatomy.extra["lumen_source"]["frame"]
+    result = {
+        "name": anatomy.name,
+        "source": anatomy.extra["lumen_source"]["source"],
+        "frame": frame,
+        **{k: v for k, v in summary.items() if k != "frame"},
+        "ccs": summary["frame"],
+        "planar_walls": anatomy.extra.get("planar_walls"),
+        "planar_inner_length_mm": anatomy.inner.length,
+        "planar_entry_length_mm": anatomy.entry_length,
+        "planar_fit": anatomy.extra.get("fit"),
+        "anatomy_file": args.out,
+        "notes": anatomy.extra.get("notes", []),
+    }
+    for note in result["notes"]:
+        print(f"note: {note}", file=sys.stderr)
+    if args.json:
+        print_json(result)
+        return 0
+    print(
+        f"{anatomy.name}: {summary['triangles']} triangles, {summary['volume_mm3']:.4g} mm³, "
+        f"{summary['depth_deg']:.0f}° deep ({summary['depth_deg'] / 360:.2f} turns, "
+        f"{summary['winding']} seen from the apex)"
+    )
+    if args.frame == "found":
+        print(
+            f"modiolar axis found: {frame['axis_tilt_from_source_z_deg']:.2f}° from the file's z, "
+            "through (" + ", ".join(f"{v:.3f}" for v in frame["origin_in_source_mm"]) + ") mm"
+        )
+    print(
+        f"cochlear duct length: {summary['duct_length_lateral_mm']:.4g} mm (lateral wall), "
+        f"{summary['duct_length_centre_mm']:.4g} mm (centre line)"
+    )
+    print(
+        f"rise of the centre line {summary['rise_mm']:.3g} mm; height "
+        f"{summary['height_mm'][0]:.3g}-{summary['height_mm'][1]:.3g} mm, width "
+        f"{summary['width_mm'][0]:.3g}-{summary['width_mm'][1]:.3g} mm"
+    )
+    print(f"planar walls: {anatomy.extra.get('planar_walls')}")
+    print(
+        f"inner wall: {anatomy.description.split('planar walls: ')[-1]}, "
+        f"{anatomy.inner.length:.4g} mm"
+    )
+    if args.out:
+        print(f"wrote {args.out} and its lumen file")
     return 0

@@ -3,10 +3,19 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
+from typing import TYPE_CHECKING
 
 from fluidrod.apps.cli._common import count_in, is_terminal, load_design_argument, print_json
-from fluidrod.units import BAR, parse_fraction_or_length, parse_quantity
+from fluidrod.errors import InputError
+
+if TYPE_CHECKING:
+    from fluidrod.anatomy.cochlea import Anatomy
+    from fluidrod.model.design import Design
+    from fluidrod.planning.clearance3d import PlanClearance3D
+    from fluidrod.planning.insertion import InsertionPlan
+from fluidrod.units import BAR, parse_angle, parse_fraction_or_length, parse_quantity
 
 
 def add_args(sub: argparse._SubParsersAction) -> None:
@@ -40,6 +49,27 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         default=0.3,  # contact.DEFAULT_FRICTION (not imported here: startup; tested equal)
         help="with --contact: Coulomb's coefficient for the insertion force (default 0.3, "
         "Dohr et al. 2021)",
+    )
+    p.add_argument(
+        "--plane-height",
+        help="with a 3D anatomy: the insertion plane's height z at the stylet tip (mm at 1:1 "
+        "in the CCS; default: the lumen's centre line there)",
+    )
+    p.add_argument(
+        "--plane-roll",
+        default="0deg",
+        help="with a 3D anatomy: the plane's roll about the trajectory (default 0deg; "
+        "positive lifts the modiolar side)",
+    )
+    p.add_argument(
+        "--best-plane",
+        action="store_true",
+        help="with a 3D anatomy: choose the plane's height and roll for the largest 3D clearance",
+    )
+    p.add_argument(
+        "--export-3d",
+        metavar="DIR",
+        help="with a 3D anatomy: each step's carrier as an STL in the source file's frame",
     )
     p.add_argument("--json", action="store_true")
     p.add_argument("--contours", action="store_true", help="with --json: include outlines")
@@ -103,8 +133,11 @@ def run(args: argparse.Namespace) -> int:
         animate_insertion(plan, anatomy, args.animate)
     for w in plan.warnings:
         print(f"warning: {w}", file=sys.stderr)
+    check = three_d(args, design, anatomy, plan)
     if args.json:
-        print_json(plan.to_dict(with_contour=args.contours))
+        out = plan.to_dict(with_contour=args.contours)
+        add_3d(out, check)
+        print_json(out)
     else:
         print(
             f"{design.name} ({design.kind}) in {plan.anatomy}: clearance "
@@ -135,4 +168,89 @@ def run(args: argparse.Namespace) -> int:
                     f"largest {s.max_contact_force:.4g} N "
                     f"({1e3 * s.max_contact_force / plan.scale**2:.4g} mN at 1:1)"
                 )
+        print_3d(check)
     return 0
+
+
+def three_d(
+    args: argparse.Namespace, design: Design, anatomy: Anatomy, plan: InsertionPlan
+) -> PlanClearance3D | None:
+    """The plan's 3D clearance where the anatomy has a lumen (None otherwise; the 3D
+    options are refused without one), and its STL files with ``--export-3d``."""
+    asked = args.plane_height is not None or args.best_plane or args.export_3d
+    asked = asked or parse_angle(args.plane_roll, "--plane-roll") != 0.0
+    if anatomy.lumen is None:
+        if asked:
+            raise InputError(
+                f"--plane-height/--plane-roll/--best-plane/--export-3d: anatomy "
+                f"{anatomy.name!r} has no 3D lumen (import one: fluidrod cochlea import)"
+            )
+        return None
+    from fluidrod.anatomy.lumen import InsertionPlane
+    from fluidrod.planning.clearance3d import (
+        best_insertion_plane,
+        default_insertion_plane,
+        plan_clearance_3d,
+    )
+
+    roll = parse_angle(args.plane_roll, "--plane-roll")
+    if args.best_plane:
+        if args.plane_height is not None or roll != 0.0:
+            raise InputError("--best-plane: chooses the height and roll; give neither")
+        check = best_insertion_plane(design, anatomy, plan)
+    else:
+        plane = default_insertion_plane(design, anatomy, plan)
+        if args.plane_height is not None:
+            plane = InsertionPlane(
+                parse_quantity(args.plane_height, "length", "--plane-height"), roll
+            )
+        else:
+            plane = InsertionPlane(plane.height, roll)
+        check = plan_clearance_3d(design, anatomy, plan, plane)
+    if args.export_3d:
+        from fluidrod.io.export import export_plan_3d
+
+        export_plan_3d(check, anatomy, args.export_3d)
+    return check
+
+
+def add_3d(out: dict, check: PlanClearance3D | None) -> None:
+    """The 3D keys of ``insert --json``: for the plan and per step (null without a lumen)."""
+    d = None if check is None else check.to_dict()
+    for key in ("clearance_3d_mm", "feasible_3d", "contact_free_3d", "binding_3d", "plane"):
+        out[key] = None if d is None else d[key]
+    for k, step in enumerate(out["steps"]):
+        s3 = None if d is None else d["steps"][k]
+        for key in ("clearance_3d_mm", "binding_3d", "centreline_ccs_mm", "radius_mm"):
+            step[key] = None if s3 is None else s3[key]
+
+
+def print_3d(check: PlanClearance3D | None) -> None:
+    if check is None:
+        return
+    p = check.plane
+    print(
+        f"3D (the lumen): plane through the stylet tip at z = {p.height:.3f} mm (1:1), roll "
+        f"{math.degrees(p.roll):.1f}°; required {check.required_clearance:.3f} mm"
+    )
+    print(" step  c_3D (mm)  binding    s (mm)  depth (°)")
+    for st in check.steps:
+        if st is None:
+            continue
+        print(
+            f" {st.step:4d} {st.clearance:10.3f}  {st.binding:<9} {st.carrier_s:7.3f} "
+            f"{math.degrees(st.depth):9.0f}"
+        )
+    c = check.clearance
+    verdict = (
+        "no 3D verdict (a step has no pressure)"
+        if c is None
+        else ("clear in 3D at every step" if check.feasible else "NOT clear in 3D")
+        + f": smallest 3D clearance {c:.3f} mm"
+        + ("" if check.contact_free else " (touches the lumen)")
+    )
+    b = check.binding
+    where = (
+        "" if b is None else f", at step {b.step} on the {b.binding} ({math.degrees(b.depth):.0f}°)"
+    )
+    print(verdict + where)

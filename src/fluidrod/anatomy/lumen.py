@@ -1,0 +1,1014 @@
+r"""The scala tympani in 3D: a closed triangulated lumen, its frame, sections and signed distance.
+
+A segmentation of the scala tympani (ST) is a closed surface wound about the **modiolar
+axis**. This module holds it in the cochlear coordinate system (CCS, Verbist et al. 2010):
+z along the modiolar axis towards the apex, x from the axis towards the round window (the
+basal end of the lumen), the origin on the axis at the mean height of the basal turn's
+centre line. The **angular depth** ``theta`` (rad) is the angle about z from the round
+window, growing towards the apex whichever way the cochlea winds (``winding`` +1 when it
+turns counter-clockwise seen from the apex, -1 clockwise).
+
+What is computed (docs/model3d.md):
+
+- the frame, found from the surface (:func:`find_frame`): the axis about which the
+  centre line of the lumen winds as a smooth spiral: a first axis from the surface's
+  principal directions, then the axis, its point and the spiral ``log r(theta)`` and
+  ``z(theta)`` (cubic polynomials) fitted to the centre line by least squares, twice;
+- **cross-sections** (:meth:`Lumen.section`): the half-plane through the axis at a
+  depth ``theta`` cuts the surface in a closed polygon in (r, z); its centroid, area,
+  height (z extent), width (r extent), the modiolar and lateral walls at any height and
+  the floor and roof at any radius;
+- the centre line (the sections' centroids), its rise ``z(theta)``, the duct length along
+  the centre line and the lateral wall;
+- the **signed distance** (:meth:`Lumen.signed_distance`, mm, positive inside): exact to
+  the triangulation: the nearest of the triangles near a point (a k-d tree of their
+  centroids, widened until the answer is proven nearest), its sign from the angle-weighted
+  pseudonormal of the nearest feature (face, edge or vertex; Bærentzen & Aanæs, IEEE TVCG
+  11 (2005) 243-253).
+
+Lengths in mm at 1:1, angles in rad. Nothing here opens a file (:mod:`fluidrod.io.lumen_file`).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING, NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fluidrod.errors import AnatomyError
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
+
+__all__ = [
+    "CochlearFrame",
+    "InsertionPlane",
+    "Lumen",
+    "PlanarPose",
+    "Section",
+    "TubeClearance",
+    "check_surface",
+    "find_frame",
+    "lumen_from_surface",
+]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
+
+#: Most triangles a lumen may have (a fine 3D Slicer export has some 10^5-10^6).
+MAX_TRIANGLES = 4_000_000
+#: Sections per degree of the centre line.
+_SECTIONS_PER_DEGREE = 1.0
+#: Triangle centroids first asked for each point of a signed-distance query.
+_NEAREST = 16
+
+
+# --------------------------------------------------------------------------- checks
+def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") -> list[str]:
+    """Check that a triangulation is one closed, consistently oriented tube with outward
+    normals; raise :class:`AnatomyError` naming what is wrong. Returns notes."""
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces)
+    if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) < 4:
+        raise AnatomyError(
+            f"{what}: expected a triangulated surface (vertices (N, 3), faces (M, 3))"
+        )
+    if len(f) > MAX_TRIANGLES:
+        raise AnatomyError(f"{what}: {len(f)} triangles; at most {MAX_TRIANGLES}")
+    if not np.all(np.isfinite(v)):
+        raise AnatomyError(f"{what}: some vertex coordinates are not finite (NaN or inf)")
+    if f.min() < 0 or f.max() >= len(v):
+        raise AnatomyError(f"{what}: a face names a vertex that does not exist")
+    area = _face_areas(v, f)
+    scale = float(np.ptp(v, axis=0).max())
+    if np.any(area <= 1e-14 * scale**2):
+        raise AnatomyError(
+            f"{what}: {int(np.sum(area <= 1e-14 * scale**2))} triangles have no area "
+            "(repeated or collinear vertices); clean the mesh (e.g. 3D Slicer's Surface Toolbox)"
+        )
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    undirected = np.sort(directed, axis=1)
+    _, counts = np.unique(undirected, axis=0, return_counts=True)
+    if np.any(counts == 1):
+        raise AnatomyError(
+            f"{what}: not closed: {int(np.sum(counts == 1))} edges belong to one triangle only "
+            "(a hole in the surface); close it before import"
+        )
+    if np.any(counts > 2):
+        raise AnatomyError(
+            f"{what}: not a manifold: {int(np.sum(counts > 2))} edges are shared by more than "
+            "two triangles"
+        )
+    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    if np.any(dcounts > 1):
+        raise AnatomyError(
+            f"{what}: inconsistent orientation: {int(np.sum(dcounts > 1))} edges are run the "
+            "same way by both their triangles (some faces are inverted)"
+        )
+    bodies = _component_count(len(v), f)
+    if bodies != 1:
+        raise AnatomyError(
+            f"{what}: {bodies} separate bodies; expected one tube (the scala tympani alone)"
+        )
+    notes: list[str] = []
+    if _signed_volume(v, f) <= 0:
+        raise AnatomyError(
+            f"{what}: the faces point inwards (negative enclosed volume); flip the normals"
+        )
+    euler = len(v) - len(undirected) // 2 + len(f)
+    if euler != 2:
+        raise AnatomyError(
+            f"{what}: not one tube: its genus is {(2 - euler) // 2} (a tube closed at both ends "
+            "has none)"
+        )
+    return notes
+
+
+def _face_areas(v: FloatArray, f: NDArray) -> FloatArray:
+    return 0.5 * np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1)
+
+
+def _signed_volume(v: FloatArray, f: NDArray) -> float:
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6.0)
+
+
+def _component_count(n: int, f: NDArray) -> int:
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rows = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
+    cols = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
+    count, _ = connected_components(graph, directed=False)
+    return int(count)
+
+
+# --------------------------------------------------------------------------- frame
+@dataclass(frozen=True)
+class CochlearFrame:
+    """The pose of the CCS in a source's frame: ``ccs = rotation @ (source * mm_per_unit - origin)``.
+
+    Attributes
+    ----------
+    rotation : ndarray (3, 3)
+        Rows: the CCS axes x, y, z in the source's axes.
+    origin : ndarray (3,)
+        The CCS origin in the source's frame (mm).
+    mm_per_unit : float
+        The source's length unit in mm (1 for mm, 1000 for m, 0.001 for um).
+    """
+
+    rotation: FloatArray
+    origin: FloatArray
+    mm_per_unit: float = 1.0
+
+    def to_ccs(self, points: ArrayLike) -> FloatArray:
+        """Source points (source units) in the CCS (mm)."""
+        p = np.asarray(points, dtype=float) * self.mm_per_unit
+        return (p - self.origin) @ self.rotation.T
+
+    def from_ccs(self, points: ArrayLike) -> FloatArray:
+        """CCS points (mm) in the source's frame (source units)."""
+        p = np.asarray(points, dtype=float) @ self.rotation + self.origin
+        return p / self.mm_per_unit
+
+    @property
+    def axis(self) -> FloatArray:
+        """The modiolar axis (unit, towards the apex) in the source's axes."""
+        return self.rotation[2]
+
+    def to_dict(self) -> dict:
+        return {
+            "rotation": self.rotation.tolist(),
+            "origin_mm": self.origin.tolist(),
+            "mm_per_unit": self.mm_per_unit,
+        }
+
+
+def _basis(axis: FloatArray, x_hint: FloatArray) -> FloatArray:
+    z = axis / np.linalg.norm(axis)
+    x = x_hint - (x_hint @ z) * z
+    x /= np.linalg.norm(x)
+    return np.vstack([x, np.cross(z, x), z])
+
+
+def _unwrapped_angles(points: FloatArray, faces: NDArray) -> FloatArray:
+    """The angle (rad) of each vertex about the z axis, continuous over the surface
+    (unwrapped along a spanning tree of its edges). Raises if the axis passes through the
+    surface (then no continuous angle exists)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import breadth_first_order
+
+    n = len(points)
+    alpha = np.arctan2(points[:, 1], points[:, 0])
+    rows = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
+    cols = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
+    order, parent = breadth_first_order(graph, 0, directed=False, return_predecessors=True)
+    phi = alpha.copy()
+    # a vertex's angle is its parent's plus the wrapped difference; in BFS order the parent
+    # is always done first, so a pass over the levels suffices (vectorised by level)
+    depth = np.zeros(n, dtype=np.intp)
+    for i in order[1:]:
+        depth[i] = depth[parent[i]] + 1
+    for level in range(1, int(depth.max()) + 1):
+        idx = np.flatnonzero(depth == level)
+        p = parent[idx]
+        phi[idx] = phi[p] + np.angle(np.exp(1j * (alpha[idx] - alpha[p])))
+    jump = np.abs(phi[rows] - phi[cols])
+    if np.any(jump > math.pi / 2):
+        raise AnatomyError(
+            "surface: the modiolar axis passes through the lumen (no continuous angle about "
+            "it); give the file in the CCS (--frame ccs) or check the segmentation"
+        )
+    return phi
+
+
+@dataclass(frozen=True)
+class _Spiral:
+    """The centre line in a candidate frame, for the frame's fit."""
+
+    theta: FloatArray
+    points: FloatArray
+
+
+def _polyfit_residual(t: FloatArray, y: FloatArray, degree: int = 3) -> FloatArray:
+    t0 = (t - t.mean()) / max(np.ptp(t), 1e-9)
+    V = np.vander(t0, degree + 1)
+    coef, *_ = np.linalg.lstsq(V, y, rcond=None)
+    return y - V @ coef
+
+
+def _spiral_residual(params: FloatArray, points: FloatArray, base: FloatArray) -> FloatArray:
+    """Residuals (mm) of the centre line from a smooth spiral about the candidate axis:
+    ``params`` two small rotations of the axis (rad) and its point (mm) in ``base``'s x-y."""
+    ax, ay, cx, cy = params
+    tilt = _rotation_xy(ax, ay)
+    frame = tilt @ base
+    p = (points - cx * base[0] - cy * base[1]) @ frame.T
+    alpha = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+    r = np.hypot(p[:, 0], p[:, 1])
+    return np.concatenate(
+        [r * _polyfit_residual(alpha, np.log(r)), _polyfit_residual(alpha, p[:, 2])]
+    )
+
+
+def _rotation_xy(ax: float, ay: float) -> FloatArray:
+    cx_, sx_ = math.cos(ax), math.sin(ax)
+    cy_, sy_ = math.cos(ay), math.sin(ay)
+    rx = np.array([[1, 0, 0], [0, cx_, -sx_], [0, sx_, cx_]])
+    ry = np.array([[cy_, 0, sy_], [0, 1, 0], [-sy_, 0, cy_]])
+    return ry @ rx
+
+
+def _hole_centre(v: FloatArray, base: FloatArray, mean: FloatArray) -> FloatArray:
+    """A first point of the axis: in the plane ``base[:2]``, the point of a grid farthest
+    from the surface's shadow among those the shadow surrounds (no gap wider than 45° in
+    the directions of the vertices seen from it): the modiolus a spiral winds about."""
+    from scipy.spatial import cKDTree
+
+    q = (v - mean) @ base[:2].T
+    step = max(1, len(q) // 20000)
+    q = q[::step]
+    tree = cKDTree(q)
+    lo, hi = q.min(axis=0), q.max(axis=0)
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 41), np.linspace(lo[1], hi[1], 41))
+    grid = np.column_stack([gx.ravel(), gy.ravel()])
+    clear, _ = tree.query(grid)
+    best, best_clear = None, 0.0
+    for k in np.argsort(-clear):
+        if clear[k] <= best_clear:
+            break
+        d = q - grid[k]
+        angles = np.sort(np.arctan2(d[:, 1], d[:, 0]))
+        gaps = np.diff(np.concatenate([angles, [angles[0] + 2 * math.pi]]))
+        if gaps.max() < math.radians(45.0):
+            best, best_clear = grid[k], clear[k]
+            break
+    if best is None:
+        raise AnatomyError(
+            "surface: found no axis it winds about (it does not look like a spiral); give "
+            "the file in the CCS (--frame ccs)"
+        )
+    return mean + best[0] * base[0] + best[1] * base[1]
+
+
+def find_frame(vertices: ArrayLike, faces: ArrayLike, mm_per_unit: float = 1.0) -> CochlearFrame:
+    """The CCS of a lumen given in any frame (source units times ``mm_per_unit`` = mm).
+
+    The axis about which the lumen's centre line winds as a smooth spiral: a first axis
+    along the surface's least principal direction through its centroid, then twice: the
+    centre line from sections about the current axis, and the axis (two tilts) and its
+    point fitted so that ``log r`` and ``z`` of the centre line are cubic polynomials of
+    its angle (a tilted or shifted axis adds a once-per-turn wave that they cannot
+    follow). z points to the apex (the end nearer the axis), x to the round window.
+    """
+    from scipy.optimize import least_squares
+
+    v = np.asarray(vertices, dtype=float) * mm_per_unit
+    f = np.asarray(faces, dtype=np.intp)
+    centres = v[f].mean(axis=1)
+    weights = _face_areas(v, f)
+    mean = weights @ centres / weights.sum()
+    d = centres - mean
+    cov = (d * weights[:, None]).T @ d
+    _, vecs = np.linalg.eigh(cov)
+    base = _basis(vecs[:, 0], vecs[:, 2])
+    origin = _hole_centre(v, base, mean)
+    for _ in range(3):
+        lumen = Lumen._build(v, f, CochlearFrame(base, origin), orient=False)
+        line = lumen.centre_line(lumen.theta_grid()) @ lumen.frame.rotation + lumen.frame.origin
+        fit = least_squares(
+            _spiral_residual,
+            np.zeros(4),
+            args=(line - origin, base),
+            x_scale=np.array([0.05, 0.05, 0.5, 0.5]),
+        )
+        ax, ay, cx, cy = fit.x
+        origin = origin + cx * base[0] + cy * base[1]
+        base = _rotation_xy(ax, ay) @ base
+        if max(abs(ax), abs(ay)) < 1e-6 and math.hypot(cx, cy) < 1e-5:
+            break
+    lumen = Lumen._build(v, f, CochlearFrame(base, origin), orient=True)
+    return lumen.frame
+
+
+# --------------------------------------------------------------------------- sections
+@dataclass(frozen=True)
+class Section:
+    """A cross-section of the lumen in the half-plane through the axis at depth ``theta``.
+
+    ``segments`` (K, 2, 2): the cut's segments, each two points (r, z) in mm (r from the
+    axis, z along it). Their union is one or more closed polygons.
+    """
+
+    theta: float
+    segments: FloatArray
+
+    @cached_property
+    def _moments(self) -> tuple[float, float, float]:
+        a, b = self.segments[:, 0], self.segments[:, 1]
+        cross = a[:, 0] * b[:, 1] - b[:, 0] * a[:, 1]
+        area = 0.5 * float(cross.sum())
+        if area == 0.0:
+            return 0.0, float(a[:, 0].mean()), float(a[:, 1].mean())
+        cr = float(((a[:, 0] + b[:, 0]) * cross).sum() / (6 * area))
+        cz = float(((a[:, 1] + b[:, 1]) * cross).sum() / (6 * area))
+        return abs(area), cr, cz
+
+    @property
+    def area(self) -> float:
+        """Area of the section (mm²)."""
+        return self._moments[0]
+
+    @property
+    def centroid(self) -> tuple[float, float]:
+        """(r, z) of the section's centroid (mm)."""
+        return self._moments[1], self._moments[2]
+
+    @property
+    def height(self) -> float:
+        """z extent (mm)."""
+        return float(np.ptp(self.segments[:, :, 1]))
+
+    @property
+    def width(self) -> float:
+        """r extent (mm)."""
+        return float(np.ptp(self.segments[:, :, 0]))
+
+    def _crossings(self, coordinate: int, value: float) -> FloatArray:
+        a, b = self.segments[:, 0], self.segments[:, 1]
+        u, w = a[:, coordinate], b[:, coordinate]
+        hit = (u - value) * (w - value) <= 0
+        hit &= u != w
+        t = (value - u[hit]) / (w[hit] - u[hit])
+        other = 1 - coordinate
+        return a[hit, other] + t * (b[hit, other] - a[hit, other])
+
+    def walls_at_height(self, z: float) -> tuple[float, float] | None:
+        """The modiolar and lateral walls' r (mm) at height ``z`` (mm), or None if the
+        section does not reach that height."""
+        r = self._crossings(1, z)
+        return None if r.size < 2 else (float(r.min()), float(r.max()))
+
+    def floor_roof_at_radius(self, r: float) -> tuple[float, float] | None:
+        """The floor's and the roof's z (mm) at radius ``r`` (mm), or None."""
+        z = self._crossings(0, r)
+        return None if z.size < 2 else (float(z.min()), float(z.max()))
+
+
+# --------------------------------------------------------------------------- the lumen
+class TubeClearance(NamedTuple):
+    """:meth:`Lumen.smallest_clearance`: the point number ``point`` with the smallest
+    ``clearance`` = d - r (mm); per point ``along`` (n,), d - r (mm): exact wherever the
+    point could be the smallest, an upper bound elsewhere; ``nearest`` (n, 3) their
+    nearest surface points (mm, CCS) and ``depth`` (n,) the angular depth (rad) there."""
+
+    point: int | IntArray
+    clearance: float | FloatArray
+    along: FloatArray
+    nearest: FloatArray
+    depth: FloatArray
+
+
+@dataclass(frozen=True, repr=False)
+class Lumen:
+    """A closed triangulated ST in the CCS (mm, 1:1); see the module docstring.
+
+    Attributes
+    ----------
+    vertices : ndarray (N, 3)
+        In the CCS (mm).
+    faces : ndarray (M, 3)
+        Vertex indices, counter-clockwise seen from outside.
+    frame : CochlearFrame
+        The CCS in the source file's frame (to write results back there).
+    winding : int
+        +1 when the lumen turns counter-clockwise seen from the apex (+z), else -1.
+    depth : ndarray (N,)
+        Each vertex's angular depth (rad) from the round window (the basal end).
+    """
+
+    vertices: FloatArray
+    faces: IntArray
+    frame: CochlearFrame
+    winding: int
+    depth: FloatArray = field(repr=False)
+
+    def __repr__(self) -> str:
+        return (
+            f"Lumen({len(self.faces)} triangles, {math.degrees(self.depth_range[1]):.0f}° deep, "
+            f"volume {self.volume:.4g} mm³)"
+        )
+
+    @classmethod
+    def _build(
+        cls, source_mm: FloatArray, faces: NDArray, frame: CochlearFrame, orient: bool
+    ) -> Lumen:
+        """The lumen of source points (mm) in ``frame`` (its mm_per_unit ignored here);
+        with ``orient``, the frame is completed: z to the apex, x to the round window,
+        the origin at the basal turn's mean height."""
+        f = np.asarray(faces, dtype=np.intp)
+        rotation, origin = frame.rotation.copy(), frame.origin.copy()
+        lumen = cls._from_ccs((source_mm - origin) @ rotation.T, f, CochlearFrame(rotation, origin))
+        if not orient:
+            return lumen
+        theta = lumen.theta_grid()
+        line = lumen.centre_line(theta)
+        if line[-1, 2] < line[0, 2]:  # z to the apex: turn the frame over about its x axis
+            rotation = np.diag([1.0, -1.0, -1.0]) @ rotation
+            line = line * np.array([1.0, -1.0, -1.0])
+        alpha = math.atan2(line[0, 1], line[0, 0])  # x towards the round window
+        c, s = math.cos(alpha), math.sin(alpha)
+        rotation = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]]) @ rotation
+        z_mean = float(line[theta <= theta[0] + 2 * math.pi, 2].mean())
+        origin = origin + z_mean * rotation[2]
+        return cls._from_ccs((source_mm - origin) @ rotation.T, f, CochlearFrame(rotation, origin))
+
+    @classmethod
+    def _from_ccs(cls, p: FloatArray, f: IntArray, frame: CochlearFrame) -> Lumen:
+        phi = _unwrapped_angles(p, f)
+        r = np.hypot(p[:, 0], p[:, 1])
+        low = phi <= phi.min() + 0.15
+        high = phi >= phi.max() - 0.15
+        winding = 1
+        if r[low].mean() < r[high].mean():
+            phi, winding = -phi, -1
+        return cls(p, f, frame, winding, phi - phi.min())
+
+    @classmethod
+    def in_ccs(cls, vertices: ArrayLike, faces: ArrayLike, frame: CochlearFrame) -> Lumen:
+        """A lumen whose vertices are already in the CCS (mm); ``frame`` records the source."""
+        p = np.asarray(vertices, dtype=float)
+        return cls._from_ccs(p, np.asarray(faces, dtype=np.intp), frame)
+
+    # ---------------------------------------------------------------- geometry
+    @cached_property
+    def volume(self) -> float:
+        """Enclosed volume (mm³)."""
+        return _signed_volume(self.vertices, self.faces)
+
+    @property
+    def depth_range(self) -> tuple[float, float]:
+        """Angular depths (rad) of the basal and the apical end (0 and the deepest)."""
+        return 0.0, float(self.depth.max())
+
+    def theta_grid(self, per_degree: float = _SECTIONS_PER_DEGREE) -> FloatArray:
+        """Depths (rad) of the sections that describe the lumen: inside its ends by 2°."""
+        lo, hi = 0.0 + math.radians(2.0), self.depth_range[1] - math.radians(2.0)
+        n = max(int(math.degrees(hi - lo) * per_degree), 8) + 1
+        return np.linspace(lo, hi, n)
+
+    def alpha(self, theta: ArrayLike) -> FloatArray:
+        """The CCS polar angle (rad) of depth ``theta`` (rad)."""
+        return self.winding * np.asarray(theta, dtype=float) + self._alpha0
+
+    @cached_property
+    def _alpha0(self) -> float:
+        low = self.depth <= 1e-9
+        p = self.vertices[low]
+        return float(np.arctan2(p[:, 1], p[:, 0]).mean())
+
+    @cached_property
+    def _face_depth_range(self) -> tuple[FloatArray, FloatArray, IntArray]:
+        d = self.depth[self.faces]
+        lo, hi = d.min(axis=1), d.max(axis=1)
+        order = np.argsort(lo, kind="stable")
+        return lo[order], hi[order], order
+
+    def _cut(self, theta: float) -> FloatArray:
+        """The segments (K, 2, 3) where the half-plane at depth ``theta`` cuts the surface,
+        oriented by the faces' normals (mm, CCS)."""
+        lo, hi, order = self._face_depth_range
+        span = float((hi - lo).max())
+        start = int(np.searchsorted(lo, theta - span, side="left"))
+        stop = int(np.searchsorted(lo, theta, side="right"))
+        cand = order[start:stop][hi[start:stop] >= theta]
+        tri = self.vertices[self.faces[cand]]  # (K, 3, 3)
+        a = float(self.alpha(theta))
+        normal = np.array([-math.sin(a), math.cos(a), 0.0])
+        dist = tri @ normal  # (K, 3)
+        above = dist > 0
+        # the two edges whose ends lie on opposite sides
+        pts = np.zeros((len(cand), 2, 3))
+        count = np.zeros(len(cand), dtype=np.intp)
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            cross = above[:, i] != above[:, j]
+            t = dist[cross, i] / (dist[cross, i] - dist[cross, j])
+            pt = tri[cross, i] + t[:, None] * (tri[cross, j] - tri[cross, i])
+            rows = np.flatnonzero(cross)
+            pts[rows, count[rows]] = pt
+            count[rows] += 1
+        ok = count == 2
+        pts, tri = pts[ok], tri[ok]
+        # orient each segment along the face normal x plane normal
+        n_face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        direction = np.cross(n_face, normal)
+        flip = np.einsum("ij,ij->i", pts[:, 1] - pts[:, 0], direction) < 0
+        pts[flip] = pts[flip, ::-1]
+        return pts
+
+    def _section_points(self, theta: float) -> FloatArray:
+        return self._cut(theta).reshape(-1, 3)
+
+    def section(self, theta: float) -> Section:
+        """The cross-section at depth ``theta`` (rad): segments in (r, z), mm."""
+        lo, hi = self.depth_range
+        if not lo <= theta <= hi:
+            raise AnatomyError(
+                f"theta: {math.degrees(theta):.4g}°; the lumen reaches {math.degrees(hi):.4g}°"
+            )
+        seg = self._cut(float(theta))
+        a = float(self.alpha(theta))
+        r = seg[..., 0] * math.cos(a) + seg[..., 1] * math.sin(a)
+        rz = np.stack([r, seg[..., 2]], axis=-1)
+        if self.winding < 0:  # keep the (r, z) polygons counter-clockwise
+            rz = rz[:, ::-1]
+        return Section(float(theta), rz)
+
+    def centre_line(self, theta: ArrayLike) -> FloatArray:
+        """The centroids of the sections at depths ``theta`` (rad), (n, 3) mm in the CCS."""
+        t = np.atleast_1d(np.asarray(theta, dtype=float))
+        out = np.empty((len(t), 3))
+        for k, th in enumerate(t):
+            rc, zc = self.section(float(th)).centroid
+            a = float(self.alpha(th))
+            out[k] = (rc * math.cos(a), rc * math.sin(a), zc)
+        return out
+
+    @cached_property
+    def profile(self) -> dict[str, FloatArray]:
+        """The lumen along its depth (one row per degree): ``theta_rad``, the centre
+        line's ``r_mm`` and ``z_mm`` (its rise), ``height_mm``, ``width_mm``,
+        ``area_mm2``, the lateral and modiolar walls' r at the centre line's height
+        (``lateral_r_mm``, ``modiolar_r_mm``) and the section's lowest and highest z
+        (``floor_z_mm``, ``roof_z_mm``)."""
+        theta = self.theta_grid()
+        rows = np.empty((len(theta), 9))
+        for k, th in enumerate(theta):
+            sec = self.section(float(th))
+            rc, zc = sec.centroid
+            walls = sec.walls_at_height(zc)
+            mod, lat = walls if walls is not None else (np.nan, np.nan)
+            z = sec.segments[:, :, 1]
+            rows[k] = (rc, zc, sec.height, sec.width, sec.area, lat, mod, z.min(), z.max())
+        keys = (
+            "r_mm",
+            "z_mm",
+            "height_mm",
+            "width_mm",
+            "area_mm2",
+            "lateral_r_mm",
+            "modiolar_r_mm",
+            "floor_z_mm",
+            "roof_z_mm",
+        )
+        out = {"theta_rad": theta}
+        out.update({k: rows[:, i] for i, k in enumerate(keys)})
+        return out
+
+    def wall_points(self, which: str) -> FloatArray:
+        """The ``"modiolar"``, ``"lateral"`` wall or the ``"centre"`` line at the centre
+        line's height, (n, 3) mm in the CCS, one point per degree."""
+        prof = self.profile
+        key = {"modiolar": "modiolar_r_mm", "lateral": "lateral_r_mm", "centre": "r_mm"}[which]
+        a = self.alpha(prof["theta_rad"])
+        r = prof[key]
+        return np.column_stack([r * np.cos(a), r * np.sin(a), prof["z_mm"]])
+
+    def duct_length(self, which: str = "lateral") -> float:
+        """Length (mm) of the lateral wall (``"lateral"``) or the centre line (``"centre"``)
+        from the round window to the deepest section."""
+        p = self.wall_points(which)
+        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+
+    def depth_at_length(self, length: ArrayLike, which: str = "lateral") -> FloatArray:
+        """Angular depth (rad) reached at a length (mm) along a wall or the centre line."""
+        p = self.wall_points(which)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        return np.interp(np.asarray(length, dtype=float), s, self.profile["theta_rad"])
+
+    def length_at_depth(self, theta: ArrayLike, which: str = "lateral") -> FloatArray:
+        """Length (mm) along a wall or the centre line to an angular depth (rad)."""
+        p = self.wall_points(which)
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        return np.interp(np.asarray(theta, dtype=float), self.profile["theta_rad"], s)
+
+    def point_depth(self, points: ArrayLike) -> FloatArray:
+        """Angular depth (rad) of points (mm, CCS) inside or near the lumen: that of the
+        nearest surface point, from its triangle's vertices."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        _, _, face, bary = self._nearest(p)
+        return np.einsum("ij,ij->i", self.depth[self.faces[face]], bary)
+
+    # ---------------------------------------------------------------- distance
+    @cached_property
+    def _tree(self) -> tuple[cKDTree, IntArray, float, IntArray, FloatArray, FloatArray]:
+        """A k-d tree of the centroids of the ordinary triangles, their indices, their
+        reach (the largest distance of a triangle's point from its centroid, mm), and the
+        few large triangles (e.g. an end cap's fan) with their centroids and reaches,
+        which a query checks where their bounding spheres come near enough."""
+        from scipy.spatial import cKDTree
+
+        tri = self.vertices[self.faces]
+        centre = tri.mean(axis=1)
+        reach = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
+        limit = max(4.0 * float(np.median(reach)), float(np.quantile(reach, 0.999)))
+        small = np.flatnonzero(reach <= limit)
+        large = np.flatnonzero(reach > limit)
+        return (
+            cKDTree(centre[small]),
+            small,
+            float(reach[small].max()),
+            large,
+            centre[large],
+            reach[large],
+        )
+
+    @cached_property
+    def _pseudonormals(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Unit face normals (M, 3); edge pseudonormals per face and local edge (M, 3, 3)
+        (edge k from vertex k to k+1); angle-weighted vertex normals (N, 3)."""
+        v, f = self.vertices, self.faces
+        tri = v[f]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        n /= np.linalg.norm(n, axis=1, keepdims=True)
+        vn = np.zeros_like(v)
+        for k in range(3):
+            e1 = tri[:, (k + 1) % 3] - tri[:, k]
+            e2 = tri[:, (k + 2) % 3] - tri[:, k]
+            cosang = np.einsum("ij,ij->i", e1, e2) / (
+                np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+            )
+            ang = np.arccos(np.clip(cosang, -1.0, 1.0))
+            np.add.at(vn, f[:, k], ang[:, None] * n)
+        vn /= np.linalg.norm(vn, axis=1, keepdims=True)
+        m = len(f)
+        edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+        key = np.sort(edges, axis=1)
+        _, inverse = np.unique(key, axis=0, return_inverse=True)
+        inverse = inverse.ravel()
+        owner = np.tile(np.arange(m), 3)
+        order = np.argsort(inverse, kind="stable")
+        pair = owner[order].reshape(-1, 2)  # each edge's two faces
+        flat = np.empty(3 * m, dtype=np.intp)
+        slot = order.reshape(-1, 2)
+        flat[slot[:, 0]] = pair[:, 1]
+        flat[slot[:, 1]] = pair[:, 0]
+        other = flat.reshape(3, m).T  # (M, 3): neighbour across local edge k
+        en = n[:, None, :] + n[other]
+        en /= np.linalg.norm(en, axis=2, keepdims=True)
+        return n, en, vn
+
+    def _first_guess(
+        self, p: FloatArray
+    ) -> tuple[FloatArray, FloatArray, IntArray, FloatArray, FloatArray]:
+        """The nearest point of each point among its 16 nearest ordinary triangles and
+        every large one: distance (mm), point, face, barycentric coordinates, and a lower
+        bound (mm) of the distance to every triangle not examined."""
+        tree, small, reach, large, large_centre, large_reach = self._tree
+        k = min(_NEAREST, len(small))
+        dc, idx = tree.query(p, k=k)
+        dc = np.asarray(dc).reshape(len(p), k)
+        cand = small[np.asarray(idx).reshape(len(p), k)]
+        dist, foot, bary = _point_triangle(p[:, None, :], self.vertices[self.faces[cand]])
+        best = np.argmin(dist, axis=1)
+        rows = np.arange(len(p))
+        d, q, face, b = dist[rows, best], foot[rows, best], cand[rows, best], bary[rows, best]
+        if large.size:
+            # the large triangles whose bounding spheres reach within d of a point
+            gap = np.linalg.norm(p[:, None, :] - large_centre[None], axis=2) - large_reach
+            who, which = np.nonzero(gap < d[:, None])
+            if who.size:
+                tri = self.vertices[self.faces[large[which]]][:, None]
+                dl, fl, bl = _point_triangle(p[who][:, None, :], tri)
+                dl, fl, bl = dl[:, 0], fl[:, 0], bl[:, 0]
+                for j in np.argsort(-dl):  # nearest last, so it wins
+                    i = who[j]
+                    if dl[j] < d[i]:
+                        d[i], q[i], face[i], b[i] = dl[j], fl[j], large[which[j]], bl[j]
+        return d, q, face, b, dc[:, -1] - reach
+
+    def _refine(
+        self,
+        p: FloatArray,
+        d: FloatArray,
+        q: FloatArray,
+        face: IntArray,
+        b: FloatArray,
+    ) -> None:
+        """Make the first guesses ``d, q, face, b`` of points ``p`` exact in place: every
+        ordinary triangle whose centroid lies within ``d`` + reach (one vectorised pass)."""
+        tree, small, reach, *_ = self._tree
+        lists = tree.query_ball_point(p, d + reach, return_sorted=False)
+        counts = np.fromiter(map(len, lists), dtype=np.intp, count=len(lists))
+        total = int(counts.sum())
+        if total == 0:
+            return
+        owner = np.repeat(np.arange(len(p)), counts)
+        cand = small[np.fromiter(itertools.chain.from_iterable(lists), dtype=np.intp, count=total)]
+        dist, foot, bary = _point_triangle(
+            p[owner][:, None, :], self.vertices[self.faces[cand]][:, None]
+        )
+        dist, foot, bary = dist[:, 0], foot[:, 0], bary[:, 0]
+        order = np.lexsort((dist, owner))  # by point, nearest first
+        first = order[np.r_[True, owner[order][1:] != owner[order][:-1]]]
+        who = owner[first]
+        better = dist[first] < d[who]
+        who, first = who[better], first[better]
+        d[who], q[who], face[who], b[who] = dist[first], foot[first], cand[first], bary[first]
+
+    def _nearest(self, p: FloatArray) -> tuple[FloatArray, FloatArray, IntArray, FloatArray]:
+        """Nearest surface point of each point (exact): distance (mm, unsigned), the
+        point, its face and its barycentric coordinates there."""
+        d, q, face, b, bound = self._first_guess(p)
+        unsure = np.flatnonzero(bound < d)
+        if unsure.size:
+            du, qu, fu, bu = d[unsure], q[unsure], face[unsure], b[unsure]
+            self._refine(p[unsure], du, qu, fu, bu)
+            d[unsure], q[unsure], face[unsure], b[unsure] = du, qu, fu, bu
+        return d, q, face, b
+
+    def signed_distance(self, points: ArrayLike) -> tuple[FloatArray, FloatArray, IntArray]:
+        """Signed distance (mm, positive inside the lumen) of points (…, 3) in the CCS
+        (mm), the nearest surface points (…, 3) and their faces: exact to the
+        triangulation (module docstring)."""
+        p = np.asarray(points, dtype=float)
+        shape = p.shape[:-1]
+        p = p.reshape(-1, 3)
+        d, q, face, b = self._nearest(p)
+        sign = self._sign(p, q, face, b)
+        return (sign * d).reshape(shape), q.reshape((*shape, 3)), face.reshape(shape)
+
+    def smallest_clearance(
+        self,
+        points: ArrayLike,
+        radius: ArrayLike,
+        groups: ArrayLike | None = None,
+        exact: bool = True,
+    ) -> TubeClearance:
+        """The smallest ``d(x) - r`` (mm) over points ``x`` (n, 3, CCS, mm) of a tube of
+        radius ``r`` (n,) (mm), exact to the triangulation (:class:`TubeClearance`);
+        with ``groups`` (n,) (sorted group numbers 0, 1, ..., e.g. the steps of a plan),
+        the smallest of each group (``point`` and ``clearance`` then per group).
+
+        Each point's distance to the nearest of its 16 nearest triangles is an upper bound
+        of its distance, the 16th centroid's distance less the triangles' reach a lower
+        one; only the points whose lower bound could beat their group's smallest upper
+        bound are made exact (``exact=False``: none, the upper bounds are returned, for
+        a search that ranks many placements and checks its choice exactly). The sign is
+        the nearest feature's pseudonormal.
+        """
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        r = np.asarray(radius, dtype=float)
+        g = np.zeros(len(p), dtype=np.intp) if groups is None else np.asarray(groups, dtype=np.intp)
+        starts = np.flatnonzero(np.r_[True, g[1:] != g[:-1]])
+        d, q, face, b, bound = self._first_guess(p)
+        sign = self._sign(p, q, face, b)
+        upper = sign * d - r
+        proven = bound >= d
+        lower = np.where(proven | (sign < 0), upper, np.minimum(d, bound) - r)
+        best = np.minimum.reduceat(upper, starts)
+        group_of = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(p)]))
+        open_ = np.flatnonzero(~proven & (lower <= best[group_of]))
+        if open_.size and exact:
+            du, qu, fu, bu = d[open_], q[open_], face[open_], b[open_]
+            self._refine(p[open_], du, qu, fu, bu)
+            q[open_], face[open_], b[open_] = qu, fu, bu
+            upper[open_] = self._sign(p[open_], qu, fu, bu) * du - r[open_]
+        depth = np.einsum("ij,ij->i", self.depth[self.faces[face]], b)
+        best = np.minimum.reduceat(upper, starts)
+        # each group's first point that reaches its minimum
+        at = np.flatnonzero(upper == best[group_of])
+        first = np.full(len(starts), -1)
+        first[group_of[at[::-1]]] = at[::-1]
+        if groups is None:
+            return TubeClearance(int(first[0]), float(best[0]), upper, q, depth)
+        return TubeClearance(first, best, upper, q, depth)
+
+    def _sign(self, p: FloatArray, q: FloatArray, face: IntArray, b: FloatArray) -> FloatArray:
+        """+1 inside, -1 outside: the pseudonormal of the feature (face, edge, vertex) of
+        ``face`` that holds the nearest point ``q`` (barycentric ``b``)."""
+        n_face, n_edge, n_vertex = self._pseudonormals
+        zero = b <= 1e-12
+        nz = zero.sum(axis=1)
+        normal = n_face[face].copy()
+        on_edge = np.flatnonzero(nz == 1)
+        # zero coordinate k: the edge (k+1, k+2), local edge k+1
+        k = np.argmax(zero[on_edge], axis=1)
+        normal[on_edge] = n_edge[face[on_edge], (k + 1) % 3]
+        on_vertex = np.flatnonzero(nz >= 2)
+        kv = np.argmax(~zero[on_vertex], axis=1)
+        normal[on_vertex] = n_vertex[self.faces[face[on_vertex], kv]]
+        return np.where(np.einsum("ij,ij->i", q - p, normal) >= 0.0, 1.0, -1.0)
+
+    def binding_part(self, points: ArrayLike, nearest: ArrayLike) -> NDArray[np.str_]:
+        """Which part of the wall the nearest surface point of each point is on:
+        ``"modiolar"``, ``"lateral"``, ``"floor"`` or ``"roof"`` (the basilar membrane's
+        side, +z), by the larger of the radial and the axial component of the way to it."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        q = np.atleast_2d(np.asarray(nearest, dtype=float))
+        dvec = q - p
+        r = np.hypot(p[:, 0], p[:, 1])
+        radial = (dvec[:, 0] * p[:, 0] + dvec[:, 1] * p[:, 1]) / np.maximum(r, 1e-12)
+        axial = dvec[:, 2]
+        return np.where(
+            np.abs(axial) >= np.abs(radial),
+            np.where(axial >= 0, "roof", "floor"),
+            np.where(radial >= 0, "lateral", "modiolar"),
+        )
+
+    def to_dict(self) -> dict:
+        """A JSON-ready summary: triangles, volume, depth, duct lengths, the frame."""
+        prof = self.profile
+        return {
+            "triangles": len(self.faces),
+            "volume_mm3": self.volume,
+            "depth_deg": math.degrees(self.depth_range[1]),
+            "winding": "counter-clockwise" if self.winding > 0 else "clockwise",
+            "duct_length_lateral_mm": self.duct_length("lateral"),
+            "duct_length_centre_mm": self.duct_length("centre"),
+            "rise_mm": float(np.nanmax(prof["z_mm"]) - np.nanmin(prof["z_mm"])),
+            "height_mm": [float(np.nanmin(prof["height_mm"])), float(np.nanmax(prof["height_mm"]))],
+            "width_mm": [float(np.nanmin(prof["width_mm"])), float(np.nanmax(prof["width_mm"]))],
+            "frame": self.frame.to_dict(),
+        }
+
+
+def _point_triangle(p: FloatArray, tri: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Distance (mm), nearest point and its barycentric coordinates of points ``p``
+    (N, 1, 3) to triangles ``tri`` (N, K, 3, 3): Ericson, *Real-Time Collision Detection*
+    (2005), 5.1.5, vectorised."""
+    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
+    ab, ac, ap = b - a, c - a, p - a
+
+    def dot(u: FloatArray, w: FloatArray) -> FloatArray:
+        return np.einsum("...i,...i->...", u, w)
+
+    d1, d2 = dot(ab, ap), dot(ac, ap)
+    bp = p - b
+    d3, d4 = dot(ab, bp), dot(ac, bp)
+    cp = p - c
+    d5, d6 = dot(ab, cp), dot(ac, cp)
+    va = d3 * d6 - d5 * d4
+    vb = d5 * d2 - d1 * d6
+    vc = d1 * d4 - d3 * d2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        denom = 1.0 / (va + vb + vc)
+        v = vb * denom
+        w = vc * denom
+        u = 1.0 - v - w
+        # regions, checked from the most specific (vertices) to the face
+        t_ab = d1 / (d1 - d3)
+        t_ac = d2 / (d2 - d6)
+        t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
+    bary = np.stack([u, v, w], axis=-1)
+    edge_bc = (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)
+    bary = np.where(edge_bc[..., None], np.stack([0 * t_bc, 1 - t_bc, t_bc], axis=-1), bary)
+    edge_ac = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
+    bary = np.where(edge_ac[..., None], np.stack([1 - t_ac, 0 * t_ac, t_ac], axis=-1), bary)
+    edge_ab = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
+    bary = np.where(edge_ab[..., None], np.stack([1 - t_ab, t_ab, 0 * t_ab], axis=-1), bary)
+    one = np.ones_like(d1)
+    zero = np.zeros_like(d1)
+    at_c = (d6 >= 0) & (d5 <= d6)
+    bary = np.where(at_c[..., None], np.stack([zero, zero, one], axis=-1), bary)
+    at_b = (d3 >= 0) & (d4 <= d3)
+    bary = np.where(at_b[..., None], np.stack([zero, one, zero], axis=-1), bary)
+    at_a = (d1 <= 0) & (d2 <= 0)
+    bary = np.where(at_a[..., None], np.stack([one, zero, zero], axis=-1), bary)
+    foot = bary[..., 0:1] * a + bary[..., 1:2] * b + bary[..., 2:3] * c
+    dist = np.linalg.norm(p - foot, axis=-1)
+    return dist, foot, bary
+
+
+@dataclass(frozen=True)
+class PlanarPose:
+    """How the planar anatomy frame lies in the CCS's x-y plane (1:1):
+    ``anatomy = mirror?(R(rotation) @ xy_ccs + translation)`` (mm, rad; the mirror
+    flips y), as :class:`fluidrod.anatomy.wallfit.WallFit` records it."""
+
+    rotation: float
+    translation: tuple[float, float]
+    mirrored: bool
+
+    def to_ccs_xy(self, points: ArrayLike) -> FloatArray:
+        """Anatomy-frame points (…, 2) at 1:1 (mm) in the CCS's x-y (mm)."""
+        p = np.array(points, dtype=float)
+        if self.mirrored:
+            p[..., 1] = -p[..., 1]
+        p = p - np.asarray(self.translation)
+        c, s = math.cos(self.rotation), math.sin(self.rotation)
+        return np.stack([c * p[..., 0] + s * p[..., 1], -s * p[..., 0] + c * p[..., 1]], axis=-1)
+
+    def direction_to_ccs(self, vectors: ArrayLike) -> FloatArray:
+        """Anatomy-frame directions (…, 2) in the CCS's x-y."""
+        return self.to_ccs_xy(vectors) - self.to_ccs_xy(np.zeros(2))
+
+    def to_dict(self) -> dict:
+        return {
+            "rotation_rad": self.rotation,
+            "translation_mm": list(self.translation),
+            "mirrored": self.mirrored,
+        }
+
+
+@dataclass(frozen=True)
+class InsertionPlane:
+    """The carrier's bending plane in the CCS: through the stylet tip at ``height`` (z,
+    mm at 1:1) and tilted by ``roll`` (rad) about the insertion trajectory (the stylet's
+    axis; positive lifts the modiolar side)."""
+
+    height: float
+    roll: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"height_mm": self.height, "roll_deg": math.degrees(self.roll)}
+
+
+def place_in_plane(
+    points: ArrayLike,
+    pose: PlanarPose,
+    tip: ArrayLike,
+    direction: float,
+    plane: InsertionPlane,
+) -> FloatArray:
+    """Planar anatomy-frame points (…, 2) at 1:1 (mm) placed in the CCS (…, 3) (mm):
+    rigidly, in the plane through the stylet ``tip`` (anatomy frame, mm) and the
+    trajectory of angle ``direction`` (rad) at ``plane.height``, rolled about it."""
+    p = np.asarray(points, dtype=float)
+    t = np.asarray(tip, dtype=float)
+    u = np.array([math.cos(direction), math.sin(direction)])
+    w = np.array([-u[1], u[0]])
+    along = (p - t) @ u
+    across = (p - t) @ w
+    tip_ccs = pose.to_ccs_xy(t)
+    u_ccs = pose.direction_to_ccs(u)
+    w_ccs = pose.direction_to_ccs(w)
+    c, s = math.cos(plane.roll), math.sin(plane.roll)
+    xy = tip_ccs + along[..., None] * u_ccs + (c * across)[..., None] * w_ccs
+    z = plane.height + s * across
+    return np.concatenate([xy, z[..., None]], axis=-1)
+
+
+def lumen_from_surface(
+    vertices: ArrayLike,
+    faces: ArrayLike,
+    *,
+    mm_per_unit: float = 1.0,
+    frame: CochlearFrame | None = None,
+) -> Lumen:
+    """A :class:`Lumen` from a checked closed surface (:func:`check_surface`) in source
+    units; its CCS found (:func:`find_frame`) unless ``frame`` gives it."""
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces, dtype=np.intp)
+    check_surface(v, f)
+    if frame is None:
+        frame = find_frame(v, f, mm_per_unit)
+    return Lumen.in_ccs(frame.to_ccs(v), f, frame)

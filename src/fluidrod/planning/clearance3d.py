@@ -1,0 +1,368 @@
+r"""The 3D clearance of an insertion plan in a 3D lumen (docs/model3d.md).
+
+A plan is planar: each step's free part bends in the fibre's plane. Placed in the real
+scala tympani (:class:`fluidrod.anatomy.lumen.Lumen`) by its **insertion plane**
+(:class:`fluidrod.anatomy.lumen.InsertionPlane`: through the stylet tip at a height,
+rolled about the trajectory), the free part's axis :math:`x(s)` and radius :math:`r(s)`
+give the **3D clearance**
+
+.. math:: c_{3D} = \min_s \big( d(x(s)) - r(s) \big),
+
+:math:`d` the signed distance to the lumen's surface (positive inside), and the part of
+the wall that binds there (modiolar, lateral, floor, roof: the roof is the basilar
+membrane's side), at which ``s`` and angular depth. The carrier is taken as the tube of
+its radius about its axis (its end face within the tip's sphere: conservative there by
+at most the radius). A plan at any model scale is placed at 1:1 and its clearances are
+given back at the plan's scale, as the planar ones are. Lengths in mm, angles in rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fluidrod.anatomy.cochlea import Anatomy
+from fluidrod.anatomy.lumen import InsertionPlane, Lumen, PlanarPose, place_in_plane
+from fluidrod.errors import InputError
+from fluidrod.model.design import Design
+from fluidrod.model.rod import shape
+from fluidrod.planning.insertion import InsertionPlan
+from fluidrod.planning.stylet import stylet_tip
+
+__all__ = [
+    "PlanClearance3D",
+    "StepClearance3D",
+    "best_insertion_plane",
+    "default_insertion_plane",
+    "plan_clearance_3d",
+]
+
+FloatArray = NDArray[np.float64]
+
+#: Largest spacing (mm, 1:1) of the points checked along a free part's axis.
+_AXIS_SPACING = 0.1
+#: The insertion plane's search: heights (mm, 1:1) about the default and rolls (deg).
+_HEIGHT_SPAN = 0.6
+_ROLL_SPAN_DEG = 20.0
+
+
+@dataclass(frozen=True, repr=False)
+class StepClearance3D:
+    """One step's 3D clearance (mm at the plan's scale) and where it binds.
+
+    ``clearance_along`` (n,): ``d - r`` along the free part (mm, plan scale), exact
+    where it could be the smallest, an upper bound elsewhere.
+    ``centreline_ccs`` (n, 3): the free part's axis in the lumen's CCS at the plan's
+    scale (mm), ``radius`` (n,) its radius there (mm), ``s`` (n,) mm from the stylet tip.
+    """
+
+    step: int
+    pressure: float
+    clearance: float
+    binding: str
+    carrier_s: float
+    depth: float
+    clearance_along: FloatArray = field(repr=False)
+    s: FloatArray = field(repr=False)
+    centreline_ccs: FloatArray = field(repr=False)
+    radius: FloatArray = field(repr=False)
+
+    def __repr__(self) -> str:
+        return (
+            f"StepClearance3D({self.step}, {self.clearance:.3g} mm at the {self.binding}, "
+            f"s = {self.carrier_s:.3g} mm, {math.degrees(self.depth):.0f}°)"
+        )
+
+    def to_dict(self, with_centreline: bool = True) -> dict:
+        out = {
+            "step": self.step,
+            "pressure_bar": 10.0 * self.pressure,
+            "clearance_3d_mm": self.clearance,
+            "binding_3d": {
+                "part": self.binding,
+                "carrier_s_mm": self.carrier_s,
+                "depth_deg": math.degrees(self.depth),
+            },
+        }
+        if with_centreline:
+            out["centreline_ccs_mm"] = self.centreline_ccs.tolist()
+            out["radius_mm"] = self.radius.tolist()
+            out["s_mm"] = self.s.tolist()
+        return out
+
+
+@dataclass(frozen=True, repr=False)
+class PlanClearance3D:
+    """A plan's 3D clearances per step (None where a step has no pressure)."""
+
+    plane: InsertionPlane
+    required_clearance: float
+    scale: float
+    steps: tuple[StepClearance3D | None, ...]
+    default_plane: InsertionPlane | None = None
+    #: the unit normal (3,) of the carrier's bending plane in the CCS
+    plane_normal: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]), repr=False)
+
+    @property
+    def clearance(self) -> float | None:
+        """The smallest 3D clearance over the steps (mm, plan scale), None if a step has
+        none."""
+        if any(s is None for s in self.steps) or not self.steps:
+            return None
+        return min(s.clearance for s in self.steps if s is not None)
+
+    @property
+    def binding(self) -> StepClearance3D | None:
+        """The step where the smallest 3D clearance is."""
+        done = [s for s in self.steps if s is not None]
+        return min(done, key=lambda s: s.clearance) if done else None
+
+    @property
+    def feasible(self) -> bool:
+        """Every step keeps the required clearance in 3D."""
+        c = self.clearance
+        return c is not None and c >= self.required_clearance
+
+    @property
+    def contact_free(self) -> bool:
+        """No step touches the lumen in 3D."""
+        c = self.clearance
+        return c is not None and c > 0.0
+
+    def __repr__(self) -> str:
+        c = "—" if self.clearance is None else f"{self.clearance:.3g} mm"
+        return (
+            f"PlanClearance3D(smallest {c}, required {self.required_clearance:.3g} mm, "
+            f"plane at z = {self.plane.height:.3g} mm rolled {math.degrees(self.plane.roll):.1f}°)"
+        )
+
+    def to_dict(self, with_centreline: bool = True) -> dict:
+        b = self.binding
+        return {
+            "plane": self.plane.to_dict(),
+            "default_plane": None if self.default_plane is None else self.default_plane.to_dict(),
+            "clearance_3d_mm": self.clearance,
+            "feasible_3d": self.feasible,
+            "contact_free_3d": self.contact_free,
+            "binding_3d": None
+            if b is None
+            else {
+                "step": b.step,
+                "part": b.binding,
+                "carrier_s_mm": b.carrier_s,
+                "depth_deg": math.degrees(b.depth),
+            },
+            "steps": [None if s is None else s.to_dict(with_centreline) for s in self.steps],
+        }
+
+
+@dataclass(frozen=True)
+class _Placed:
+    """A plan's free parts as points to place: per step the axis in the anatomy frame at
+    1:1 (mm), the radius at 1:1 (mm), s at the plan's scale (mm), the pressure (MPa)."""
+
+    steps: tuple[tuple[int, float, FloatArray, FloatArray, FloatArray] | None, ...]
+    tip: tuple[float, float]
+    direction: float
+    scale: float
+
+
+def _lumen_of(anatomy: Anatomy) -> tuple[Lumen, PlanarPose]:
+    if anatomy.lumen is None or anatomy.lumen_pose is None:
+        raise InputError(
+            f"anatomy {anatomy.name!r} has no 3D lumen (import one: fluidrod cochlea import)"
+        )
+    return anatomy.lumen, anatomy.lumen_pose
+
+
+def _step_pressure(step: object) -> float | None:
+    for name in ("pressure_exact", "margin_pressure", "contact_pressure"):
+        p = getattr(step, name, None)
+        if p is not None:
+            return float(p)
+    return None
+
+
+def _placed(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> _Placed:
+    anat = anatomy.at_scale(design.scale)
+    offset = plan.offset if plan.offset is not None else design.target_offset
+    if offset is None:
+        raise InputError("plan_clearance_3d: the plan has no offset")
+    tip, direction = stylet_tip(anat, offset, plan.stylet_position)
+    scale = anat.scale
+    steps: list[tuple[int, float, FloatArray, FloatArray, FloatArray] | None] = []
+    for st in plan.steps:
+        p = _step_pressure(st)
+        if p is None:
+            steps.append(None)
+            continue
+        sh = shape(
+            design.geometry,
+            design.material,
+            p,
+            st.free_length,
+            tolerance=plan.tolerance,
+            origin=tip,
+            direction=direction,
+        )
+        theta = sh.theta[0]
+        shift = sh.fibre_side * sh.fibre_offset
+        axis = np.column_stack([sh.x[0] + shift * np.sin(theta), sh.y[0] - shift * np.cos(theta)])
+        # the axis between the quadrature's points: a polyline at most 0.1 mm (1:1)
+        # apart, whose chord error at the carrier's curvatures (below 1/0.7 mm) is under 2 um
+        n = max(math.ceil(st.free_length / scale / _AXIS_SPACING), 2) + 1
+        fine = np.linspace(sh.s[0], sh.s[-1], n)
+        axis = np.column_stack(
+            [np.interp(fine, sh.s, axis[:, 0]), np.interp(fine, sh.s, axis[:, 1])]
+        )
+        radius = np.interp(fine, sh.s, sh.radius)
+        steps.append((st.index, p, axis / scale, radius / scale, fine))
+    return _Placed(tuple(steps), (tip[0] / scale, tip[1] / scale), direction, scale)
+
+
+def _step_clearances(
+    placed: _Placed,
+    lumen: Lumen,
+    pose: PlanarPose,
+    plane: InsertionPlane,
+    stride: int = 1,
+    exact: bool = True,
+) -> list[StepClearance3D | None]:
+    """Every step's 3D clearance, all steps' points in one query of the lumen (every
+    ``stride``-th point; ``exact=False``: upper bounds, for a search)."""
+    done = []
+    for item in placed.steps:
+        if item is None:
+            continue
+        index, p, axis, radius, s = item
+        if stride > 1:
+            keep = np.unique(np.r_[np.arange(0, len(s), stride), len(s) - 1])
+            axis, radius, s = axis[keep], radius[keep], s[keep]
+        done.append((index, p, axis, radius, s))
+    if not done:
+        return [None] * len(placed.steps)
+    axis = np.vstack([d[2] for d in done])
+    radius = np.concatenate([d[3] for d in done])
+    groups = np.repeat(np.arange(len(done)), [len(d[4]) for d in done])
+    centre = place_in_plane(axis, pose, placed.tip, placed.direction, plane)
+    tube = lumen.smallest_clearance(centre, radius, groups, exact=exact)
+    bounds = np.r_[0, np.cumsum([len(d[4]) for d in done])]
+    results = {}
+    for g, (index, p, _, rad, s) in enumerate(done):
+        lo, hi = bounds[g], bounds[g + 1]
+        k = int(tube.point[g]) - lo  # type: ignore[index]
+        c = centre[lo:hi]
+        results[index] = StepClearance3D(
+            step=index,
+            pressure=p,
+            clearance=float(tube.clearance[g]) * placed.scale,  # type: ignore[index]
+            binding=str(lumen.binding_part(c[k], tube.nearest[lo + k])[0]),
+            carrier_s=float(s[k]),
+            depth=float(tube.depth[lo + k]),
+            clearance_along=tube.along[lo:hi] * placed.scale,
+            s=s,
+            centreline_ccs=c * placed.scale,
+            radius=rad * placed.scale,
+        )
+    return [None if item is None else results[item[0]] for item in placed.steps]
+
+
+def default_insertion_plane(
+    design: Design, anatomy: Anatomy, plan: InsertionPlan
+) -> InsertionPlane:
+    """The plane through the stylet tip at the height of the lumen's centre line there
+    (the nearest centre-line point of the first half turn), not rolled."""
+    lumen, pose = _lumen_of(anatomy)
+    placed = _placed(design, anatomy, plan)
+    return _plane_at_tip(lumen, pose, placed)
+
+
+def _plane_at_tip(lumen: Lumen, pose: PlanarPose, placed: _Placed) -> InsertionPlane:
+    tip = pose.to_ccs_xy(np.asarray(placed.tip))
+    prof = lumen.profile
+    half = prof["theta_rad"] <= math.pi
+    line = lumen.wall_points("centre")[half]
+    k = int(np.argmin(np.hypot(line[:, 0] - tip[0], line[:, 1] - tip[1])))
+    return InsertionPlane(float(line[k, 2]), 0.0)
+
+
+def plan_clearance_3d(
+    design: Design,
+    anatomy: Anatomy,
+    plan: InsertionPlan,
+    plane: InsertionPlane | None = None,
+) -> PlanClearance3D:
+    """The 3D clearance of every step of ``plan`` (module docstring) with its carrier in
+    ``plane`` (default :func:`default_insertion_plane`); the anatomy must carry a lumen."""
+    lumen, pose = _lumen_of(anatomy)
+    placed = _placed(design, anatomy, plan)
+    default = _plane_at_tip(lumen, pose, placed)
+    chosen = default if plane is None else plane
+    return _result(placed, lumen, pose, chosen, plan, default)
+
+
+def _result(
+    placed: _Placed,
+    lumen: Lumen,
+    pose: PlanarPose,
+    plane: InsertionPlane,
+    plan: InsertionPlan,
+    default: InsertionPlane,
+) -> PlanClearance3D:
+    steps = _step_clearances(placed, lumen, pose, plane)
+    # the plane's normal: the image of the planar frame's z axis
+    tip = np.asarray(placed.tip)
+    corner = np.array([tip, tip + [1.0, 0.0], tip + [0.0, 1.0]])
+    a, b, c = place_in_plane(corner, pose, placed.tip, placed.direction, plane)
+    normal = np.cross(b - a, c - a)
+    normal /= np.linalg.norm(normal)
+    return PlanClearance3D(
+        plane, plan.required_clearance, placed.scale, tuple(steps), default, normal
+    )
+
+
+def best_insertion_plane(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> PlanClearance3D:
+    """The insertion plane (height within ±0.6 mm of the default, roll within ±20°) with
+    the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid, then
+    Nelder-Mead from its best node, on every other axis point and each point's nearest
+    of its 16 nearest triangles (an upper bound, exact on almost every point: tests);
+    then the plan's exact 3D clearance in the plane found, on all points."""
+    from scipy.optimize import minimize
+
+    lumen, pose = _lumen_of(anatomy)
+    placed = _placed(design, anatomy, plan)
+    default = _plane_at_tip(lumen, pose, placed)
+    if all(item is None for item in placed.steps):
+        steps = _step_clearances(placed, lumen, pose, default)
+        return PlanClearance3D(
+            default, plan.required_clearance, placed.scale, tuple(steps), default
+        )
+
+    def smallest(params: FloatArray) -> float:
+        plane = InsertionPlane(default.height + params[0], math.radians(params[1]))
+        steps = _step_clearances(placed, lumen, pose, plane, stride=2, exact=False)
+        done = [c for c in steps if c is not None]
+        return -min(c.clearance for c in done)
+
+    heights = np.linspace(-_HEIGHT_SPAN, _HEIGHT_SPAN, 9)
+    rolls = np.linspace(-_ROLL_SPAN_DEG, _ROLL_SPAN_DEG, 9)
+    values = np.array([[smallest(np.array([h, r])) for r in rolls] for h in heights])
+    i, j = np.unravel_index(int(np.argmin(values)), values.shape)
+    start = np.array([heights[i], rolls[j]])
+    res = minimize(
+        smallest,
+        start,
+        method="Nelder-Mead",
+        options={
+            "xatol": 0.005,
+            "fatol": 1e-4,
+            "initial_simplex": [start, start + [0.075, 0], start + [0, 2.5]],
+        },
+    )
+    h = float(np.clip(res.x[0], -_HEIGHT_SPAN, _HEIGHT_SPAN))
+    r = float(np.clip(res.x[1], -_ROLL_SPAN_DEG, _ROLL_SPAN_DEG))
+    plane = InsertionPlane(default.height + h, math.radians(r))
+    return _result(placed, lumen, pose, plane, plan, default)
