@@ -21,6 +21,8 @@ from fluidrod._version import __version__
 
 if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.anatomy.cochlea import Anatomy, escude_anatomy, polynomial_wall
+    from fluidrod.anatomy.lumen import InsertionPlane, Lumen
+    from fluidrod.anatomy.lumen_anatomy import anatomy_from_lumen
     from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
     from fluidrod.design.designer import DesignResult, design_carrier
     from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
@@ -38,6 +40,7 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
         save_anatomy,
     )
     from fluidrod.io.designfile import builtin_designs, design_to_toml, load_design, save_design
+    from fluidrod.io.lumen_file import import_cochlea
     from fluidrod.model.design import Design
     from fluidrod.model.geometry import (
         CarrierGeometry,
@@ -53,6 +56,11 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.model.material import ConstantModulus, TabulatedModulus
     from fluidrod.model.rod import Shape, conical_pressure_angle, shape
     from fluidrod.numerics.curves import PlanarCurve, WallDistance, integrate_tangent
+    from fluidrod.planning.clearance3d import (
+        PlanClearance3D,
+        best_insertion_plane,
+        plan_clearance_3d,
+    )
     from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
     from fluidrod.planning.uncertainty import Robustness, Uncertainty, plan_robustness
     from fluidrod.planning.walls import WallTables
@@ -63,6 +71,13 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
 #: handling before anything heavy is imported) does not import NumPy, SciPy and the
 #: model up front
 _API = {
+    "Lumen": "fluidrod.anatomy.lumen",
+    "InsertionPlane": "fluidrod.anatomy.lumen",
+    "anatomy_from_lumen": "fluidrod.anatomy.lumen_anatomy",
+    "import_cochlea": "fluidrod.io.lumen_file",
+    "PlanClearance3D": "fluidrod.planning.clearance3d",
+    "plan_clearance_3d": "fluidrod.planning.clearance3d",
+    "best_insertion_plane": "fluidrod.planning.clearance3d",
     "design_carrier": "fluidrod.design.designer",
     "DesignResult": "fluidrod.design.designer",
     "plan_robustness": "fluidrod.planning.uncertainty",
@@ -148,7 +163,10 @@ __all__ = [
     "FluidrodError",
     "InputError",
     "InsertionPlan",
+    "InsertionPlane",
     "InsertionStep",
+    "Lumen",
+    "PlanClearance3D",
     "PlanarCurve",
     "PolynomialCurvature",
     "Robustness",
@@ -164,7 +182,9 @@ __all__ = [
     "WallTables",
     "ZeroCurvature",
     "__version__",
+    "anatomy_from_lumen",
     "anatomy_from_points",
+    "best_insertion_plane",
     "builtin_designs",
     "conical_pressure_angle",
     "design_carrier",
@@ -173,10 +193,12 @@ __all__ = [
     "exact_radius",
     "fit_wall",
     "get_anatomy",
+    "import_cochlea",
     "integrate_tangent",
     "load_anatomy_file",
     "load_design",
     "parse_quantity",
+    "plan_clearance_3d",
     "plan_insertion",
     "plan_robustness",
     "polynomial_wall",

@@ -267,43 +267,77 @@ def _rotation_xy(ax: float, ay: float) -> FloatArray:
     return ry @ rx
 
 
-def _hole_centre(v: FloatArray, base: FloatArray, mean: FloatArray) -> FloatArray:
-    """A first point of the axis: in the plane ``base[:2]``, the point of a grid farthest
-    from the surface's shadow among those the shadow surrounds (no gap wider than 45° in
-    the directions of the vertices seen from it): the modiolus a spiral winds about."""
+def _rough_centre_line(v: FloatArray, faces: NDArray, count: int = 200) -> FloatArray:
+    """An ordered rough centre line of a tube (mm), found without an axis: the centroids
+    of the vertices in bands of equal geodesic distance (along the edges) from one end
+    of it (the vertex farthest from another, twice)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rows = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
+    cols = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
+    length = np.linalg.norm(v[rows] - v[cols], axis=1)
+    graph = coo_matrix((length, (rows, cols)), shape=(len(v), len(v))).tocsr()
+    first = dijkstra(graph, directed=False, indices=0)
+    end = int(np.argmax(first))
+    along = dijkstra(graph, directed=False, indices=end)
+    bands = np.minimum((along / along.max() * count).astype(np.intp), count - 1)
+    weight = np.bincount(bands, minlength=count)
+    line = np.column_stack([np.bincount(bands, v[:, k], minlength=count) for k in range(3)])
+    keep = weight > 0
+    return line[keep] / weight[keep, None]
+
+
+def _surface_samples(v: FloatArray, faces: NDArray, spacing: float) -> FloatArray:
+    """Points covering the surface at most about ``spacing`` (mm) apart: its vertices
+    and, in every triangle with a longer edge, a barycentric grid."""
+    tri = v[faces]
+    longest = np.max(np.linalg.norm(tri - np.roll(tri, 1, axis=1), axis=2), axis=1)
+    parts = [v]
+    for n in np.unique(np.minimum(np.ceil(longest / spacing), 200).astype(int)):
+        if n < 2:
+            continue
+        which = tri[np.minimum(np.ceil(longest / spacing), 200).astype(int) == n]
+        i, j = np.meshgrid(np.arange(n + 1), np.arange(n + 1))
+        keep = i + j <= n
+        u, w = i[keep] / n, j[keep] / n
+        pts = (
+            (1 - u - w)[None, :, None] * which[:, None, 0]
+            + u[None, :, None] * which[:, None, 1]
+            + w[None, :, None] * which[:, None, 2]
+        )
+        parts.append(pts.reshape(-1, 3))
+    return np.vstack(parts)
+
+
+def _hole_centre(line: FloatArray, shadow: FloatArray, gap: float) -> FloatArray:
+    """A first point of the modiolar axis in a plane: of a 81 x 81 grid over the rough
+    centre line ``line`` (n, 2), the node about which the line winds farthest among
+    those farther than ``gap`` (mm) from every vertex of the surface's ``shadow`` (m, 2),
+    i.e. in the hole the surface winds about."""
     from scipy.spatial import cKDTree
 
-    q = (v - mean) @ base[:2].T
-    step = max(1, len(q) // 20000)
-    q = q[::step]
-    tree = cKDTree(q)
-    lo, hi = q.min(axis=0), q.max(axis=0)
-    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 41), np.linspace(lo[1], hi[1], 41))
+    lo, hi = line.min(axis=0), line.max(axis=0)
+    gx, gy = np.meshgrid(np.linspace(lo[0], hi[0], 81), np.linspace(lo[1], hi[1], 81))
     grid = np.column_stack([gx.ravel(), gy.ravel()])
-    clear, _ = tree.query(grid)
-    best, best_clear = None, 0.0
-    for k in np.argsort(-clear):
-        if clear[k] <= best_clear:
-            break
-        d = q - grid[k]
-        angles = np.sort(np.arctan2(d[:, 1], d[:, 0]))
-        gaps = np.diff(np.concatenate([angles, [angles[0] + 2 * math.pi]]))
-        if gaps.max() < math.radians(45.0):
-            best, best_clear = grid[k], clear[k]
-            break
-    if best is None:
+    clear, _ = cKDTree(shadow).query(grid)
+    grid = grid[clear > gap]
+    if len(grid) == 0:
         raise AnatomyError(
-            "surface: found no axis it winds about (it does not look like a spiral); give "
-            "the file in the CCS (--frame ccs)"
+            "surface: found no axis it winds about (its shadow along its least principal "
+            "direction has no hole); give the file in the CCS (--frame ccs)"
         )
-    return mean + best[0] * base[0] + best[1] * base[1]
+    d = line[None, :, :] - grid[:, None, :]
+    turn = np.abs(np.unwrap(np.arctan2(d[..., 1], d[..., 0]), axis=1)[:, [0, -1]] @ [-1.0, 1.0])
+    return grid[int(np.argmax(turn))]
 
 
 def find_frame(vertices: ArrayLike, faces: ArrayLike, mm_per_unit: float = 1.0) -> CochlearFrame:
     """The CCS of a lumen given in any frame (source units times ``mm_per_unit`` = mm).
 
     The axis about which the lumen's centre line winds as a smooth spiral: a first axis
-    along the surface's least principal direction through its centroid, then twice: the
+    along the surface's least principal direction through the point a rough centre line
+    (:func:`_rough_centre_line`) winds farthest about, then up to three times: the
     centre line from sections about the current axis, and the axis (two tilts) and its
     point fitted so that ``log r`` and ``z`` of the centre line are cubic polynomials of
     its angle (a tilted or shifted axis adds a once-per-turn wave that they cannot
@@ -317,10 +351,15 @@ def find_frame(vertices: ArrayLike, faces: ArrayLike, mm_per_unit: float = 1.0) 
     weights = _face_areas(v, f)
     mean = weights @ centres / weights.sum()
     d = centres - mean
-    cov = (d * weights[:, None]).T @ d
-    _, vecs = np.linalg.eigh(cov)
+    _, vecs = np.linalg.eigh((d * weights[:, None]).T @ d)
     base = _basis(vecs[:, 0], vecs[:, 2])
-    origin = _hole_centre(v, base, mean)
+    line = _rough_centre_line(v, f)
+    # the surface sampled about 5 10^4 times (or at its short edges, if finer)
+    edge = float(np.quantile(np.linalg.norm(v[f[:, 0]] - v[f[:, 1]], axis=1), 0.1))
+    spacing = max(edge, math.sqrt(float(weights.sum()) / 5e4))
+    shadow = (_surface_samples(v, f, spacing) - mean) @ base[:2].T
+    hole = _hole_centre((line - mean) @ base[:2].T, shadow, 3.0 * spacing)
+    origin = mean + hole[0] * base[0] + hole[1] * base[1]
     for _ in range(3):
         lumen = Lumen._build(v, f, CochlearFrame(base, origin), orient=False)
         line = lumen.centre_line(lumen.theta_grid()) @ lumen.frame.rotation + lumen.frame.origin
@@ -336,7 +375,7 @@ def find_frame(vertices: ArrayLike, faces: ArrayLike, mm_per_unit: float = 1.0) 
         if max(abs(ax), abs(ay)) < 1e-6 and math.hypot(cx, cy) < 1e-5:
             break
     lumen = Lumen._build(v, f, CochlearFrame(base, origin), orient=True)
-    return lumen.frame
+    return CochlearFrame(lumen.frame.rotation, lumen.frame.origin, mm_per_unit)
 
 
 # --------------------------------------------------------------------------- sections

@@ -1,0 +1,406 @@
+"""The cochlea in 3D: surfaces, the CCS, sections, the signed distance, 3D clearances."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import fluidrod as fr
+from fluidrod.anatomy.cochlea import escude_anatomy
+from fluidrod.anatomy.lumen import (
+    CochlearFrame,
+    InsertionPlane,
+    Lumen,
+    PlanarPose,
+    _point_triangle,
+    check_surface,
+    find_frame,
+    place_in_plane,
+)
+from fluidrod.anatomy.wallfit import anatomy_from_points
+from fluidrod.apps.cli import main
+from fluidrod.errors import AnatomyError
+from fluidrod.io.anatomy_file import load_anatomy_file, save_anatomy
+from fluidrod.io.lumen_file import import_cochlea, read_surface, write_stl
+from fluidrod.numerics.curves import crossings, first_crossing
+from fluidrod.planning.clearance3d import plan_clearance_3d
+from fluidrod.units import parse_angle
+
+MEAN = (
+    Path(__file__).resolve().parents[1]
+    / "examples"
+    / "scala-tympani-mean-model"
+    / "ST_mean_model_2024_MHH_Froehlich.stl"
+)
+
+
+@pytest.fixture(scope="module")
+def mean_surface():
+    return read_surface(MEAN)
+
+
+@pytest.fixture(scope="module")
+def mean_lumen(mean_surface):
+    v, f, _ = mean_surface
+    frame = find_frame(v, f)
+    return Lumen.in_ccs(frame.to_ccs(v), f, frame)
+
+
+@pytest.fixture(scope="module")
+def mean_anatomy():
+    return import_cochlea(MEAN)
+
+
+# --------------------------------------------------------------------------- distance
+def _winding_number(p: np.ndarray, tri: np.ndarray) -> float:
+    """The generalised winding number of a closed surface about ``p`` (1 inside, 0
+    outside): the solid angles of its triangles (Van Oosterom & Strackee 1983) over 4 pi."""
+    a, b, c = tri[:, 0] - p, tri[:, 1] - p, tri[:, 2] - p
+    la, lb, lc = (np.linalg.norm(x, axis=1) for x in (a, b, c))
+    num = np.einsum("ij,ij->i", a, np.cross(b, c))
+    den = (
+        la * lb * lc
+        + np.einsum("ij,ij->i", a, b) * lc
+        + np.einsum("ij,ij->i", b, c) * la
+        + np.einsum("ij,ij->i", c, a) * lb
+    )
+    return float(2 * np.arctan2(num, den).sum() / (4 * math.pi))
+
+
+def test_signed_distance_equals_brute_force_over_all_triangles(mean_lumen):
+    """Exact to the triangulation: the distance to the nearest of all 153,728 triangles
+    and the sign of the winding number, on random points near and away from the wall."""
+    rng = np.random.default_rng(7)
+    v, f = mean_lumen.vertices, mean_lumen.faces
+    tri = v[f]
+    # points about the surface: vertices pushed in or out, and points of the bounding box
+    pick = rng.integers(0, len(v), 40)
+    normals = mean_lumen._pseudonormals[2][pick]
+    near = v[pick] + normals * rng.uniform(-0.4, 0.4, (40, 1))
+    box = rng.uniform(v.min(axis=0), v.max(axis=0), (20, 3))
+    points = np.vstack([near, box])
+    d, q, _ = mean_lumen.signed_distance(points)
+    for i, p in enumerate(points):
+        dist, _, _ = _point_triangle(p[None, None, :], tri[None])
+        inside = _winding_number(p, tri) > 0.5
+        assert abs(d[i]) == pytest.approx(dist.min(), abs=1e-12)
+        assert (d[i] > 0) == inside
+        assert np.linalg.norm(q[i] - p) == pytest.approx(abs(d[i]), abs=1e-12)
+
+
+def test_smallest_clearance_is_the_exact_minimum_per_group(mean_lumen):
+    line = mean_lumen.wall_points("centre")[5:400:3]
+    radius = np.full(len(line), 0.2)
+    groups = np.repeat(np.arange(3), [40, 40, len(line) - 80])
+    tube = mean_lumen.smallest_clearance(line, radius, groups)
+    d, _, _ = mean_lumen.signed_distance(line)
+    for g in range(3):
+        exact = d[groups == g] - 0.2
+        assert tube.clearance[g] == pytest.approx(exact.min(), abs=1e-12)
+        assert tube.along[groups == g][tube.point[g] - np.flatnonzero(groups == g)[0]] == (
+            pytest.approx(exact.min(), abs=1e-12)
+        )
+        # elsewhere an upper bound
+        assert np.all(tube.along[groups == g] >= exact - 1e-12)
+
+
+# --------------------------------------------------------------------------- the frame
+def test_mean_model_measures(mean_lumen):
+    """The figures of the published model (its README, measured on the same STL)."""
+    summary = mean_lumen.to_dict()
+    assert summary["volume_mm3"] == pytest.approx(33.40, abs=0.01)
+    assert summary["duct_length_centre_mm"] == pytest.approx(22.64, rel=0.01)
+    assert 660 < summary["depth_deg"] < 675  # "about 671 degrees"
+    assert summary["winding"] == "counter-clockwise"
+    prof = mean_lumen.profile
+    # the centre line dips about 0.3 mm in the first half turn, then rises about 2.4 mm
+    z = prof["z_mm"]
+    half = prof["theta_rad"] <= math.pi
+    assert 0.15 < z[0] - z[half].min() < 0.45
+    assert 1.8 < z[-1] - z[half].min() < 2.6
+    assert 0.75 < np.nanmin(prof["height_mm"]) and np.nanmax(prof["height_mm"]) < 1.95
+
+
+@settings(max_examples=3, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    shift=st.tuples(*(st.floats(-50.0, 50.0),) * 3),
+)
+def test_frame_found_is_invariant_to_pose_and_unit(mean_surface, mean_lumen, seed, shift):
+    """The CCS found from the model rotated, moved and given in metres is the one found
+    from the file as published: axis within 0.5°, rise within 0.02 mm."""
+    from scipy.spatial.transform import Rotation
+
+    v, f, _ = mean_surface
+    rot = Rotation.random(random_state=seed).as_matrix()
+    moved = (v @ rot.T + np.asarray(shift)) / 1000.0  # in metres
+    frame = find_frame(moved, f, mm_per_unit=1000.0)
+    axis_expected = rot @ mean_lumen.frame.axis
+    angle = math.degrees(math.acos(min(1.0, float(frame.axis @ axis_expected))))
+    assert angle < 0.5
+    lumen = Lumen.in_ccs(frame.to_ccs(moved), f, frame)
+    a, b = mean_lumen.profile, lumen.profile
+    n = min(len(a["z_mm"]), len(b["z_mm"]))
+    assert np.nanmax(np.abs(a["z_mm"][:n] - b["z_mm"][:n])) < 0.02
+    # the same points in the CCS either way
+    assert np.allclose(frame.to_ccs(moved), mean_lumen.vertices, atol=0.05)
+
+
+def test_frame_ccs_refuses_an_origin_off_the_axis():
+    with pytest.raises(AnatomyError, match="not the modiolar axis"):
+        import_cochlea(MEAN, frame="ccs")
+
+
+# --------------------------------------------------------------------------- surfaces
+def _box_tube():
+    """A small closed tube (a box), outward faces."""
+    import trimesh
+
+    mesh = trimesh.creation.box(extents=(6.0, 2.0, 1.0))
+    return np.asarray(mesh.vertices), np.asarray(mesh.faces)
+
+
+def test_surface_checks_name_what_is_wrong():
+    v, f = _box_tube()
+    check_surface(v, f)
+    with pytest.raises(AnatomyError, match="not closed"):
+        check_surface(v, f[1:])
+    flipped = f.copy()
+    flipped[0] = flipped[0, ::-1]
+    with pytest.raises(AnatomyError, match="inconsistent orientation"):
+        check_surface(v, flipped)
+    with pytest.raises(AnatomyError, match="point inwards"):
+        check_surface(v, f[:, ::-1])
+    two = np.vstack([v, v + 10.0])
+    with pytest.raises(AnatomyError, match="2 separate bodies"):
+        check_surface(two, np.vstack([f, f + len(v)]))
+    import trimesh
+
+    torus = trimesh.creation.torus(major_radius=3.0, minor_radius=0.8)
+    with pytest.raises(AnatomyError, match="genus is 1"):
+        check_surface(torus.vertices, torus.faces)
+    with pytest.raises(AnatomyError, match="not finite"):
+        check_surface(np.where(v == v[0], np.nan, v), f)
+
+
+def test_surface_units_are_checked(tmp_path, mean_surface):
+    v, f, _ = mean_surface
+    path = write_stl(tmp_path / "metres.stl", v / 1000.0, f)
+    with pytest.raises(AnatomyError, match="looks like m: give --units m"):
+        read_surface(path)
+    _, _, mm = read_surface(path, "m")
+    assert mm == 1000.0
+    with pytest.raises(AnatomyError, match="is the unit right"):
+        read_surface(path, "um")
+    with pytest.raises(fr.InputError, match="expected a surface"):
+        read_surface(tmp_path / "x.step")
+
+
+def test_stl_round_trip(tmp_path, mean_surface):
+    v, f, _ = mean_surface
+    path = write_stl(tmp_path / "copy.stl", v, f)
+    v2, f2, _ = read_surface(path)
+    assert len(f2) == len(f)
+    assert np.allclose(np.sort(v2, axis=0), np.sort(v, axis=0), atol=1e-5)  # float32 in STL
+
+
+def test_anatomy_file_round_trip_with_its_lumen(tmp_path, mean_anatomy):
+    path = save_anatomy(mean_anatomy, tmp_path / "mean.toml")
+    back = load_anatomy_file(path)
+    assert back.lumen_pose == mean_anatomy.lumen_pose
+    assert np.array_equal(back.lumen.vertices, mean_anatomy.lumen.vertices)
+    assert np.array_equal(back.lumen.faces, mean_anatomy.lumen.faces)
+    assert np.allclose(back.inner.points, mean_anatomy.inner.points)
+    text = path.read_text()
+    assert "[lumen.profile]" in text and "duct_length_lateral_mm" in text
+    sidecar = tmp_path / "mean.lumen.npz"
+    data = bytearray(sidecar.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    sidecar.write_bytes(bytes(data))
+    with pytest.raises(AnatomyError, match="SHA-256 differs"):
+        load_anatomy_file(path)
+
+
+# --------------------------------------------------------------------------- 2D walls
+def test_crossings_are_exact_segment_intersections():
+    a = np.array([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]])
+    b = np.array([[1.5, -1.0], [1.5, 1.0]])
+    assert first_crossing(a, b) == (1, 0)
+    assert first_crossing(a, b + [5.0, 0.0]) is None
+    i, _ = crossings(a, a)  # neighbours share an end: no crossing
+    assert i.size == 0
+
+
+def test_walls_of_more_than_two_turns_are_accepted():
+    """A planar spiral of 2.5 turns is no crossing: the check is segment intersection,
+    not the nearest inner-wall point (which, beyond about a turn, lies a turn back)."""
+    theta = np.linspace(0.0, 5 * math.pi, 3000)
+    lateral = 4.5 * np.exp(-0.09 * theta)
+    modiolar = lateral - 0.9 * np.exp(-0.05 * theta)
+    inner = np.column_stack([modiolar * np.cos(theta), modiolar * np.sin(theta)])
+    outer = np.column_stack([lateral * np.cos(theta), lateral * np.sin(theta)])
+    fitted = anatomy_from_points(inner, outer, tolerance=0.1)
+    turn = math.degrees(fitted.inner.theta[-1] - fitted.inner.theta[0])
+    assert turn > 800 and fitted.outer.length > 30.0
+    crossed = outer.copy()
+    crossed[1500:1560] = inner[1500:1560] * 0.9  # through the inner wall
+    with pytest.raises(AnatomyError, match="crosses the inner wall"):
+        anatomy_from_points(inner, crossed, tolerance=0.1)
+
+
+# --------------------------------------------------------------------------- 3D clearance
+def _extruded(anatomy, floor: float, roof: float, extension: float):
+    """A lumen extruded from an anatomy's planar walls (extended straight back) between
+    a flat floor and roof, in a CCS about the spiral's hole."""
+    # the walls' points correspond by index (the inner wall is the outer's offset), each
+    # extended straight back along the same tangent by the same steps
+    u = np.linspace(-extension, 0.0, 41)[:-1]
+    t0 = anatomy.inner.theta[0]
+    back = u[:, None] * np.array([math.cos(t0), math.sin(t0)])
+    a = np.vstack([anatomy.inner.points[0] + back, anatomy.inner.points])
+    b = np.vstack([anatomy.outer.points[0] + back, anatomy.outer.points])
+    n = len(a)
+    ring = np.stack(
+        [
+            np.column_stack([a, np.full(n, floor)]),
+            np.column_stack([b, np.full(n, floor)]),
+            np.column_stack([b, np.full(n, roof)]),
+            np.column_stack([a, np.full(n, roof)]),
+        ],
+        axis=1,
+    )  # (n, 4, 3)
+    from fluidrod.io.export import _loft
+
+    mesh = _loft(ring)
+    vertices = np.asarray(mesh.vertices)
+    frame = find_frame(vertices, np.asarray(mesh.faces))
+    centre = frame.origin * [1.0, 1.0, 0.0]
+    frame = CochlearFrame(np.eye(3), centre)
+    lumen = Lumen.in_ccs(np.asarray(mesh.vertices) - centre, np.asarray(mesh.faces), frame)
+    pose = PlanarPose(0.0, (float(centre[0]), float(centre[1])), False)
+    return lumen, pose
+
+
+@pytest.fixture(scope="module")
+def escude_extruded():
+    anat = escude_anatomy(9.23, math.radians(540.0))
+    lumen, pose = _extruded(anat, -3.0, 3.0, 4.0)
+    from dataclasses import replace
+
+    return replace(anat, lumen=lumen, lumen_pose=pose), pose
+
+
+def test_an_extruded_planar_lumen_gives_the_planar_clearances(escude_extruded):
+    """Floor and roof far away: the 3D clearance of every step is the planar distance of
+    the same axis points to the walls less the radius, to the triangulation."""
+    anat, pose = escude_extruded
+    result = fr.design_carrier(escude_anatomy(9.23), kind="curved", scale=1.0)
+    plan = fr.plan_insertion(result.design, anat, rule="centred")
+    check = plan_clearance_3d(result.design, anat, plan, InsertionPlane(0.0, 0.0))
+    inner = anat.inner_distance(4.0)
+    outer = anat.outer_distance(4.0)
+    for step in check.steps:
+        xy = step.centreline_ccs[:, :2] + np.asarray(pose.translation)
+        planar = np.minimum(inner(xy)[0], outer(xy)[0]) - step.radius
+        assert step.clearance == pytest.approx(planar.min(), abs=2e-6)
+        assert step.binding in ("modiolar", "lateral")
+        assert np.all(np.abs(step.centreline_ccs[:, 2]) < 1e-12)
+
+
+def test_a_low_roof_binds_and_the_plane_search_centres_the_carrier(escude_extruded):
+    anat0, _ = escude_extruded
+    result = fr.design_carrier(escude_anatomy(9.23), kind="curved", scale=1.0)
+    radius = float(np.max(result.design.geometry.radius(result.design.geometry.sample_points(65))))
+    lumen, pose = _extruded(anat0, -radius - 0.1, radius + 0.05, 4.0)
+    from dataclasses import replace
+
+    anat = replace(anat0, lumen=lumen, lumen_pose=pose)
+    plan = fr.plan_insertion(result.design, anat, rule="centred")
+    check = plan_clearance_3d(result.design, anat, plan, InsertionPlane(0.0, 0.0))
+    assert check.binding.binding == "roof"
+    assert check.clearance == pytest.approx(0.05, abs=0.01)
+    best = fr.best_insertion_plane(result.design, anat, plan)
+    # the plane moves down towards the middle of floor and roof: 0.075 mm each side
+    assert best.plane.height == pytest.approx(-0.025, abs=0.01)
+    assert best.clearance == pytest.approx(0.075, abs=0.01)
+
+
+def test_place_in_plane_is_rigid():
+    pose = PlanarPose(0.7, (1.0, -2.0), True)
+    rng = np.random.default_rng(3)
+    pts = rng.normal(size=(30, 2))
+    placed = place_in_plane(pts, pose, (0.3, -0.1), 0.4, InsertionPlane(0.5, math.radians(17.0)))
+    d2 = np.linalg.norm(pts[:, None] - pts[None], axis=2)
+    d3 = np.linalg.norm(placed[:, None] - placed[None], axis=2)
+    assert np.allclose(d2, d3, atol=1e-12)
+
+
+def test_parse_angle():
+    assert parse_angle("360deg", "x") == pytest.approx(2 * math.pi)
+    assert parse_angle("1.25 turns", "x") == pytest.approx(2.5 * math.pi)
+    assert parse_angle("2 rad", "x") == 2.0
+    for bad in ("360", "deg", "3,5deg", "1 parsec"):
+        with pytest.raises(fr.InputError):
+            parse_angle(bad, "--depth")
+
+
+# --------------------------------------------------------------------------- the CLI
+@pytest.fixture(scope="module")
+def imported(tmp_path_factory):
+    out = tmp_path_factory.mktemp("mean3d")
+    assert main(["cochlea", "import", str(MEAN), "--out", str(out / "mean.toml"), "--json"]) == 0
+    return out
+
+
+def test_cli_import_and_3d_insert(imported, capsys):
+    capsys.readouterr()
+    folder = imported
+    assert (
+        main(["design", str(folder / "mean.toml"), "--scale", "1", "--out", str(folder / "d")]) == 0
+    )
+    capsys.readouterr()
+    code = main(
+        [
+            "insert",
+            str(folder / "d" / "design.toml"),
+            "--anatomy",
+            str(folder / "mean.toml"),
+            "--rule",
+            "centred",
+            "--json",
+            "--export-3d",
+            str(folder / "stl"),
+        ]
+    )
+    assert code == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["clearance_3d_mm"] is not None and out["feasible_3d"] in (True, False)
+    assert out["binding_3d"]["part"] in ("modiolar", "lateral", "floor", "roof")
+    step = out["steps"][-1]
+    assert len(step["centreline_ccs_mm"]) == len(step["radius_mm"]) > 10
+    assert step["clearance_3d_mm"] >= out["clearance_3d_mm"]
+    # the exported carrier lies in the lumen, in the source's frame: its surface's
+    # smallest signed distance is the step's 3D clearance (to the mesh's chords)
+    lumen = load_anatomy_file(folder / "mean.toml").lumen
+    v, _, _ = read_surface(folder / "stl" / "step-10.stl")
+    d, _, _ = lumen.signed_distance(lumen.frame.to_ccs(v))
+    assert d.min() == pytest.approx(step["clearance_3d_mm"], abs=0.01)
+    manifest = json.loads((folder / "stl" / "manifest.json").read_text())
+    assert "step-10.stl" in manifest["files"]
+
+
+def test_cli_planar_insert_has_null_3d_keys(capsys):
+    assert main(["insert", "paper-curved", "--json", "--steps", "3"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["clearance_3d_mm"] is None and out["feasible_3d"] is None
+    assert all(
+        s["clearance_3d_mm"] is None and s["centreline_ccs_mm"] is None for s in out["steps"]
+    )
+    assert main(["insert", "paper-curved", "--steps", "3", "--plane-height", "0.1mm"]) == 2
+    assert "no 3D lumen" in capsys.readouterr().err
