@@ -62,6 +62,7 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
         plan_clearance_3d,
     )
     from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
+    from fluidrod.planning.out_of_plane import out_of_plane_response
     from fluidrod.planning.uncertainty import Robustness, Uncertainty, plan_robustness
     from fluidrod.planning.walls import WallTables
     from fluidrod.units import BAR, parse_quantity
@@ -78,6 +79,7 @@ _API = {
     "PlanClearance3D": "fluidrod.planning.clearance3d",
     "plan_clearance_3d": "fluidrod.planning.clearance3d",
     "best_insertion_plane": "fluidrod.planning.clearance3d",
+    "out_of_plane_response": "fluidrod.planning.out_of_plane",
     "design_carrier": "fluidrod.design.designer",
     "DesignResult": "fluidrod.design.designer",
     "plan_robustness": "fluidrod.planning.uncertainty",
@@ -197,6 +199,7 @@ __all__ = [
     "integrate_tangent",
     "load_anatomy_file",
     "load_design",
+    "out_of_plane_response",
     "parse_quantity",
     "plan_clearance_3d",
     "plan_insertion",

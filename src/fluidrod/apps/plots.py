@@ -70,7 +70,7 @@ def _panels(ax, count: int, width: float, height: float) -> tuple[Figure, Sequen
             raise InputError(f"ax: this figure has {count} panels; give {count} axes")
         return axes[0].figure, axes
     fig = figure(width, height)
-    return fig, list(fig.subplots(1, count))
+    return fig, list(np.atleast_1d(fig.subplots(1, count)))
 
 
 def _finish(fig: Figure, path: str | os.PathLike | None) -> Figure:

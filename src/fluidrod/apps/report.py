@@ -20,6 +20,7 @@ from fluidrod.io.designfile import builtin_synthesis, load_design, save_design
 from fluidrod.io.outputs import ensure_folder, write_manifest
 from fluidrod.io.tables import atomic_write_text, write_csv, write_json
 from fluidrod.model.rod import shape
+from fluidrod.planning.clearance3d import PlanClearance3D
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
 from fluidrod.planning.uncertainty import Robustness
 from fluidrod.planning.walls import WallTables
@@ -407,22 +408,73 @@ def _report(summary: dict) -> str:
 
 
 # --------------------------------------------------------------------------- a patient's design
+def _report_3d(check: PlanClearance3D) -> str:
+    """The design report's section on the 3D lumen."""
+    import math
+
+    p, d = check.plane, check.default_plane
+    c = check.clearance
+    verdict = (
+        "no 3D verdict: a step has no pressure"
+        if c is None
+        else (
+            f"{'clear' if check.feasible else 'NOT clear'} of the lumen in 3D at every step: "
+            f"smallest 3D clearance {c:.3f} mm (required {check.required_clearance:.3f} mm)"
+        )
+    )
+    lines = [
+        "",
+        "## In the 3D lumen",
+        "",
+        f"The carrier's bending plane passes through the stylet tip at z = {p.height:.3f} mm "
+        f"(1:1, along the modiolar axis), rolled {math.degrees(p.roll):.1f}° about the "
+        "trajectory"
+        + (
+            ""
+            if d is None
+            else f"; chosen for the largest smallest 3D clearance (the lumen's centre line "
+            f"there is at z = {d.height:.3f} mm)"
+        )
+        + f". The plan is {verdict}.",
+        "",
+        "| step | 3D clearance (mm) | binds at | s (mm) | depth (°) |",
+        "|---:|---:|:--|---:|---:|",
+    ]
+    for st in check.steps:
+        if st is None:
+            continue
+        lines.append(
+            f"| {st.step} | {st.clearance:.3f} | {st.binding} | {st.carrier_s:.3f} | "
+            f"{math.degrees(st.depth):.0f} |"
+        )
+    lines += [
+        "",
+        "The roof is the basilar membrane's side of the scala tympani. "
+        "![3D clearance](clearance3d.png)",
+        "",
+    ]
+    return "\n".join(lines)
+
+
 def write_design_folder(
     result: DesignResult,
     anatomy: Anatomy,
     anatomy_ref: str,
     out: str | Path,
     robustness: Robustness | None = None,
+    three_d: PlanClearance3D | None = None,
 ) -> dict[str, str]:
     """Write a designed carrier to ``out``: ``design.toml`` (its anatomy by path,
     relative to the folder, or by built-in name), ``plan.json``, ``plan.csv``,
     ``insertion.png``, ``report.md`` (with how likely the plan stays clear, where
-    ``robustness`` is given) and, last, ``manifest.json``. Returns the files with their
+    ``robustness`` is given; with its 3D clearance in the lumen and ``clearance3d.png``
+    where ``three_d`` is) and, last, ``manifest.json``. Returns the files with their
     descriptions."""
     from dataclasses import replace
 
     from fluidrod.anatomy.cochlea import is_builtin_anatomy
     from fluidrod.apps import plots
+    from fluidrod.planning.clearance3d import add_3d_keys
 
     folder = ensure_folder(out)
     reference = anatomy_ref if is_builtin_anatomy(anatomy_ref) else str(Path(anatomy_ref).resolve())
@@ -432,11 +484,12 @@ def write_design_folder(
     summary = result.to_dict()
     if robustness is not None:
         summary["robustness"] = robustness.to_dict()
-    write_json(folder / "plan.json", {**plan.to_dict(), "design_summary": summary})
+    plan_json = add_3d_keys(plan.to_dict(), three_d)
+    write_json(folder / "plan.json", {**plan_json, "design_summary": summary})
     header, rows = plan.csv_rows()
     write_csv(folder / "plan.csv", header, rows)
     plots.plot_insertion(plan, anatomy, folder / "insertion.png")
-    atomic_write_text(folder / "report.md", _design_report(result, robustness))
+    report = _design_report(result, robustness)
     files = {
         "design.toml": "the carrier (design file; its anatomy by path)",
         "plan.json": "the insertion plan (centred pressures) and the design summary",
@@ -444,6 +497,11 @@ def write_design_folder(
         "insertion.png": "the carrier at every step inside the walls",
         "report.md": "the design report",
     }
+    if three_d is not None:
+        plots.plot_clearance_3d(three_d, folder / "clearance3d.png")
+        files["clearance3d.png"] = "each step's 3D clearance along the carrier in the lumen"
+        report += _report_3d(three_d)
+    atomic_write_text(folder / "report.md", report)
     inputs = [] if is_builtin_anatomy(anatomy_ref) else [anatomy_ref]
     write_manifest(folder, files, inputs=inputs, extra={"what": "fluidrod design"})
     return files

@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -35,6 +36,7 @@ from fluidrod.planning.stylet import stylet_tip
 __all__ = [
     "PlanClearance3D",
     "StepClearance3D",
+    "add_3d_keys",
     "best_insertion_plane",
     "default_insertion_plane",
     "plan_clearance_3d",
@@ -103,8 +105,12 @@ class PlanClearance3D:
     scale: float
     steps: tuple[StepClearance3D | None, ...]
     default_plane: InsertionPlane | None = None
-    #: the unit normal (3,) of the carrier's bending plane in the CCS
+    #: the unit normal (3,) of the carrier's bending plane in the CCS: the image of the
+    #: planar frame's z axis (positive out-of-plane deflections point along it)
     plane_normal: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]), repr=False)
+    #: per step, the floor's and roof's contact forces where the step touches
+    #: (:func:`fluidrod.planning.out_of_plane.plan_out_of_plane_contact`), if computed
+    out_of_plane: tuple[Any, ...] | None = None
 
     @property
     def clearance(self) -> float | None:
@@ -155,7 +161,26 @@ class PlanClearance3D:
                 "carrier_s_mm": b.carrier_s,
                 "depth_deg": math.degrees(b.depth),
             },
-            "steps": [None if s is None else s.to_dict(with_centreline) for s in self.steps],
+            "steps": [
+                None if s is None else {**s.to_dict(with_centreline), **self._contact_dict(k)}
+                for k, s in enumerate(self.steps)
+            ],
+        }
+
+    def _contact_dict(self, k: int) -> dict:
+        if self.out_of_plane is None:
+            return {}
+        c = self.out_of_plane[k]
+        if c is None:
+            return {"out_of_plane_contact": None}
+        return {
+            "out_of_plane_contact": {
+                "fits_between_floor_and_roof": c.feasible,
+                "total_force_N": c.total_force,
+                "max_force_at_1to1_mN": 1e3 * c.max_force / self.scale**2,
+                "largest_deflection_mm": float(np.abs(c.w_mm).max()),
+                "contacts": c.contacts(self.scale),
+            }
         }
 
 
@@ -366,3 +391,22 @@ def best_insertion_plane(design: Design, anatomy: Anatomy, plan: InsertionPlan) 
     r = float(np.clip(res.x[1], -_ROLL_SPAN_DEG, _ROLL_SPAN_DEG))
     plane = InsertionPlane(default.height + h, math.radians(r))
     return _result(placed, lumen, pose, plane, plan, default)
+
+
+def add_3d_keys(plan: dict, check: PlanClearance3D | None) -> dict:
+    """A plan's JSON (:meth:`fluidrod.planning.insertion.InsertionPlan.to_dict`) with the
+    3D keys for the plan and per step: ``clearance_3d_mm``, ``feasible_3d``,
+    ``contact_free_3d``, ``binding_3d``, ``plane``; per step also ``centreline_ccs_mm``,
+    ``radius_mm`` (and ``out_of_plane_contact`` where computed). All null without a 3D
+    lumen (``check`` None): no guess."""
+    d = None if check is None else check.to_dict()
+    for key in ("clearance_3d_mm", "feasible_3d", "contact_free_3d", "binding_3d", "plane"):
+        plan[key] = None if d is None else d[key]
+    keys = ["clearance_3d_mm", "binding_3d", "centreline_ccs_mm", "radius_mm"]
+    if check is not None and check.out_of_plane is not None:
+        keys.append("out_of_plane_contact")
+    for k, step in enumerate(plan["steps"]):
+        s3 = None if d is None else d["steps"][k]
+        for key in keys:
+            step[key] = None if s3 is None else s3.get(key)
+    return plan

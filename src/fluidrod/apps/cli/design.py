@@ -115,11 +115,32 @@ def run(args: argparse.Namespace) -> int:
             p_contact_free_ci=list(ci["contact_free"]),
             uncertainty=robust.uncertainty.to_dict(),
         )
+    three_d = None
+    if anatomy.lumen is not None:
+        from fluidrod.planning.clearance3d import best_insertion_plane
+
+        three_d = best_insertion_plane(result.design, anatomy, result.plan)
+        d3 = three_d.to_dict(with_centreline=False)
+        summary.update(
+            clearance_3d_mm=d3["clearance_3d_mm"],
+            feasible_3d=d3["feasible_3d"],
+            contact_free_3d=d3["contact_free_3d"],
+            binding_3d=d3["binding_3d"],
+            plane=d3["plane"],
+        )
+    else:
+        summary.update(
+            clearance_3d_mm=None,
+            feasible_3d=None,
+            contact_free_3d=None,
+            binding_3d=None,
+            plane=None,
+        )
     summary["design_file"] = None
     if args.out:
         from fluidrod.apps.report import write_design_folder
 
-        files = write_design_folder(result, anatomy, args.anatomy, args.out, robust)
+        files = write_design_folder(result, anatomy, args.anatomy, args.out, robust, three_d)
         summary["design_file"] = str(Path(args.out) / "design.toml")
         summary["files"] = files
     if args.json:
@@ -147,8 +168,24 @@ def run(args: argparse.Namespace) -> int:
             from fluidrod.apps.report import robustness_sentence
 
             print("  " + robustness_sentence(robust, args.seed))
+        if three_d is not None:
+            import math
+
+            c, b, p = three_d.clearance, three_d.binding, three_d.plane
+            state = (
+                "no 3D verdict"
+                if c is None
+                else ("clear" if three_d.feasible else "NOT clear") + f" in 3D: smallest {c:.3g} mm"
+            )
+            where = (
+                "" if b is None else f" at step {b.step}, {b.binding}, {math.degrees(b.depth):.0f}°"
+            )
+            print(
+                f"  3D lumen: {state}{where}; bending plane at z = {p.height:.3f} mm (1:1), "
+                f"roll {math.degrees(p.roll):.1f}° (the largest smallest 3D clearance)"
+            )
         if args.out:
-            print(f"wrote {args.out}/ (design.toml, plan.json, plan.csv, report.md, insertion.png)")
+            print(f"wrote {args.out}/ ({', '.join(summary['files'])})")
     if args.strict and not result.feasible:
         return 3
     return 0

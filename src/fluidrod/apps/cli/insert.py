@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from fluidrod.apps.cli._common import count_in, is_terminal, load_design_argument, print_json
@@ -135,9 +136,9 @@ def run(args: argparse.Namespace) -> int:
         print(f"warning: {w}", file=sys.stderr)
     check = three_d(args, design, anatomy, plan)
     if args.json:
-        out = plan.to_dict(with_contour=args.contours)
-        add_3d(out, check)
-        print_json(out)
+        from fluidrod.planning.clearance3d import add_3d_keys
+
+        print_json(add_3d_keys(plan.to_dict(with_contour=args.contours), check))
     else:
         print(
             f"{design.name} ({design.kind}) in {plan.anatomy}: clearance "
@@ -211,18 +212,12 @@ def three_d(
         from fluidrod.io.export import export_plan_3d
 
         export_plan_3d(check, anatomy, args.export_3d)
+    if args.contact:
+        from fluidrod.planning.out_of_plane import plan_out_of_plane_contact
+
+        contacts = plan_out_of_plane_contact(design, anatomy, plan, check)
+        check = replace(check, out_of_plane=tuple(contacts))
     return check
-
-
-def add_3d(out: dict, check: PlanClearance3D | None) -> None:
-    """The 3D keys of ``insert --json``: for the plan and per step (null without a lumen)."""
-    d = None if check is None else check.to_dict()
-    for key in ("clearance_3d_mm", "feasible_3d", "contact_free_3d", "binding_3d", "plane"):
-        out[key] = None if d is None else d[key]
-    for k, step in enumerate(out["steps"]):
-        s3 = None if d is None else d["steps"][k]
-        for key in ("clearance_3d_mm", "binding_3d", "centreline_ccs_mm", "radius_mm"):
-            step[key] = None if s3 is None else s3[key]
 
 
 def print_3d(check: PlanClearance3D | None) -> None:
@@ -254,3 +249,14 @@ def print_3d(check: PlanClearance3D | None) -> None:
         "" if b is None else f", at step {b.step} on the {b.binding} ({math.degrees(b.depth):.0f}°)"
     )
     print(verdict + where)
+    if check.out_of_plane is None:
+        return
+    for st, contact in zip(check.steps, check.out_of_plane, strict=True):
+        if st is None or contact is None:
+            continue
+        fits = "" if contact.feasible else " (no room at some height: an in-plane wall binds)"
+        print(
+            f"  step {st.step}: out of plane, floor and roof push {contact.total_force:.4g} N in "
+            f"all, largest {1e3 * contact.max_force / check.scale**2:.3g} mN at 1:1, deflection "
+            f"up to {abs(contact.w_mm).max():.3g} mm{fits}"
+        )
