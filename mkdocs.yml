@@ -12,6 +12,7 @@ nav:
   - Getting started: index.md
   - The patient, step by step: patient.md
   - The model and our readings: model.md
+  - The cochlea in 3D: model3d.md
   - Calibration: calibration.md
   - Trials: trial.md
   - Glossary: glossary.md
@@ -25,6 +26,7 @@ nav:
       - Overview: benchmarks/README.md
       - Results: benchmarks/results.md
       - The design search: benchmarks/design_search.md
+      - The 3D lumen: benchmarks/lumen3d.md
       - Trials: benchmarks/trial.md
       - Calibration: benchmarks/calibration.md
       - Cross-check with PyElastica: benchmarks/crosscheck.md

@@ -76,3 +76,29 @@ def test_readme_patient_workflow_runs(tmp_path, monkeypatch):
     assert (tmp_path / "out" / "patient.toml").is_file()
     assert (tmp_path / "out" / "patient-carrier" / "manifest.json").is_file()
     assert (tmp_path / "out" / "patient-moulds" / "carrier.stl").stat().st_size > 1000
+
+
+def test_readme_3d_workflow_runs(tmp_path, monkeypatch, capsys):
+    """The README's 3D workflow (the mean scala tympani to a 3D-checked design)."""
+    import json
+    import shlex
+
+    block = re.search(r"A real cochlea in 3D.*?```sh\n(.*?)```", README, flags=re.S)
+    commands = [ln.strip() for ln in block.group(1).splitlines() if ln.strip()]
+    assert [c.split()[:2] for c in commands] == [
+        ["fluidrod", "cochlea"],
+        ["fluidrod", "design"],
+        ["fluidrod", "insert"],
+    ]
+    (tmp_path / "examples").symlink_to(ROOT / "examples")
+    monkeypatch.chdir(tmp_path)
+    for command in commands:
+        assert main(shlex.split(command)[1:]) == 0, command
+    capsys.readouterr()
+    assert (tmp_path / "out" / "mean.lumen.npz").is_file()
+    assert (tmp_path / "out" / "mean-stl" / "step-10.stl").is_file()
+    plan = json.loads((tmp_path / "out" / "mean-carrier" / "plan.json").read_text())
+    # what the README says: clear in 3D, about 0.16 mm at 1:1, and the roof or floor binds
+    assert plan["feasible_3d"] is True
+    assert 0.12 < plan["clearance_3d_mm"] < 0.2
+    assert plan["binding_3d"]["part"] in ("roof", "floor")

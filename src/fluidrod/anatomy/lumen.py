@@ -91,9 +91,10 @@ def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") 
             f"{what}: {int(np.sum(area <= 1e-14 * scale**2))} triangles have no area "
             "(repeated or collinear vertices); clean the mesh (e.g. 3D Slicer's Surface Toolbox)"
         )
-    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]).astype(np.int64)
     undirected = np.sort(directed, axis=1)
-    _, counts = np.unique(undirected, axis=0, return_counts=True)
+    n = np.int64(len(v))
+    _, counts = np.unique(undirected[:, 0] * n + undirected[:, 1], return_counts=True)
     if np.any(counts == 1):
         raise AnatomyError(
             f"{what}: not closed: {int(np.sum(counts == 1))} edges belong to one triangle only "
@@ -104,7 +105,7 @@ def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") 
             f"{what}: not a manifold: {int(np.sum(counts > 2))} edges are shared by more than "
             "two triangles"
         )
-    _, dcounts = np.unique(directed, axis=0, return_counts=True)
+    _, dcounts = np.unique(directed[:, 0] * n + directed[:, 1], return_counts=True)
     if np.any(dcounts > 1):
         raise AnatomyError(
             f"{what}: inconsistent orientation: {int(np.sum(dcounts > 1))} edges are run the "
