@@ -87,3 +87,23 @@ def test_contact_with_a_low_roof_is_the_cantilever_force():
     assert np.all(c.w_mm <= roof + 1e-9)
     free = out_of_plane_contact(s, s, 0 * s, 0 * s, EI, GJ, np.full(101, -1.0), np.full(101, 1.0))
     assert free.total_force == 0.0
+
+
+def test_bounded_quadratic_minimum_equals_bounded_least_squares():
+    """The active-set QP against scipy's BVLS on random positive definite problems."""
+    from scipy.optimize import lsq_linear
+
+    from fluidrod.planning.out_of_plane import _bounded_quadratic_minimum
+
+    rng = np.random.default_rng(1)
+    for _ in range(30):
+        n = int(rng.integers(3, 40))
+        a = rng.normal(size=(n, n))
+        k = a @ a.T + 0.1 * np.eye(n)
+        lo = rng.normal(size=n) - 0.5
+        hi = lo + rng.uniform(0.0, 2.0, n)
+        w = _bounded_quadratic_minimum(k, lo, hi)
+        ref = lsq_linear(
+            np.linalg.cholesky(k).T, np.zeros(n), bounds=(lo, hi), method="bvls", tol=1e-14
+        )
+        assert np.allclose(w, ref.x, atol=1e-7)

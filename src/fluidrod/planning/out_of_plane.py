@@ -24,7 +24,7 @@ Contact: the floor and the roof bound :math:`w` at every point between
 them along the plane's normal). The deflection with the least strain energy within the
 bounds is a convex quadratic programme in the deflections at the nodes,
 :math:`\min \tfrac12 w^T C^{-1} w`, :math:`w_{lo} \le w \le w_{hi}` (``C`` the nodes'
-compliance matrix), solved as a bounded least-squares problem; its multipliers
+compliance matrix), solved by a primal active-set method; its multipliers
 :math:`f = C^{-1} w` are the contact forces (N at the model's scale; positive up, from
 the floor). Valid while ``w`` stays small against the free length and the section's tilt
 small. Lengths in mm, forces in N, moduli in MPa.
@@ -235,6 +235,48 @@ class OutOfPlaneContact:
         )
 
 
+def _bounded_quadratic_minimum(K: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """The minimum of ``w K w / 2`` (``K`` symmetric positive definite) over
+    ``lo <= w <= hi``: a primal active-set method (Nocedal & Wright, Algorithm 16.3) from
+    the bounds nearest zero; each step solves the free nodes' system, moves as far as the
+    bounds allow, and frees the bound node whose multiplier has the wrong sign."""
+    n = len(K)
+    w = np.clip(0.0, lo, hi)
+    state = np.where(w == lo, -1, np.where(w == hi, 1, 0))  # -1 at lo, +1 at hi, 0 free
+    state[lo == hi] = -1
+    for _ in range(10 * n + 10):
+        free = state == 0
+        target = w.copy()
+        if free.any():
+            fixed = ~free
+            rhs = -K[np.ix_(free, fixed)] @ w[fixed]
+            target[free] = np.linalg.solve(K[np.ix_(free, free)], rhs)
+        step = target - w
+        if np.allclose(step, 0.0, atol=1e-14):
+            g = K @ w  # KKT: g = lambda_lo - lambda_hi, each >= 0
+            wrong = np.where(state == -1, -g, np.where(state == 1, g, 0.0))
+            wrong[lo == hi] = 0.0
+            k = int(np.argmax(wrong))
+            if wrong[k] <= 1e-12 * max(1.0, float(np.abs(g).max())):
+                return w
+            state[k] = 0
+            continue
+        # as far towards the target as the bounds allow
+        with np.errstate(divide="ignore", invalid="ignore"):
+            to_hi = np.where(free & (step > 0), (hi - w) / step, np.inf)
+            to_lo = np.where(free & (step < 0), (lo - w) / step, np.inf)
+        alpha = min(1.0, float(to_hi.min()), float(to_lo.min()))
+        w = w + alpha * step
+        if alpha < 1.0:
+            if to_hi.min() <= to_lo.min():
+                k = int(np.argmin(to_hi))
+                w[k], state[k] = hi[k], 1
+            else:
+                k = int(np.argmin(to_lo))
+                w[k], state[k] = lo[k], -1
+    raise RuntimeError("out-of-plane contact: the active-set method did not converge")
+
+
 def out_of_plane_contact(
     s: ArrayLike,
     x: ArrayLike,
@@ -248,8 +290,6 @@ def out_of_plane_contact(
     """The floor's and roof's contact forces (module docstring) on a planar path clamped
     at its start, its deflection bounded by ``lower <= w <= upper`` (mm) at its points
     (the clamp's point excepted)."""
-    from scipy.optimize import lsq_linear
-
     s = np.asarray(s, dtype=float)
     lo = np.asarray(lower, dtype=float)[1:]
     hi = np.asarray(upper, dtype=float)[1:]
@@ -265,9 +305,7 @@ def out_of_plane_contact(
         return OutOfPlaneContact(s, np.zeros(len(s)), np.zeros(len(s)), feasible)
     stiffness = np.linalg.inv(compliance)
     stiffness = 0.5 * (stiffness + stiffness.T)
-    chol = np.linalg.cholesky(stiffness)
-    fit = lsq_linear(chol.T, np.zeros(n), bounds=(lo_c, hi_c), method="bvls", tol=1e-12)
-    w = fit.x
+    w = _bounded_quadratic_minimum(stiffness, lo_c, hi_c)
     force = stiffness @ w
     # the forces of free nodes are round-off: zero them
     free = (w > lo_c + 1e-9) & (w < hi_c - 1e-9)
