@@ -404,3 +404,16 @@ def test_cli_planar_insert_has_null_3d_keys(capsys):
     )
     assert main(["insert", "paper-curved", "--steps", "3", "--plane-height", "0.1mm"]) == 2
     assert "no 3D lumen" in capsys.readouterr().err
+
+
+def test_wall_points_with_a_varying_z_are_refused(tmp_path):
+    """An x, y, z CSV is not flattened silently."""
+    from fluidrod.io.anatomy_file import read_wall_points
+
+    path = tmp_path / "xyz.csv"
+    path.write_text("x_mm,y_mm,z_mm\n0,0,0\n1,0,0.1\n2,0.1,0.3\n")
+    with pytest.raises(AnatomyError, match=r"z column that varies by 0\.3 mm"):
+        read_wall_points(path)
+    flat = tmp_path / "flat.csv"
+    flat.write_text("x_mm,y_mm,z_mm\n0,0,1\n1,0,1\n")
+    assert read_wall_points(flat).shape == (2, 2)

@@ -80,8 +80,20 @@ __all__ = [
 
 
 def read_wall_points(path: str | Path) -> np.ndarray:
-    """Wall points ``(N, 2)`` in mm from a CSV with columns ``x, y`` (unit in the header)."""
+    """Wall points ``(N, 2)`` in mm from a CSV with columns ``x, y`` (unit in the header).
+    A ``z`` column that is not constant is refused: the walls are read in a plane, and
+    dropping z silently would flatten a 3D segmentation."""
     cols = read_columns(path, ["x", "y"], length_columns=["x", "y"])
+    try:
+        z = read_columns(path, ["z"], length_columns=["z"])["z"]
+    except InputError:
+        z = None
+    if z is not None and z.size and float(np.ptp(z)) > 1e-9:
+        raise AnatomyError(
+            f"{path}: the points have a z column that varies by {float(np.ptp(z)):.3g} mm; "
+            "walls are read in a plane: import the 3D surface with `fluidrod cochlea import` "
+            "(or project the points onto the plane of the basal turn first)"
+        )
     return np.column_stack([cols["x"], cols["y"]])
 
 
