@@ -160,9 +160,7 @@ def _axis(design: Design, tolerance: float) -> Axis:
     sh = shape(g, design.material, [0.0], intervals=n)
     theta = sh.theta[0]
     normal = np.column_stack([-np.sin(theta), np.cos(theta)])
-    fibre = sh.fibre(0)
-    centre = fibre - g.fibre_side * g.fibre_offset * normal
-    return Axis(sh.s, centre, normal, sh.radius, fibre)
+    return Axis(sh.s, sh.axis(0), normal, sh.radius, sh.fibre(0))
 
 
 def _around(radius: float, tolerance: float) -> int:

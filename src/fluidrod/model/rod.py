@@ -260,6 +260,15 @@ class Shape:
         """Fibre points ``(N, 2)`` (mm) at pressure number ``index``."""
         return np.column_stack([self.x[index], self.y[index]])
 
+    def axis(self, index: int = 0) -> FloatArray:
+        """The rod's axis ``(N, 2)`` (mm) at pressure number ``index``: the fibre moved
+        ``h`` away from its side, ``fibre - sigma h n`` (n the fibre's left normal)."""
+        shift = self.fibre_side * self.fibre_offset
+        theta = self.theta[index]
+        return np.column_stack(
+            [self.x[index] + shift * np.sin(theta), self.y[index] - shift * np.cos(theta)]
+        )
+
     def sides(self) -> tuple[FloatArray, FloatArray]:
         """Outer contour of the rod in the plane, left and right side, each ``(P, N, 2)`` (mm).
 

@@ -233,9 +233,7 @@ def _placed(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> _Placed:
             origin=tip,
             direction=direction,
         )
-        theta = sh.theta[0]
-        shift = sh.fibre_side * sh.fibre_offset
-        axis = np.column_stack([sh.x[0] + shift * np.sin(theta), sh.y[0] - shift * np.cos(theta)])
+        axis = sh.axis(0)
         # the axis between the quadrature's points: a polyline at most 0.1 mm (1:1)
         # apart, whose chord error at the carrier's curvatures (below 1/0.7 mm) is under 2 um
         n = max(math.ceil(st.free_length / scale / _AXIS_SPACING), 2) + 1

@@ -161,14 +161,11 @@ def _free_part_path(
     if not (0 < free_length <= g.length):
         raise InputError(f"free_length: {free_length!r} mm; expected 0 < Lf <= {g.length:g} mm")
     sh = shape(g, material, pressure, free_length, tolerance=1e-6)
-    theta = sh.theta[0]
-    shift = sh.fibre_side * sh.fibre_offset
-    x = sh.x[0] + shift * np.sin(theta)
-    y = sh.y[0] - shift * np.cos(theta)
+    axis = sh.axis(0)
     n = max(math.ceil(free_length / (spacing or free_length / 400)), 50) + 1
     s = np.linspace(0.0, free_length, n)
-    x, y = np.interp(s, sh.s, x), np.interp(s, sh.s, y)
-    theta = np.interp(s, sh.s, np.unwrap(theta))
+    x, y = np.interp(s, sh.s, axis[:, 0]), np.interp(s, sh.s, axis[:, 1])
+    theta = np.interp(s, sh.s, np.unwrap(sh.theta[0]))
     r = np.interp(s, sh.s, sh.radius)
     modulus = float(np.atleast_1d(material.modulus(pressure))[0])
     inertia = math.pi / 4.0 * (r**4 - g.cavity_radius**4)
