@@ -43,6 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 from fluidrod.errors import AnatomyError
 
 if TYPE_CHECKING:
+    from scipy.sparse import csr_matrix
     from scipy.spatial import cKDTree
 
 __all__ = [
@@ -69,9 +70,9 @@ _NEAREST = 16
 
 
 # --------------------------------------------------------------------------- checks
-def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") -> list[str]:
+def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") -> None:
     """Check that a triangulation is one closed, consistently oriented tube with outward
-    normals; raise :class:`AnatomyError` naming what is wrong. Returns notes."""
+    normals; raise :class:`AnatomyError` naming what is wrong."""
     v = np.asarray(vertices, dtype=float)
     f = np.asarray(faces)
     if v.ndim != 2 or v.shape[1] != 3 or f.ndim != 2 or f.shape[1] != 3 or len(f) < 4:
@@ -91,7 +92,7 @@ def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") 
             f"{what}: {int(np.sum(area <= 1e-14 * scale**2))} triangles have no area "
             "(repeated or collinear vertices); clean the mesh (e.g. 3D Slicer's Surface Toolbox)"
         )
-    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]).astype(np.int64)
+    directed = _edges(f).astype(np.int64)
     undirected = np.sort(directed, axis=1)
     n = np.int64(len(v))
     _, counts = np.unique(undirected[:, 0] * n + undirected[:, 1], return_counts=True)
@@ -116,7 +117,6 @@ def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") 
         raise AnatomyError(
             f"{what}: {bodies} separate bodies; expected one tube (the scala tympani alone)"
         )
-    notes: list[str] = []
     if _signed_volume(v, f) <= 0:
         raise AnatomyError(
             f"{what}: the faces point inwards (negative enclosed volume); flip the normals"
@@ -127,7 +127,22 @@ def check_surface(vertices: ArrayLike, faces: ArrayLike, what: str = "surface") 
             f"{what}: not one tube: its genus is {(2 - euler) // 2} (a tube closed at both ends "
             "has none)"
         )
-    return notes
+
+
+def _edges(faces: NDArray) -> NDArray[np.intp]:
+    """Each triangle's three edges, run the way its vertices go: (3 M, 2), the edges
+    from vertex 0 of every face first, then from vertex 1, then from vertex 2."""
+    return np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]])
+
+
+def _edge_graph(n: int, faces: NDArray, weights: FloatArray | None = None) -> csr_matrix:
+    """The surface's edges as a sparse graph over its ``n`` vertices (CSR; weights 1 or
+    the ones given per edge of :func:`_edges`)."""
+    from scipy.sparse import coo_matrix
+
+    e = _edges(faces)
+    w = np.ones(len(e)) if weights is None else weights
+    return coo_matrix((w, (e[:, 0], e[:, 1])), shape=(n, n)).tocsr()
 
 
 def _face_areas(v: FloatArray, f: NDArray) -> FloatArray:
@@ -140,13 +155,9 @@ def _signed_volume(v: FloatArray, f: NDArray) -> float:
 
 
 def _component_count(n: int, f: NDArray) -> int:
-    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    rows = np.concatenate([f[:, 0], f[:, 1], f[:, 2]])
-    cols = np.concatenate([f[:, 1], f[:, 2], f[:, 0]])
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n))
-    count, _ = connected_components(graph, directed=False)
+    count, _ = connected_components(_edge_graph(n, f), directed=False)
     return int(count)
 
 
@@ -203,40 +214,28 @@ def _unwrapped_angles(points: FloatArray, faces: NDArray) -> FloatArray:
     """The angle (rad) of each vertex about the z axis, continuous over the surface
     (unwrapped along a spanning tree of its edges). Raises if the axis passes through the
     surface (then no continuous angle exists)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import breadth_first_order
+    from scipy.sparse.csgraph import breadth_first_order, dijkstra
 
     n = len(points)
     alpha = np.arctan2(points[:, 1], points[:, 0])
-    rows = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
-    cols = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
-    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n, n)).tocsr()
-    order, parent = breadth_first_order(graph, 0, directed=False, return_predecessors=True)
+    graph = _edge_graph(n, faces)
+    _, parent = breadth_first_order(graph, 0, directed=False, return_predecessors=True)
     phi = alpha.copy()
-    # a vertex's angle is its parent's plus the wrapped difference; in BFS order the parent
-    # is always done first, so a pass over the levels suffices (vectorised by level)
-    depth = np.zeros(n, dtype=np.intp)
-    for i in order[1:]:
-        depth[i] = depth[parent[i]] + 1
+    # a vertex's angle is its BFS parent's plus the wrapped difference; the parent lies one
+    # level (hop) nearer the root, so a pass over the levels suffices (vectorised by level)
+    depth = dijkstra(graph, directed=False, indices=0, unweighted=True).astype(np.intp)
     for level in range(1, int(depth.max()) + 1):
         idx = np.flatnonzero(depth == level)
         p = parent[idx]
         phi[idx] = phi[p] + np.angle(np.exp(1j * (alpha[idx] - alpha[p])))
-    jump = np.abs(phi[rows] - phi[cols])
+    e = _edges(faces)
+    jump = np.abs(phi[e[:, 0]] - phi[e[:, 1]])
     if np.any(jump > math.pi / 2):
         raise AnatomyError(
             "surface: the modiolar axis passes through the lumen (no continuous angle about "
             "it); give the file in the CCS (--frame ccs) or check the segmentation"
         )
     return phi
-
-
-@dataclass(frozen=True)
-class _Spiral:
-    """The centre line in a candidate frame, for the frame's fit."""
-
-    theta: FloatArray
-    points: FloatArray
 
 
 def _polyfit_residual(t: FloatArray, y: FloatArray, degree: int = 3) -> FloatArray:
@@ -272,13 +271,10 @@ def _rough_centre_line(v: FloatArray, faces: NDArray, count: int = 200) -> Float
     """An ordered rough centre line of a tube (mm), found without an axis: the centroids
     of the vertices in bands of equal geodesic distance (along the edges) from one end
     of it (the vertex farthest from another, twice)."""
-    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import dijkstra
 
-    rows = np.concatenate([faces[:, 0], faces[:, 1], faces[:, 2]])
-    cols = np.concatenate([faces[:, 1], faces[:, 2], faces[:, 0]])
-    length = np.linalg.norm(v[rows] - v[cols], axis=1)
-    graph = coo_matrix((length, (rows, cols)), shape=(len(v), len(v))).tocsr()
+    e = _edges(faces)
+    graph = _edge_graph(len(v), faces, np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1))
     first = dijkstra(graph, directed=False, indices=0)
     end = int(np.argmax(first))
     along = dijkstra(graph, directed=False, indices=end)
@@ -662,22 +658,24 @@ class Lumen:
         r = prof[key]
         return np.column_stack([r * np.cos(a), r * np.sin(a), prof["z_mm"]])
 
+    def _arc_length(self, which: str) -> FloatArray:
+        """Length (mm) along a wall or the centre line at each row of the profile."""
+        p = self.wall_points(which)
+        return np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+
     def duct_length(self, which: str = "lateral") -> float:
         """Length (mm) of the lateral wall (``"lateral"``) or the centre line (``"centre"``)
         from the round window to the deepest section."""
-        p = self.wall_points(which)
-        return float(np.linalg.norm(np.diff(p, axis=0), axis=1).sum())
+        return float(self._arc_length(which)[-1])
 
     def depth_at_length(self, length: ArrayLike, which: str = "lateral") -> FloatArray:
         """Angular depth (rad) reached at a length (mm) along a wall or the centre line."""
-        p = self.wall_points(which)
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        s = self._arc_length(which)
         return np.interp(np.asarray(length, dtype=float), s, self.profile["theta_rad"])
 
     def length_at_depth(self, theta: ArrayLike, which: str = "lateral") -> FloatArray:
         """Length (mm) along a wall or the centre line to an angular depth (rad)."""
-        p = self.wall_points(which)
-        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(p, axis=0), axis=1))])
+        s = self._arc_length(which)
         return np.interp(np.asarray(theta, dtype=float), self.profile["theta_rad"], s)
 
     def point_depth(self, points: ArrayLike) -> FloatArray:
@@ -730,8 +728,7 @@ class Lumen:
             np.add.at(vn, f[:, k], ang[:, None] * n)
         vn /= np.linalg.norm(vn, axis=1, keepdims=True)
         m = len(f)
-        edges = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
-        key = np.sort(edges, axis=1)
+        key = np.sort(_edges(f), axis=1)
         _, inverse = np.unique(key, axis=0, return_inverse=True)
         inverse = inverse.ravel()
         owner = np.tile(np.arange(m), 3)
