@@ -38,8 +38,9 @@ __all__ = [
     "StepClearance3D",
     "add_3d_keys",
     "best_insertion_plane",
-    "default_insertion_plane",
+    "lumen_of",
     "plan_clearance_3d",
+    "stylet_placement",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -195,7 +196,9 @@ class _Placed:
     scale: float
 
 
-def _lumen_of(anatomy: Anatomy) -> tuple[Lumen, PlanarPose]:
+def lumen_of(anatomy: Anatomy) -> tuple[Lumen, PlanarPose]:
+    """An anatomy's lumen and its planar walls' pose in the CCS, or an error naming the
+    anatomy that has none."""
     if anatomy.lumen is None or anatomy.lumen_pose is None:
         raise InputError(
             f"anatomy {anatomy.name!r} has no 3D lumen (import one: fluidrod cochlea import)"
@@ -211,13 +214,21 @@ def _step_pressure(step: object) -> float | None:
     return None
 
 
-def _placed(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> _Placed:
+def stylet_placement(
+    design: Design, anatomy: Anatomy, plan: InsertionPlan
+) -> tuple[tuple[float, float], float, float]:
+    """A plan's stylet tip (mm, in the anatomy frame at the plan's scale), the clamp's
+    angle (rad) and the plan's scale."""
     anat = anatomy.at_scale(design.scale)
     offset = plan.offset if plan.offset is not None else design.target_offset
     if offset is None:
         raise InputError("plan_clearance_3d: the plan has no offset")
     tip, direction = stylet_tip(anat, offset, plan.stylet_position)
-    scale = anat.scale
+    return tip, direction, anat.scale
+
+
+def _placed(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> _Placed:
+    tip, direction, scale = stylet_placement(design, anatomy, plan)
     steps: list[tuple[int, float, FloatArray, FloatArray, FloatArray] | None] = []
     for st in plan.steps:
         p = _step_pressure(st)
@@ -293,17 +304,9 @@ def _step_clearances(
     return [None if item is None else results[item[0]] for item in placed.steps]
 
 
-def default_insertion_plane(
-    design: Design, anatomy: Anatomy, plan: InsertionPlan
-) -> InsertionPlane:
+def _plane_at_tip(lumen: Lumen, pose: PlanarPose, placed: _Placed) -> InsertionPlane:
     """The plane through the stylet tip at the height of the lumen's centre line there
     (the nearest centre-line point of the first half turn), not rolled."""
-    lumen, pose = _lumen_of(anatomy)
-    placed = _placed(design, anatomy, plan)
-    return _plane_at_tip(lumen, pose, placed)
-
-
-def _plane_at_tip(lumen: Lumen, pose: PlanarPose, placed: _Placed) -> InsertionPlane:
     tip = pose.to_ccs_xy(np.asarray(placed.tip))
     prof = lumen.profile
     half = prof["theta_rad"] <= math.pi
@@ -317,13 +320,16 @@ def plan_clearance_3d(
     anatomy: Anatomy,
     plan: InsertionPlan,
     plane: InsertionPlane | None = None,
+    roll: float = 0.0,
 ) -> PlanClearance3D:
     """The 3D clearance of every step of ``plan`` (module docstring) with its carrier in
-    ``plane`` (default :func:`default_insertion_plane`); the anatomy must carry a lumen."""
-    lumen, pose = _lumen_of(anatomy)
+    ``plane``; by default the plane through the stylet tip at the height of the lumen's
+    centre line there (``default_plane`` of the result), rolled by ``roll`` (rad). The
+    anatomy must carry a lumen."""
+    lumen, pose = lumen_of(anatomy)
     placed = _placed(design, anatomy, plan)
     default = _plane_at_tip(lumen, pose, placed)
-    chosen = default if plane is None else plane
+    chosen = InsertionPlane(default.height, roll) if plane is None else plane
     return _result(placed, lumen, pose, chosen, plan, default)
 
 
@@ -355,7 +361,7 @@ def best_insertion_plane(design: Design, anatomy: Anatomy, plan: InsertionPlan) 
     then the plan's exact 3D clearance in the plane found, on all points."""
     from scipy.optimize import minimize
 
-    lumen, pose = _lumen_of(anatomy)
+    lumen, pose = lumen_of(anatomy)
     placed = _placed(design, anatomy, plan)
     default = _plane_at_tip(lumen, pose, placed)
     if all(item is None for item in placed.steps):

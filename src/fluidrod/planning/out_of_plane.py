@@ -39,9 +39,13 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fluidrod.anatomy.cochlea import Anatomy
+from fluidrod.anatomy.lumen import place_in_plane
 from fluidrod.errors import InputError
 from fluidrod.model.design import Design
 from fluidrod.model.rod import shape
+from fluidrod.planning.clearance3d import PlanClearance3D, lumen_of, stylet_placement
+from fluidrod.planning.insertion import InsertionPlan
 
 __all__ = [
     "OutOfPlaneContact",
@@ -336,7 +340,7 @@ def _bounds(g: FloatArray, t: FloatArray) -> tuple[float, float, bool]:
 
 
 def plan_out_of_plane_contact(
-    design: Design, anatomy: object, plan: object, check: object
+    design: Design, anatomy: Anatomy, plan: InsertionPlan, check: PlanClearance3D
 ) -> list[OutOfPlaneContact | None]:
     """For each step of a plan whose 3D clearance (``check``,
     :func:`fluidrod.planning.clearance3d.plan_clearance_3d`) is negative, the floor's and
@@ -344,26 +348,23 @@ def plan_out_of_plane_contact(
     steps. The bounds are where the tube touches the lumen moving along the plane's
     normal (within 1.5 mm at 1:1); where it touches at every height (an in-plane wall)
     the step's contact is marked not ``feasible``."""
-    from fluidrod.anatomy.lumen import place_in_plane
-    from fluidrod.planning.clearance3d import _lumen_of, _placed
-
-    lumen, pose = _lumen_of(anatomy)  # type: ignore[arg-type]
-    placed = _placed(design, anatomy, plan)  # type: ignore[arg-type]
-    scale = placed.scale
-    normal = check.plane_normal  # type: ignore[attr-defined]
+    lumen, pose = lumen_of(anatomy)
+    tip, direction, scale = stylet_placement(design, anatomy, plan)
+    tip_1to1 = (tip[0] / scale, tip[1] / scale)
+    normal = check.plane_normal
     up = 1.0 if normal[2] >= 0 else -1.0
-    c, sn = math.cos(placed.direction), math.sin(placed.direction)
+    c, sn = math.cos(direction), math.sin(direction)
     t = np.linspace(-_REACH, _REACH, 61)
     out: list[OutOfPlaneContact | None] = []
-    for st, c3 in zip(plan.steps, check.steps, strict=True):  # type: ignore[attr-defined]
+    for st, c3 in zip(plan.steps, check.steps, strict=True):
         if c3 is None or c3.clearance >= 0.0:
             out.append(None)
             continue
         s, x, y, theta, ei, gj, r = _free_part_path(
             design, st.free_length, c3.pressure, spacing=0.1 * scale
         )
-        xy = np.column_stack([c * x - sn * y, sn * x + c * y]) / scale + placed.tip
-        centre = place_in_plane(xy, pose, placed.tip, placed.direction, check.plane)  # type: ignore[attr-defined]
+        xy = np.column_stack([c * x - sn * y, sn * x + c * y]) / scale + tip_1to1
+        centre = place_in_plane(xy, pose, tip_1to1, direction, check.plane)
         pts = centre[:, None, :] + t[None, :, None] * normal
         tube = lumen.smallest_clearance(
             pts.reshape(-1, 3), np.repeat(r / scale, len(t)), exact=False

@@ -178,8 +178,8 @@ def three_d(
 ) -> PlanClearance3D | None:
     """The plan's 3D clearance where the anatomy has a lumen (None otherwise; the 3D
     options are refused without one), and its STL files with ``--export-3d``."""
-    asked = args.plane_height is not None or args.best_plane or args.export_3d
-    asked = asked or parse_angle(args.plane_roll, "--plane-roll") != 0.0
+    roll = parse_angle(args.plane_roll, "--plane-roll")
+    asked = args.plane_height is not None or args.best_plane or args.export_3d or roll != 0.0
     if anatomy.lumen is None:
         if asked:
             raise InputError(
@@ -188,26 +188,18 @@ def three_d(
             )
         return None
     from fluidrod.anatomy.lumen import InsertionPlane
-    from fluidrod.planning.clearance3d import (
-        best_insertion_plane,
-        default_insertion_plane,
-        plan_clearance_3d,
-    )
+    from fluidrod.planning.clearance3d import best_insertion_plane, plan_clearance_3d
 
-    roll = parse_angle(args.plane_roll, "--plane-roll")
     if args.best_plane:
         if args.plane_height is not None or roll != 0.0:
             raise InputError("--best-plane: chooses the height and roll; give neither")
         check = best_insertion_plane(design, anatomy, plan)
     else:
-        plane = default_insertion_plane(design, anatomy, plan)
+        plane = None
         if args.plane_height is not None:
-            plane = InsertionPlane(
-                parse_quantity(args.plane_height, "length", "--plane-height"), roll
-            )
-        else:
-            plane = InsertionPlane(plane.height, roll)
-        check = plan_clearance_3d(design, anatomy, plan, plane)
+            height = parse_quantity(args.plane_height, "length", "--plane-height")
+            plane = InsertionPlane(height, roll)
+        check = plan_clearance_3d(design, anatomy, plan, plane, roll=roll)
     if args.export_3d:
         from fluidrod.io.export import export_plan_3d
 
