@@ -27,7 +27,7 @@ from fluidrod.anatomy.wallfit import anatomy_from_points
 from fluidrod.apps.cli import main
 from fluidrod.errors import AnatomyError
 from fluidrod.io.anatomy_file import load_anatomy_file, save_anatomy
-from fluidrod.io.lumen_file import import_cochlea, read_surface, write_stl
+from fluidrod.io.lumen_file import import_cochlea, read_surface
 from fluidrod.numerics.curves import crossings, first_crossing
 from fluidrod.planning.clearance3d import plan_clearance_3d
 from fluidrod.units import parse_angle
@@ -158,6 +158,14 @@ def test_frame_ccs_refuses_an_origin_off_the_axis():
 
 
 # --------------------------------------------------------------------------- surfaces
+def _write_stl(path: Path, vertices: np.ndarray, faces: np.ndarray) -> Path:
+    """A binary STL, written with trimesh (as fluidrod's exports are)."""
+    import trimesh
+
+    trimesh.Trimesh(vertices, faces, process=False).export(path, file_type="stl")
+    return path
+
+
 def _box_tube():
     """A small closed tube (a box), outward faces."""
     import trimesh
@@ -191,7 +199,7 @@ def test_surface_checks_name_what_is_wrong():
 
 def test_surface_units_are_checked(tmp_path, mean_surface):
     v, f, _ = mean_surface
-    path = write_stl(tmp_path / "metres.stl", v / 1000.0, f)
+    path = _write_stl(tmp_path / "metres.stl", v / 1000.0, f)
     with pytest.raises(AnatomyError, match="looks like m: give --units m"):
         read_surface(path)
     _, _, mm = read_surface(path, "m")
@@ -204,7 +212,7 @@ def test_surface_units_are_checked(tmp_path, mean_surface):
 
 def test_stl_round_trip(tmp_path, mean_surface):
     v, f, _ = mean_surface
-    path = write_stl(tmp_path / "copy.stl", v, f)
+    path = _write_stl(tmp_path / "copy.stl", v, f)
     v2, f2, _ = read_surface(path)
     assert len(f2) == len(f)
     assert np.allclose(np.sort(v2, axis=0), np.sort(v, axis=0), atol=1e-5)  # float32 in STL

@@ -36,7 +36,6 @@ __all__ = [
     "load_lumen",
     "read_surface",
     "save_lumen",
-    "write_stl",
 ]
 
 #: Surface files read by :func:`read_surface`.
@@ -128,23 +127,6 @@ def load_lumen(path: str | Path) -> Lumen:
         float(arrays["mm_per_unit"]),
     )
     return Lumen.in_ccs(arrays["vertices_mm"].astype(float), arrays["faces"].astype(np.intp), frame)
-
-
-def write_stl(
-    path: str | Path, vertices: np.ndarray, faces: np.ndarray, name: str = "fluidrod"
-) -> Path:
-    """A binary STL of a triangulation (vertices (N, 3) in the file's unit), atomically."""
-    v = np.asarray(vertices, dtype=np.float64)
-    f = np.asarray(faces, dtype=np.intp)
-    tri = v[f]
-    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    length = np.linalg.norm(normal, axis=1, keepdims=True)
-    normal = np.divide(normal, length, out=np.zeros_like(normal), where=length > 0)
-    record = np.zeros(len(f), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
-    record["n"] = normal
-    record["v"] = tri
-    header = name.encode("ascii", "replace")[:80].ljust(80, b" ")
-    return atomic_write(path, header + np.uint32(len(f)).tobytes() + record.tobytes())
 
 
 def import_cochlea(
