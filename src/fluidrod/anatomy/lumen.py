@@ -1040,12 +1040,14 @@ def lumen_from_surface(
     *,
     mm_per_unit: float = 1.0,
     frame: CochlearFrame | None = None,
+    what: str = "surface",
 ) -> Lumen:
-    """A :class:`Lumen` from a checked closed surface (:func:`check_surface`) in source
-    units; its CCS found (:func:`find_frame`) unless ``frame`` gives it."""
+    """A :class:`Lumen` from a closed surface in source units, checked
+    (:func:`check_surface`; errors name ``what``); its CCS found (:func:`find_frame`)
+    unless ``frame`` gives it."""
     v = np.asarray(vertices, dtype=float)
     f = np.asarray(faces, dtype=np.intp)
-    check_surface(v, f)
+    check_surface(v, f, what)
     if frame is None:
         frame = find_frame(v, f, mm_per_unit)
     return Lumen.in_ccs(frame.to_ccs(v), f, frame)

@@ -143,29 +143,26 @@ def import_cochlea(
     modiolar axis through its origin), and its planar walls taken from the lumen
     (:func:`fluidrod.anatomy.lumen_anatomy.anatomy_from_lumen`; ``tolerance`` mm,
     ``depth`` rad). The source's name, SHA-256, unit and frame are recorded."""
-    from fluidrod.anatomy.lumen import check_surface, find_frame
+    from fluidrod.anatomy.lumen import lumen_from_surface
     from fluidrod.anatomy.lumen_anatomy import anatomy_from_lumen
     from fluidrod.io.anatomy_file import file_sha256
 
     p = Path(path)
     vertices, faces, mm = read_surface(p, units)
     what = p.name
-    check_surface(vertices, faces, what)
-    if frame == "found":
-        ccs = find_frame(vertices, faces, mm)
-    elif frame == "ccs":
-        ccs = CochlearFrame(np.eye(3), np.zeros(3), mm)
-    else:
+    if frame not in ("found", "ccs"):
         raise InputError(f"--frame: {frame!r}; expected 'found' or 'ccs'")
+    given = CochlearFrame(np.eye(3), np.zeros(3), mm) if frame == "ccs" else None
     try:
-        lumen = Lumen.in_ccs(ccs.to_ccs(vertices), faces, ccs)
+        lumen = lumen_from_surface(vertices, faces, mm_per_unit=mm, frame=given, what=what)
     except AnatomyError as exc:
-        if frame == "ccs":
+        if given is not None and "modiolar axis passes" in str(exc):
             raise AnatomyError(
                 f"{what}: its z axis through its origin is not the modiolar axis ({exc}); "
                 "import without --frame ccs to find the axis"
             ) from None
         raise
+    ccs = lumen.frame
     source = {
         "file": p.name,
         "sha256": file_sha256(p),
