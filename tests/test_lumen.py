@@ -227,6 +227,14 @@ def test_anatomy_file_round_trip_with_its_lumen(tmp_path, mean_anatomy):
     assert np.allclose(back.inner.points, mean_anatomy.inner.points)
     text = path.read_text()
     assert "[lumen.profile]" in text and "duct_length_lateral_mm" in text
+    # written again, the file says the same
+    again = save_anatomy(back, tmp_path / "again.toml").read_text()
+
+    def strip(text: str) -> list[str]:
+        skip = ("command", "file", "sha256")
+        return [ln for ln in text.splitlines() if not ln.startswith(skip)]
+
+    assert strip(again) == strip(text)
     sidecar = tmp_path / "mean.lumen.npz"
     data = bytearray(sidecar.read_bytes())
     data[len(data) // 2] ^= 0xFF

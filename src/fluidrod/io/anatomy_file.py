@@ -268,8 +268,13 @@ def _with_lumen(anat: Anatomy, table: dict, base: Path) -> Anatomy:
         raise AnatomyError("[lumen.planar_pose]: expected finite numbers and mirrored = true/false")
     extra = dict(anat.extra)
     extra["lumen_source"] = {
-        k: v for k, v in table.items() if k not in ("planar_pose", "profile", "file", "sha256")
+        k: v
+        for k, v in table.items()
+        if k not in ("planar_pose", "profile", "summary", "file", "sha256")
     }
+    summary = table.get("summary")
+    if isinstance(summary, dict) and isinstance(summary.get("planar_walls"), str):
+        extra["planar_walls"] = summary["planar_walls"]
     return replace(
         anat,
         lumen=load_lumen(path),
@@ -567,7 +572,10 @@ def anatomy_to_toml(
         ):
             if key in fit:
                 lines.append(f"{key} = {_scalar(fit[key])}")
-        pose = fit.get("pose", {})
+        # a fit's record read back from a file has its pose's keys at its own level
+        pose = fit.get("pose") or {
+            k: fit[k] for k in ("rotation_rad", "translation_mm", "mirrored") if k in fit
+        }
         for key, value in pose.items():
             lines.append(f"{key} = {_scalar(value)}")
     sources = anatomy.extra.get("sources") or {}
