@@ -34,11 +34,13 @@ from fluidrod.planning.insertion import InsertionPlan
 from fluidrod.planning.stylet import stylet_tip
 
 __all__ = [
+    "PLAN_3D_KEYS",
     "PlanClearance3D",
     "StepClearance3D",
     "add_3d_keys",
     "best_insertion_plane",
     "lumen_of",
+    "plan_3d_keys",
     "plan_clearance_3d",
     "stylet_placement",
 ]
@@ -397,6 +399,16 @@ def best_insertion_plane(design: Design, anatomy: Anatomy, plan: InsertionPlan) 
     return _result(placed, lumen, pose, plane, plan, default)
 
 
+#: the 3D keys of a whole plan (JSON)
+PLAN_3D_KEYS = ("clearance_3d_mm", "feasible_3d", "contact_free_3d", "binding_3d", "plane")
+
+
+def plan_3d_keys(check: PlanClearance3D | None) -> dict:
+    """The plan-level 3D keys (:data:`PLAN_3D_KEYS`), all null without a 3D lumen."""
+    d = {} if check is None else check.to_dict(with_centreline=False)
+    return {key: d.get(key) for key in PLAN_3D_KEYS}
+
+
 def add_3d_keys(plan: dict, check: PlanClearance3D | None) -> dict:
     """A plan's JSON (:meth:`fluidrod.planning.insertion.InsertionPlan.to_dict`) with the
     3D keys for the plan and per step: ``clearance_3d_mm``, ``feasible_3d``,
@@ -404,8 +416,7 @@ def add_3d_keys(plan: dict, check: PlanClearance3D | None) -> dict:
     ``radius_mm`` (and ``out_of_plane_contact`` where computed). All null without a 3D
     lumen (``check`` None): no guess."""
     d = None if check is None else check.to_dict()
-    for key in ("clearance_3d_mm", "feasible_3d", "contact_free_3d", "binding_3d", "plane"):
-        plan[key] = None if d is None else d[key]
+    plan.update({key: None if d is None else d[key] for key in PLAN_3D_KEYS})
     keys = ["clearance_3d_mm", "binding_3d", "centreline_ccs_mm", "radius_mm"]
     if check is not None and check.out_of_plane is not None:
         keys.append("out_of_plane_contact")

@@ -120,22 +120,9 @@ def run(args: argparse.Namespace) -> int:
         from fluidrod.planning.clearance3d import best_insertion_plane
 
         three_d = best_insertion_plane(result.design, anatomy, result.plan)
-        d3 = three_d.to_dict(with_centreline=False)
-        summary.update(
-            clearance_3d_mm=d3["clearance_3d_mm"],
-            feasible_3d=d3["feasible_3d"],
-            contact_free_3d=d3["contact_free_3d"],
-            binding_3d=d3["binding_3d"],
-            plane=d3["plane"],
-        )
-    else:
-        summary.update(
-            clearance_3d_mm=None,
-            feasible_3d=None,
-            contact_free_3d=None,
-            binding_3d=None,
-            plane=None,
-        )
+    from fluidrod.planning.clearance3d import plan_3d_keys
+
+    summary.update(plan_3d_keys(three_d))
     summary["design_file"] = None
     if args.out:
         from fluidrod.apps.report import write_design_folder
