@@ -20,7 +20,7 @@ from fluidrod.io.designfile import builtin_synthesis, load_design, save_design
 from fluidrod.io.outputs import ensure_folder, write_manifest
 from fluidrod.io.tables import atomic_write_text, write_csv, write_json
 from fluidrod.model.rod import shape
-from fluidrod.planning.clearance3d import PlanClearance3D
+from fluidrod.planning.clearance3d import PlanClearance3D, add_3d_keys
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
 from fluidrod.planning.uncertainty import Robustness
 from fluidrod.planning.walls import WallTables
@@ -413,15 +413,6 @@ def _report_3d(check: PlanClearance3D) -> str:
     import math
 
     p, d = check.plane, check.default_plane
-    c = check.clearance
-    verdict = (
-        "no 3D verdict: a step has no pressure"
-        if c is None
-        else (
-            f"{'clear' if check.feasible else 'NOT clear'} of the lumen in 3D at every step: "
-            f"smallest 3D clearance {c:.3f} mm (required {check.required_clearance:.3f} mm)"
-        )
-    )
     lines = [
         "",
         "## In the 3D lumen",
@@ -435,7 +426,8 @@ def _report_3d(check: PlanClearance3D) -> str:
             else f"; chosen for the largest smallest 3D clearance (the lumen's centre line "
             f"there is at z = {d.height:.3f} mm)"
         )
-        + f". The plan is {verdict}.",
+        + f". With the required clearance of {check.required_clearance:.3f} mm the plan is "
+        f"{check.verdict()}.",
         "",
         "| step | 3D clearance (mm) | binds at | s (mm) | depth (°) |",
         "|---:|---:|:--|---:|---:|",
@@ -474,7 +466,6 @@ def write_design_folder(
 
     from fluidrod.anatomy.cochlea import is_builtin_anatomy
     from fluidrod.apps import plots
-    from fluidrod.planning.clearance3d import add_3d_keys
 
     folder = ensure_folder(out)
     reference = anatomy_ref if is_builtin_anatomy(anatomy_ref) else str(Path(anatomy_ref).resolve())

@@ -141,6 +141,21 @@ class PlanClearance3D:
         c = self.clearance
         return c is not None and c > 0.0
 
+    def verdict(self) -> str:
+        """One sentence: whether the plan is clear in 3D, its smallest 3D clearance (mm,
+        plan scale) and where it binds (the command line's and the report's words)."""
+        c, b = self.clearance, self.binding
+        if c is None:
+            text = "no 3D verdict (a step has no pressure)"
+        else:
+            text = ("clear in 3D at every step" if self.feasible else "NOT clear in 3D") + (
+                f": smallest 3D clearance {c:.3f} mm"
+                + ("" if self.contact_free else " (touches the lumen)")
+            )
+        if b is not None:
+            text += f", at step {b.step} on the {b.binding} ({math.degrees(b.depth):.0f}°)"
+        return text
+
     def __repr__(self) -> str:
         c = "—" if self.clearance is None else f"{self.clearance:.3g} mm"
         return (

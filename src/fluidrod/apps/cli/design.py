@@ -158,18 +158,10 @@ def run(args: argparse.Namespace) -> int:
         if three_d is not None:
             import math
 
-            c, b, p = three_d.clearance, three_d.binding, three_d.plane
-            state = (
-                "no 3D verdict"
-                if c is None
-                else ("clear" if three_d.feasible else "NOT clear") + f" in 3D: smallest {c:.3g} mm"
-            )
-            where = (
-                "" if b is None else f" at step {b.step}, {b.binding}, {math.degrees(b.depth):.0f}°"
-            )
+            p = three_d.plane
             print(
-                f"  3D lumen: {state}{where}; bending plane at z = {p.height:.3f} mm (1:1), "
-                f"roll {math.degrees(p.roll):.1f}° (the largest smallest 3D clearance)"
+                f"  3D lumen: {three_d.verdict()}; bending plane at z = {p.height:.3f} mm "
+                f"(1:1), roll {math.degrees(p.roll):.1f}° (the largest smallest 3D clearance)"
             )
         if args.out:
             print(f"wrote {args.out}/ ({', '.join(summary['files'])})")

@@ -228,19 +228,7 @@ def print_3d(check: PlanClearance3D | None) -> None:
             f" {st.step:4d} {st.clearance:10.3f}  {st.binding:<9} {st.carrier_s:7.3f} "
             f"{math.degrees(st.depth):9.0f}"
         )
-    c = check.clearance
-    verdict = (
-        "no 3D verdict (a step has no pressure)"
-        if c is None
-        else ("clear in 3D at every step" if check.feasible else "NOT clear in 3D")
-        + f": smallest 3D clearance {c:.3f} mm"
-        + ("" if check.contact_free else " (touches the lumen)")
-    )
-    b = check.binding
-    where = (
-        "" if b is None else f", at step {b.step} on the {b.binding} ({math.degrees(b.depth):.0f}°)"
-    )
-    print(verdict + where)
+    print(check.verdict())
     if check.out_of_plane is None:
         return
     for st, contact in zip(check.steps, check.out_of_plane, strict=True):
