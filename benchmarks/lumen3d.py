@@ -58,6 +58,12 @@ def timed(fn, repeat: int) -> tuple[float, object]:
     return statistics.median(times), out
 
 
+def design_3d(anat: fr.Anatomy, kind: str) -> object:
+    """A 3D design: the planar design, then its insertion plane."""
+    res = fr.design_carrier(anat, kind=kind, scale=1.0)
+    return best_insertion_plane(res.design, anat, res.plan)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeat", type=int, default=5)
@@ -96,12 +102,7 @@ def main(argv: list[str] | None = None) -> int:
             lambda res=res: plan_clearance_3d(res.design, anat, res.plan), args.repeat
         )
         t_best, best = timed(lambda res=res: best_insertion_plane(res.design, anat, res.plan), 3)
-        t_design, _ = timed(
-            lambda kind=kind: best_insertion_plane(
-                *(lambda r: (r.design, anat, r.plan))(fr.design_carrier(anat, kind=kind, scale=1.0))
-            ),
-            3,
-        )
+        t_design, _ = timed(partial(design_3d, anat, kind), 3)
         rows += [
             (f"3D clearance of the 10-step plan ({kind}, 1:1)", t_plan, "target 20 ms"),
             (f"insertion plane search ({kind})", t_best, ""),

@@ -312,11 +312,16 @@ def escude_extruded():
     return replace(anat, lumen=lumen, lumen_pose=pose), pose
 
 
-def test_an_extruded_planar_lumen_gives_the_planar_clearances(escude_extruded):
+@pytest.fixture(scope="module")
+def escude_design():
+    return fr.design_carrier(escude_anatomy(9.23), kind="curved", scale=1.0)
+
+
+def test_an_extruded_planar_lumen_gives_the_planar_clearances(escude_extruded, escude_design):
     """Floor and roof far away: the 3D clearance of every step is the planar distance of
     the same axis points to the walls less the radius, to the triangulation."""
     anat, pose = escude_extruded
-    result = fr.design_carrier(escude_anatomy(9.23), kind="curved", scale=1.0)
+    result = escude_design
     plan = fr.plan_insertion(result.design, anat, rule="centred")
     check = plan_clearance_3d(result.design, anat, plan, InsertionPlane(0.0, 0.0))
     inner = anat.inner_distance(4.0)
@@ -329,9 +334,9 @@ def test_an_extruded_planar_lumen_gives_the_planar_clearances(escude_extruded):
         assert np.all(np.abs(step.centreline_ccs[:, 2]) < 1e-12)
 
 
-def test_a_low_roof_binds_and_the_plane_search_centres_the_carrier(escude_extruded):
+def test_a_low_roof_binds_and_the_plane_search_centres_the_carrier(escude_extruded, escude_design):
     anat0, _ = escude_extruded
-    result = fr.design_carrier(escude_anatomy(9.23), kind="curved", scale=1.0)
+    result = escude_design
     radius = float(np.max(result.design.geometry.radius(result.design.geometry.sample_points(65))))
     lumen, pose = _extruded(anat0, -radius - 0.1, radius + 0.05, 4.0)
     from dataclasses import replace
