@@ -438,3 +438,26 @@ def test_wall_points_with_a_varying_z_are_refused(tmp_path):
     flat = tmp_path / "flat.csv"
     flat.write_text("x_mm,y_mm,z_mm\n0,0,1\n1,0,1\n")
     assert read_wall_points(flat).shape == (2, 2)
+
+
+def test_angular_depth_in_a_lumen_is_the_ccs_polar_angle(mean_anatomy):
+    from fluidrod.anatomy.depth import angular_depth, duct_length
+
+    lumen, pose = mean_anatomy.lumen, mean_anatomy.lumen_pose
+    theta = np.linspace(0.05, lumen.depth_range[1] - 0.05, 400)
+    xy = lumen.centre_line(theta)[:, :2]
+    # the planar anatomy frame's points: the pose's inverse (rotate, translate, mirror)
+    c, s = math.cos(pose.rotation), math.sin(pose.rotation)
+    planar = np.column_stack([c * xy[:, 0] - s * xy[:, 1], s * xy[:, 0] + c * xy[:, 1]])
+    planar = planar + np.asarray(pose.translation)
+    if pose.mirrored:
+        planar[:, 1] = -planar[:, 1]
+    np.testing.assert_allclose(pose.to_ccs_xy(planar), xy, atol=1e-9)
+    depth = angular_depth(mean_anatomy, planar)
+    # the centre line's own depths, past one turn too, to its sections' placement
+    assert np.max(np.abs(depth - theta)) < math.radians(0.5)
+    # at 9.5:1 the same (lengths scaled, angles not)
+    big = mean_anatomy.at_scale(9.5)
+    np.testing.assert_allclose(angular_depth(big, 9.5 * planar), depth, atol=1e-9)
+    length, source = duct_length(mean_anatomy)
+    assert length == pytest.approx(lumen.duct_length("lateral")) and "3D lumen" in source

@@ -26,6 +26,7 @@ if TYPE_CHECKING:
     from fluidrod.model.rod import Shape
     from fluidrod.planning.clearance3d import PlanClearance3D
     from fluidrod.planning.insertion import InsertionPlan
+    from fluidrod.planning.schedule import Schedule
 
 __all__ = [
     "animate_insertion",
@@ -36,6 +37,7 @@ __all__ = [
     "plot_insertion",
     "plot_lumen",
     "plot_pressures",
+    "plot_schedule",
     "plot_shape",
     "plot_synthesis_profile",
     "plot_synthesis_shapes",
@@ -559,4 +561,83 @@ def plot_clearance_3d(
         f"{np.degrees(p.roll):.1f}°)"
     )
     cx.legend(fontsize=6, ncol=2)
+    return _finish(fig, path)
+
+
+def plot_schedule(
+    schedule: Schedule, anatomy: Anatomy, path: str | os.PathLike | None = None
+) -> Figure:
+    """The insertion schedule on one A4 page: what is inserted where, the table of steps
+    (free length and angular depth, the pressure to set and its window, the clearance to
+    expect or the contact force, P(clear)) and the carrier at every step in the walls."""
+    from matplotlib.figure import Figure as _Figure
+
+    d = schedule.to_dict()
+    fig = _Figure(figsize=(8.27, 11.69))  # A4 portrait, inches
+    fig.text(
+        0.06,
+        0.965,
+        f"Insertion schedule: {d['design']} in {d['anatomy']}",
+        fontsize=14,
+        weight="bold",
+        va="top",
+    )
+    notes = [
+        f"Lengths, clearances and forces at 1:1 (the model is at {d['model_scale']:g}:1). "
+        f"Pressures: the {d['rule']} rule ({d['rule_means']}).",
+        f"Required clearance {d['required_clearance_mm']:.3g} mm; full insertion reaches "
+        f"{d['depth_deg']:.0f}° from the round window"
+        + (
+            ""
+            if d["duct_length_mm"] is None
+            else f"; cochlear duct length {d['duct_length_mm']:.1f} mm ({d['duct_length_source']})."
+        ),
+    ]
+    if d["p_clear"] is not None:
+        lo, hi = d["p_clear_ci"]
+        notes.append(
+            f"Every step keeps the required clearance in {100 * d['p_clear']:.1f} % of "
+            f"{d['perturbations']} perturbed insertions (95 % interval {100 * lo:.1f}-"
+            f"{100 * hi:.1f} %) under the lab's tolerances."
+        )
+    if not d["feasible"]:
+        notes.append("Not every step has an admissible pressure (window: none).")
+    fig.text(0.06, 0.935, "\n".join(notes), fontsize=8, va="top", wrap=True)
+    columns = [
+        "step",
+        "free length\n(mm)",
+        "depth\n(°)",
+        "set\n(bar)",
+        "window\n(bar)",
+        "clearance\n(mm)",
+        "nearest\nwall",
+        "contact\nforce (mN)",
+        "P(clear)",
+    ]
+    cells = []
+    for s in schedule.steps:
+        cells.append(
+            [
+                str(s.step),
+                f"{s.free_length:.2f}",
+                f"{s.depth:.0f}",
+                "-" if s.pressure is None else f"{s.pressure:.2f}",
+                "none" if s.window is None else f"{s.window[0]:.2f}-{s.window[1]:.2f}",
+                "-" if s.clearance is None else f"{s.clearance:.3f}",
+                s.nearest_wall,
+                "-" if s.contact_force is None else f"{s.contact_force:.2f}",
+                "-" if s.p_clear is None else f"{s.p_clear:.2f}",
+            ]
+        )
+    rows = len(cells)
+    height = min(0.45, 0.022 * (rows + 1.5))
+    table_ax = fig.add_axes((0.06, 0.86 - height, 0.88, height))
+    table_ax.axis("off")
+    table = table_ax.table(cellText=cells, colLabels=columns, loc="upper center", cellLoc="center")
+    table.auto_set_font_size(False)
+    table.set_fontsize(8 if rows <= 20 else 6)
+    table.scale(1.0, 1.5 if rows <= 20 else 1.0)
+    plot_ax = fig.add_axes((0.1, 0.05, 0.8, 0.8 - height - 0.04))
+    plot_insertion(schedule.plan, anatomy, ax=plot_ax)
+    plot_ax.set_title(f"the carrier at every step (model at {d['model_scale']:g}:1, mm)")
     return _finish(fig, path)

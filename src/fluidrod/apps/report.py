@@ -22,6 +22,7 @@ from fluidrod.io.tables import atomic_write_text, write_csv, write_json
 from fluidrod.model.rod import shape
 from fluidrod.planning.clearance3d import PlanClearance3D, add_3d_keys
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
+from fluidrod.planning.schedule import Schedule
 from fluidrod.planning.uncertainty import Robustness
 from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
@@ -455,12 +456,14 @@ def write_design_folder(
     out: str | Path,
     robustness: Robustness | None = None,
     three_d: PlanClearance3D | None = None,
+    schedule: Schedule | None = None,
 ) -> dict[str, str]:
     """Write a designed carrier to ``out``: ``design.toml`` (its anatomy by path,
     relative to the folder, or by built-in name), ``plan.json``, ``plan.csv``,
     ``insertion.png``, ``report.md`` (with how likely the plan stays clear, where
     ``robustness`` is given; with its 3D clearance in the lumen and ``clearance3d.png``
-    where ``three_d`` is) and, last, ``manifest.json``. Returns the files with their
+    where ``three_d`` is), the operating room's ``schedule.csv`` and ``schedule.pdf``
+    (where ``schedule`` is given) and, last, ``manifest.json``. Returns the files with their
     descriptions."""
     from dataclasses import replace
 
@@ -488,6 +491,11 @@ def write_design_folder(
         "insertion.png": "the carrier at every step inside the walls",
         "report.md": "the design report",
     }
+    if schedule is not None:
+        write_csv(folder / "schedule.csv", schedule.header(), schedule.rows())
+        plots.plot_schedule(schedule, anatomy, folder / "schedule.pdf")
+        files["schedule.csv"] = "the insertion schedule for the operating room (lengths at 1:1)"
+        files["schedule.pdf"] = "the insertion schedule on one page"
     if three_d is not None:
         plots.plot_clearance_3d(three_d, folder / "clearance3d.png")
         files["clearance3d.png"] = "each step's 3D clearance along the carrier in the lumen"

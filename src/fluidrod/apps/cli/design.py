@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from fluidrod.apps.cli._common import count_in, length_range, parse_factor, print_json
+from fluidrod.errors import InputError
 from fluidrod.schema import check_count
-from fluidrod.units import parse_fraction_or_length, parse_quantity
+from fluidrod.units import parse_angle, parse_fraction_or_length, parse_quantity
 
 
 def add_args(sub: argparse._SubParsersAction) -> None:
@@ -25,6 +27,11 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--kind", choices=["curved", "straight"], default="curved")
     p.add_argument("--scale", default="9.5", help="model scale of the carrier")
     p.add_argument("--length", help="carrier length (default 126 mm at 9.5:1, or the wall's)")
+    p.add_argument(
+        "--depth",
+        help="instead of --length: the angular insertion depth to reach, e.g. '360deg' (the "
+        "length is chosen for it)",
+    )
     p.add_argument("--clearance", default="1%", help="'1%%' of L or a length ('1.2mm')")
     p.add_argument("--pressure", default="6bar", help="design pressure and pressure limit")
     p.add_argument("--cavity-radius", help="ri (default 0.95 mm at 9.5:1, scaled)")
@@ -55,26 +62,26 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fluidrod.design.designer import PAPER_INPUTS, design_carrier
+    from fluidrod.design.designer import design_carrier
     from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.model.material import ConstantModulus
     from fluidrod.planning.walls import WallTables
 
     anatomy = get_anatomy(args.anatomy)
     scale = parse_factor(args.scale)
-    factor = scale / PAPER_INPUTS["scale"]
+    if args.depth is not None and args.length is not None:
+        raise InputError("design: give --depth or --length, not both")
     length = None if args.length is None else parse_quantity(args.length, "length", "--length")
-    reference = length if length is not None else PAPER_INPUTS["length"] * factor
-    reference = min(reference, anatomy.at_scale(scale).inner.length)
-    clearance = parse_fraction_or_length(args.clearance, "--clearance", reference)
+    if args.clearance.strip().endswith("%"):
+        clearance: float | str = args.clearance  # of the carrier's length, whatever it is
+    else:
+        clearance = parse_fraction_or_length(args.clearance, "--clearance", 1.0)
     pressure = parse_quantity(args.pressure, "pressure", "--pressure")
     radius_range = length_range(args.radius_range, "--radius-range")
     tables = WallTables()  # the patient's walls, for the design and its perturbations
-    result = design_carrier(
-        anatomy,
+    inputs = dict(
         kind=args.kind,
         scale=scale,
-        length=length,
         clearance=clearance,
         pressure=pressure,
         cavity_radius=None
@@ -92,6 +99,23 @@ def run(args: argparse.Namespace) -> int:
         name=args.name,
         tables=tables,
     )
+    depth_note = None
+    if args.depth is not None:
+        import math
+
+        from fluidrod.design.to_depth import DEPTH_TOLERANCE, design_to_depth
+
+        asked = parse_angle(args.depth, "--depth")
+        result, reached = design_to_depth(anatomy, asked, **inputs)
+        if abs(reached - asked) > DEPTH_TOLERANCE:
+            depth_note = (
+                f"--depth {math.degrees(asked):.0f}°: the deepest carrier found reaches "
+                f"{math.degrees(reached):.0f}° (length {result.design.length:.4g} mm; "
+                "the walls end or the design cannot go deeper)"
+            )
+            print(f"warning: {depth_note}", file=sys.stderr)
+    else:
+        result = design_carrier(anatomy, length=length, **inputs)
     summary = result.to_dict()
     robust = None
     if args.perturbations:
@@ -115,6 +139,18 @@ def run(args: argparse.Namespace) -> int:
             p_contact_free_ci=list(ci["contact_free"]),
             uncertainty=robust.uncertainty.to_dict(),
         )
+    from fluidrod.planning.schedule import operating_schedule
+
+    schedule = operating_schedule(
+        result.design, anatomy, result.plan, robustness=robust, perturbations=0, tables=tables
+    )
+    summary.update(
+        depths_deg=[s.depth for s in schedule.steps],
+        depth_deg=schedule.steps[-1].depth,
+        duct_length_mm=schedule.duct_length,
+        duct_length_source=schedule.duct_length_source,
+        depth_warning=depth_note,
+    )
     three_d = None
     if anatomy.lumen is not None:
         from fluidrod.planning.clearance3d import best_insertion_plane
@@ -127,7 +163,9 @@ def run(args: argparse.Namespace) -> int:
     if args.out:
         from fluidrod.apps.report import write_design_folder
 
-        files = write_design_folder(result, anatomy, args.anatomy, args.out, robust, three_d)
+        files = write_design_folder(
+            result, anatomy, args.anatomy, args.out, robust, three_d, schedule
+        )
         summary["design_file"] = str(Path(args.out) / "design.toml")
         summary["files"] = files
     if args.json:
@@ -144,6 +182,14 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"  outer radius {float(g.radius(0.0)):.4g} mm (base) to "
             f"{float(g.radius(g.length)):.4g} mm (tip), {args.profile}; length {g.length:.4g} mm"
+        )
+        print(
+            f"  full insertion reaches {summary['depth_deg']:.0f}° from the round window"
+            + (
+                ""
+                if schedule.duct_length is None
+                else f" (cochlear duct length {schedule.duct_length:.1f} mm)"
+            )
         )
         print(
             "  pressures (bar): "

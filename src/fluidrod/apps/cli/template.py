@@ -28,6 +28,16 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--anatomy", help="with --insertion (default: the design's)")
     p.add_argument("--steps", type=count_in(1, 1000), default=10, help="with --insertion")
+    p.add_argument(
+        "--rule",
+        choices=["centred", "paper"],
+        default="centred",
+        help="with --insertion: each step's pressure, by the rule of fluidrod design and "
+        "fluidrod schedule (centred, the default) or the window's edge (paper)",
+    )
+    p.add_argument(
+        "--clearance", default="1%", help="with --insertion: '1%%' of L or a length ('1.2mm')"
+    )
     p.add_argument("--page", default="a4", help="a4, a3, a2, letter or WxHmm")
     p.add_argument("--out", required=True, metavar="FILE", help=".pdf, .svg or .dxf")
     p.add_argument("--json", action="store_true")
@@ -37,12 +47,15 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 def _template_insertion(args: argparse.Namespace, design) -> int:
     """A template of an insertion sequence: each step's fibre at its exact pressure, with
     the walls, in the stylet's frame (clamp at the origin along +x)."""
+    import datetime
+
     from fluidrod.apps.experiment import make_template
     from fluidrod.io.anatomy_file import get_anatomy
-    from fluidrod.planning.insertion import plan_insertion
+    from fluidrod.planning.schedule import RULES, schedule_plan
 
     anatomy = get_anatomy(args.anatomy or design.anatomy or "paper-basal-turn")
-    plan = plan_insertion(design, anatomy, steps=args.steps)
+    clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
+    plan = schedule_plan(design, anatomy, steps=args.steps, clearance=clearance, rule=args.rule)
     shift = plan.steps[0].fibre[0]
     lines = []
     for s in plan.steps:
@@ -54,20 +67,29 @@ def _template_insertion(args: argparse.Namespace, design) -> int:
     lines.append(("inner wall", None, walls.inner.points - shift))
     if walls.outer is not None:
         lines.append(("outer wall", None, walls.outer.points - shift))
-    template = make_template(design, lines=lines, page=args.page)
+    title = (
+        f"{design.name} ({design.kind}), scale {design.scale:g}:1, insertion in {plan.anatomy}; "
+        f"pressures by the {args.rule} rule ({RULES[args.rule]}), as fluidrod schedule; "
+        f"{datetime.date.today().isoformat()}"
+    )
+    template = make_template(design, lines=lines, page=args.page, title=title)
     files = template.write(args.out)
     info = {
         "files": [str(f) for f in files],
         "page_mm": list(template.page),
         "pages": len(template.tiles),
         "steps": len(plan.steps),
+        "rule": args.rule,
+        "pressures_bar": [
+            None if s.pressure_exact is None else s.pressure_exact / BAR for s in plan.steps
+        ],
     }
     if args.json:
         print_json(info)
     else:
         print(
             f"wrote {', '.join(str(f) for f in files)} ({len(template.tiles)} page(s)): "
-            f"{len(plan.steps)} insertion steps and the walls"
+            f"{len(plan.steps)} insertion steps and the walls; pressures by the {args.rule} rule"
         )
     return 0
 
