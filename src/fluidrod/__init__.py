@@ -21,11 +21,14 @@ from fluidrod._version import __version__
 
 if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.anatomy.cochlea import Anatomy, escude_anatomy, polynomial_wall
+    from fluidrod.anatomy.depth import angular_depth
     from fluidrod.anatomy.lumen import InsertionPlane, Lumen
     from fluidrod.anatomy.lumen_anatomy import anatomy_from_lumen
     from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
     from fluidrod.design.designer import DesignResult, design_carrier
+    from fluidrod.design.robust import RobustDesign, design_robust
     from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
+    from fluidrod.design.to_depth import design_to_depth
     from fluidrod.errors import (
         AnatomyError,
         DesignError,
@@ -63,6 +66,8 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     )
     from fluidrod.planning.insertion import InsertionPlan, InsertionStep, plan_insertion
     from fluidrod.planning.out_of_plane import out_of_plane_response
+    from fluidrod.planning.schedule import Schedule, operating_schedule
+    from fluidrod.planning.sensitivity import ToleranceAdvice, tolerance_advice
     from fluidrod.planning.uncertainty import Robustness, Uncertainty, plan_robustness
     from fluidrod.planning.walls import WallTables
     from fluidrod.units import BAR, parse_quantity
@@ -81,6 +86,14 @@ _API = {
     "best_insertion_plane": "fluidrod.planning.clearance3d",
     "out_of_plane_response": "fluidrod.planning.out_of_plane",
     "design_carrier": "fluidrod.design.designer",
+    "design_robust": "fluidrod.design.robust",
+    "RobustDesign": "fluidrod.design.robust",
+    "design_to_depth": "fluidrod.design.to_depth",
+    "angular_depth": "fluidrod.anatomy.depth",
+    "operating_schedule": "fluidrod.planning.schedule",
+    "Schedule": "fluidrod.planning.schedule",
+    "tolerance_advice": "fluidrod.planning.sensitivity",
+    "ToleranceAdvice": "fluidrod.planning.sensitivity",
     "DesignResult": "fluidrod.design.designer",
     "plan_robustness": "fluidrod.planning.uncertainty",
     "Robustness": "fluidrod.planning.uncertainty",
@@ -171,12 +184,15 @@ __all__ = [
     "PlanClearance3D",
     "PlanarCurve",
     "PolynomialCurvature",
+    "RobustDesign",
     "Robustness",
+    "Schedule",
     "Shape",
     "SynthesisResult",
     "TabulatedCurvature",
     "TabulatedModulus",
     "TabulatedProfile",
+    "ToleranceAdvice",
     "Uncertainty",
     "UnreachableTargetError",
     "WallDistance",
@@ -186,10 +202,13 @@ __all__ = [
     "__version__",
     "anatomy_from_lumen",
     "anatomy_from_points",
+    "angular_depth",
     "best_insertion_plane",
     "builtin_designs",
     "conical_pressure_angle",
     "design_carrier",
+    "design_robust",
+    "design_to_depth",
     "design_to_toml",
     "escude_anatomy",
     "exact_radius",
@@ -199,6 +218,7 @@ __all__ = [
     "integrate_tangent",
     "load_anatomy_file",
     "load_design",
+    "operating_schedule",
     "out_of_plane_response",
     "parse_quantity",
     "plan_clearance_3d",
@@ -212,4 +232,5 @@ __all__ = [
     "second_moment_of_area",
     "shape",
     "synthesize",
+    "tolerance_advice",
 ]

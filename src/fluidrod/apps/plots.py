@@ -27,6 +27,7 @@ if TYPE_CHECKING:
     from fluidrod.planning.clearance3d import PlanClearance3D
     from fluidrod.planning.insertion import InsertionPlan
     from fluidrod.planning.schedule import Schedule
+    from fluidrod.planning.sensitivity import ToleranceAdvice
 
 __all__ = [
     "animate_insertion",
@@ -41,6 +42,7 @@ __all__ = [
     "plot_shape",
     "plot_synthesis_profile",
     "plot_synthesis_shapes",
+    "plot_tolerances",
     "save_figure",
 ]
 
@@ -640,4 +642,35 @@ def plot_schedule(
     plot_ax = fig.add_axes((0.1, 0.05, 0.8, 0.8 - height - 0.04))
     plot_insertion(schedule.plan, anatomy, ax=plot_ax)
     plot_ax.set_title(f"the carrier at every step (model at {d['model_scale']:g}:1, mm)")
+    return _finish(fig, path)
+
+
+def plot_tolerances(
+    advice: ToleranceAdvice, path: str | os.PathLike | None = None, *, ax: Axes | None = None
+) -> Figure:
+    """P(clear) with each tolerance alone and with it left out (one at a time, the same
+    perturbations), against P(clear) with all and the target."""
+    from fluidrod.planning.sensitivity import PERTURBATIONS
+
+    fig, ax = _axes(ax, 8.5, 3.8)
+    names = [PERTURBATIONS[i.name][0] for i in advice.inputs]
+    y = np.arange(len(names))
+    ax.barh(y + 0.2, [100 * i.p_alone for i in advice.inputs], 0.4, label="alone", color="C0")
+    ax.barh(y - 0.2, [100 * i.p_without for i in advice.inputs], 0.4, label="left out", color="C1")
+    ax.axvline(100 * advice.p_clear, color="k", lw=1, label=f"all: {100 * advice.p_clear:.1f} %")
+    ax.axvline(
+        100 * advice.target, color="C3", ls="--", lw=1, label=f"target {100 * advice.target:.0f} %"
+    )
+    labels = []
+    for name, i in zip(names, advice.inputs, strict=True):
+        labels.append(f"{name}\n(SD {i.sd:.3g} {i.unit})")
+    ax.set_yticks(y, labels, fontsize=8)
+    ax.set_xlim(0, 100)
+    ax.set_xlabel("P(every step keeps the required clearance) (%)")
+    limiting = PERTURBATIONS[advice.limiting][0]
+    ax.set_title(
+        f"Which tolerance limits it ({advice.count} perturbed insertions): {limiting}",
+        fontsize=10,
+    )
+    ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return _finish(fig, path)

@@ -15,6 +15,7 @@ import numpy as np
 
 from fluidrod.anatomy.cochlea import Anatomy
 from fluidrod.design.designer import DesignResult
+from fluidrod.design.robust import RobustDesign
 from fluidrod.io.anatomy_file import get_anatomy
 from fluidrod.io.designfile import builtin_synthesis, load_design, save_design
 from fluidrod.io.outputs import ensure_folder, write_manifest
@@ -23,6 +24,7 @@ from fluidrod.model.rod import shape
 from fluidrod.planning.clearance3d import PlanClearance3D, add_3d_keys
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
 from fluidrod.planning.schedule import Schedule
+from fluidrod.planning.sensitivity import ToleranceAdvice
 from fluidrod.planning.uncertainty import Robustness
 from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
@@ -449,6 +451,56 @@ def _report_3d(check: PlanClearance3D) -> str:
     return "\n".join(lines)
 
 
+def _report_robust(rd: RobustDesign) -> str:
+    """The report's robust-design section (markdown)."""
+    lo, hi = rd.robustness.intervals()["clear"]
+    state = "reaches" if rd.feasible_robust else "does not reach"
+    return "\n".join(
+        [
+            "",
+            "## Robust design",
+            "",
+            f"The offset was chosen for the largest probability of staying clear over "
+            f"{rd.robustness.count} perturbed insertions (the same ones for every offset): "
+            f"a = {rd.result.offset:.4g} mm, P(clear) {100 * rd.robustness.probability_clear:.1f} % "
+            f"(95 % interval {100 * lo:.1f}-{100 * hi:.1f} %), which {state} the target of "
+            f"{100 * rd.target:.0f} %. The nominal design (the largest smallest margin, "
+            f"a = {rd.nominal.offset:.4g} mm, margin {rd.nominal.min_margin:.3g} mm) stays clear in "
+            f"{100 * rd.nominal_robustness.probability_clear:.1f} %; the robust one's margin is "
+            f"{rd.result.min_margin:.3g} mm.",
+            "",
+        ]
+    )
+
+
+def _report_advice(advice: ToleranceAdvice) -> str:
+    """The report's tolerance section (markdown): a table and the advice."""
+    from fluidrod.planning.sensitivity import PERTURBATIONS
+
+    lines = [
+        "",
+        f"## Tolerances for {100 * advice.target:.0f} %",
+        "",
+        f"With every tolerance as now, P(clear) is {100 * advice.p_clear:.1f} % "
+        f"({advice.count} perturbed insertions, seed {advice.seed}); the limiting one is "
+        f"{PERTURBATIONS[advice.limiting][0]} (leaving it out raises P(clear) the most). "
+        "Each row: P(clear) with that tolerance alone and with it left out, and the "
+        "largest SD that reaches the target with the others as now.",
+        "",
+        "| tolerance | SD now | P(clear) alone | P(clear) without | SD for the target |",
+        "|---|---|---|---|---|",
+    ]
+    for i in advice.inputs:
+        what, unit = PERTURBATIONS[i.name]
+        need = "not by this alone" if i.sd_for_target is None else f"{i.sd_for_target:.2g} {unit}"
+        lines.append(
+            f"| {what} | {i.sd:.3g} {unit} | {100 * i.p_alone:.1f} % | "
+            f"{100 * i.p_without:.1f} % | {need} |"
+        )
+    lines += ["", *[f"- {s}" for s in advice.sentences()], "", "![tolerances](tolerances.png)", ""]
+    return "\n".join(lines)
+
+
 def write_design_folder(
     result: DesignResult,
     anatomy: Anatomy,
@@ -457,13 +509,16 @@ def write_design_folder(
     robustness: Robustness | None = None,
     three_d: PlanClearance3D | None = None,
     schedule: Schedule | None = None,
+    advice: ToleranceAdvice | None = None,
+    robust_design: RobustDesign | None = None,
 ) -> dict[str, str]:
     """Write a designed carrier to ``out``: ``design.toml`` (its anatomy by path,
     relative to the folder, or by built-in name), ``plan.json``, ``plan.csv``,
     ``insertion.png``, ``report.md`` (with how likely the plan stays clear, where
     ``robustness`` is given; with its 3D clearance in the lumen and ``clearance3d.png``
     where ``three_d`` is), the operating room's ``schedule.csv`` and ``schedule.pdf``
-    (where ``schedule`` is given) and, last, ``manifest.json``. Returns the files with their
+    (where ``schedule`` is given), ``tolerances.png`` and the report's tolerance section
+    (where ``advice`` is) and, last, ``manifest.json``. Returns the files with their
     descriptions."""
     from dataclasses import replace
 
@@ -496,6 +551,12 @@ def write_design_folder(
         plots.plot_schedule(schedule, anatomy, folder / "schedule.pdf")
         files["schedule.csv"] = "the insertion schedule for the operating room (lengths at 1:1)"
         files["schedule.pdf"] = "the insertion schedule on one page"
+    if robust_design is not None:
+        report += _report_robust(robust_design)
+    if advice is not None:
+        plots.plot_tolerances(advice, folder / "tolerances.png")
+        files["tolerances.png"] = "P(clear) with each tolerance alone and left out"
+        report += _report_advice(advice)
     if three_d is not None:
         plots.plot_clearance_3d(three_d, folder / "clearance3d.png")
         files["clearance3d.png"] = "each step's 3D clearance along the carrier in the lumen"

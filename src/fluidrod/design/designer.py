@@ -18,7 +18,7 @@ the convex side, the axis at ``a - h`` from the inner wall)
 
 (``+h`` for a straight carrier, whose fibre faces the inner wall), with ``r(0)`` from
 Eq. 6 at the stylet tip, which itself grows with ``a``. ``F`` is searched over that
-interval (:func:`_search`): five evenly spaced offsets bracket its maximum, and bounded
+interval (:func:`bounded_maximum`): five evenly spaced offsets bracket its maximum, and bounded
 Brent's method (:func:`scipy.optimize.minimize_scalar`) finds it between the best one's
 neighbours to the offset tolerance (1e-3 L by default, above the wall tables' ripple of
 ``F``). Each offset tried is one synthesis and the last step's best margin from the wall
@@ -197,6 +197,7 @@ def design_carrier(
     name: str | None = None,
     offset_tolerance: float | None = None,
     tables: WallTables | None = None,
+    offset: float | None = None,
 ) -> DesignResult:
     """Design a carrier for ``anatomy`` that inserts at every step (see module docstring).
 
@@ -236,6 +237,10 @@ def design_carrier(
         The walls' tables (:class:`fluidrod.planning.walls.WallTables`), shared by every
         offset's plan (the walls are the same for all); default the design's own. Pass
         the patient's to reuse them in later plans (a trial does).
+    offset
+        The offset ``a`` (mm) to take instead of searching one (a robust design chooses
+        its own, :func:`fluidrod.design.robust.design_robust`); its plan and checks as
+        for a searched one.
     """
     if kind not in ("curved", "straight"):
         raise InputError(f"kind: {kind!r}; expected 'curved' or 'straight'")
@@ -342,9 +347,15 @@ def design_carrier(
     # the last step (the longest free part) nearly always binds: the search watches it
     # alone, then the chosen offset is planned in full; where another step binds there,
     # the search is repeated on every step's margin
-    a_best, tried = _search_offsets(problem, [steps - 1], lo, hi, xatol)
+    if offset is not None:
+        a_best = float(as_internal(offset, "length", "offset"))
+        tried: dict[float, float] = {}
+        if not (math.isfinite(a_best) and a_best > 0):
+            raise InputError(f"offset: {a_best!r} mm; expected a positive length")
+    else:
+        a_best, tried = _search_offsets(problem, [steps - 1], lo, hi, xatol)
     margin, built, reason = problem.evaluate(a_best)
-    if built is not None and _binds_before_the_last(built[1]):
+    if offset is None and built is not None and _binds_before_the_last(built[1]):
         a_best, tried = _search_offsets(problem, range(steps), lo, hi, xatol)
         margin, built, reason = problem.evaluate(a_best)
     tried[a_best] = margin
@@ -381,7 +392,7 @@ def design_carrier(
     )
 
 
-def _search(
+def bounded_maximum(
     objective: Callable[[float], float], lo: float, hi: float, xatol: float, points: int = 5
 ) -> tuple[float, dict[float, float]]:
     """The offset (mm) in ``[lo, hi]`` with the largest ``objective`` (mm), to ``xatol``.
@@ -419,11 +430,11 @@ def _search(
 def _search_offsets(
     problem: _Problem, steps: Iterable[int], lo: float, hi: float, xatol: float
 ) -> tuple[float, dict[float, float]]:
-    """:func:`_search` of the smallest best margin of ``steps`` (indices from 0) over the
+    """:func:`bounded_maximum` of the smallest best margin of ``steps`` (indices from 0) over the
     offsets ``[lo, hi]`` (mm): the best offset (mm) and every offset tried with its
     margin (mm)."""
     indices = list(steps)
-    return _search(lambda a: problem.search_margin(a, indices)[0], lo, hi, xatol)
+    return bounded_maximum(lambda a: problem.search_margin(a, indices)[0], lo, hi, xatol)
 
 
 def _binds_before_the_last(plan: InsertionPlan) -> bool:

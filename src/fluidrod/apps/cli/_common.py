@@ -121,3 +121,45 @@ def count_in(low: int, high: int):
         return value
 
     return parse
+
+
+def add_tolerance_args(p: argparse.ArgumentParser) -> None:
+    """The lab's tolerances, as the SDs of the perturbed insertions (docs/trial.md)."""
+    p.add_argument("--modulus-sd", default="10%", help="relative SD of E (10%% or 0.1)")
+    p.add_argument("--pressure-sd", default="0.1bar", help="SD of the applied pressure")
+    p.add_argument("--stylet-sd", default="0.5mm", help="SD of the stylet's stop (at 1:1)")
+    p.add_argument("--radius-sd", default="0.03mm", help="SD of the moulded radius (at 1:1)")
+    p.add_argument("--wall-sd", default="0.1mm", help="SD of the walls' position (at 1:1)")
+
+
+def _relative(text: str, field: str) -> float:
+    """A relative SD: '10%' or a fraction '0.1' (said so in --help)."""
+    t = str(text).strip()
+    try:
+        value = float(t[:-1]) / 100.0 if t.endswith("%") else float(t)
+    except ValueError:
+        raise InputError(f"{field}: {text!r}; expected a percentage (10%) or a fraction") from None
+    if not (math.isfinite(value) and value >= 0):
+        raise InputError(f"{field}: {text!r}; expected a relative SD >= 0")
+    return value
+
+
+def tolerances_from(args: argparse.Namespace):
+    """The :class:`fluidrod.planning.uncertainty.Uncertainty` of :func:`add_tolerance_args`' options."""
+    from fluidrod.planning.uncertainty import Uncertainty
+
+    return Uncertainty(
+        modulus=_relative(args.modulus_sd, "--modulus-sd"),
+        pressure=parse_quantity(args.pressure_sd, "pressure", "--pressure-sd"),
+        stylet=parse_quantity(args.stylet_sd, "length", "--stylet-sd"),
+        radius=parse_quantity(args.radius_sd, "length", "--radius-sd"),
+        walls=parse_quantity(args.wall_sd, "length", "--wall-sd"),
+    )
+
+
+def parse_probability(text: str, field: str) -> float:
+    """A probability: '95%' or a fraction '0.95', strictly between 0 and 1."""
+    value = _relative(text, field)
+    if not 0.0 < value < 1.0:
+        raise InputError(f"{field}: {text!r}; expected a probability between 0 and 100 %")
+    return value

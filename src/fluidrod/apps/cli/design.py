@@ -6,7 +6,15 @@ import argparse
 import sys
 from pathlib import Path
 
-from fluidrod.apps.cli._common import count_in, length_range, parse_factor, print_json
+from fluidrod.apps.cli._common import (
+    add_tolerance_args,
+    count_in,
+    length_range,
+    parse_factor,
+    parse_probability,
+    print_json,
+    tolerances_from,
+)
 from fluidrod.errors import InputError
 from fluidrod.schema import check_count
 from fluidrod.units import parse_angle, parse_fraction_or_length, parse_quantity
@@ -55,9 +63,29 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         "give a 95%% interval of at most +-3.1 percentage points)",
     )
     p.add_argument("--seed", type=count_in(0, 2**32 - 1), default=0, help="of the perturbations")
+    p.add_argument(
+        "--robust",
+        action="store_true",
+        help="choose the offset for the largest probability of staying clear under the "
+        "tolerances (or, where some reach --target, the largest nominal margin among them), "
+        "with the tolerance advice",
+    )
+    p.add_argument(
+        "--target", default="95%", help="with --robust or --advice: the P(clear) to reach"
+    )
+    p.add_argument(
+        "--advice",
+        action="store_true",
+        help="which tolerance limits P(clear) and how tight each must be for --target",
+    )
+    add_tolerance_args(p)
     p.add_argument("--out", metavar="DIR", help="write design.toml, the plan, a report")
     p.add_argument("--json", action="store_true")
-    p.add_argument("--strict", action="store_true", help="exit 3 if not feasible")
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit 3 if not feasible (with --robust: or the target not reached)",
+    )
     p.set_defaults(func=run, out_is="folder")
 
 
@@ -99,6 +127,10 @@ def run(args: argparse.Namespace) -> int:
         name=args.name,
         tables=tables,
     )
+    uncertainty = tolerances_from(args)
+    target = parse_probability(args.target, "--target")
+    if args.robust and args.perturbations < 10:
+        raise InputError("--robust: needs --perturbations of at least 10")
     depth_note = None
     if args.depth is not None:
         import math
@@ -116,19 +148,36 @@ def run(args: argparse.Namespace) -> int:
             print(f"warning: {depth_note}", file=sys.stderr)
     else:
         result = design_carrier(anatomy, length=length, **inputs)
+    robust_design = None
+    if args.robust:
+        from fluidrod.design.robust import design_robust
+
+        robust_design = design_robust(
+            anatomy,
+            target=target,
+            uncertainty=uncertainty,
+            count=args.perturbations,
+            seed=args.seed,
+            **{**inputs, "length": result.design.length},
+        )
+        result = robust_design.result
     summary = result.to_dict()
     robust = None
-    if args.perturbations:
+    if robust_design is not None:
+        robust = robust_design.robustness
+    elif args.perturbations:
         from fluidrod.planning.uncertainty import plan_robustness
 
         robust = plan_robustness(
             result.design,
             anatomy,
             result.plan,
+            uncertainty=uncertainty,
             count=args.perturbations,
             rng=args.seed,
             tables=tables,
         )
+    if robust is not None:
         ci = robust.intervals()
         summary.update(
             perturbations=robust.count,
@@ -139,6 +188,24 @@ def run(args: argparse.Namespace) -> int:
             p_contact_free_ci=list(ci["contact_free"]),
             uncertainty=robust.uncertainty.to_dict(),
         )
+    summary["robust_design"] = None if robust_design is None else robust_design.to_dict()
+    summary["feasible_robust"] = None if robust_design is None else robust_design.feasible_robust
+    advice = None
+    if (args.robust or args.advice) and args.perturbations:
+        from fluidrod.planning.sensitivity import tolerance_advice
+
+        advice = tolerance_advice(
+            result.design,
+            anatomy,
+            result.plan,
+            target=target,
+            uncertainty=uncertainty,
+            count=args.perturbations,
+            seed=args.seed,
+            tables=tables,
+        )
+    summary["tolerance_advice"] = None if advice is None else advice.to_dict()
+    summary["limiting_perturbation"] = None if advice is None else advice.limiting
     from fluidrod.planning.schedule import operating_schedule
 
     schedule = operating_schedule(
@@ -164,7 +231,15 @@ def run(args: argparse.Namespace) -> int:
         from fluidrod.apps.report import write_design_folder
 
         files = write_design_folder(
-            result, anatomy, args.anatomy, args.out, robust, three_d, schedule
+            result,
+            anatomy,
+            args.anatomy,
+            args.out,
+            robust,
+            three_d,
+            schedule,
+            advice,
+            robust_design,
         )
         summary["design_file"] = str(Path(args.out) / "design.toml")
         summary["files"] = files
@@ -201,6 +276,24 @@ def run(args: argparse.Namespace) -> int:
             from fluidrod.apps.report import robustness_sentence
 
             print("  " + robustness_sentence(robust, args.seed))
+        if robust_design is not None:
+            rd = robust_design
+            state = "reaches" if rd.feasible_robust else "does NOT reach"
+            print(
+                f"  robust design: a = {rd.result.offset:.4g} mm {state} the target "
+                f"{100 * rd.target:.0f} % (P(clear) {100 * rd.robustness.probability_clear:.1f} %; "
+                f"the nominal a = {rd.nominal.offset:.4g} mm: "
+                f"{100 * rd.nominal_robustness.probability_clear:.1f} %)"
+            )
+        if advice is not None:
+            from fluidrod.planning.sensitivity import PERTURBATIONS
+
+            print(
+                f"  tolerances for {100 * advice.target:.0f} % (limiting: "
+                f"{PERTURBATIONS[advice.limiting][0]}):"
+            )
+            for sentence in advice.sentences():
+                print("    " + sentence)
         if three_d is not None:
             import math
 
@@ -211,6 +304,6 @@ def run(args: argparse.Namespace) -> int:
             )
         if args.out:
             print(f"wrote {args.out}/ ({', '.join(summary['files'])})")
-    if args.strict and not result.feasible:
+    if args.strict and not (result.feasible and summary["feasible_robust"] is not False):
         return 3
     return 0

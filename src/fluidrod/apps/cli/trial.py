@@ -3,12 +3,16 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
-from fluidrod.apps.cli._common import count_in, parse_factor, print_json
+from fluidrod.apps.cli._common import (
+    add_tolerance_args,
+    count_in,
+    parse_factor,
+    print_json,
+    tolerances_from,
+)
 from fluidrod.errors import InputError
-from fluidrod.units import parse_quantity
 
 
 def add_args(sub: argparse._SubParsersAction) -> None:
@@ -36,11 +40,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--scale", default="9.5", help="model scale of the carriers")
     p.add_argument("--perturbations", type=count_in(0, 100_000), required=True)
     p.add_argument("--seed", type=count_in(0, 2**63 - 1), required=True)
-    p.add_argument("--modulus-sd", default="10%", help="relative SD of E (10%% or 0.1)")
-    p.add_argument("--pressure-sd", default="0.1bar", help="SD of the applied pressure")
-    p.add_argument("--stylet-sd", default="0.5mm", help="SD of the stylet's stop (at 1:1)")
-    p.add_argument("--radius-sd", default="0.03mm", help="SD of the moulded radius (at 1:1)")
-    p.add_argument("--wall-sd", default="0.1mm", help="SD of the walls' position (at 1:1)")
+    add_tolerance_args(p)
     p.add_argument(
         "--forces",
         type=count_in(0, 100_000),
@@ -58,21 +58,8 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run, out_is="folder")
 
 
-def _relative(text: str, field: str) -> float:
-    """A relative SD: '10%' or a fraction '0.1' (said so in --help)."""
-    t = str(text).strip()
-    try:
-        value = float(t[:-1]) / 100.0 if t.endswith("%") else float(t)
-    except ValueError:
-        raise InputError(f"{field}: {text!r}; expected a percentage (10%) or a fraction") from None
-    if not (math.isfinite(value) and value >= 0):
-        raise InputError(f"{field}: {text!r}; expected a relative SD >= 0")
-    return value
-
-
 def run(args: argparse.Namespace) -> int:
     from fluidrod.apps.trial import TrialSpec, run_trial
-    from fluidrod.planning.uncertainty import Uncertainty
 
     if (args.patients is None) == (args.anatomies is None):
         raise InputError("trial: give either --patients N or --anatomies DIR")
@@ -84,14 +71,7 @@ def run(args: argparse.Namespace) -> int:
         anatomies = tuple(str(p) for p in sorted(folder.glob("*.toml")))
         if not anatomies:
             raise InputError(f"--anatomies: {folder} holds no .toml anatomy files")
-    modulus = _relative(args.modulus_sd, "--modulus-sd")
-    uncertainty = Uncertainty(
-        modulus=modulus,
-        pressure=parse_quantity(args.pressure_sd, "pressure", "--pressure-sd"),
-        stylet=parse_quantity(args.stylet_sd, "length", "--stylet-sd"),
-        radius=parse_quantity(args.radius_sd, "length", "--radius-sd"),
-        walls=parse_quantity(args.wall_sd, "length", "--wall-sd"),
-    )
+    uncertainty = tolerances_from(args)
     spec = TrialSpec(
         patients=args.patients or 0,
         anatomies=anatomies,
