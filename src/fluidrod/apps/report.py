@@ -551,6 +551,20 @@ def write_design_folder(
         plots.plot_schedule(schedule, anatomy, folder / "schedule.pdf")
         files["schedule.csv"] = "the insertion schedule for the operating room (lengths at 1:1)"
         files["schedule.pdf"] = "the insertion schedule on one page"
+        from fluidrod.apps.patient_page import write_patient_page
+
+        write_patient_page(
+            folder / "patient.html",
+            design,
+            anatomy,
+            schedule,
+            advice=advice,
+            robust_design=robust_design,
+            three_d=three_d,
+        )
+        files["patient.html"] = (
+            "the patient page: schedule, verdict and the insertion to step through"
+        )
     if robust_design is not None:
         report += _report_robust(robust_design)
     if advice is not None:
