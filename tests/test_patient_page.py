@@ -133,3 +133,32 @@ def test_3d_page_in_chromium(tmp_path):
     finally:
         driver.quit()
     assert "in 3D" in last
+
+
+def test_cli_report_of_a_design_file(page, tmp_path, capsys):
+    capsys.readouterr()
+    out = tmp_path / "r"
+    code = main(
+        [
+            "report",
+            str(page.parent / "design.toml"),
+            "--perturbations",
+            "100",
+            "--out",
+            str(out),
+            "--json",
+        ]
+    )
+    assert code == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert set(summary["files"]) == {"patient.html", "schedule.csv", "schedule.pdf"}
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert "patient.html" in manifest["files"]
+    # the same plan as the design's: the pressures of its schedule
+    design_rows = (page.parent / "schedule.csv").read_text().splitlines()
+    report_rows = (out / "schedule.csv").read_text().splitlines()
+    pressure = design_rows[0].split(",").index("pressure_bar")
+    assert [r.split(",")[pressure] for r in report_rows] == [
+        r.split(",")[pressure] for r in design_rows
+    ]
+    assert main(["report", "paper-curved"]) == 2  # --out is required
