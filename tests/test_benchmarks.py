@@ -95,3 +95,16 @@ def test_kernels_benchmark_quick(tmp_path):
     assert kernels.numba_in_use()  # restored
     for name in kernels.FUSED_KERNELS:
         assert f"| without {name} |" in text
+
+
+def test_robust_design_benchmark_quick(tmp_path):
+    bench = _load("robust_design.py", "bench_robust")
+    out = tmp_path / "robust.md"
+    assert bench.main(["--quick", "--out", str(out)]) == 0
+    text = out.read_text()
+    rows = [ln for ln in text.splitlines() if ln.startswith("| escude-A9.23")]
+    assert len(rows) == 2
+    # the robust design's P(clear) is at least the nominal one's (same perturbations)
+    for row in rows:
+        cells = [c.strip() for c in row.split("|")]
+        assert float(cells[6].split()[0]) >= float(cells[4])

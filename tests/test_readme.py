@@ -67,6 +67,7 @@ def test_readme_patient_workflow_runs(tmp_path, monkeypatch):
         ["fluidrod", "cochlea"],
         ["fluidrod", "design"],
         ["fluidrod", "insert"],
+        ["fluidrod", "schedule"],
         ["fluidrod", "export"],
     ]
     (tmp_path / "examples").symlink_to(ROOT / "examples")
@@ -76,6 +77,8 @@ def test_readme_patient_workflow_runs(tmp_path, monkeypatch):
     assert (tmp_path / "out" / "patient.toml").is_file()
     assert (tmp_path / "out" / "patient-carrier" / "manifest.json").is_file()
     assert (tmp_path / "out" / "patient-moulds" / "carrier.stl").stat().st_size > 1000
+    assert (tmp_path / "out" / "patient-carrier" / "or-plan.pdf").read_bytes()[:4] == b"%PDF"
+    assert (tmp_path / "out" / "patient-carrier" / "patient.html").is_file()
 
 
 def test_readme_3d_workflow_runs(tmp_path, monkeypatch, capsys):

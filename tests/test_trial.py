@@ -19,7 +19,8 @@ from child_process import sigint_default
 import fluidrod as fr
 from fluidrod.apps.cli import main
 from fluidrod.apps.trial import TrialSpec, read_trial, run_trial
-from fluidrod.planning.insertion import plan_walls
+from fluidrod.numerics.curves import PlanarCurve
+from fluidrod.planning.stylet import facing_walls
 from fluidrod.planning.uncertainty import Perturbations, Uncertainty, plan_robustness
 
 
@@ -44,57 +45,79 @@ def test_zero_uncertainty_gives_the_nominal_plan(paper_anatomy):
     assert r.nominal_margin == pytest.approx(paper.min_margin, abs=1e-9)
 
 
-def test_robustness_against_a_plain_loop(paper_anatomy):
-    """The vectorised evaluation against one plain evaluation per perturbation: a
-    perturbed carrier (modulus, radius), the stylet moved along the wall, the walls
-    displaced, each step's exact clearances at the plan's pressure (plus the pressure
-    error)."""
-    from fluidrod.planning.uncertainty import _stylet_tips, _wall_shift
+def _wall_field(weights: np.ndarray, angle: np.ndarray) -> np.ndarray:
+    """The documented wall displacement (docs/trial.md): sum over k = 0..3 of the weights
+    of cos(k phi) and sin(k phi) (``weights`` (8,), already scaled)."""
+    k = np.arange(4)
+    return np.cos(np.outer(angle, k)) @ weights[:4] + np.sin(np.outer(angle, k)) @ weights[4:]
 
-    d = fr.load_design("synth-straight")
-    plan = fr.plan_insertion(d, paper_anatomy, rule="centred", steps=4)
-    pert = Perturbations.sample(Uncertainty(), 12, np.random.default_rng(5), plan.scale)
-    fast = plan_robustness(d, paper_anatomy, plan, perturbations=pert)
-    walls, parts, origin, direction = plan_walls(d, paper_anatomy, plan)
-    anat = paper_anatomy.at_scale(plan.scale)
-    centre = np.mean(anat.inner.points, axis=0)
-    tips, tangents = _stylet_tips(anat, d, plan, pert.stylet)
+
+@pytest.mark.parametrize(
+    "design, anatomy, scale",
+    [("synth-straight", "paper-basal-turn", None), (None, "escude-A9.23", 1.0)],
+)
+def test_robustness_against_a_plain_monte_carlo(design, anatomy, scale):
+    """The vectorised evaluation against a plain Monte Carlo written here from the public
+    shape function and the documented perturbations, with the walls themselves displaced
+    along their own normals (no internals of the uncertainty module; the same
+    perturbations): the same decision for every sample and step, margins within 0.01 mm
+    at 1:1 (0.002 mm within 0.1 mm of the required clearance). (With the wall field taken
+    at the outline point's direction instead of the wall point's, the differences were up
+    to 0.59 mm.)"""
+    anat0 = fr.get_anatomy(anatomy)
+    d = (
+        fr.load_design(design)
+        if design is not None
+        else fr.design_carrier(anat0, kind="curved", scale=scale).design
+    )
+    plan = fr.plan_insertion(d, anat0, rule="centred", steps=4)
+    pert = Perturbations.sample(Uncertainty(), 16, np.random.default_rng(5), plan.scale)
+    fast = plan_robustness(d, anat0, plan, perturbations=pert)
+    anat = anat0.at_scale(plan.scale)
+    centre = np.mean(anat.inner.points, axis=0)  # the cochlea's centre (docs/trial.md)
+    # the walls the planner faces (up to a quarter turn past the carrier's reach)
+    anat, _ = facing_walls(anat, d.target_offset, plan.stylet_position, d.length)
+    extension = d.length
+    inner = anat.inner.extended(extension)
+    outer = anat.outer.extended(extension)
+    a = d.target_offset
+    g = d.geometry
+    near = []
     for k in range(pert.count):
-        for i, (step, part) in enumerate(zip(plan.steps, parts, strict=True)):
+        walls = []
+        for index, (curve, side) in enumerate(((inner, -1.0), (outer, 1.0))):
+            # each wall point moved along its normal towards the lumen by the field there
+            shift = _wall_field(pert.walls[k, index], np.arctan2(*(curve.points - centre).T[::-1]))
+            moved = curve.points + (side * shift)[:, None] * curve.normal()
+            walls.append(fr.WallDistance(PlanarCurve.from_points(*moved.T), side))
+        # the stylet's tip moved along the inner wall (straight back before its start)
+        x0, y0, t0 = inner.at(plan.stylet_position + pert.stylet[k])
+        tip = (float(x0 + a * np.sin(t0)), float(y0 - a * np.cos(t0)))
+        profile = fr.ConicalProfile(
+            g.outer_radius.tip_radius + pert.radius[k],
+            g.outer_radius.base_radius + pert.radius[k],
+            g.length,
+        )
+        for i, step in enumerate(plan.steps):
             p = max(step.pressure_exact + pert.pressure[k], 0.0)
-            g = d.geometry
-            profile = fr.ConicalProfile(
-                g.outer_radius.tip_radius + pert.radius[k],
-                g.outer_radius.base_radius + pert.radius[k],
-                g.length,
-            )
             e = float(d.material.modulus(np.array([p]))[0]) * (1 + pert.modulus[k])
-            carrier = replace(
-                d,
-                geometry=replace(g, outer_radius=profile),
-                material=fr.ConstantModulus(e),
-            )
             sh = fr.shape(
-                carrier.geometry,
-                carrier.material,
+                replace(g, outer_radius=profile),
+                fr.ConstantModulus(e),
                 [p],
                 step.free_length,
-                intervals=len(part.s) - 1,
-                origin=tuple(tips[k]),
-                direction=float(tangents[k]),
+                origin=tip,
+                direction=float(t0),
             )
             outline = sh.outline(5)[0]
-            angle = np.arctan2(outline[:, 1] - centre[1], outline[:, 0] - centre[0])[None, :]
-            smallest = math.inf
-            for index, wall in enumerate(walls):
-                shift = _wall_shift(pert.walls[k : k + 1, index, :], angle)[0]
-                smallest = min(smallest, float(np.min(wall(outline)[0] - shift)))
-            margin = smallest - plan.required_clearance
-            # the fast evaluation reads the walls' tables except near the required clearance
-            assert fast.step_margins[k, i] == pytest.approx(margin, abs=0.05)
-            if abs(margin) < 0.05:
-                assert fast.step_margins[k, i] == pytest.approx(margin, abs=1e-6)
-    del origin, direction
+            margin = min(float(w(outline)[0].min()) for w in walls) - plan.required_clearance
+            fast_margin = fast.step_margins[k, i]
+            assert (fast_margin >= 0) == (margin >= 0), (k, i, fast_margin, margin)
+            near.append((abs(margin) / plan.scale, abs(fast_margin - margin) / plan.scale))
+    # (|margin|, |difference|) at 1:1: within 0.01 mm everywhere, 0.002 mm near 0
+    near = np.array(near)
+    assert near[:, 1].max() < 0.01
+    assert np.max(near[near[:, 0] < 0.1, 1], initial=0.0) < 0.002
 
 
 def test_robustness_is_the_fraction_of_perturbed_insertions_that_stay_clear(paper_anatomy):

@@ -447,6 +447,24 @@ class WallDistance:
             out[todo] = self(flat[todo])[0]
         return out.reshape(shape)
 
+    def nearest_points(self, points: ArrayLike, signed: ArrayLike | None = None) -> FloatArray:
+        """The wall points (…, 2) mm nearest to ``points`` (…, 2) mm: ``p - d ∇d`` from the
+        tabulated distance's gradient (one-sided differences over half a fine cell) where
+        a table is built, else the exact foot on the polyline. ``signed``: the points'
+        :meth:`signed` distances, where already known."""
+        p = np.asarray(points, dtype=float)
+        grids = getattr(self, "_grids", None)
+        if grids is None:
+            _, foot_s = self(p)
+            x, y, _ = self.curve.at(foot_s)
+            return np.stack([x, y], axis=-1)
+        d = self.signed(p) if signed is None else np.asarray(signed, dtype=float)
+        h = 0.5 * grids[0].spacing
+        gx = (self.signed(p + np.array([h, 0.0])) - d) / h
+        gy = (self.signed(p + np.array([0.0, h])) - d) / h
+        norm = np.maximum(np.hypot(gx, gy), 1e-12)
+        return p - (d / norm)[..., None] * np.stack([gx, gy], axis=-1)
+
     @property
     def band(self) -> float:
         """Distance (mm) from the wall within which the table is accurate to

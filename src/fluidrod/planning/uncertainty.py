@@ -12,8 +12,9 @@ distribution of its smallest margin. The perturbations, each Gaussian and indepe
   (straight back before the origin), the free part clamped there, tangent to it;
 * the moulded outer radius (mm): ``r + d`` along the whole carrier (its outline and its
   stiffness: a thicker rod bends less);
-* the walls (mm): each displaced along its normal by a smooth random field of the
-  direction seen from the cochlea's centre, ``w(phi) = sd * (sum of cos/sin of k phi,
+* the walls (mm): each displaced along its normal (towards the lumen for ``w > 0``) by a
+  smooth random field of the direction seen from the cochlea's centre (the mean of the
+  inner wall's points), ``w(phi) = sd * (sum of cos/sin of k phi,
   k = 0..3, with N(0, 1) weights) / 2`` (so its SD is ``sd`` at every angle), the inner
   and the outer wall independently.
 
@@ -25,9 +26,12 @@ Evaluation is vectorised over the perturbations: each step's free part at all of
 in one pass (its shape is linear in the load ratio ``sigma p / E``), the walls' signed
 distance from the planner's tables; exactly for every perturbation whose smallest
 tabulated clearance is within the tables' error of the required one or below it, or
-beyond the tables' band. A wall displaced by ``w`` changes an outline
-point's clearance by ``-w`` at its direction from the centre (first order in ``w``,
-which is much smaller than the walls' radii of curvature). Units: mm, MPa.
+beyond the tables' band. A wall displaced by ``w`` along its normal changes an outline
+point's clearance by ``-w`` evaluated **at the wall point nearest to it** (its direction
+from the centre; the nearest point from the tables' gradient, or exactly on the rows
+computed exactly): the error is second order, in ``w``'s slope along the wall times the
+distance (an earlier version evaluated ``w`` at the outline point's own direction, an
+error of first order in ``w' d / R``). Units: mm, MPa.
 """
 
 from __future__ import annotations
@@ -413,6 +417,11 @@ def _pressure_angles(part: FreePart, shifts: FloatArray) -> FloatArray:
     return out
 
 
+def _angle(points: FloatArray, centre: FloatArray) -> FloatArray:
+    """Direction (rad) of points (…, 2) mm seen from ``centre`` (2,) mm."""
+    return np.arctan2(points[..., 1] - centre[1], points[..., 0] - centre[0])
+
+
 def _wall_shift(weights: FloatArray, angle: FloatArray) -> FloatArray:
     """The walls' displacement (K, P) mm at directions ``angle`` (K, P) from the centre:
     ``weights`` (K, 2 M) of cos(k phi) and sin(k phi), k = 0..M-1."""
@@ -461,21 +470,25 @@ def _step_margins(
             fx, fy, theta + tangents[:, None], part.radius + 1.0, g.fibre_offset, g.fibre_side, 5
         )
         outline = outline + pert.radius[:, None, None] * (plain - outline)
-    angle = np.arctan2(outline[..., 1] - centre[1], outline[..., 0] - centre[0])
     smallest = np.full(len(p), np.inf)
     for index, wall in enumerate(walls):
         if wall is None:
             continue
-        shift = _wall_shift(pert.walls[:, index, :], angle)
-        clearance = wall.signed(outline) - shift
+        weights = pert.walls[:, index, :]
+        signed = wall.signed(outline)
+        # the wall moves at the wall point nearest each outline point: the field there
+        shift = _wall_shift(weights, _angle(wall.nearest_points(outline, signed), centre))
+        clearance = signed - shift
         # exact: every row the tables leave within their error of the required clearance
         # or below it (a penetration deeper than the tables' band is not tabulated
         # accurately), or beyond their band
         low = clearance.min(axis=1)
         near = (low <= required + 2.0 * wall.table_error) | (np.abs(low) >= wall.band)
         if np.any(near):
-            exact = wall(outline[near])[0] - shift[near]
-            clearance[near] = exact
+            exact, foot_s = wall(outline[near])
+            wx, wy, _ = wall.curve.at(foot_s)
+            foot = np.stack([wx, wy], axis=-1)
+            clearance[near] = exact - _wall_shift(weights[near], _angle(foot, centre))
         smallest = np.minimum(smallest, clearance.min(axis=1))
     return smallest - required
 
