@@ -3,7 +3,7 @@
 Run:  python benchmarks/calibration.py --out benchmarks/calibration.md
       python benchmarks/calibration.py --quick           (a smoke run, as the tests do)
 
-1. The calibration of SPEC §6 as the issue states it: 7 pressures (0, 1, ..., 6 bar; 0 is
+1. The calibration of docs/calibration.md: 7 pressures (0, 1, ..., 6 bar; 0 is
    the reference state) on the ``coarse`` mesh, walls-and-cap follower pressure, the
    built-in silicone ``shore-a40-m4644-like``; wall time, degrees of freedom, Newton
    iterations and the stability of each equilibrium (negative eigenvalues of the

@@ -2,7 +2,7 @@ r"""Cross-check of the rod model against PyElastica (Cosserat rods), an independ
 
 The carrier is set up in PyElastica as a Cosserat rod whose centreline is the **fibre**:
 the offset neutral axis is represented by giving the rod the bending stiffness about the
-fibre, ``E I3(s)`` with the parallel-axis ``I3`` of SPEC §2, instead of the stiffness of
+fibre, ``E I3(s)`` with the parallel-axis ``I3`` of docs/model.md, instead of the stiffness of
 a solid rod about its own axis; the fibre's inextensibility by a stretching stiffness
 ``stiffening × E A``; and, to compare with the Euler–Bernoulli rod of the paper, the
 shear stiffness is raised by the same factor. A curved carrier gets its pre-curve as rest

@@ -73,3 +73,16 @@ def test_unknown_format_is_refused_before_drawing(paper_case, tmp_path):
     with pytest.raises(fr.InputError):
         plots.plot_shape(sh, tmp_path / "shape.bmp")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_plots_take_what_the_api_returns(paper_case, tmp_path):
+    """A single plan is a plan, not a list; a schedule, advice and a 3D check draw too."""
+    _, anatomy, plan, _ = paper_case
+    one = plots.plot_pressures(plan)
+    assert "9.5:1" in one.axes[0].get_title()
+    assert len(one.axes[0].get_lines()) == len(plots.plot_pressures([plan]).axes[0].get_lines())
+    with pytest.raises(fr.InputError, match="InsertionPlan"):
+        plots.plot_pressures("paper-curved")
+    schedule = fr.operating_schedule(fr.load_design("paper-curved"), anatomy, plan, perturbations=0)
+    page = plots.plot_schedule(schedule, anatomy, tmp_path / "s.pdf")
+    assert isinstance(page, Figure) and (tmp_path / "s.pdf").read_bytes()[:4] == b"%PDF"

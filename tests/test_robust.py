@@ -165,3 +165,16 @@ def test_cli_design_robust(tmp_path, capsys):
         == 3
     )
     assert math.isfinite(summary["p_clear_ci"][0])
+
+
+def test_results_to_frame(escude_plan):
+    pytest.importorskip("pandas")
+    anatomy, result, tables = escude_plan
+    frame = result.to_frame()
+    assert len(frame) == 10 and set(frame["offset_mm"]) == {result.offset}
+    schedule = fr.operating_schedule(result.design, anatomy, result.plan, perturbations=0)
+    table = schedule.to_frame()
+    assert list(table.columns)[:3] == ["step", "free_length_mm", "depth_deg"]
+    assert table["pressure_bar"].tolist() == pytest.approx([s.pressure for s in schedule.steps])
+    advice = tolerance_advice(result.design, anatomy, result.plan, count=50, tables=tables)
+    assert advice.to_frame()["perturbation"].tolist() == [i.name for i in advice.inputs]

@@ -411,10 +411,22 @@ def plot_contact_forces(
 
 
 def plot_pressures(
-    plans: Sequence[InsertionPlan], path: str | os.PathLike | None = None, *, ax: Axes | None = None
+    plans: InsertionPlan | Sequence[InsertionPlan],
+    path: str | os.PathLike | None = None,
+    *,
+    ax: Axes | None = None,
 ) -> Figure:
-    """Pressure against free length for several plans, windows shaded (Figs. 12-13 style)."""
+    """Pressure against free length for one plan or several, windows shaded (Figs. 12-13
+    style)."""
+    from fluidrod.planning.insertion import InsertionPlan as _Plan
+
+    if isinstance(plans, _Plan):
+        plans = [plans]
+    plans = list(plans)
+    if not plans or not all(isinstance(p, _Plan) for p in plans):
+        raise InputError("plot_pressures: give an InsertionPlan or a list of them")
     fig, ax = _axes(ax)
+    scales = sorted({p.scale for p in plans})
     for i, plan in enumerate(plans):
         color = f"C{i}"
         frac = np.array([s.free_length_fraction for s in plan.steps])
@@ -450,6 +462,9 @@ def plot_pressures(
             )
     ax.set_xlabel("free length Lf / L")
     ax.set_ylabel("pressure (bar)")
+    ax.set_title(
+        "pressure against free length (model at " + ", ".join(f"{s:g}:1" for s in scales) + ")"
+    )
     ax.set_xlim(0, 1.02)
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=7)

@@ -36,6 +36,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -129,6 +130,15 @@ class DesignResult:
             f"DesignResult({self.design.name!r}, {self.design.kind}, a = {self.offset:.4g} mm, "
             f"{state}, smallest margin {self.min_margin:.3g} mm)"
         )
+
+    def to_frame(self) -> Any:
+        """The chosen carrier's plan, one row per step (as :meth:`InsertionPlan.to_frame`),
+        with the design's offset (mm) and feasibility in every row: a pandas DataFrame."""
+        frame = self.plan.to_frame()
+        frame.insert(0, "design", self.design.name)
+        frame["offset_mm"] = self.offset
+        frame["feasible"] = self.feasible
+        return frame
 
     def to_dict(self) -> dict:
         """JSON-ready summary (see ``fluidrod design --json``)."""

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 from fluidrod.anatomy.cochlea import Anatomy
 from fluidrod.anatomy.depth import angular_depth, duct_length
@@ -169,6 +170,12 @@ class Schedule:
 
     def rows(self) -> list[list[object]]:
         return [s.row() for s in self.steps]
+
+    def to_frame(self) -> Any:
+        """The schedule's table (:data:`SCHEDULE_COLUMNS`): a pandas DataFrame."""
+        from fluidrod.display import data_frame
+
+        return data_frame(self.header(), self.rows())
 
     def to_dict(self) -> dict:
         """JSON-ready (lengths mm at 1:1, pressures bar, forces mN at 1:1)."""

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -164,6 +165,14 @@ class ToleranceAdvice:
                     f"today's reaches {100 * self.target:.0f} %"
                 )
         return out
+
+    def to_frame(self) -> Any:
+        """One row per perturbation (:meth:`InputSensitivity.to_dict`'s keys): a pandas
+        DataFrame."""
+        from fluidrod.display import data_frame
+
+        rows = [i.to_dict() for i in self.inputs]
+        return data_frame(list(rows[0]), [list(r.values()) for r in rows])
 
     def to_dict(self) -> dict:
         return {
