@@ -326,3 +326,32 @@ def test_a_design_reports_how_likely_it_stays_clear(capsys):
     assert json.loads(capsys.readouterr().out)["p_clear"] == first["p_clear"]
     assert main([*args[:-2], "0", "--json"]) == 0
     assert "p_clear" not in json.loads(capsys.readouterr().out)
+
+
+def test_quiet_dask_trial_prints_nothing_but_its_result(tmp_path):
+    """``-q`` silences Dask's logging too (a LocalCluster logs its start and stop), in a
+    fresh process as a user runs it."""
+    out = tmp_path / "q"
+    args = [
+        sys.executable,
+        "-m",
+        "fluidrod",
+        "trial",
+        "--patients",
+        "2",
+        "--perturbations",
+        "2",
+        "--seed",
+        "0",
+        "--executor",
+        "dask",
+        "--workers",
+        "1",
+        "-q",
+        "--out",
+        str(out),
+    ]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.strip() == "", done.stderr
+    assert (out / "patients.parquet").is_file()

@@ -296,12 +296,13 @@ def _progress_bar(total: int) -> Callable[[int], None] | None:
 
     def show(done: int) -> None:
         elapsed = time.monotonic() - start
-        eta = elapsed / done * (total - done) if done else float("nan")
+        # no estimate before the first chunk is in
+        eta = f"ETA {elapsed / done * (total - done):.0f} s" if done else "ETA -"
         width = 30
         filled = int(width * done / max(total, 1))
         stream.write(
             f"\r  [{'#' * filled}{'.' * (width - filled)}] {done}/{total} patients, "
-            f"{elapsed:.0f} s, ETA {eta:.0f} s "
+            f"{elapsed:.0f} s, {eta} "
         )
         if done == total:
             stream.write("\n")
@@ -432,7 +433,15 @@ def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
         raise InputError(
             "--executor dask needs dask.distributed: pip install 'fluidrod[dask]'"
         ) from None
+    import logging
+
     cluster = None
+    # quiet (no progress: -q, or not a terminal): Dask's own logging too, errors only
+    quiet = show is None
+    logger = logging.getLogger("distributed")
+    level = logger.level
+    if quiet:
+        logger.setLevel(logging.ERROR)
     try:
         if scheduler:
             try:
@@ -441,7 +450,11 @@ def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
                 raise InputError(f"--scheduler: cannot reach {scheduler} ({exc})") from None
         else:
             cluster = LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                n_workers=workers,
+                threads_per_worker=1,
+                processes=True,
+                dashboard_address=None,
+                silence_logs=logging.ERROR if quiet else logging.WARNING,
             )
             client = Client(cluster)
         timings = []
@@ -462,6 +475,7 @@ def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
     finally:
         if cluster is not None:
             cluster.close()
+        logger.setLevel(level)
 
 
 def read_trial(folder: str | os.PathLike) -> Any:
