@@ -2,9 +2,12 @@
 
 Run:  python examples/plan_patient.py [A-value in mm] [output folder]
 
-Builds the basal turn from Escudé et al. (2006), synthesises a curved carrier for it at
-the paper's 9.5:1 demonstrator scale with the paper's cavity, fibre and material, plans a
-10-step insertion and writes the plan (CSV, JSON) and a figure.
+Builds the basal turn from Escudé et al. (2006), designs a curved carrier for it at 1:1
+(the offset chosen so that every step keeps the required clearance with the largest
+margin, ``fr.design_carrier``), plans the 10-step insertion with the design's (centred)
+rule, and writes the design file, the schedule for the operating room (CSV), the plan
+(JSON) and a figure. It ends with the verdict: whether every step has an admissible
+pressure, and how likely the plan stays clear under the lab's tolerances.
 """
 
 from __future__ import annotations
@@ -15,35 +18,40 @@ from pathlib import Path
 
 import fluidrod as fr
 from fluidrod.apps.plots import plot_insertion
+from fluidrod.io.tables import write_csv
 
 
 def main(a_value: float = 9.23, out: str = "patient-plan") -> fr.InsertionPlan:
     anatomy = fr.escude_anatomy(a_value)
-    result = fr.synthesize(
-        anatomy,
-        kind="curved",
-        pressure=6 * fr.BAR,
-        cavity_radius=0.95,
-        fibre_offset=1.65,
-        offset=5.7,
-        material=fr.ConstantModulus(0.826),
-        length=100.0,
-        scale=9.5,
-        name=f"curved-A{a_value:g}",
-    )
-    design = result.best_cone
-    plan = fr.plan_insertion(design, anatomy, steps=10)
+    result = fr.design_carrier(anatomy, kind="curved", scale=1.0, name=f"curved-A{a_value:g}")
+    schedule = fr.operating_schedule(result.design, anatomy, result.plan, perturbations=1000)
+    plan = schedule.plan
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
     (folder / "plan.json").write_text(json.dumps(plan.to_dict(), indent=2))
+    write_csv(folder / "schedule.csv", schedule.header(), schedule.rows())
     plot_insertion(plan, anatomy, folder / "plan.png")
-    fr.save_design(design, folder / "design.toml")
-    for step in plan.steps:
-        p = step.pressure_exact
+    fr.save_design(result.design, folder / "design.toml")
+    print(
+        f"{result.design.name}: offset a = {result.offset:.3f} mm, length {result.design.length:.2f} mm"
+    )
+    for step in schedule.steps:
         print(
-            f"Lf = {step.free_length:6.1f} mm: "
-            + ("no admissible pressure" if p is None else f"{p / fr.BAR:.2f} bar")
+            f"  step {step.step:2d}: free {step.free_length:5.2f} mm, tip at {step.depth:3.0f}°, "
+            + ("no admissible pressure" if step.window is None else f"set {step.pressure:.2f} bar")
+            + ("" if step.clearance is None else f", clearance {step.clearance:.3f} mm")
         )
+    verdict = (
+        "feasible: every step keeps the required clearance"
+        if result.feasible
+        else f"NOT feasible: {result.binding_constraint}"
+    )
+    lo, hi = schedule.robustness.intervals()["clear"]
+    print(
+        f"verdict: {verdict} ({result.plan.required_clearance:.3f} mm), smallest margin "
+        f"{result.min_margin:.3f} mm; under the lab's tolerances it stays clear in "
+        f"{100 * schedule.p_clear:.1f} % of 1000 perturbed insertions ({100 * lo:.1f}-{100 * hi:.1f} %)"
+    )
     return plan
 
 

@@ -29,8 +29,9 @@ def test_example_plan_patient(tmp_path):
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     plan = module.main(9.0, str(tmp_path / "out"))
-    assert len(plan.steps) == 10
+    assert len(plan.steps) == 10 and plan.feasible and plan.rule == "centred"
     assert (tmp_path / "out" / "plan.png").stat().st_size > 1000
+    assert (tmp_path / "out" / "schedule.csv").read_text().startswith("step,free_length_mm")
     again = fluidrod.load_design(tmp_path / "out" / "design.toml")
     assert again.kind == "curved"
 
