@@ -13,7 +13,7 @@ PATIENT = ROOT / "examples" / "patient-ct"
 #: seven or more zeros before a last nonzero digit, or seven nines: float noise
 NOISE = re.compile(r"\d\.\d*(0{7,}[1-9]|9{7,})")
 #: the files people read (meshes keep their fixed decimals)
-TEXT = {".json", ".csv", ".toml", ".md", ".txt", ".svg"}
+TEXT = {".json", ".csv", ".toml", ".md", ".txt", ".svg", ".html"}
 
 
 def _commands(out: Path) -> list[list[str]]:
@@ -41,6 +41,31 @@ def _commands(out: Path) -> list[list[str]]:
         ["contact", "synth-curved-a5.7", "--free-length", "0.5", "--pressure", "0bar", "--json"],
         ["template", "synth-curved", "--count", "7", "--out", str(out / "template.svg")],
         [
+            "schedule",
+            "synth-curved",
+            "--perturbations",
+            "50",
+            "--out",
+            str(out / "s.csv"),
+            "--out",
+            str(out / "s.json"),
+            "--json",
+        ],
+        ["report", "synth-curved", "--perturbations", "50", "--out", str(out / "report")],
+        ["template", "synth-curved", "--insertion", "--out", str(out / "ins.svg"), "--json"],
+        [
+            "design",
+            "escude-A9.23",
+            "--scale",
+            "1",
+            "--advice",
+            "--perturbations",
+            "50",
+            "--out",
+            str(out / "advice"),
+            "--json",
+        ],
+        [
             "trial",
             "--patients",
             "2",
@@ -55,7 +80,7 @@ def _commands(out: Path) -> list[list[str]]:
     ]
 
 
-@pytest.mark.parametrize("index", range(14))
+@pytest.mark.parametrize("index", range(18))
 def test_no_float_noise_in_what_the_commands_print_and_write(index, tmp_path, capsys):
     command = _commands(tmp_path)[index]
     assert main(command) == 0, command
@@ -70,7 +95,7 @@ def test_no_float_noise_in_what_the_commands_print_and_write(index, tmp_path, ca
 def test_no_float_noise_in_the_help(capsys):
     commands = [[], ["designs"], ["show"], ["shape"], ["scale"], ["cochlea"], ["design"]]
     commands += [["synthesize"], ["insert"], ["contact"], ["trial"], ["reproduce"]]
-    commands += [["template"], ["compare"], ["export"], ["calibrate"]]
+    commands += [["template"], ["compare"], ["export"], ["calibrate"], ["schedule"], ["report"]]
     for command in commands:
         assert main([*command, "--help"]) == 0
     text = capsys.readouterr().out
