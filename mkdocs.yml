@@ -28,6 +28,7 @@ nav:
       - The design search: benchmarks/design_search.md
       - The 3D lumen: benchmarks/lumen3d.md
       - Trials: benchmarks/trial.md
+      - Robust design: benchmarks/robust_design.md
       - Calibration: benchmarks/calibration.md
       - Cross-check with PyElastica: benchmarks/crosscheck.md
       - Start-up: benchmarks/startup.md
