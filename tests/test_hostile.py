@@ -636,3 +636,38 @@ def test_no_abbreviations_anywhere():
 
     walk(parser)
     assert len(seen) > 12
+
+
+def test_an_interrupt_the_interpreter_swallowed_still_stops_the_run(tmp_path, monkeypatch, capsys):
+    """Python ignores an exception raised while it runs a weakref callback; a Ctrl-C that
+    lands there is recorded by the handler and raised again before the next file is
+    written (seen once under load: ``reproduce`` ran on after the interrupt)."""
+    import fluidrod.apps.cli.shape as shape_command
+    from fluidrod.io.outputs import note_signal
+
+    real = shape_command.run
+
+    def swallowed(args):
+        note_signal(KeyboardInterrupt)  # the handler ran; its exception was lost
+        return real(args)
+
+    out = tmp_path / "shape.csv"
+    from fluidrod.apps.cli.dispatch import build_parser
+
+    parser = build_parser()
+    args = parser.parse_args(["shape", "paper-curved", "--pressure", "6bar", "--csv", str(out)])
+    args.func = swallowed
+    monkeypatch.setattr("fluidrod.apps.cli.dispatch.build_parser", lambda: _Fixed(parser, args))
+    assert main(["shape", "paper-curved", "--pressure", "6bar", "--csv", str(out)]) == 130
+    assert not out.exists()
+    assert "interrupted" in capsys.readouterr().err
+
+
+class _Fixed:
+    """A parser that returns the given arguments (the command's function replaced)."""
+
+    def __init__(self, parser, args):
+        self.parser, self.args = parser, args
+
+    def parse_args(self, argv):
+        return self.args

@@ -355,3 +355,18 @@ def test_quiet_dask_trial_prints_nothing_but_its_result(tmp_path):
     assert done.returncode == 0, done.stderr
     assert done.stderr.strip() == "", done.stderr
     assert (out / "patients.parquet").is_file()
+
+
+def test_a_robust_trial_records_the_nominal_design_beside_it(tmp_path):
+    spec = TrialSpec(patients=2, perturbations=40, seed=2, scale=1.0, robust=True)
+    run_trial(spec, tmp_path / "r", workers=1, progress=False)
+    rows = _table(tmp_path / "r")
+    for row in rows:
+        assert row["error"] == ""
+        assert row["probability_clear"] >= row["nominal_probability_clear"]
+        assert row["nominal_offset_mm"] > 0
+    # a nominal trial leaves the columns empty, and its inputs' digest has no robust key
+    nominal = TrialSpec(patients=2, perturbations=40, seed=2, scale=1.0)
+    assert "robust" not in nominal.to_dict() and spec.digest() != nominal.digest()
+    run_trial(nominal, tmp_path / "n", workers=1, progress=False)
+    assert all(r["nominal_offset_mm"] is None for r in _table(tmp_path / "n"))

@@ -69,6 +69,8 @@ COLUMN_TYPES = (
     ("margin_p05_mm", "float64"),
     ("margin_median_mm", "float64"),
     ("max_force_N", "float64"),
+    ("nominal_offset_mm", "float64"),
+    ("nominal_probability_clear", "float64"),
     ("error", "string"),
 )
 #: The table's columns.
@@ -122,6 +124,8 @@ class TrialSpec:
     turn_deg: float = 300.0
     uncertainty: Uncertainty = field(default_factory=lambda: DEFAULT_UNCERTAINTY)
     forces: int = 0
+    #: each patient's carrier by the robust design (the largest P(clear)), not the nominal
+    robust: bool = False
 
     def __post_init__(self) -> None:
         if self.kind not in ("curved", "straight"):
@@ -150,6 +154,8 @@ class TrialSpec:
         out = asdict(self)
         out["anatomies"] = list(self.anatomies)
         out["uncertainty"] = self.uncertainty.to_dict()
+        if not self.robust:  # (the digest of a nominal trial as before the option)
+            del out["robust"]
         return out
 
     def digest(self) -> str:
@@ -188,14 +194,28 @@ def patient_row(spec: TrialSpec, index: int) -> dict:
         row["anatomy"] = anatomy.name
         length = min(126.0 * spec.scale / 9.5, 0.9 * anatomy.inner.length * spec.scale)
         tables = WallTables()  # the patient's walls, for the design and its perturbations
-        result = design_carrier(
-            anatomy,
-            kind=spec.kind,
-            scale=spec.scale,
-            length=length,
-            steps=spec.steps,
-            tables=tables,
-        )
+        inputs: dict = dict(kind=spec.kind, scale=spec.scale, length=length, steps=spec.steps)
+        stream: np.random.Generator | int = rng
+        if spec.robust and spec.perturbations >= 10:
+            # one seed for the robust design's perturbations and the row's (the same draws)
+            stream = seed = int(rng.integers(2**32))
+            from fluidrod.design.robust import design_robust
+
+            chosen = design_robust(
+                anatomy,
+                uncertainty=spec.uncertainty,
+                count=spec.perturbations,
+                seed=seed,
+                tables=tables,
+                **inputs,
+            )
+            result = chosen.result
+            row.update(
+                nominal_offset_mm=float(chosen.nominal.offset),
+                nominal_probability_clear=float(chosen.nominal_robustness.probability_clear),
+            )
+        else:
+            result = design_carrier(anatomy, tables=tables, **inputs)
         row.update(
             feasible=bool(result.feasible),
             feasible_steps=sum(s.pressure_exact is not None for s in result.plan.steps),
@@ -209,7 +229,7 @@ def patient_row(spec: TrialSpec, index: int) -> dict:
                 result.plan,
                 uncertainty=spec.uncertainty,
                 count=spec.perturbations,
-                rng=rng,
+                rng=stream,
                 forces=spec.forces,
                 tables=tables,
             )

@@ -94,6 +94,26 @@ def check_output(path: str | os.PathLike | None, suffixes: tuple[str, ...] = ())
         )
 
 
+#: The exception of a signal that was received but may have been swallowed (Python
+#: ignores an exception raised while it runs a weakref callback or a finaliser): raised
+#: again before the next file is written, so that an interrupted run stops there.
+_pending_signal: list[type[BaseException]] = []
+
+
+def note_signal(exception: type[BaseException]) -> None:
+    """Record that a signal arrived, its handler raising ``exception``."""
+    _pending_signal[:] = [exception]
+
+
+def pending_signal() -> type[BaseException] | None:
+    """The exception of a signal received since :func:`clear_signal`, if any."""
+    return _pending_signal[0] if _pending_signal else None
+
+
+def clear_signal() -> None:
+    _pending_signal.clear()
+
+
 def atomic_write(
     path: str | os.PathLike, content: str | bytes | Writer, *, make_folder: bool = True
 ) -> Path:
@@ -115,6 +135,9 @@ def atomic_write(
         The path cannot be written (missing permission, a non-regular file, a name too
         long, a full disk, ...): the message names it. Nothing is left behind.
     """
+    pending = pending_signal()
+    if pending is not None:  # an interrupt the interpreter swallowed: stop here
+        raise pending
     target = _target(path)
     if make_folder:
         ensure_folder(target.parent)

@@ -126,7 +126,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     refuses (one line on stderr); 130 interrupted (Ctrl-C), 143 terminated (SIGTERM);
     1 an unexpected failure (with its traceback).
     """
+    from fluidrod.io.outputs import clear_signal
+
+    clear_signal()
     previous = _on_sigterm()
+    hook, sys.unraisablehook = sys.unraisablehook, _unraisable
     try:
         return _run(argv)
     except KeyboardInterrupt:  # before the command started (building the parser, ...)
@@ -136,6 +140,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         _error("interrupted")
         return 143
     finally:
+        sys.unraisablehook = hook
         _restore_sigterm(previous)
 
 
@@ -173,6 +178,11 @@ def _run(argv: Sequence[str] | None) -> int:
             check_outputs(args)
             code = int(args.func(args) or 0)
             _flush_stdout()
+            from fluidrod.io.outputs import pending_signal
+
+            pending = pending_signal()  # a signal whose exception was swallowed
+            if pending is not None:
+                raise pending
             return code
     except BrokenPipeError:  # the reader of stdout went away (e.g. `| head`): not an error
         _silence_stdout()
@@ -212,18 +222,46 @@ class _Terminated(BaseException):
 
 
 def _raise_terminated(signum: int, frame: object) -> None:
+    from fluidrod.io.outputs import note_signal
+
+    note_signal(_Terminated)
     raise _Terminated
 
 
+def _raise_interrupted(signum: int, frame: object) -> None:
+    """Ctrl-C: KeyboardInterrupt as Python's own handler raises it, recorded so that it
+    is raised again should the interpreter swallow it (in a weakref callback, say)."""
+    from fluidrod.io.outputs import note_signal
+
+    note_signal(KeyboardInterrupt)
+    raise KeyboardInterrupt
+
+
 def _on_sigterm() -> object:
+    """Install the SIGTERM and SIGINT handlers (main thread only); the previous ones."""
     if threading.current_thread() is not threading.main_thread():
         return None
-    return signal.signal(signal.SIGTERM, _raise_terminated)
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    interrupt = signal.getsignal(signal.SIGINT)
+    if interrupt is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _raise_interrupted)
+    return previous, interrupt
 
 
 def _restore_sigterm(previous: object) -> None:
-    if previous is not None:
-        signal.signal(signal.SIGTERM, previous)  # type: ignore[arg-type]
+    if isinstance(previous, tuple):
+        term, interrupt = previous
+        signal.signal(signal.SIGTERM, term)
+        signal.signal(signal.SIGINT, interrupt)
+
+
+def _unraisable(unraisable: object) -> None:
+    """The interpreter's report of an exception it could not raise (in a weakref
+    callback, a finaliser): an interrupt there is not a failure to report (it is raised
+    again before the next file is written), anything else is as usual."""
+    if isinstance(getattr(unraisable, "exc_value", None), (KeyboardInterrupt, _Terminated)):
+        return
+    sys.__unraisablehook__(unraisable)  # type: ignore[arg-type]
 
 
 def _interrupted(args: argparse.Namespace) -> str:

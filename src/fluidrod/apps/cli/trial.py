@@ -42,6 +42,12 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=count_in(0, 2**63 - 1), required=True)
     add_tolerance_args(p)
     p.add_argument(
+        "--robust",
+        action="store_true",
+        help="each patient's carrier by the robust design (the largest P(clear) on the "
+        "patient's perturbations), with the nominal design's offset and P(clear) beside it",
+    )
+    p.add_argument(
         "--forces",
         type=count_in(0, 100_000),
         default=0,
@@ -82,6 +88,7 @@ def run(args: argparse.Namespace) -> int:
         scale=parse_factor(args.scale),
         uncertainty=uncertainty,
         forces=args.forces,
+        robust=args.robust,
     )
     summary = run_trial(
         spec,
