@@ -433,7 +433,7 @@ def test_wall_points_with_a_varying_z_are_refused(tmp_path):
 
     path = tmp_path / "xyz.csv"
     path.write_text("x_mm,y_mm,z_mm\n0,0,0\n1,0,0.1\n2,0.1,0.3\n")
-    with pytest.raises(AnatomyError, match=r"z column that varies by 0\.3 mm"):
+    with pytest.raises(AnatomyError, match=r"z varies by 0\.3 mm"):
         read_wall_points(path)
     flat = tmp_path / "flat.csv"
     flat.write_text("x_mm,y_mm,z_mm\n0,0,1\n1,0,1\n")

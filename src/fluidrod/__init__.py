@@ -24,7 +24,7 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.anatomy.depth import angular_depth
     from fluidrod.anatomy.lumen import InsertionPlane, Lumen
     from fluidrod.anatomy.lumen_anatomy import anatomy_from_lumen
-    from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall
+    from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall, plane_of_points
     from fluidrod.design.designer import DesignResult, design_carrier
     from fluidrod.design.robust import RobustDesign, design_robust
     from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
@@ -40,10 +40,12 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
         get_anatomy,
         load_anatomy_file,
         read_wall_points,
+        read_walls_in_plane,
         save_anatomy,
     )
     from fluidrod.io.designfile import builtin_designs, design_to_toml, load_design, save_design
     from fluidrod.io.lumen_file import import_cochlea
+    from fluidrod.io.point_lists import read_point_list
     from fluidrod.model.design import Design
     from fluidrod.model.geometry import (
         CarrierGeometry,
@@ -130,6 +132,9 @@ _API = {
     "PolynomialCurvature": "fluidrod.model.geometry",
     "pressure_moment": "fluidrod.model.geometry",
     "read_wall_points": "fluidrod.io.anatomy_file",
+    "read_walls_in_plane": "fluidrod.io.anatomy_file",
+    "read_point_list": "fluidrod.io.point_lists",
+    "plane_of_points": "fluidrod.anatomy.wallfit",
     "save_anatomy": "fluidrod.io.anatomy_file",
     "save_design": "fluidrod.io.designfile",
     "second_moment_of_area": "fluidrod.model.geometry",
@@ -224,9 +229,12 @@ __all__ = [
     "plan_clearance_3d",
     "plan_insertion",
     "plan_robustness",
+    "plane_of_points",
     "polynomial_wall",
     "pressure_moment",
+    "read_point_list",
     "read_wall_points",
+    "read_walls_in_plane",
     "save_anatomy",
     "save_design",
     "second_moment_of_area",

@@ -42,9 +42,11 @@ from fluidrod.numerics.curves import PlanarCurve, WallDistance, first_crossing, 
 __all__ = [
     "FIT_POINTS",
     "MAX_POINTS",
+    "PlaneFit",
     "WallFit",
     "anatomy_from_points",
     "fit_wall",
+    "plane_of_points",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -621,4 +623,63 @@ def anatomy_from_points(
         inner_polynomial=fit.coefficients,
         entry_length=fit.entry_length,
         extra={"fit": fit.to_dict(), "sources": dict(sources or {}), "notes": notes},
+    )
+
+
+@dataclass(frozen=True)
+class PlaneFit:
+    """The best-fit plane of 3D wall points (mm) and how far they leave it.
+
+    ``origin`` (3,) the points' centroid, ``normal`` (3,) the plane's unit normal (the
+    direction of the points' least spread, its sign making its largest component
+    positive), ``axes`` (2, 3) the in-plane unit axes (the first towards the first point,
+    the second ``normal x first``: a right-handed frame, so that a wall's winding, and
+    with it the ear's side, is kept); ``rms`` and ``largest`` the points' distances from
+    the plane (mm).
+    """
+
+    origin: FloatArray
+    normal: FloatArray
+    axes: FloatArray
+    rms: float
+    largest: float
+
+    def project(self, points: ArrayLike) -> FloatArray:
+        """Points (N, 3) mm in the plane's coordinates (N, 2) mm."""
+        return (np.asarray(points, dtype=float) - self.origin) @ self.axes.T
+
+    def to_dict(self) -> dict:
+        return {
+            "origin_mm": self.origin.tolist(),
+            "normal": self.normal.tolist(),
+            "axes": self.axes.tolist(),
+            "rms_out_of_plane_mm": self.rms,
+            "max_out_of_plane_mm": self.largest,
+        }
+
+
+def plane_of_points(points: ArrayLike) -> PlaneFit:
+    """The least-squares plane of ``points`` (N, 3) mm (:class:`PlaneFit`); an error where
+    they span no plane (on a line)."""
+    p = np.asarray(points, dtype=float)
+    if p.ndim != 2 or p.shape[1] != 3 or len(p) < 3 or not np.all(np.isfinite(p)):
+        raise AnatomyError(f"points: shape {p.shape}; expected at least 3 finite (x, y, z)")
+    origin = p.mean(axis=0)
+    _, sv, vt = np.linalg.svd(p - origin, full_matrices=False)
+    if sv[1] <= 1e-9 * max(sv[0], 1e-300):
+        raise AnatomyError("points: they lie on a line; a wall needs a curve")
+    normal = vt[2] if vt[2][np.argmax(np.abs(vt[2]))] > 0 else -vt[2]
+    first = p[0] - origin
+    first = first - (first @ normal) * normal
+    if np.linalg.norm(first) < 1e-12:
+        first = vt[0]
+    e1 = first / np.linalg.norm(first)
+    e2 = np.cross(normal, e1)
+    d = (p - origin) @ normal
+    return PlaneFit(
+        origin=origin,
+        normal=normal,
+        axes=np.stack([e1, e2]),
+        rms=float(np.sqrt(np.mean(d**2))),
+        largest=float(np.max(np.abs(d))),
     )

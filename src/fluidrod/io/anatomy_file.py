@@ -55,11 +55,10 @@ from fluidrod.anatomy.cochlea import (
     polynomial_wall,
     scala_tympani_width,
 )
-from fluidrod.anatomy.wallfit import anatomy_from_points
+from fluidrod.anatomy.wallfit import PlaneFit, anatomy_from_points
 from fluidrod.errors import AnatomyError, FluidrodError, InputError
 from fluidrod.io.fields import Field, positive_number, read_fields
 from fluidrod.io.outputs import atomic_write, provenance
-from fluidrod.io.tables import read_columns
 from fluidrod.numerics.curves import PlanarCurve
 from fluidrod.schema import check_keys, check_table
 from fluidrod.units import parse_quantity
@@ -80,21 +79,41 @@ __all__ = [
 
 
 def read_wall_points(path: str | Path) -> np.ndarray:
-    """Wall points ``(N, 2)`` in mm from a CSV with columns ``x, y`` (unit in the header).
-    A ``z`` column that is not constant is refused: the walls are read in a plane, and
-    dropping z silently would flatten a 3D segmentation."""
-    cols = read_columns(path, ["x", "y"], length_columns=["x", "y"])
-    try:
-        z = read_columns(path, ["z"], length_columns=["z"])["z"]
-    except InputError:
-        z = None
-    if z is not None and z.size and float(np.ptp(z)) > 1e-9:
+    """Wall points ``(N, 2)`` in mm from a CSV with columns ``x, y`` (unit in the header),
+    a 3D Slicer ``.fcsv`` or ``.mrk.json`` (:func:`fluidrod.io.point_lists.read_point_list`).
+    Points whose z varies are refused: this reads walls in a plane, and dropping z
+    silently would flatten a 3D segmentation (:func:`read_walls_in_plane` fits their
+    plane; ``fluidrod cochlea fit`` does so)."""
+    from fluidrod.io.point_lists import read_point_list
+
+    points = read_point_list(path)
+    spread = float(np.ptp(points[:, 2]))
+    if spread > 1e-9:
         raise AnatomyError(
-            f"{path}: the points have a z column that varies by {float(np.ptp(z)):.3g} mm; "
-            "walls are read in a plane: import the 3D surface with `fluidrod cochlea import` "
-            "(or project the points onto the plane of the basal turn first)"
+            f"{path}: the points' z varies by {spread:.3g} mm; walls are read in a plane: "
+            "fit their plane (fluidrod cochlea fit, fr.read_walls_in_plane) or import the 3D "
+            "surface (fluidrod cochlea import)"
         )
-    return np.column_stack([cols["x"], cols["y"]])
+    return points[:, :2]
+
+
+def read_walls_in_plane(
+    inner_path: str | Path, outer_path: str | Path | None = None
+) -> tuple[np.ndarray, np.ndarray | None, PlaneFit | None]:
+    """The inner (and outer) wall's points ``(N, 2)`` mm from point files (CSV, ``.fcsv``,
+    ``.mrk.json``): as they are where every z is the same, else projected onto the
+    least-squares plane of all the points together (returned, with how far the points
+    leave it; None for planar points)."""
+    from fluidrod.anatomy.wallfit import plane_of_points
+    from fluidrod.io.point_lists import read_point_list
+
+    inner = read_point_list(inner_path)
+    outer = None if outer_path is None else read_point_list(outer_path)
+    both = inner if outer is None else np.vstack([inner, outer])
+    if float(np.ptp(both[:, 2])) <= 1e-9:
+        return inner[:, :2], None if outer is None else outer[:, :2], None
+    plane = plane_of_points(both)
+    return plane.project(inner), None if outer is None else plane.project(outer), plane
 
 
 _TOP_KEYS = {
@@ -569,6 +588,9 @@ def anatomy_to_toml(
             "tolerance_mm",
             "points",
             "reversed",
+            "plane_normal",
+            "rms_out_of_plane_mm",
+            "max_out_of_plane_mm",
         ):
             if key in fit:
                 lines.append(f"{key} = {_scalar(fit[key])}")

@@ -32,8 +32,14 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         help="fit segmented wall points (straight entry + curvature polynomial) and write "
         "an anatomy file",
     )
-    q.add_argument("inner", help="CSV of the inner wall: columns x, y (mm, or unit in the header)")
-    q.add_argument("--outer", help="CSV of the outer wall (same frame)")
+    q.add_argument(
+        "inner",
+        help="the inner wall's points: a CSV with columns x, y[, z] (mm, or the unit in the "
+        "header) or a 3D Slicer markup (.mrk.json curve or points, .fcsv); 3D points are "
+        "projected onto their least-squares plane (with the outer wall's), and how far "
+        "they leave it is said",
+    )
+    q.add_argument("--outer", help="the outer wall's points (same formats, same frame)")
     q.add_argument("--tolerance", default="0.1mm", help="largest deviation of a point")
     q.add_argument("--max-degree", type=count_in(0, 12), default=8)
     q.add_argument("--name", help="name of the anatomy (default: the file's stem)")
@@ -106,17 +112,15 @@ def run_show(args: argparse.Namespace) -> int:
 
 def run_fit(args: argparse.Namespace) -> int:
     from fluidrod.anatomy.wallfit import anatomy_from_points
-    from fluidrod.io.anatomy_file import file_sha256, read_wall_points, save_anatomy
+    from fluidrod.io.anatomy_file import file_sha256, read_walls_in_plane, save_anatomy
 
     tol = parse_quantity(args.tolerance, "length", "--tolerance")
     if not tol > 0:
         raise InputError(f"--tolerance: {args.tolerance!r}; expected a positive length")
     scale = 1.0 if args.scale is None else parse_factor(args.scale)
-    inner = read_wall_points(args.inner)
+    inner, outer, plane = read_walls_in_plane(args.inner, args.outer)
     sources = {"inner": {"file": Path(args.inner).name, "sha256": file_sha256(args.inner)}}
-    outer = None
     if args.outer:
-        outer = read_wall_points(args.outer)
         sources["outer"] = {"file": Path(args.outer).name, "sha256": file_sha256(args.outer)}
     anatomy = anatomy_from_points(
         inner,
@@ -129,6 +133,24 @@ def run_fit(args: argparse.Namespace) -> int:
     )
     fit = anatomy.extra["fit"]
     notes = anatomy.extra.get("notes", [])
+    if plane is not None:  # (recorded with the fit: the points' plane and their distances)
+        fit.update(
+            plane_normal=plane.normal.tolist(),
+            rms_out_of_plane_mm=plane.rms,
+            max_out_of_plane_mm=plane.largest,
+        )
+        notes.insert(
+            0,
+            f"the points are in 3D: projected onto their least-squares plane (normal "
+            f"{', '.join(f'{v:.3f}' for v in plane.normal)}), which they leave by "
+            f"{plane.rms:.3g} mm rms and {plane.largest:.3g} mm at most"
+            + (
+                f", more than the tolerance {tol:g} mm: the planar walls flatten the "
+                "cochlea's rise; for the 3D checks import its surface (fluidrod cochlea import)"
+                if plane.largest > tol
+                else ""
+            ),
+        )
     for note in notes:
         print(f"note: {note}", file=sys.stderr)
     if args.out:
@@ -145,6 +167,7 @@ def run_fit(args: argparse.Namespace) -> int:
         "outer_length_mm": None if anatomy.outer is None else anatomy.outer.length,
         "anatomy_file": args.out,
         "notes": notes,
+        "plane": None if plane is None else plane.to_dict(),
     }
     if args.json:
         print_json(result)

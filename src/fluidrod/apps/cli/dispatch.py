@@ -142,6 +142,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         sys.unraisablehook = hook
         _restore_sigterm(previous)
+        clear_signal()  # (this run's signal is this run's: not the next call's in-process)
 
 
 def _run(argv: Sequence[str] | None) -> int:
