@@ -10,6 +10,7 @@ theme:
     - content.code.copy
 nav:
   - Getting started: index.md
+  - Tutorial: tutorial.md
   - The patient, step by step: patient.md
   - The model and our readings: model.md
   - The cochlea in 3D: model3d.md

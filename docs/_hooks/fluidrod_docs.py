@@ -8,6 +8,7 @@ import contextlib
 import io
 import json
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -55,7 +56,43 @@ def on_page_markdown(markdown, page, config, files):
         markdown = markdown.replace("<!-- design-example -->", _design_example())
     if "<!-- plan-csv -->" in markdown:
         markdown = markdown.replace("<!-- plan-csv -->", _plan_columns())
+    if "<!-- run: " in markdown:
+        markdown = run_commands(markdown)
     return markdown
+
+
+#: ``<!-- run: fluidrod ARGS -->``: a command the page shows with its output
+RUN = re.compile(r"<!-- run: fluidrod (.*?) -->")
+
+
+def run_commands(markdown: str) -> str:
+    """Each ``<!-- run: fluidrod ARGS -->`` of a page replaced by the command and what it
+    printed, all of the page's commands run in order in one fresh folder (the project's
+    ``examples/`` linked into it), so that the page shows what a user sees and the build
+    fails when a command does (exit code other than 0)."""
+    import shlex
+
+    from fluidrod.apps.cli import main
+
+    with tempfile.TemporaryDirectory() as tmp:
+        (Path(tmp) / "examples").symlink_to(ROOT / "examples")
+        cwd = os.getcwd()
+        os.chdir(tmp)
+        try:
+
+            def replace(match: re.Match) -> str:
+                argv = shlex.split(match.group(1))
+                out = io.StringIO()
+                with contextlib.redirect_stdout(out), contextlib.redirect_stderr(out):
+                    code = main(argv)
+                if code != 0:
+                    raise RuntimeError(f"docs: fluidrod {match.group(1)} exited {code}: {out.getvalue()}")
+                text = out.getvalue().rstrip()
+                return f"```console\n$ fluidrod {match.group(1)}\n{text}\n```"
+
+            return RUN.sub(replace, markdown)
+        finally:
+            os.chdir(cwd)
 
 
 def _parsers():
