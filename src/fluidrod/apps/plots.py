@@ -239,8 +239,16 @@ def plot_synthesis_profile(
     ax.set_ylabel("outer radius (mm)")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
-    ax.set_title(f"{result.kind} carrier, design pressure {result.pressure * 10:g} bar")
+    ax.set_title(
+        f"{result.kind} carrier, design pressure {result.pressure * 10:g} bar "
+        f"(model at {_synthesis_scale(result):g}:1)"
+    )
     return _finish(fig, path)
+
+
+def _synthesis_scale(result: SynthesisResult) -> float:
+    """The model scale of a synthesis (that of its carriers)."""
+    return float(result.approximations[0].design.scale) if result.approximations else 1.0
 
 
 def plot_synthesis_shapes(
@@ -250,7 +258,12 @@ def plot_synthesis_shapes(
     *,
     ax: Axes | None = None,
 ) -> Figure:
-    """Fibre shapes at zero and design pressure over the target (like the paper's Fig. 8)."""
+    """Fibre shapes over the target (like the paper's Fig. 8): the first carrier at 0, a
+    third, two thirds of and the design pressure, the others at 0 and the design pressure;
+    the 0 bar lines drawn over the target they start on (a curved carrier is moulded to
+    it)."""
+    import matplotlib as mpl
+
     from fluidrod.model.rod import shape
 
     fig, ax = _axes(ax)
@@ -260,25 +273,36 @@ def plot_synthesis_shapes(
         result.target.x[keep],
         result.target.y[keep],
         "k",
-        lw=3,
-        alpha=0.3,
+        lw=4,
+        alpha=0.25,
         label="target (over the carrier's length)",
+        zorder=1,
     )
     designs = [(a.label, a.design) for a in result.approximations] + list(extra)
+    p = result.pressure
+    cmap = mpl.colormaps["viridis"]
     for i, (label, design) in enumerate(designs):
-        sh = shape(design.geometry, design.material, [0.0, result.pressure])  # type: ignore[attr-defined]
-        ax.plot(sh.x[0], sh.y[0], color=f"C{i}", lw=1, ls=":")
-        ax.plot(
-            sh.x[1],
-            sh.y[1],
-            color=f"C{i}",
-            lw=1.2,
-            label=f"{label}: 0 (dotted) / {result.pressure * 10:g} bar",
-        )
+        pressures = [0.0, p / 3, 2 * p / 3, p] if i == 0 else [0.0, p]
+        sh = shape(design.geometry, design.material, pressures)  # type: ignore[attr-defined]
+        for k, q in enumerate(pressures):
+            colour = cmap(k / (len(pressures) - 1)) if i == 0 else f"C{i}"
+            ax.plot(
+                sh.x[k],
+                sh.y[k],
+                color=colour,
+                lw=1.4 if i == 0 else 1.0,
+                ls="--" if q == 0.0 else "-",
+                label=f"{label}: {q * 10:.3g} bar" if i == 0 or q else f"{label}: 0 bar (dashed)",
+                zorder=3,
+            )
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.legend(fontsize=7)
+    ax.set_title(
+        f"{result.kind} carrier: fibre shapes over the target (model at "
+        f"{_synthesis_scale(result):g}:1)"
+    )
+    ax.legend(fontsize=6, loc="best")
     return _finish(fig, path)
 
 
@@ -317,7 +341,7 @@ def plot_insertion(
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    title = f"{plan.design}: insertion in {plan.anatomy}"
+    title = f"{plan.design}: insertion in {plan.anatomy} (model at {plan.scale:g}:1)"
     if largest > 0:
         title += f"\ncontact forces (arrows; largest {largest:.3g} N)"
     ax.set_title(title)
@@ -406,7 +430,10 @@ def plot_contact_forces(
     right.set_ylabel("at 1:1 (mN)")
     ax.set_ylim(bottom=0)
     ax.legend(fontsize=8)
-    ax.set_title("least-force insertion: the largest contact force per step", fontsize=9)
+    ax.set_title(
+        f"least-force insertion: the largest contact force per step (model at {scale:g}:1)",
+        fontsize=9,
+    )
     return _finish(fig, path)
 
 
