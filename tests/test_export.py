@@ -1,3 +1,5 @@
+import json
+
 import ezdxf
 import numpy as np
 import pytest
@@ -208,3 +210,38 @@ def test_default_tolerance_keeps_the_volume_within_the_documented_fraction(name)
         losses.append((exact - mesh.volume) / exact)
     assert 0.0 < losses[0] <= 0.007
     assert losses[1] == pytest.approx(losses[0], rel=1e-5)
+
+
+def test_the_moulding_process_says_what_it_cannot_make(tmp_path, capsys):
+    """A 1:1 carrier's 13 um slot film is below what printed moulds make (0.1 mm): said,
+    with its size and the limit; micro-moulding (the 1:1 default) makes it; a shop's own
+    limit is taken; a 9.5:1 carrier prints."""
+    from fluidrod.apps.cli import main
+
+    anatomy = fr.escude_anatomy(9.23)
+    design = fr.design_carrier(anatomy, kind="curved", scale=1.0).design
+    path = tmp_path / "d.toml"
+    fr.save_design(design, path)
+    assert (
+        main(["export", str(path), "--what", "film", "--out", str(tmp_path / "a"), "--json"]) == 0
+    )
+    out = json.loads(capsys.readouterr().out)
+    assert out["process"]["process"] == "micro" and out["process"]["warnings"] == []
+    args = ["export", str(path), "--what", "film", "--process", "printed", "--json"]
+    assert main([*args, "--out", str(tmp_path / "b")]) == 0
+    printed = capsys.readouterr()
+    warnings = json.loads(printed.out)["process"]["warnings"]
+    assert any("slot film" in w and "13 um" in w and "100 um" in w for w in warnings)
+    assert "warning: the slot film" in printed.err
+    assert main([*args, "--smallest-feature", "5um", "--out", str(tmp_path / "c")]) == 0
+    assert json.loads(capsys.readouterr().out)["process"]["warnings"] == []
+    assert (
+        main(["export", "paper-curved", "--what", "film", "--out", str(tmp_path / "d"), "--json"])
+        == 0
+    )
+    paper = json.loads(capsys.readouterr().out)["process"]
+    assert paper["process"] == "printed" and paper["warnings"] == []
+    with pytest.raises(fr.InputError, match="process"):
+        from fluidrod.io.export import export
+
+        export(design, "film", tmp_path / "e", process="cast")

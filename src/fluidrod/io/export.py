@@ -484,6 +484,73 @@ def _export_mesh(mesh, file_type: str, path: Path) -> None:
     mesh.export(path, file_type=file_type)
 
 
+@dataclass(frozen=True)
+class MouldingProcess:
+    """What a moulding process can make: its smallest feature (mm) and what it is."""
+
+    name: str
+    smallest_feature: float
+    description: str
+
+    def to_dict(self) -> dict:
+        return {
+            "process": self.name,
+            "smallest_feature_mm": self.smallest_feature,
+            "description": self.description,
+        }
+
+
+#: The processes ``export`` knows, with typical smallest features (assumed, not a vendor's
+#: specification: give ``smallest_feature`` for the shop's own).
+PROCESSES = {
+    "printed": MouldingProcess(
+        "printed", 0.1, "3D-printed in resin (SLA/DLP), for the 9.5:1 and 3:1 demonstrators"
+    ),
+    "milled": MouldingProcess("milled", 0.2, "milled in metal (end mills from 0.2 mm)"),
+    "micro": MouldingProcess(
+        "micro", 0.01, "micro-moulded (micro-milled or lithographic moulds), for 1:1 carriers"
+    ),
+}
+
+
+def default_process(design: Design) -> str:
+    """``printed`` for a demonstrator (scale 2 or more), ``micro`` for an implant."""
+    return "printed" if design.scale >= 2.0 else "micro"
+
+
+def process_warnings(
+    design: Design,
+    process: MouldingProcess,
+    slot_width: float,
+    options: MouldOptions,
+) -> list[str]:
+    """The features of a carrier's moulding smaller than ``process`` can make (each a
+    sentence with its size and the limit): the slot film, the vent, the sprue, the
+    thinnest silicone wall between the cavity and the surface, the tip."""
+    g = design.geometry
+    s = g.sample_points(257)
+    r = g.radius(s)
+    features = [
+        ("the slot film (= the slot's width)", slot_width),
+        (
+            "the thinnest silicone wall between the cavity and the surface",
+            float(np.min(r)) - g.cavity_radius,
+        ),
+        ("the cavity (the core wire's) diameter", 2 * g.cavity_radius),
+    ]
+    if options.vent_radius is not None:
+        features.append(("the vent's diameter", 2 * options.vent_radius))
+    if options.sprue_radius is not None:
+        features.append(("the sprue's diameter", 2 * options.sprue_radius))
+    limit = process.smallest_feature
+    return [
+        f"{what} is {size * 1e3:.0f} um, below what {process.name} moulds can make "
+        f"({limit * 1e3:.0f} um): give a larger one or another process"
+        for what, size in features
+        if size < limit
+    ]
+
+
 def export(
     design: Design,
     what: str,
@@ -492,6 +559,7 @@ def export(
     tolerance: float | None = None,
     slot_width: float | None = None,
     options: MouldOptions | None = None,
+    process: str | MouldingProcess | None = None,
 ) -> dict:
     """Write the manufacturing files (``what``: carrier, mould, core, film or all) and a
     ``manifest.json``; returns the manifest.
@@ -499,13 +567,23 @@ def export(
     ``tolerance`` (chordal, mm), ``slot_width`` (the film's thickness, mm) and the mould's
     sizes default to the carrier's (:func:`chordal_tolerance`, :func:`film_thickness`,
     :meth:`MouldOptions.for_design`); given ones that cannot fit are refused. All are
-    checked before any file is written.
+    checked before any file is written. ``process`` (a key of :data:`PROCESSES` or a
+    :class:`MouldingProcess`; default :func:`default_process`) names what the moulds are
+    made by: the features smaller than it can make are listed in the manifest's
+    ``process.warnings`` (each with its size and the limit).
     """
     if what not in ("carrier", "mould", "core", "film", "all"):
         raise InputError(f"what: {what!r}; expected carrier, mould, core, film or all")
     tolerance = chordal_tolerance(design, tolerance)
     slot_width = film_thickness(design, slot_width)
     o = (options or MouldOptions()).for_design(design)
+    if process is None:
+        process = default_process(design)
+    if isinstance(process, str):
+        if process not in PROCESSES:
+            raise InputError(f"process: {process!r}; expected one of {', '.join(PROCESSES)}")
+        process = PROCESSES[process]
+    warnings = process_warnings(design, process, slot_width, o)
     out = ensure_folder(out)
     g = design.geometry
     manifest: dict = {
@@ -514,6 +592,7 @@ def export(
         "units": "mm",
         "tolerance_mm": tolerance,
         "tolerance_of_smallest_radius": tolerance / smallest_radius(design),
+        "process": {**process.to_dict(), "shrinkage": o.shrinkage, "warnings": warnings},
         "files": {},
     }
     if what in ("carrier", "all"):

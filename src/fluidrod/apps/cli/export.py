@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from fluidrod.apps.cli._common import load_design_argument, print_json
+from fluidrod.errors import InputError
 from fluidrod.units import parse_fraction_or_length, parse_quantity
 
 
@@ -36,6 +38,14 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         "--dowel-diameter", help="dowel pins; default half the mould wall (holes 0.2 mm wider)"
     )
     p.add_argument("--shrinkage", type=float, default=0.0, help="allowance, e.g. 0.01 for 1 %%")
+    p.add_argument(
+        "--process",
+        choices=["printed", "milled", "micro"],
+        help="how the moulds are made, for the features they can make: printed (resin, "
+        "smallest feature 0.1 mm; the default at 2:1 and above), milled (0.2 mm) or micro "
+        "(micro-moulding, 0.01 mm; the default below 2:1)",
+    )
+    p.add_argument("--smallest-feature", help="the mould shop's own smallest feature (a length)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run, out_is="folder")
 
@@ -56,6 +66,14 @@ def run(args: argparse.Namespace) -> int:
         dowel_radius=diameter(args.dowel_diameter, "--dowel-diameter"),
     )
     film = args.film_thickness
+    from fluidrod.io.export import PROCESSES, MouldingProcess, default_process
+
+    process = PROCESSES[args.process or default_process(design)]
+    if args.smallest_feature is not None:
+        smallest = parse_quantity(args.smallest_feature, "length", "--smallest-feature")
+        if not smallest > 0:
+            raise InputError(f"--smallest-feature: {args.smallest_feature!r}; expected > 0")
+        process = MouldingProcess(process.name, smallest, process.description + " (given limit)")
     manifest = export(
         design,
         args.what,
@@ -63,11 +81,19 @@ def run(args: argparse.Namespace) -> int:
         tolerance=parse_fraction_or_length(args.tolerance, "--tolerance", smallest_radius(design)),
         slot_width=None if film is None else parse_quantity(film, "length", "--film-thickness"),
         options=options,
+        process=process,
     )
+    for warning in manifest["process"]["warnings"]:
+        print(f"warning: {warning}", file=sys.stderr)
     if args.json:
         print_json(manifest)
     else:
-        print(f"wrote {len(manifest['files'])} files and manifest.json to {args.out}")
+        proc = manifest["process"]
+        print(
+            f"wrote {len(manifest['files'])} files and manifest.json to {args.out} (moulds: "
+            f"{proc['description']}; smallest feature {proc['smallest_feature_mm']:g} mm, "
+            f"{len(proc['warnings'])} feature(s) below it)"
+        )
         for name, what in manifest["files"].items():
             print(f"  {name:<18} {what}")
     return 0
