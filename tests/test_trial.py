@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 from dataclasses import replace
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -370,3 +371,36 @@ def test_a_robust_trial_records_the_nominal_design_beside_it(tmp_path):
     assert "robust" not in nominal.to_dict() and spec.digest() != nominal.digest()
     run_trial(nominal, tmp_path / "n", workers=1, progress=False)
     assert all(r["nominal_offset_mm"] is None for r in _table(tmp_path / "n"))
+
+
+_REAL_CHUNK = run_trial.__globals__["run_chunk"]
+
+
+def _dying_chunk(spec, folder, k, indices, digest):
+    """Chunk 1's first worker dies without a word (as a killed one does)."""
+    marker = Path(os.environ["FLUIDROD_TEST_DIE_ONCE"])
+    if k == 1 and not marker.exists():
+        marker.write_text("x")
+        os._exit(1)
+    return _REAL_CHUNK(spec, folder, k, indices, digest)
+
+
+def test_a_trial_survives_a_lost_worker(tmp_path, monkeypatch):
+    """A worker process that dies (here: the first to start chunk 1 exits at once, as a
+    killed or out-of-memory worker does) breaks the pool; the chunks left run on a new
+    one and the table is the uninterrupted trial's, bit for bit."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        pytest.skip("needs the fork start method (the patched chunk function is inherited)")
+    import fluidrod.apps.trial as trial_module
+
+    spec = TrialSpec(patients=6, perturbations=5, seed=4)
+    whole = run_trial(spec, tmp_path / "whole", workers=2, chunk_size=2, progress=False)
+    marker = tmp_path / "died-once"
+    monkeypatch.setenv("FLUIDROD_TEST_DIE_ONCE", str(marker))
+    monkeypatch.setattr(trial_module, "run_chunk", _dying_chunk)
+    again = run_trial(spec, tmp_path / "lost", workers=2, chunk_size=2, progress=False)
+    assert marker.exists()
+    assert again["digest"] == whole["digest"]
+    assert _table(tmp_path / "lost") == _table(tmp_path / "whole")

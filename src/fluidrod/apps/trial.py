@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import math
 import os
 import re
@@ -54,6 +55,9 @@ __all__ = [
     "read_trial",
     "run_trial",
 ]
+
+
+logger = logging.getLogger(__name__)
 
 #: The table's columns (each row one patient) and their Arrow types.
 COLUMN_TYPES = (
@@ -419,12 +423,45 @@ def run_trial(
     return _finish(spec, folder, plan, digest, timings, wall, executor, workers)
 
 
+#: How often a pool that lost a worker is started again for the chunks left.
+POOL_RESTARTS = 3
+
+
 def _run_processes(spec, folder, todo, digest, workers, show, done):
+    """The chunks on local processes. A worker that dies (killed, out of memory) breaks
+    the pool: the chunks it had not finished are run again on a new pool (each chunk is
+    written whole or not at all, so a chunk is never half counted), up to
+    :data:`POOL_RESTARTS` times."""
+    from concurrent.futures.process import BrokenProcessPool
+
+    timings: list[dict] = []
+    left = list(todo)
+    for attempt in range(POOL_RESTARTS + 1):
+        try:
+            done = _pool_pass(spec, folder, left, digest, workers, show, done, timings)
+            return timings
+        except BrokenProcessPool:
+            finished = {t["chunk"] for t in timings}
+            left = [(k, idx) for k, idx in left if k not in finished]
+            if attempt == POOL_RESTARTS:
+                raise InputError(
+                    f"trial: the worker processes died {POOL_RESTARTS + 1} times ({len(left)} "
+                    f"chunk(s) left; out of memory?); {folder} holds the finished chunks: the "
+                    "same command resumes"
+                ) from None
+            logger.warning(
+                "trial: a worker process died; %d chunk(s) left run on a new pool", len(left)
+            )
+    return timings
+
+
+def _pool_pass(spec, folder, todo, digest, workers, show, done, timings):
+    """Run ``todo`` on one process pool, appending each finished chunk's timing; returns
+    the patients done."""
     import concurrent.futures as cf
     import multiprocessing as mp
 
     method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-    timings = []
     pool = cf.ProcessPoolExecutor(workers, mp_context=mp.get_context(method))
     try:
         futures = [pool.submit(run_chunk, spec, str(folder), k, idx, digest) for k, idx in todo]
@@ -435,15 +472,15 @@ def _run_processes(spec, folder, todo, digest, workers, show, done):
             if show:
                 show(done)
     except BaseException:
-        # an interrupt: stop the workers (a chunk half done is not written: each chunk
-        # file is written whole, atomically, or not at all)
+        # an interrupt or a lost worker: stop the workers (a chunk half done is not
+        # written: each chunk file is written whole, atomically, or not at all)
         processes = list((getattr(pool, "_processes", None) or {}).values())
         pool.shutdown(wait=False, cancel_futures=True)
         for process in processes:
             process.terminate()
         raise
     pool.shutdown(wait=True)
-    return timings
+    return done
 
 
 def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
@@ -453,8 +490,6 @@ def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
         raise InputError(
             "--executor dask needs dask.distributed: pip install 'fluidrod[dask]'"
         ) from None
-    import logging
-
     cluster = None
     # quiet (no progress: -q, or not a terminal): Dask's own logging too, errors only
     quiet = show is None
