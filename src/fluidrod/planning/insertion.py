@@ -147,6 +147,16 @@ class InsertionStep:
     contact_checked: bool = False
 
     @property
+    def clearance_pressure(self) -> float:
+        """The pressure (MPa) of :attr:`inner` and :attr:`outer`, the step's exact
+        clearances: its pressure where it has a window, else the least bad one (centred
+        rule) or 0 (paper rule)."""
+        for p in (self.margin_pressure, self.pressure_exact):
+            if p is not None:
+                return float(p)
+        return 0.0
+
+    @property
     def contact_force(self) -> float:
         """Sum of the normal contact forces (N, model scale); 0 without contact."""
         return 0.0 if self.contact is None else self.contact.normal_force
@@ -186,6 +196,7 @@ class InsertionStep:
             "window_reason": self.window_reason,
             "clearance_inner_mm": self.inner.clearance,
             "clearance_outer_mm": None if self.outer is None else self.outer.clearance,
+            "clearance_pressure_bar": bar(self.clearance_pressure),
             "inner": self.inner.to_dict(),
             "outer": None if self.outer is None else self.outer.to_dict(),
             "clearance_inner_at_grid_pressure_mm": self.inner_at_grid,
@@ -337,6 +348,7 @@ class InsertionPlan:
             "inner_at_s_mm",
             "clearance_outer_mm",
             "outer_at_s_mm",
+            "clearance_pressure_bar",
             "margin_mm",
             "window_reason",
         ]
@@ -356,6 +368,7 @@ class InsertionPlan:
                     s.inner.carrier_s,
                     None if s.outer is None else s.outer.clearance,
                     None if s.outer is None else s.outer.carrier_s,
+                    s.clearance_pressure / BAR,
                     s.margin,
                     s.window_reason,
                 ]

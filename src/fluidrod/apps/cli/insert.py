@@ -147,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
         )
         print(
             " step  Lf (mm)  Lf/L   p paper  p exact  window (bar)      c_in (mm)  c_out (mm)"
-            "  margin (mm)"
+            "  at (bar)  margin (mm)"
         )
         for s in plan.steps:
             d = s.to_dict()
@@ -158,7 +158,8 @@ def run(args: argparse.Namespace) -> int:
             margin = "—" if s.margin is None else f"{s.margin:.3f}"
             print(
                 f" {s.index:4d} {s.free_length:8.3f} {s.free_length_fraction:5.2f} {pg:>8} "
-                f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10} {margin:>12}"
+                f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10} "
+                f"{s.clearance_pressure / BAR:9.3f} {margin:>12}"
             )
             if s.window is None:
                 print(f"       {s.window_reason}")
