@@ -248,3 +248,24 @@ def test_an_interrupt_before_the_command_starts_is_one_line(monkeypatch, capsys)
     monkeypatch.setattr(dispatch, "build_parser", interrupted)
     assert dispatch.main(["designs"]) == 130
     assert capsys.readouterr().err.strip() == "fluidrod: error: interrupted"
+
+
+def test_words_that_do_not_mislead(tmp_path, capsys):
+    """A mirrored (right-ear) wall is said on screen, not only recorded; a paper-rule
+    step on its window's edge prints margin 0 (edge), not -0.000."""
+    import csv
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1] / "examples" / "patient-ct"
+    paths = []
+    for name in ("inner", "outer"):
+        rows = list(csv.reader((root / f"{name}.csv").open()))
+        path = tmp_path / f"{name}.csv"
+        with path.open("w", newline="") as f:
+            csv.writer(f).writerows([rows[0]] + [[r[0], str(-float(r[1]))] for r in rows[1:]])
+        paths.append(path)
+    assert main(["cochlea", "fit", str(paths[0]), "--outer", str(paths[1])]) == 0
+    assert "turn clockwise" in capsys.readouterr().err
+    assert main(["insert", "paper-curved", "--steps", "3"]) == 0
+    text = capsys.readouterr().out
+    assert "0 (edge)" in text and "-0.000" not in text

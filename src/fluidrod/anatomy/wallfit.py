@@ -385,6 +385,11 @@ def fit_wall(
     x0, y0 = smoothed.x[0], smoothed.y[0]
     translation = (-(c * x0 - s * y0), -(s * x0 + c * y0))
     mirrored = float(smoothed.theta[-1] - smoothed.theta[0]) < 0
+    if mirrored:
+        notes.append(
+            f"{what}: the points turn clockwise (a right ear seen from above, or a left one "
+            "from below): mirrored to the anatomy frame's counter-clockwise turn (recorded)"
+        )
     q = _apply_pose(p, rotation, translation, mirrored)
     smooth_q = PlanarCurve.from_points(
         *_apply_pose(smoothed.points, rotation, translation, mirrored).T

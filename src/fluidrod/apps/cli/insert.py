@@ -149,6 +149,8 @@ def run(args: argparse.Namespace) -> int:
             " step  Lf (mm)  Lf/L   p paper  p exact  window (bar)      c_in (mm)  c_out (mm)"
             "  at (bar)  margin (mm)"
         )
+        if plan.rule == "paper":
+            print("  (paper rule: a step's pressure is its window's edge, margin 0 there)")
         for s in plan.steps:
             d = s.to_dict()
             w = "—" if s.window is None else f"[{s.window[0] / BAR:.3f}, {s.window[1] / BAR:.3f}]"
@@ -156,6 +158,8 @@ def run(args: argparse.Namespace) -> int:
             pe = "—" if d["pressure_exact_bar"] is None else f"{d['pressure_exact_bar']:.3f}"
             co = "—" if s.outer is None else f"{s.outer.clearance:.3f}"
             margin = "—" if s.margin is None else f"{s.margin:.3f}"
+            if at_edge(s, plan):
+                margin = "0 (edge)"
             print(
                 f" {s.index:4d} {s.free_length:8.3f} {s.free_length_fraction:5.2f} {pg:>8} "
                 f"{pe:>8}  {w:<17} {s.inner.clearance:9.3f} {co:>10} "
@@ -172,6 +176,18 @@ def run(args: argparse.Namespace) -> int:
                 )
         print_3d(check)
     return 0
+
+
+def at_edge(step: object, plan: InsertionPlan) -> bool:
+    """Whether a paper-rule step's pressure is its window's edge, where the margin is 0
+    to the edge's root tolerance (printed as such, not as -0.000)."""
+    margin = getattr(step, "margin", None)
+    return (
+        plan.rule == "paper"
+        and getattr(step, "window", None) is not None
+        and margin is not None
+        and abs(margin) < 5e-3 * max(plan.required_clearance, 1e-9)
+    )
 
 
 def three_d(
