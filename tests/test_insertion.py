@@ -131,7 +131,9 @@ def test_walls_past_three_quarters_of_a_turn_are_not_faced():
     outer = anatomy.at_scale(design.scale).outer
     theta_at = np.interp(first.outer.wall_s, outer.s, outer.theta)
     assert theta_at < 1.5 * np.pi
-    assert any("270°" in w for w in plan.warnings)
+    # the walls are used to 270° (three quarters of a turn past the stylet), the carrier's
+    # target reaches 214°: nothing beyond the walls used, so no warning about them
+    assert not any("walls are used up to" in w for w in plan.warnings)
 
 
 @pytest.mark.parametrize("design", ["paper-curved", "synth-straight"])

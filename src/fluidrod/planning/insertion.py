@@ -907,11 +907,21 @@ def _plan_setup(
     warnings: list[str] = []
     if anat.outer is None:
         warnings.append(f"anatomy {anat.name} has no outer wall: only the inner wall is checked")
-    if facing.inner.length < anat.inner.length or target_length < length:
+    # the walls are clipped a quarter turn past the carrier's reach (never more than three
+    # quarters of a turn past the stylet, where in the plane they come back over the
+    # start), which needs no word; where the carrier's target reaches beyond the walls
+    # used, or the carrier is longer than its target along them, it does (a step whose
+    # nearest wall point is a wall's end is warned of by itself)
+    used = float(facing.inner.theta[-1])
+    # (the turn the fibre reaches along its target, the inner wall's parallel at a)
+    target = anat.fibre_target(a)
+    start = float(np.interp(stylet_position, anat.inner.s, target.s))
+    reach = float(np.interp(start + length, target.s, target.theta))
+    if target_length < length or used < reach - 1e-9:
         warnings.append(
-            "the walls are used up to "
-            f"{math.degrees(float(facing.inner.theta[-1])):.0f}° of turn; a carrier that "
-            "reaches farther is not checked there"
+            f"the walls are used up to {math.degrees(used):.0f}° of turn (at most three quarters "
+            f"of a turn past the stylet) and the carrier's target reaches "
+            f"{math.degrees(reach):.0f}°: beyond the walls used, it is not checked"
         )
     parts = _free_parts(design, lfs, origin, direction, tolerance, top)
     return _PlanSetup(
