@@ -461,3 +461,22 @@ def test_angular_depth_in_a_lumen_is_the_ccs_polar_angle(mean_anatomy):
     np.testing.assert_allclose(angular_depth(big, 9.5 * planar), depth, atol=1e-9)
     length, source = duct_length(mean_anatomy)
     assert length == pytest.approx(lumen.duct_length("lateral")) and "3D lumen" in source
+
+
+def test_offset_and_plane_chosen_together_beat_the_planar_offset(mean_anatomy):
+    """The joint search's objective (the smaller of the planar and the 3D margin) at its
+    offset is at least the planar design's, which it also tried; the plane is each
+    offset's best, checked exactly."""
+    from fluidrod.design.in_lumen import design_in_lumen
+
+    d = design_in_lumen(mean_anatomy, kind="curved", scale=1.0)
+    planar_j = min(
+        d.planar.min_margin, d.planar_three_d.clearance - d.planar_three_d.required_clearance
+    )
+    assert d.margin >= planar_j - 1e-12
+    assert d.three_d.clearance >= d.planar_three_d.clearance - 1e-3
+    assert d.result.feasible and d.three_d.feasible
+    lo, hi = d.planar.offset_range
+    assert lo <= d.result.offset <= hi
+    again = fr.plan_clearance_3d(d.result.design, mean_anatomy, d.result.plan, d.three_d.plane)
+    assert again.clearance == pytest.approx(d.three_d.clearance, abs=1e-9)

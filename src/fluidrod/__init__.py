@@ -26,6 +26,7 @@ if TYPE_CHECKING:  # the names as imported eagerly, for type checkers and IDEs
     from fluidrod.anatomy.lumen_anatomy import anatomy_from_lumen
     from fluidrod.anatomy.wallfit import WallFit, anatomy_from_points, fit_wall, plane_of_points
     from fluidrod.design.designer import DesignResult, design_carrier
+    from fluidrod.design.in_lumen import design_in_lumen
     from fluidrod.design.robust import RobustDesign, design_robust
     from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
     from fluidrod.design.to_depth import design_to_depth
@@ -89,6 +90,7 @@ _API = {
     "out_of_plane_response": "fluidrod.planning.out_of_plane",
     "design_carrier": "fluidrod.design.designer",
     "design_robust": "fluidrod.design.robust",
+    "design_in_lumen": "fluidrod.design.in_lumen",
     "RobustDesign": "fluidrod.design.robust",
     "design_to_depth": "fluidrod.design.to_depth",
     "angular_depth": "fluidrod.anatomy.depth",
@@ -212,6 +214,7 @@ __all__ = [
     "builtin_designs",
     "conical_pressure_angle",
     "design_carrier",
+    "design_in_lumen",
     "design_robust",
     "design_to_depth",
     "design_to_toml",

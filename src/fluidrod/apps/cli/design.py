@@ -79,6 +79,13 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         help="which tolerance limits P(clear) and how tight each must be for --target",
     )
     add_tolerance_args(p)
+    p.add_argument(
+        "--planar-offset",
+        action="store_true",
+        help="with a 3D anatomy: keep the planar design's offset and choose the insertion "
+        "plane only (default: the offset and the plane together, for the largest smallest "
+        "3D margin; some ten times slower)",
+    )
     p.add_argument("--out", metavar="DIR", help="write design.toml, the plan, a report")
     p.add_argument("--json", action="store_true")
     p.add_argument(
@@ -148,6 +155,12 @@ def run(args: argparse.Namespace) -> int:
             print(f"warning: {depth_note}", file=sys.stderr)
     else:
         result = design_carrier(anatomy, length=length, **inputs)
+    lumen_design = None
+    if anatomy.lumen is not None and not args.robust and not args.planar_offset:
+        from fluidrod.design.in_lumen import design_in_lumen
+
+        lumen_design = design_in_lumen(anatomy, **{**inputs, "length": result.design.length})
+        result = lumen_design.result
     robust_design = None
     if args.robust:
         from fluidrod.design.robust import design_robust
@@ -218,8 +231,9 @@ def run(args: argparse.Namespace) -> int:
         duct_length_source=schedule.duct_length_source,
         depth_warning=depth_note,
     )
-    three_d = None
-    if anatomy.lumen is not None:
+    three_d = None if lumen_design is None else lumen_design.three_d
+    summary["design_3d"] = None if lumen_design is None else lumen_design.to_dict()
+    if anatomy.lumen is not None and three_d is None:
         from fluidrod.planning.clearance3d import best_insertion_plane
 
         three_d = best_insertion_plane(result.design, anatomy, result.plan)
@@ -302,6 +316,13 @@ def run(args: argparse.Namespace) -> int:
                 f"  3D lumen: {three_d.verdict()}; bending plane at z = {p.height:.3f} mm "
                 f"(1:1), roll {math.degrees(p.roll):.1f}° (the largest smallest 3D clearance)"
             )
+            if lumen_design is not None:
+                ld = lumen_design
+                print(
+                    f"  offset and plane chosen together for the 3D margin: a = "
+                    f"{ld.result.offset:.4g} mm (the planar design's a = {ld.planar.offset:.4g} mm "
+                    f"had {ld.planar_three_d.clearance:.3g} mm of 3D clearance)"
+                )
         if args.out:
             print(f"wrote {args.out}/ ({', '.join(summary['files'])})")
     if args.strict and not (result.feasible and summary["feasible_robust"] is not False):
