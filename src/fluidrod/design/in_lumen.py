@@ -13,7 +13,9 @@ the smaller of the planar design's smallest margin and the 3D clearance less the
 one, each offset's plane chosen for its largest 3D clearance; by the same bounded search
 as the planar design's (:func:`fluidrod.design.designer.bounded_maximum`), the planar
 design's offset a candidate too (so the result is never worse by ``J``). Each offset
-costs a synthesis, a plan and a plane search (about a second at 1:1). Lengths in mm.
+costs a synthesis, a plan and a plane search started from the planar design's best plane
+(the chosen offset's plane is then searched afresh, from the grid, and the better kept).
+Lengths in mm.
 """
 
 from __future__ import annotations
@@ -97,7 +99,10 @@ def design_in_lumen(
         raise InputError("design_in_lumen chooses the offset; do not give one")
     tables = WallTables() if tables is None else tables
     planar = design_carrier(anatomy, tables=tables, **design_inputs)  # type: ignore[arg-type]
-    found: dict[float, tuple[DesignResult, PlanClearance3D]] = {}
+    planar_check = best_insertion_plane(planar.design, anatomy, planar.plan)
+    found: dict[float, tuple[DesignResult, PlanClearance3D]] = {
+        planar.offset: (planar, planar_check)
+    }
 
     def margin(a: float) -> float:
         if a not in found:
@@ -110,21 +115,29 @@ def design_in_lumen(
                 )
             except (InputError, UnreachableTargetError):
                 return -math.inf
-            found[a] = (result, best_insertion_plane(result.design, anatomy, result.plan))
+            # (the plane searched from the planar design's: a nearby carrier's best one)
+            check = best_insertion_plane(
+                result.design, anatomy, result.plan, start=planar_check.plane
+            )
+            found[a] = (result, check)
         return _objective(*found[a])
 
     lo, hi = planar.offset_range
     if not lo < hi:  # the base alone is too narrow: around the planar offset
         lo, hi = 0.9 * planar.offset, 1.1 * planar.offset
     _, values = bounded_maximum(margin, lo, hi, 1e-3 * planar.design.length)
-    found[planar.offset] = (planar, best_insertion_plane(planar.design, anatomy, planar.plan))
-    values[planar.offset] = _objective(*found[planar.offset])
+    values[planar.offset] = _objective(planar, planar_check)
     best = max((a for a in values if a in found), key=lambda a: values[a])
     result, check = found[best]
+    if best != planar.offset:  # the chosen offset's plane searched afresh, the better kept
+        full = best_insertion_plane(result.design, anatomy, result.plan)
+        if _objective(result, full) > _objective(result, check):
+            check = full
+            values[best] = _objective(result, check)
     return LumenDesign(
         result=result,
         three_d=check,
         planar=planar,
-        planar_three_d=found[planar.offset][1],
+        planar_three_d=planar_check,
         evaluations=tuple(sorted(values.items())),
     )

@@ -370,12 +370,18 @@ def _result(
     )
 
 
-def best_insertion_plane(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> PlanClearance3D:
+def best_insertion_plane(
+    design: Design,
+    anatomy: Anatomy,
+    plan: InsertionPlan,
+    start: InsertionPlane | None = None,
+) -> PlanClearance3D:
     """The insertion plane (height within ±0.6 mm of the default, roll within ±20°) with
     the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid, then
     Nelder-Mead from its best node, on every other axis point and each point's nearest
     of its 16 nearest triangles (an upper bound, exact on almost every point: tests);
-    then the plan's exact 3D clearance in the plane found, on all points."""
+    then the plan's exact 3D clearance in the plane found, on all points. ``start``: a
+    plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one)."""
     from scipy.optimize import minimize
 
     lumen, pose = lumen_of(anatomy)
@@ -393,19 +399,22 @@ def best_insertion_plane(design: Design, anatomy: Anatomy, plan: InsertionPlan) 
         done = [c for c in steps if c is not None]
         return -min(c.clearance for c in done)
 
-    heights = np.linspace(-_HEIGHT_SPAN, _HEIGHT_SPAN, 9)
-    rolls = np.linspace(-_ROLL_SPAN_DEG, _ROLL_SPAN_DEG, 9)
-    values = np.array([[smallest(np.array([h, r])) for r in rolls] for h in heights])
-    i, j = np.unravel_index(int(np.argmin(values)), values.shape)
-    start = np.array([heights[i], rolls[j]])
+    if start is not None:
+        first = np.array([start.height - default.height, math.degrees(start.roll)])
+    else:
+        heights = np.linspace(-_HEIGHT_SPAN, _HEIGHT_SPAN, 9)
+        rolls = np.linspace(-_ROLL_SPAN_DEG, _ROLL_SPAN_DEG, 9)
+        values = np.array([[smallest(np.array([h, r])) for r in rolls] for h in heights])
+        i, j = np.unravel_index(int(np.argmin(values)), values.shape)
+        first = np.array([heights[i], rolls[j]])
     res = minimize(
         smallest,
-        start,
+        first,
         method="Nelder-Mead",
         options={
             "xatol": 0.005,
             "fatol": 1e-4,
-            "initial_simplex": [start, start + [0.075, 0], start + [0, 2.5]],
+            "initial_simplex": [first, first + [0.075, 0], first + [0, 2.5]],
         },
     )
     h = float(np.clip(res.x[0], -_HEIGHT_SPAN, _HEIGHT_SPAN))
