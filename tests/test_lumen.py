@@ -480,3 +480,24 @@ def test_offset_and_plane_chosen_together_beat_the_planar_offset(mean_anatomy):
     assert lo <= d.result.offset <= hi
     again = fr.plan_clearance_3d(d.result.design, mean_anatomy, d.result.plan, d.three_d.plane)
     assert again.clearance == pytest.approx(d.three_d.clearance, abs=1e-9)
+
+
+def test_floor_and_roof_along_the_carrier_bound_its_3d_clearance(mean_anatomy, tmp_path):
+    """Unrolled along the carrier of its binding step, the vertical gaps to the floor and
+    the roof (in the sections) less the radius are at least the 3D clearance (a distance
+    along z is at least the distance to the surface), and the figure draws them."""
+    from matplotlib.figure import Figure
+
+    from fluidrod.apps.plots import plot_carrier_in_lumen
+
+    res = fr.design_carrier(mean_anatomy, kind="curved", scale=1.0)
+    check = fr.best_insertion_plane(res.design, mean_anatomy, res.plan)
+    worst = check.binding
+    axis = worst.centreline_ccs / check.scale
+    radius = worst.radius / check.scale
+    depth, floor, roof = mean_anatomy.lumen.floor_roof_along(axis)
+    assert np.all(np.diff(depth) > 0) and np.all(np.isfinite(floor) & np.isfinite(roof))
+    gap = np.minimum(axis[:, 2] - floor, roof - axis[:, 2]) - radius
+    assert gap.min() >= worst.clearance / check.scale - 2e-3
+    fig = plot_carrier_in_lumen(check, mean_anatomy, tmp_path / "lumen3d.png")
+    assert isinstance(fig, Figure) and len(fig.axes) == 2 and all(a.has_data() for a in fig.axes)

@@ -45,13 +45,7 @@ def angular_depth(anatomy: Anatomy, path: ArrayLike) -> FloatArray:
     if not np.all(np.isfinite(p)):
         raise InputError("path: not every point is finite")
     if anatomy.lumen is not None and anatomy.lumen_pose is not None:
-        lumen, pose = anatomy.lumen, anatomy.lumen_pose
-        xy = pose.to_ccs_xy(p / anatomy.scale)
-        angle = np.unwrap(np.arctan2(xy[:, 1], xy[:, 0]))
-        depth = lumen.winding * (angle - lumen.alpha(0.0))
-        # the first point on the branch nearest the round window (within half a turn of it)
-        first = (depth[0] + math.pi) % (2 * math.pi) - math.pi
-        return np.asarray(depth - depth[0] + first, dtype=float)
+        return anatomy.lumen.path_depth(anatomy.lumen_pose.to_ccs_xy(p / anatomy.scale))
     inner = anatomy.inner
     turning = np.abs(inner.theta - inner.theta[0])
     return _followed_turning(p, inner.points, turning)

@@ -678,6 +678,34 @@ class Lumen:
         s = self._arc_length(which)
         return np.interp(np.asarray(theta, dtype=float), self.profile["theta_rad"], s)
 
+    def path_depth(self, points: ArrayLike) -> FloatArray:
+        """Angular depth (rad) of each point of a path (n, 2 or 3) mm in the CCS that runs
+        from the base towards the apex: the polar angle about the axis from the round
+        window, unwrapped along the path, its first point within half a turn of 0."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        angle = np.unwrap(np.arctan2(p[:, 1], p[:, 0]))
+        depth = self.winding * (angle - self.alpha(0.0))
+        first = (depth[0] + math.pi) % (2 * math.pi) - math.pi
+        return np.asarray(depth - depth[0] + first, dtype=float)
+
+    def floor_roof_along(self, points: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Along a path (n, 3) mm in the CCS from the base: each point's angular depth
+        (rad, :meth:`path_depth`) and the lumen's floor and roof z (mm) at its radius in
+        the section there (nan where the section does not reach that radius)."""
+        p = np.atleast_2d(np.asarray(points, dtype=float))
+        depth = self.path_depth(p)
+        r = np.hypot(p[:, 0], p[:, 1])
+        floor = np.full(len(p), np.nan)
+        roof = np.full(len(p), np.nan)
+        lo, hi = self.depth_range
+        for k, (theta, radius) in enumerate(zip(depth, r, strict=True)):
+            if not lo < theta < hi:
+                continue
+            bounds = self.section(float(theta)).floor_roof_at_radius(float(radius))
+            if bounds is not None:
+                floor[k], roof[k] = bounds
+        return depth, floor, roof
+
     def point_depth(self, points: ArrayLike) -> FloatArray:
         """Angular depth (rad) of points (mm, CCS) inside or near the lumen: that of the
         nearest surface point, from its triangle's vertices."""

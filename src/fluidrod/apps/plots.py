@@ -32,6 +32,7 @@ if TYPE_CHECKING:
 __all__ = [
     "animate_insertion",
     "figure",
+    "plot_carrier_in_lumen",
     "plot_clearance_3d",
     "plot_cochlea",
     "plot_fit",
@@ -715,4 +716,72 @@ def plot_tolerances(
         fontsize=10,
     )
     ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    return _finish(fig, path)
+
+
+def plot_carrier_in_lumen(
+    check: PlanClearance3D, anatomy: Anatomy, path: str | os.PathLike | None = None
+) -> Figure:
+    """The carrier in the 3D lumen (two panels, 1:1): the lumen's walls, floor, roof and
+    sections with every step's carrier axis in 3D; and, unrolled along the carrier of the
+    step where the 3D clearance is smallest, the carrier's height with its radius against
+    the floor and the roof (the basilar membrane's side) in the section at each point."""
+    import matplotlib as mpl
+
+    lumen = anatomy.lumen
+    if lumen is None:
+        raise InputError(f"anatomy {anatomy.name!r} has no 3D lumen")
+    fig = figure(11, 5)
+    ax3 = fig.add_subplot(1, 2, 1, projection="3d")
+    prof = lumen.profile
+    alpha = lumen.alpha(prof["theta_rad"])
+    lines = {
+        "modiolar wall": lumen.wall_points("modiolar"),
+        "lateral wall": lumen.wall_points("lateral"),
+    }
+    for name, key in (("floor", "floor_z_mm"), ("roof", "roof_z_mm")):
+        r = prof["r_mm"]
+        lines[name] = np.column_stack([r * np.cos(alpha), r * np.sin(alpha), prof[key]])
+    for (name, pts), colour in zip(lines.items(), ("0.35", "0.6", "C2", "C3"), strict=True):
+        ax3.plot(*pts.T, color=colour, lw=1, label=name)
+    lo, hi = lumen.depth_range
+    for theta in np.arange(lo + np.radians(5), hi, np.radians(30)):
+        seg = lumen.section(float(theta)).segments[:, 0, :]
+        a = float(lumen.alpha(theta))
+        ax3.plot(seg[:, 0] * np.cos(a), seg[:, 0] * np.sin(a), seg[:, 1], ".", ms=0.5, color="0.8")
+    cmap = mpl.colormaps["plasma"]
+    steps = [s for s in check.steps if s is not None]
+    for k, st in enumerate(steps):
+        axis = st.centreline_ccs / check.scale
+        ax3.plot(*axis.T, color=cmap(k / max(len(steps) - 1, 1)), lw=2)
+    ax3.set_xlabel("x (mm)")
+    ax3.set_ylabel("y (mm)")
+    ax3.set_zlabel("z (mm)")
+    ax3.set_title(f"{anatomy.name}: the carrier at every step (1:1)", fontsize=9)
+    ax3.legend(fontsize=6, loc="upper left")
+    ux = fig.add_subplot(1, 2, 2)
+    worst = check.binding
+    if worst is not None:
+        axis = worst.centreline_ccs / check.scale
+        radius = worst.radius / check.scale
+        s = worst.s / check.scale
+        _, floor, roof = lumen.floor_roof_along(axis)
+        ux.fill_between(
+            s,
+            axis[:, 2] - radius,
+            axis[:, 2] + radius,
+            color="C4",
+            alpha=0.4,
+            label="carrier (height ± radius)",
+        )
+        ux.plot(s, floor, "C2", label="floor")
+        ux.plot(s, roof, "C3", label="roof (basilar membrane's side)")
+        ux.set_xlabel("s from the stylet tip (mm, 1:1)")
+        ux.set_ylabel("z along the modiolar axis (mm)")
+        ux.set_title(
+            f"step {worst.step}, unrolled: smallest 3D clearance {worst.clearance / check.scale:.3f} mm "
+            f"({worst.binding})",
+            fontsize=9,
+        )
+        ux.legend(fontsize=7)
     return _finish(fig, path)

@@ -447,6 +447,8 @@ def _report_3d(check: PlanClearance3D) -> str:
         "The roof is the basilar membrane's side of the scala tympani. "
         "![3D clearance](clearance3d.png)",
         "",
+        "![the carrier in the lumen](lumen3d.png)",
+        "",
     ]
     return "\n".join(lines)
 
@@ -573,6 +575,11 @@ def write_design_folder(
         report += _report_advice(advice)
     if three_d is not None:
         plots.plot_clearance_3d(three_d, folder / "clearance3d.png")
+        plots.plot_carrier_in_lumen(three_d, anatomy, folder / "lumen3d.png")
+        files["lumen3d.png"] = (
+            "the carrier in the 3D lumen, and unrolled against the floor and roof where it "
+            "comes closest"
+        )
         files["clearance3d.png"] = "each step's 3D clearance along the carrier in the lumen"
         report += _report_3d(three_d)
     atomic_write_text(folder / "report.md", report)
