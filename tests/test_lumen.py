@@ -501,3 +501,38 @@ def test_floor_and_roof_along_the_carrier_bound_its_3d_clearance(mean_anatomy, t
     assert gap.min() >= worst.clearance / check.scale - 2e-3
     fig = plot_carrier_in_lumen(check, mean_anatomy, tmp_path / "lumen3d.png")
     assert isinstance(fig, Figure) and len(fig.axes) == 2 and all(a.has_data() for a in fig.axes)
+
+
+def test_cli_contact_in_3d_reports_the_floor_and_roof_forces(imported, capsys):
+    """`fluidrod contact --anatomy 3D.toml`: beside the in-plane equilibrium, the free
+    part's 3D clearance in its plane, and where a plane raised into the roof makes it
+    touch, the roof's out-of-plane force; the plane options are refused for a planar
+    anatomy."""
+    folder = imported
+    design = folder / "contact-design.toml"
+    fr.save_design(
+        fr.design_carrier(load_anatomy_file(folder / "mean.toml"), scale=1.0).design, design
+    )
+    args = ["contact", str(design), "--anatomy", str(folder / "mean.toml"), "--free-length", "60%"]
+    capsys.readouterr()
+    assert main([*args, "--pressure", "0.3bar", "--json"]) == 0
+    clear = json.loads(capsys.readouterr().out)["three_d"]
+    assert clear["clearance_3d_mm"] > 0 and clear["out_of_plane_contact"] is None
+    assert main([*args, "--pressure", "0.3bar", "--plane-height", "0.1mm", "--json"]) == 0
+    touching = json.loads(capsys.readouterr().out)["three_d"]
+    assert touching["clearance_3d_mm"] < 0 and touching["binding_3d"]["part"] == "roof"
+    assert touching["out_of_plane_contact"]["max_force_at_1to1_mN"] > 0
+    assert (
+        main(
+            [
+                "contact",
+                "paper-curved",
+                "--free-length",
+                "50%",
+                "--pressure",
+                "1bar",
+                "--best-plane",
+            ]
+        )
+        == 2
+    )

@@ -6,6 +6,7 @@ import argparse
 import math
 
 from fluidrod.apps.cli._common import load_design_argument, print_json
+from fluidrod.apps.cli.insert import add_plane_args
 from fluidrod.errors import InputError
 from fluidrod.units import BAR, parse_fraction_or_length, parse_quantity
 
@@ -18,7 +19,9 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         description="The carrier's free part, clamped at the stylet tip, in frictionless "
         "equilibrium against rigid walls at one pressure (docs/model.md, contact): contact points, normal "
         "forces (N at the model's scale, mN at 1:1), their Coulomb bound on the insertion "
-        "force. Planar, quasi-static, rigid walls.",
+        "force. Planar, quasi-static, rigid walls; with a 3D anatomy also the free part's "
+        "3D clearance in its insertion plane and, where it touches the floor or the roof, "
+        "their out-of-plane contact forces.",
     )
     p.add_argument("design")
     p.add_argument("--anatomy", help="default: the design's, else paper-basal-turn")
@@ -35,6 +38,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--offset", help="fibre to inner wall at the stylet tip (default: design's)")
     p.add_argument("--stylet-position", default="0mm", help="along the inner wall")
+    add_plane_args(p)
     p.add_argument("--json", action="store_true")
     p.add_argument("--plot", metavar="FILE")
     p.set_defaults(func=run)
@@ -61,12 +65,48 @@ def run(args: argparse.Namespace) -> int:
         stylet_position=parse_quantity(args.stylet_position, "length", "--stylet-position"),
         friction=args.friction,
     )
+    check = None
+    if anatomy.lumen is not None:
+        from dataclasses import replace
+
+        from fluidrod.apps.cli.insert import three_d
+        from fluidrod.planning.insertion import plan_insertion
+
+        # the free part as a one-step plan at the given pressure, in its insertion plane
+        plan = plan_insertion(
+            design,
+            anatomy,
+            free_lengths=[free_length],
+            offset=None
+            if args.offset is None
+            else parse_quantity(args.offset, "length", "--offset"),
+            stylet_position=parse_quantity(args.stylet_position, "length", "--stylet-position"),
+        )
+        plan = replace(plan, steps=(replace(plan.steps[0], pressure_exact=pressure),))
+        args.contact = True
+        check = three_d(args, design, anatomy, plan)
+    elif args.plane_height is not None or args.best_plane or args.plane_roll != "0deg":
+        raise InputError(
+            f"--plane-height/--plane-roll/--best-plane: anatomy {anatomy.name!r} has no 3D "
+            "lumen (import one: fluidrod cochlea import)"
+        )
+    three = None
+    if check is not None:
+        step = check.to_dict(with_centreline=False)["steps"][0]
+        three = {
+            "plane": check.plane.to_dict(),
+            "clearance_3d_mm": step["clearance_3d_mm"],
+            "binding_3d": step["binding_3d"],
+            "out_of_plane_contact": step.get("out_of_plane_contact"),
+        }
     if args.plot:
         from fluidrod.apps.plots import plot_contact
 
         plot_contact(eq, anatomy.at_scale(design.scale), args.plot, title=design.name)
     if args.json:
-        print_json({"design": design.name, "anatomy": anatomy.name, **eq.to_dict()})
+        print_json(
+            {"design": design.name, "anatomy": anatomy.name, **eq.to_dict(), "three_d": three}
+        )
     else:
         d = eq.to_dict()
         print(
@@ -81,6 +121,10 @@ def run(args: argparse.Namespace) -> int:
                 f"  s = {c.s:8.3f} mm ({c.side:<5}) on the {c.wall:<5} wall at "
                 f"({c.point[0]:.3f}, {c.point[1]:.3f}) mm: {c.force:.4g} N"
             )
+        if check is not None:
+            from fluidrod.apps.cli.insert import print_3d
+
+            print_3d(check)
         if not eq.converged:
             print(
                 f"  not converged after {eq.iterations} iterations: the contact point cycles "

@@ -51,6 +51,23 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         help="with --contact: Coulomb's coefficient for the insertion force (default 0.3, "
         "Dohr et al. 2021)",
     )
+    add_plane_args(p)
+    p.add_argument(
+        "--export-3d",
+        metavar="DIR",
+        help="with a 3D anatomy: each step's carrier as an STL in the source file's frame",
+    )
+    p.add_argument("--json", action="store_true")
+    p.add_argument("--contours", action="store_true", help="with --json: include outlines")
+    p.add_argument("--csv", metavar="FILE")
+    p.add_argument("--plot", metavar="FILE")
+    p.add_argument("--animate", metavar="FILE.gif")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
+    p.set_defaults(func=run)
+
+
+def add_plane_args(p: argparse.ArgumentParser) -> None:
+    """The insertion plane's options (a 3D anatomy), for ``insert`` and ``contact``."""
     p.add_argument(
         "--plane-height",
         help="with a 3D anatomy: the insertion plane's height z at the stylet tip (mm at 1:1 "
@@ -67,18 +84,6 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="with a 3D anatomy: choose the plane's height and roll for the largest 3D clearance",
     )
-    p.add_argument(
-        "--export-3d",
-        metavar="DIR",
-        help="with a 3D anatomy: each step's carrier as an STL in the source file's frame",
-    )
-    p.add_argument("--json", action="store_true")
-    p.add_argument("--contours", action="store_true", help="with --json: include outlines")
-    p.add_argument("--csv", metavar="FILE")
-    p.add_argument("--plot", metavar="FILE")
-    p.add_argument("--animate", metavar="FILE.gif")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress on stderr")
-    p.set_defaults(func=run)
 
 
 def _progress(args: argparse.Namespace):
@@ -196,7 +201,8 @@ def three_d(
     """The plan's 3D clearance where the anatomy has a lumen (None otherwise; the 3D
     options are refused without one), and its STL files with ``--export-3d``."""
     roll = parse_angle(args.plane_roll, "--plane-roll")
-    asked = args.plane_height is not None or args.best_plane or args.export_3d or roll != 0.0
+    export = getattr(args, "export_3d", None)
+    asked = args.plane_height is not None or args.best_plane or export or roll != 0.0
     if anatomy.lumen is None:
         if asked:
             raise InputError(
@@ -217,10 +223,10 @@ def three_d(
             height = parse_quantity(args.plane_height, "length", "--plane-height")
             plane = InsertionPlane(height, roll)
         check = plan_clearance_3d(design, anatomy, plan, plane, roll=roll)
-    if args.export_3d:
+    if export:
         from fluidrod.io.export import export_plan_3d
 
-        export_plan_3d(check, anatomy, args.export_3d)
+        export_plan_3d(check, anatomy, export)
     if args.contact:
         from fluidrod.planning.out_of_plane import plan_out_of_plane_contact
 
