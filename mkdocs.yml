@@ -32,6 +32,7 @@ nav:
       - Robust design: benchmarks/robust_design.md
       - Calibration: benchmarks/calibration.md
       - Cross-check with PyElastica: benchmarks/crosscheck.md
+      - Out of the plane vs PyElastica: benchmarks/out_of_plane_check.md
       - Start-up: benchmarks/startup.md
       - Fused kernels: benchmarks/kernels.md
 hooks:
