@@ -7,6 +7,12 @@ paper-curved (pre-curved, conical, 9.5:1) at 0 bar, clamped at its base, a tip f
 at 10-80 elements (damped relaxation), its limit by Richardson extrapolation (first order),
 against :func:`fluidrod.out_of_plane_response`. Also with the torsion made 1000 times
 stiffer in both, to separate bending from torsion.
+
+PyElastica's rod runs along the fibre (the line the in-plane cross-check takes as the
+Cosserat centreline: it is inextensible), fluidrod's out-of-plane model along the axis (the
+section's centre, about which a ring twists), ``h`` away: the lever arms differ by ``h
+kappa``, some 3 %. So fluidrod is also evaluated on the fibre line (the same path response
+on the fibre's points): the like-for-like comparison.
 """
 
 from __future__ import annotations
@@ -18,6 +24,7 @@ import numpy as np
 from pyelastica_model import _cosserat_carrier, _elastica, _relax
 
 import fluidrod as fr
+from fluidrod.model.rod import shape
 from fluidrod.planning.out_of_plane import _free_part_path, path_response
 
 FORCE = 1e-4
@@ -52,6 +59,8 @@ def main(argv: list[str] | None = None) -> int:
     design = fr.load_design("paper-curved")
     counts = [int(n) for n in args.elements.split(",")]
     s, x, y, th, ei, gj, _ = _free_part_path(design, design.length, 0.0)
+    sh = shape(design.geometry, design.material, 0.0, design.length, tolerance=1e-6)
+    fx, fy = np.interp(s, sh.s, sh.x[0]), np.interp(s, sh.s, sh.y[0])
     lines = [
         "# Out of the plane: fluidrod against PyElastica",
         "",
@@ -65,12 +74,14 @@ def main(argv: list[str] | None = None) -> int:
     ]
     for torsion in (1.0, 1000.0):
         w, _ = path_response(s, x, y, th, ei, gj * torsion, [(design.length, FORCE)])
+        wf, _ = path_response(s, fx, fy, th, ei, gj * torsion, [(design.length, FORCE)])
         tips = [elastica_tip(design, n, torsion) for n in counts]
         limit = 2 * tips[-1] - tips[-2]  # first order: the error halves with each doubling
         lines.append(
-            f"| x{torsion:g} | {w[-1]:.4f} | "
+            f"| x{torsion:g} | {w[-1]:.4f} | {wf[-1]:.4f} | "
             + " | ".join(f"{t:.4f}" for t in tips)
-            + f" | {limit:.4f} | {100 * (w[-1] - limit) / limit:+.1f} % |"
+            + f" | {limit:.4f} | {100 * (w[-1] - limit) / limit:+.1f} % | "
+            f"{100 * (wf[-1] - limit) / limit:+.2f} % |"
         )
     text = "\n".join(lines) + "\n"
     print(text)

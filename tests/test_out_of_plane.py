@@ -107,3 +107,25 @@ def test_bounded_quadratic_minimum_equals_bounded_least_squares():
             np.linalg.cholesky(k).T, np.zeros(n), bounds=(lo, hi), method="bvls", tol=1e-14
         )
         assert np.allclose(w, ref.x, atol=1e-7)
+
+
+@pytest.mark.slow
+def test_a_precurved_rod_out_of_plane_against_pyelastica():
+    """PyElastica's 3D Cosserat rod (validation extra) of paper-curved under a tip load
+    normal to its plane converges at first order to fluidrod's linear response on the same
+    line (PyElastica's rod is the fibre line; benchmarks/out_of_plane_check.py)."""
+    pytest.importorskip("elastica")
+    from out_of_plane_check import FORCE, elastica_tip
+
+    from fluidrod.model.rod import shape
+    from fluidrod.planning.out_of_plane import _free_part_path
+
+    design = fr.load_design("paper-curved")
+    s, _, _, th, ei, gj, _ = _free_part_path(design, design.length, 0.0)
+    sh = shape(design.geometry, design.material, 0.0, design.length, tolerance=1e-6)
+    fx, fy = np.interp(s, sh.s, sh.x[0]), np.interp(s, sh.s, sh.y[0])
+    w, _ = path_response(s, fx, fy, th, ei, gj, [(design.length, FORCE)])
+    coarse, fine = (elastica_tip(design, n) for n in (20, 40))
+    errors = [abs(coarse - w[-1]), abs(fine - w[-1])]
+    assert errors[1] < 0.6 * errors[0]  # first order: the error halves
+    assert 2 * fine - coarse == pytest.approx(w[-1], rel=5e-3)  # the extrapolated limit
