@@ -162,3 +162,19 @@ def test_cli_report_of_a_design_file(page, tmp_path, capsys):
         r.split(",")[pressure] for r in design_rows
     ]
     assert main(["report", "paper-curved"]) == 2  # --out is required
+
+
+def test_text_from_files_is_shown_as_text(tmp_path, capsys):
+    """A design or anatomy named like markup (files travel between labs) is escaped on the
+    page: no tag of it reaches the HTML, and the data still reads back."""
+    evil = "<script>alert(1)</script><img src=x onerror=alert(2)>"
+    out = tmp_path / "d"
+    args = ["design", "escude-A9.23", "--scale", "1", "--perturbations", "20", "--name", evil]
+    assert main([*args, "--out", str(out)]) == 0
+    capsys.readouterr()
+    text = (out / "patient.html").read_text(encoding="utf-8")
+    assert "<script>alert" not in text and "<img" not in text
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    start = text.index('id="fluidrod-data">') + len('id="fluidrod-data">')
+    data = json.loads(text[start : text.index("</script>", start)])
+    assert data["carrier"]["name"] == evil

@@ -351,7 +351,8 @@ def patient_page(
         f"({e(sched['duct_length_source'])})"
     )
     heading = title or f"{c['name']} for {p['anatomy']}"
-    payload = json.dumps(data, allow_nan=False).replace("</", "<\\/")
+    # (every "<" escaped in the inline JSON: text from files cannot close or open a tag)
+    payload = json.dumps(data, allow_nan=False).replace("<", "\\u003c")
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <meta name="viewport" content="width=device-width, initial-scale=1">
