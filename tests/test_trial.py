@@ -404,3 +404,23 @@ def test_a_trial_survives_a_lost_worker(tmp_path, monkeypatch):
     assert marker.exists()
     assert again["digest"] == whole["digest"]
     assert _table(tmp_path / "lost") == _table(tmp_path / "whole")
+
+
+def test_a_dask_trial_survives_a_killed_worker(tmp_path, monkeypatch):
+    """A Dask worker that dies mid-chunk (its process exits without a word) does not
+    change the result: the scheduler runs its chunk again elsewhere (each chunk is
+    written whole or not at all) and the table is the undisturbed one's, bit for bit."""
+    pytest.importorskip("distributed")
+    import fluidrod.apps.trial as trial_module
+
+    spec = TrialSpec(patients=6, perturbations=5, seed=4)
+    whole = run_trial(spec, tmp_path / "whole", workers=2, chunk_size=2, progress=False)
+    marker = tmp_path / "died-once"
+    monkeypatch.setenv("FLUIDROD_TEST_DIE_ONCE", str(marker))
+    monkeypatch.setattr(trial_module, "run_chunk", _dying_chunk)
+    again = run_trial(
+        spec, tmp_path / "dask", executor="dask", workers=2, chunk_size=2, progress=False
+    )
+    assert marker.exists()
+    assert again["digest"] == whole["digest"]
+    assert _table(tmp_path / "dask") == _table(tmp_path / "whole")
