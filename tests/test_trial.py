@@ -402,6 +402,7 @@ def test_a_trial_survives_a_lost_worker(tmp_path, monkeypatch):
     monkeypatch.setattr(trial_module, "run_chunk", _dying_chunk)
     again = run_trial(spec, tmp_path / "lost", workers=2, chunk_size=2, progress=False)
     assert marker.exists()
+    assert whole["retried_chunks"] == 0 and again["retried_chunks"] >= 1
     assert again["digest"] == whole["digest"]
     assert _table(tmp_path / "lost") == _table(tmp_path / "whole")
 

@@ -438,7 +438,7 @@ def _run_processes(spec, folder, todo, digest, workers, show, done):
     left = list(todo)
     for attempt in range(POOL_RESTARTS + 1):
         try:
-            done = _pool_pass(spec, folder, left, digest, workers, show, done, timings)
+            done = _pool_pass(spec, folder, left, digest, workers, show, done, timings, attempt > 0)
             return timings
         except BrokenProcessPool:
             finished = {t["chunk"] for t in timings}
@@ -455,9 +455,9 @@ def _run_processes(spec, folder, todo, digest, workers, show, done):
     return timings
 
 
-def _pool_pass(spec, folder, todo, digest, workers, show, done, timings):
-    """Run ``todo`` on one process pool, appending each finished chunk's timing; returns
-    the patients done."""
+def _pool_pass(spec, folder, todo, digest, workers, show, done, timings, retry=False):
+    """Run ``todo`` on one process pool, appending each finished chunk's timing (marked
+    ``retried`` on a pool started again after a lost worker); returns the patients done."""
     import concurrent.futures as cf
     import multiprocessing as mp
 
@@ -466,7 +466,7 @@ def _pool_pass(spec, folder, todo, digest, workers, show, done, timings):
     try:
         futures = [pool.submit(run_chunk, spec, str(folder), k, idx, digest) for k, idx in todo]
         for future in cf.as_completed(futures):
-            result = future.result()
+            result = {**future.result(), "retried": retry}
             timings.append(result)
             done += result["patients"]
             if show:
@@ -586,6 +586,8 @@ def _summary(spec, rows, timings, wall, executor, workers, digest) -> dict:
     forces = [r["max_force_N"] for r in valid if r["max_force_N"] is not None]
     seconds = sum(t["seconds"] for t in timings)
     computed = sum(t["patients"] for t in timings)
+    # (local processes: the chunks run again after a lost worker; Dask reruns them itself)
+    retried = None if executor == "dask" else sum(bool(t.get("retried")) for t in timings)
 
     def pct(values, q):
         return None if not values else float(np.percentile(values, q))
@@ -607,6 +609,7 @@ def _summary(spec, rows, timings, wall, executor, workers, digest) -> dict:
             "median": pct(probabilities, 50),
         },
         "max_force_N": max(forces) if forces else None,
+        "retried_chunks": retried,
         "spec": spec.to_dict(),
         "digest": digest,
         "executor": executor,
