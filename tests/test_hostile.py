@@ -164,9 +164,39 @@ MEASUREMENTS = {
 }
 
 
+#: 3D point lists and surfaces: name -> contents (text, or bytes for a binary STL)
+MARKUP = '{"markups": [{"type": "%s", "coordinateUnits": "%s", "controlPoints": %s}]}'
+POINTS_3D = {
+    "angle.mrk.json": MARKUP
+    % ("Angle", "mm", '[{"position": [0, 0, 0]}, {"position": [1, 1, 1]}]'),
+    "inch.mrk.json": MARKUP
+    % ("Curve", "inch", '[{"position": [0, 0, 0]}, {"position": [1, 1, 1]}]'),
+    "one.mrk.json": MARKUP % ("Curve", "mm", '[{"position": [0, 0, 0]}]'),
+    "nopos.mrk.json": MARKUP % ("Curve", "mm", '[{"id": 1}, {"id": 2}]'),
+    "nan.mrk.json": MARKUP
+    % ("Curve", "mm", '[{"position": [0, 0, NaN]}, {"position": [1, 1, 1]}]'),
+    "notjson.mrk.json": "markups: [",
+    "nomarkups.mrk.json": '{"points": []}',
+    "bad.fcsv": "# columns = id,x,y,z\nF-1,0,zero,0\nF-2,1,1,1\n",
+    "nocols.fcsv": "# columns = id,a,b,c\nF-1,0,0,0\nF-2,1,1,1\n",
+    "line3d.csv": "x,y,z\n0,0,0\n1,1,1\n2,2,2\n3,3,3\n4,4,4\n5,5,5\n6,6,6\n7,7,7\n8,8,8\n",
+    "open.stl": "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 10 0 0\n"
+    "vertex 0 10 0\nendloop\nendfacet\nendsolid s\n",
+    "empty.stl": "",
+    "truncated.stl": b"binary stl header".ljust(80, b" ")
+    + (1000).to_bytes(4, "little")
+    + b"\x00" * 50,
+}
+
+
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory):
     folder = tmp_path_factory.mktemp("inputs")
+    for name, content in POINTS_3D.items():
+        if isinstance(content, bytes):
+            (folder / name).write_bytes(content)
+        else:
+            (folder / name).write_text(content)
     for table in (DESIGNS, ANATOMIES, POINTS, MEASUREMENTS):
         for name, text in table.items():
             path = folder / name
@@ -442,6 +472,53 @@ CASES = [
     ("design paper-basal-turn --modulus 1", "no unit"),
     (f"design {IN}/a-lenght.toml", "did you mean 'length'"),
     (f"design paper-basal-turn --out {IN}/good.toml", "not a folder"),
+    # --- design for the patient: robust, advice, depth, 3D options
+    ("design escude-A9.23 --robust --target 120%", "between 0 and 100 %"),
+    ("design escude-A9.23 --robust --target lots", "percentage"),
+    ("design escude-A9.23 --robust --perturbations 5", "at least 10"),
+    ("design escude-A9.23 --advice --stylet-sd=-1mm", "SD >= 0"),
+    ("design escude-A9.23 --modulus-sd 80%", "negative moduli"),
+    ("design escude-A9.23 --depth 360", "expected an angle"),
+    ("design escude-A9.23 --depth 360deg --length 10mm", "not both"),
+    ("design escude-A9.23 --depth=-10deg", "positive angle"),
+    ("design escude-A9.23 --pressure-sd 0.1", "no unit"),
+    # --- schedule and report
+    ("schedule paper-curved --out plan.xlsx", ".csv, .json, .pdf"),
+    ("schedule paper-curved --steps 0", "expected 1-1000"),
+    ("schedule paper-curved --rule edge", "invalid choice"),
+    ("schedule paper-curved --clearance 1", "1 % of L"),
+    ("schedule paper-curved --perturbations=-1", "expected 0-100000"),
+    (f"schedule {IN}/missing.toml", "neither a built-in design"),
+    (f"schedule paper-curved --anatomy {IN}/missing.toml", "neither a built-in anatomy"),
+    ("report paper-curved --target 0% --out r", "between 0 and 100 %"),
+    (f"report paper-curved --out {IN}/good.toml", "not a folder"),
+    ("report paper-curved --seed=-3 --out r", "expected 0-"),
+    # --- contact and template in the patient's terms
+    ("contact paper-curved --free-length 50% --pressure 1bar --best-plane", "no 3D lumen"),
+    ("contact paper-curved --free-length 50% --pressure 1bar --plane-height 1mm", "no 3D lumen"),
+    ("template paper-curved --insertion --rule edge --out t.pdf", "invalid choice"),
+    ("template paper-curved --insertion --clearance 1 --out t.pdf", "1 % of L"),
+    # --- export's moulding process
+    ("export paper-curved --out e --process cast", "invalid choice"),
+    ("export paper-curved --out e --smallest-feature 0mm", "expected > 0"),
+    ("export paper-curved --out e --smallest-feature 5", "no unit"),
+    # --- 3D point walls and surfaces
+    (f"cochlea fit {IN}/angle.mrk.json", "type 'Angle'"),
+    (f"cochlea fit {IN}/inch.mrk.json", "units 'inch'"),
+    (f"cochlea fit {IN}/one.mrk.json", "at least 2"),
+    (f"cochlea fit {IN}/nopos.mrk.json", "no position"),
+    (f"cochlea fit {IN}/nan.mrk.json", "finite"),
+    (f"cochlea fit {IN}/notjson.mrk.json", "not JSON"),
+    (f"cochlea fit {IN}/nomarkups.mrk.json", "no 'markups'"),
+    (f"cochlea fit {IN}/bad.fcsv", "cannot read x, y, z"),
+    (f"cochlea fit {IN}/nocols.fcsv", "no x, y and z"),
+    (f"cochlea fit {IN}/line3d.csv", "on a line"),
+    (f"cochlea import {IN}/open.stl --out a.toml", "triangulated surface"),
+    (f"cochlea import {IN}/empty.stl --out a.toml", "empty"),
+    (f"cochlea import {IN}/truncated.stl --out a.toml", "stl"),
+    (f"cochlea import {IN}/missing.stl --out a.toml", "no such file"),
+    # --- trial
+    ("trial --patients 2 --perturbations 5 --seed 1 --robust --wall-sd=-1mm --out t", "SD >= 0"),
 ]
 
 
