@@ -183,6 +183,7 @@ POINTS_3D = {
     "open.stl": "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 10 0 0\n"
     "vertex 0 10 0\nendloop\nendfacet\nendsolid s\n",
     "empty.stl": "",
+    "garbage.step": "ISO-10303-21;\nthis is not a STEP file\n",
     "truncated.stl": b"binary stl header".ljust(80, b" ")
     + (1000).to_bytes(4, "little")
     + b"\x00" * 50,
@@ -517,6 +518,7 @@ CASES = [
     (f"cochlea import {IN}/empty.stl --out a.toml", "empty"),
     (f"cochlea import {IN}/truncated.stl --out a.toml", "stl"),
     (f"cochlea import {IN}/missing.stl --out a.toml", "no such file"),
+    (f"cochlea import {IN}/garbage.step --out a.toml", "STEP"),
     # --- trial
     ("trial --patients 2 --perturbations 5 --seed 1 --robust --wall-sd=-1mm --out t", "SD >= 0"),
 ]

@@ -536,3 +536,23 @@ def test_cli_contact_in_3d_reports_the_floor_and_roof_forces(imported, capsys):
         )
         == 2
     )
+
+
+def test_the_step_file_imports_as_the_stl_does(mean_lumen):
+    """The published STEP solid, read through gmsh (its unmeshable sliver face joined into
+    a seam), is a closed surface whose frame, rise, volume and duct length are the STL's."""
+    pytest.importorskip("gmsh")
+    step = MEAN.with_suffix(".STEP")
+    v, f, mm = read_surface(step)
+    assert mm == 1.0
+    check_surface(v, f)  # closed, manifold, outward, one body
+    frame = find_frame(v, f)
+    lumen = Lumen.in_ccs(frame.to_ccs(v), f, frame)
+    angle = math.degrees(math.acos(min(1.0, abs(float(frame.axis @ mean_lumen.frame.axis)))))
+    assert angle < 0.5
+    assert lumen.volume == pytest.approx(mean_lumen.volume, rel=5e-3)
+    rise = lambda lu: float(np.ptp(lu.profile["z_mm"]))  # noqa: E731
+    assert rise(lumen) == pytest.approx(rise(mean_lumen), abs=0.02)
+    assert lumen.duct_length("lateral") == pytest.approx(
+        mean_lumen.duct_length("lateral"), rel=1e-2
+    )

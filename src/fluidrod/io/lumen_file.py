@@ -40,6 +40,8 @@ __all__ = [
 
 #: Surface files read by :func:`read_surface`.
 SURFACE_SUFFIXES = (".stl", ".ply", ".obj", ".off")
+#: CAD files read through gmsh (the ``step`` extra)
+STEP_SUFFIXES = (".step", ".stp")
 #: Length units of a surface file, in mm.
 UNITS_MM = {"mm": 1.0, "m": 1000.0, "um": 1e-3, "µm": 1e-3}
 #: The size (largest extent, mm) of a human scala tympani that a surface must have.
@@ -52,21 +54,26 @@ def read_surface(
     """The vertices (N, 3, source units), faces (M, 3) and the unit in mm of a surface
     file (module docstring)."""
     p = Path(path)
-    if p.suffix.lower() not in SURFACE_SUFFIXES:
+    if p.suffix.lower() not in SURFACE_SUFFIXES + STEP_SUFFIXES:
         raise InputError(
             f"{p}: a {p.suffix or 'suffix-less'} file; expected a surface "
-            f"({', '.join(SURFACE_SUFFIXES)}); a STEP file: export an STL from the CAD tool"
+            f"({', '.join(SURFACE_SUFFIXES + STEP_SUFFIXES)})"
         )
     if not p.is_file():
         raise InputError(f"{p}: no such file")
-    import trimesh
+    if p.suffix.lower() in STEP_SUFFIXES:
+        from fluidrod.io.step_file import read_step
 
-    try:
-        mesh = trimesh.load(p, force="mesh", process=True, validate=False)
-    except Exception as exc:  # trimesh raises many types on a malformed file
-        raise InputError(f"{p}: not a readable {p.suffix} surface ({exc})") from None
-    vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
-    faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.intp)
+        vertices, faces = read_step(p)
+    else:
+        import trimesh
+
+        try:
+            mesh = trimesh.load(p, force="mesh", process=True, validate=False)
+        except Exception as exc:  # trimesh raises many types on a malformed file
+            raise InputError(f"{p}: not a readable {p.suffix} surface ({exc})") from None
+        vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
+        faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.intp)
     if len(faces) == 0:
         raise AnatomyError(f"{p}: holds no triangles")
     extent = float(np.ptp(vertices, axis=0).max())
