@@ -373,55 +373,46 @@ def test_a_robust_trial_records_the_nominal_design_beside_it(tmp_path):
     assert all(r["nominal_offset_mm"] is None for r in _table(tmp_path / "n"))
 
 
-_REAL_CHUNK = run_trial.__globals__["run_chunk"]
+def _with_a_dying_worker(tmp_path: Path, executor: str) -> dict:
+    """A trial run in a fresh process whose worker dies once mid-chunk (tests/child_process.py)."""
+    tests = Path(__file__).resolve().parent
+    marker = tmp_path / f"died-once-{executor}"
+    env = dict(
+        os.environ,
+        FLUIDROD_TEST_DIE_ONCE=str(marker),
+        PYTHONPATH=os.pathsep.join([str(tests), os.environ.get("PYTHONPATH", "")]),
+    )
+    code = (
+        "import child_process; "
+        f"child_process.trial_with_a_dying_worker({str(tmp_path / executor)!r}, {executor!r})"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=600, env=env
+    )
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert marker.exists()  # a worker did die
+    return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def _dying_chunk(spec, folder, k, indices, digest):
-    """Chunk 1's first worker dies without a word (as a killed one does)."""
-    marker = Path(os.environ["FLUIDROD_TEST_DIE_ONCE"])
-    if k == 1 and not marker.exists():
-        marker.write_text("x")
-        os._exit(1)
-    return _REAL_CHUNK(spec, folder, k, indices, digest)
-
-
-def test_a_trial_survives_a_lost_worker(tmp_path, monkeypatch):
-    """A worker process that dies (here: the first to start chunk 1 exits at once, as a
-    killed or out-of-memory worker does) breaks the pool; the chunks left run on a new
-    one and the table is the uninterrupted trial's, bit for bit."""
-    import multiprocessing as mp
-
-    if "fork" not in mp.get_all_start_methods():
-        pytest.skip("needs the fork start method (the patched chunk function is inherited)")
-    import fluidrod.apps.trial as trial_module
-
+def test_a_trial_survives_a_lost_worker(tmp_path):
+    """A worker process that dies (the first to start chunk 1 exits at once, as a killed or
+    out-of-memory worker does) breaks the pool; the chunks left run on a new one and the
+    table is the uninterrupted trial's, bit for bit."""
     spec = TrialSpec(patients=6, perturbations=5, seed=4)
     whole = run_trial(spec, tmp_path / "whole", workers=2, chunk_size=2, progress=False)
-    marker = tmp_path / "died-once"
-    monkeypatch.setenv("FLUIDROD_TEST_DIE_ONCE", str(marker))
-    monkeypatch.setattr(trial_module, "run_chunk", _dying_chunk)
-    again = run_trial(spec, tmp_path / "lost", workers=2, chunk_size=2, progress=False)
-    assert marker.exists()
-    assert whole["retried_chunks"] == 0 and again["retried_chunks"] >= 1
-    assert again["digest"] == whole["digest"]
-    assert _table(tmp_path / "lost") == _table(tmp_path / "whole")
+    lost = _with_a_dying_worker(tmp_path, "processes")
+    assert lost["digest"] == whole["digest"]
+    assert whole["retried_chunks"] == 0 and lost["retried"] >= 1
+    assert _table(tmp_path / "processes") == _table(tmp_path / "whole")
 
 
-def test_a_dask_trial_survives_a_killed_worker(tmp_path, monkeypatch):
+def test_a_dask_trial_survives_a_killed_worker(tmp_path):
     """A Dask worker that dies mid-chunk (its process exits without a word) does not
     change the result: the scheduler runs its chunk again elsewhere (each chunk is
     written whole or not at all) and the table is the undisturbed one's, bit for bit."""
     pytest.importorskip("distributed")
-    import fluidrod.apps.trial as trial_module
-
     spec = TrialSpec(patients=6, perturbations=5, seed=4)
     whole = run_trial(spec, tmp_path / "whole", workers=2, chunk_size=2, progress=False)
-    marker = tmp_path / "died-once"
-    monkeypatch.setenv("FLUIDROD_TEST_DIE_ONCE", str(marker))
-    monkeypatch.setattr(trial_module, "run_chunk", _dying_chunk)
-    again = run_trial(
-        spec, tmp_path / "dask", executor="dask", workers=2, chunk_size=2, progress=False
-    )
-    assert marker.exists()
-    assert again["digest"] == whole["digest"]
+    killed = _with_a_dying_worker(tmp_path, "dask")
+    assert killed["digest"] == whole["digest"]
     assert _table(tmp_path / "dask") == _table(tmp_path / "whole")
