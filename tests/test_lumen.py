@@ -207,6 +207,8 @@ def test_surface_units_are_checked(tmp_path, mean_surface):
     with pytest.raises(AnatomyError, match="is the unit right"):
         read_surface(path, "um")
     with pytest.raises(fr.InputError, match="expected a surface"):
+        read_surface(tmp_path / "x.igs")
+    with pytest.raises(fr.InputError, match="no such file"):
         read_surface(tmp_path / "x.step")
 
 
