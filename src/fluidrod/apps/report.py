@@ -20,6 +20,7 @@ from fluidrod.io.anatomy_file import get_anatomy
 from fluidrod.io.designfile import builtin_synthesis, load_design, save_design
 from fluidrod.io.outputs import ensure_folder, write_manifest
 from fluidrod.io.tables import atomic_write_text, write_csv, write_json
+from fluidrod.model.design import Design
 from fluidrod.model.rod import shape
 from fluidrod.planning.clearance3d import PlanClearance3D, add_3d_keys
 from fluidrod.planning.insertion import InsertionPlan, plan_insertion
@@ -503,6 +504,48 @@ def _report_advice(advice: ToleranceAdvice) -> str:
     return "\n".join(lines)
 
 
+def write_patient_files(
+    folder: Path,
+    design: Design,
+    anatomy: Anatomy,
+    schedule: Schedule | None,
+    *,
+    advice: ToleranceAdvice | None = None,
+    robust_design: RobustDesign | None = None,
+    three_d: PlanClearance3D | None = None,
+) -> dict[str, str]:
+    """Into ``folder``: the operating room's ``schedule.csv`` and ``schedule.pdf`` and the
+    patient page ``patient.html`` (where ``schedule`` is given), and ``tolerances.png``
+    (where ``advice`` is); returns the files written with their descriptions (what
+    ``fluidrod design --out`` and ``fluidrod report`` write alike)."""
+    from fluidrod.apps import plots
+
+    files: dict[str, str] = {}
+    if schedule is not None:
+        from fluidrod.apps.patient_page import write_patient_page
+
+        write_csv(folder / "schedule.csv", schedule.header(), schedule.rows())
+        plots.plot_schedule(schedule, anatomy, folder / "schedule.pdf")
+        write_patient_page(
+            folder / "patient.html",
+            design,
+            anatomy,
+            schedule,
+            advice=advice,
+            robust_design=robust_design,
+            three_d=three_d,
+        )
+        files["schedule.csv"] = "the insertion schedule for the operating room (lengths at 1:1)"
+        files["schedule.pdf"] = "the insertion schedule on one page"
+        files["patient.html"] = (
+            "the patient page: schedule, verdict and the insertion to step through"
+        )
+    if advice is not None:
+        plots.plot_tolerances(advice, folder / "tolerances.png")
+        files["tolerances.png"] = "P(clear) with each tolerance alone and left out"
+    return files
+
+
 def write_design_folder(
     result: DesignResult,
     anatomy: Anatomy,
@@ -548,15 +591,9 @@ def write_design_folder(
         "insertion.png": "the carrier at every step inside the walls",
         "report.md": "the design report",
     }
-    if schedule is not None:
-        write_csv(folder / "schedule.csv", schedule.header(), schedule.rows())
-        plots.plot_schedule(schedule, anatomy, folder / "schedule.pdf")
-        files["schedule.csv"] = "the insertion schedule for the operating room (lengths at 1:1)"
-        files["schedule.pdf"] = "the insertion schedule on one page"
-        from fluidrod.apps.patient_page import write_patient_page
-
-        write_patient_page(
-            folder / "patient.html",
+    files.update(
+        write_patient_files(
+            folder,
             design,
             anatomy,
             schedule,
@@ -564,14 +601,10 @@ def write_design_folder(
             robust_design=robust_design,
             three_d=three_d,
         )
-        files["patient.html"] = (
-            "the patient page: schedule, verdict and the insertion to step through"
-        )
+    )
     if robust_design is not None:
         report += _report_robust(robust_design)
     if advice is not None:
-        plots.plot_tolerances(advice, folder / "tolerances.png")
-        files["tolerances.png"] = "P(clear) with each tolerance alone and left out"
         report += _report_advice(advice)
     if three_d is not None:
         plots.plot_clearance_3d(three_d, folder / "clearance3d.png")

@@ -41,11 +41,9 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fluidrod.apps import plots
-    from fluidrod.apps.patient_page import write_patient_page
+    from fluidrod.apps.report import write_patient_files
     from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.io.outputs import ensure_folder, write_manifest
-    from fluidrod.io.tables import write_csv
     from fluidrod.planning.schedule import operating_schedule, schedule_plan
     from fluidrod.planning.uncertainty import plan_robustness
     from fluidrod.planning.walls import WallTables
@@ -92,19 +90,7 @@ def run(args: argparse.Namespace) -> int:
 
         three_d = best_insertion_plane(design, anatomy, plan)
     folder = ensure_folder(args.out)
-    write_csv(folder / "schedule.csv", schedule.header(), schedule.rows())
-    plots.plot_schedule(schedule, anatomy, folder / "schedule.pdf")
-    write_patient_page(
-        folder / "patient.html", design, anatomy, schedule, advice=advice, three_d=three_d
-    )
-    files = {
-        "patient.html": "the patient page: schedule, verdict and the insertion to step through",
-        "schedule.csv": "the insertion schedule for the operating room (lengths at 1:1)",
-        "schedule.pdf": "the insertion schedule on one page",
-    }
-    if advice is not None:
-        plots.plot_tolerances(advice, folder / "tolerances.png")
-        files["tolerances.png"] = "P(clear) with each tolerance alone and left out"
+    files = write_patient_files(folder, design, anatomy, schedule, advice=advice, three_d=three_d)
     inputs = [p for p in (args.design, anatomy_ref) if Path(p).is_file()]
     write_manifest(folder, files, inputs=inputs, extra={"what": "fluidrod report"})
     summary = {
