@@ -402,6 +402,16 @@ def design_carrier(
     )
 
 
+def offsets_around(result: DesignResult) -> tuple[float, float]:
+    """The offsets (mm) a search that starts from the design ``result`` tries (a robust
+    one, or one with the insertion plane): the base's range, or where the base alone is
+    too narrow for any offset, 10 % either side of the design's."""
+    lo, hi = result.offset_range
+    if not lo < hi:
+        lo, hi = 0.9 * result.offset, 1.1 * result.offset
+    return lo, hi
+
+
 def bounded_maximum(
     objective: Callable[[float], float], lo: float, hi: float, xatol: float, points: int = 5
 ) -> tuple[float, dict[float, float]]:

@@ -24,7 +24,12 @@ import math
 from dataclasses import dataclass
 
 from fluidrod.anatomy.cochlea import Anatomy
-from fluidrod.design.designer import DesignResult, bounded_maximum, design_carrier
+from fluidrod.design.designer import (
+    DesignResult,
+    bounded_maximum,
+    design_carrier,
+    offsets_around,
+)
 from fluidrod.errors import InputError, UnreachableTargetError
 from fluidrod.planning.clearance3d import PlanClearance3D, best_insertion_plane
 from fluidrod.planning.walls import WallTables
@@ -122,9 +127,7 @@ def design_in_lumen(
             found[a] = (result, check)
         return _objective(*found[a])
 
-    lo, hi = planar.offset_range
-    if not lo < hi:  # the base alone is too narrow: around the planar offset
-        lo, hi = 0.9 * planar.offset, 1.1 * planar.offset
+    lo, hi = offsets_around(planar)
     _, values = bounded_maximum(margin, lo, hi, 1e-3 * planar.design.length)
     values[planar.offset] = _objective(planar, planar_check)
     best = max((a for a in values if a in found), key=lambda a: values[a])

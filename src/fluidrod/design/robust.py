@@ -34,7 +34,12 @@ import numpy as np
 from scipy.special import ndtr
 
 from fluidrod.anatomy.cochlea import Anatomy
-from fluidrod.design.designer import DesignResult, bounded_maximum, design_carrier
+from fluidrod.design.designer import (
+    DesignResult,
+    bounded_maximum,
+    design_carrier,
+    offsets_around,
+)
 from fluidrod.errors import InputError
 from fluidrod.planning.uncertainty import (
     DEFAULT_UNCERTAINTY,
@@ -162,9 +167,7 @@ def design_robust(
             return -math.inf
         return float(np.mean(ndtr(robust.smallest_margin / tau)))
 
-    lo, hi = nominal.offset_range
-    if not lo < hi:  # the base alone is too narrow: around the nominal offset
-        lo, hi = 0.9 * nominal.offset, 1.1 * nominal.offset
+    lo, hi = offsets_around(nominal)
     xatol = 1e-3 * nominal.design.length
     _, values = bounded_maximum(smoothed, lo, hi, xatol)
     values[nominal.offset] = smoothed(nominal.offset)
