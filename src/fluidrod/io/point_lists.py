@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from fluidrod.errors import InputError
-from fluidrod.io.tables import MAX_BYTES, read_columns
+from fluidrod.io.tables import read_columns, read_text
 
 __all__ = ["POINT_FORMATS", "read_point_list"]
 
@@ -30,15 +30,7 @@ _UNITS = {"mm": 1.0, "um": 1e-3, "µm": 1e-3, "m": 1e3, "cm": 10.0}
 
 
 def _text(path: Path) -> str:
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text (UTF-8) file") from None
-    if len(text) > MAX_BYTES:
-        raise InputError(f"{path}: {len(text)} characters; at most {MAX_BYTES} in a point list")
-    return text
+    return read_text(path, "file", "a point list")
 
 
 def _checked(path: Path, points: np.ndarray) -> np.ndarray:

@@ -108,6 +108,21 @@ def _split_header(name: str) -> tuple[str, str | None]:
     return base, unit.strip() if unit else None
 
 
+def read_text(path: str | os.PathLike, kind: str = "file", what: str = "a file") -> str:
+    """A text file's contents, refused with one line where it is missing, not UTF-8 (``a
+    text (UTF-8) <kind>``) or longer than :data:`MAX_BYTES` characters (``in <what>``)."""
+    path = Path(path)
+    if not path.is_file():
+        raise InputError(f"{path}: no such file")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InputError(f"{path}: not a text (UTF-8) {kind}") from None
+    if len(text) > MAX_BYTES:
+        raise InputError(f"{path}: {len(text)} characters; at most {MAX_BYTES} in {what}")
+    return text
+
+
 def read_columns(
     path: str | os.PathLike, wanted: Sequence[str], length_columns: Sequence[str] = ()
 ) -> dict[str, np.ndarray]:
@@ -117,14 +132,7 @@ def read_columns(
     Errors name the file, the column or the line.
     """
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
-    if len(text) > MAX_BYTES:
-        raise InputError(f"{path}: {len(text)} characters; at most {MAX_BYTES} in a table")
+    text = read_text(path, "CSV file", "a table")
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{path}: empty file")
