@@ -436,9 +436,10 @@ def _run_processes(spec, folder, todo, digest, workers, show, done):
 
     timings: list[dict] = []
     left = list(todo)
-    for attempt in range(POOL_RESTARTS + 1):
+    attempt = 0
+    while True:
         try:
-            done = _pool_pass(spec, folder, left, digest, workers, show, done, timings, attempt > 0)
+            _pool_pass(spec, folder, left, digest, workers, show, done, timings, attempt > 0)
             return timings
         except BrokenProcessPool:
             finished = {t["chunk"] for t in timings}
@@ -452,12 +453,14 @@ def _run_processes(spec, folder, todo, digest, workers, show, done):
             logger.warning(
                 "trial: a worker process died; %d chunk(s) left run on a new pool", len(left)
             )
-    return timings
+            attempt += 1
 
 
-def _pool_pass(spec, folder, todo, digest, workers, show, done, timings, retry=False):
-    """Run ``todo`` on one process pool, appending each finished chunk's timing (marked
-    ``retried`` on a pool started again after a lost worker); returns the patients done."""
+def _pool_pass(spec, folder, todo, digest, workers, show, before, timings, retry=False):
+    """Run ``todo`` on one process pool, appending each finished chunk's timing to
+    ``timings`` (marked ``retried`` on a pool started again after a lost worker); the
+    progress counts ``before`` (patients done before the trial's chunks) and every chunk in
+    ``timings``, so that a pool started again goes on from where the lost one stopped."""
     import concurrent.futures as cf
     import multiprocessing as mp
 
@@ -466,11 +469,9 @@ def _pool_pass(spec, folder, todo, digest, workers, show, done, timings, retry=F
     try:
         futures = [pool.submit(run_chunk, spec, str(folder), k, idx, digest) for k, idx in todo]
         for future in cf.as_completed(futures):
-            result = {**future.result(), "retried": retry}
-            timings.append(result)
-            done += result["patients"]
+            timings.append({**future.result(), "retried": retry})
             if show:
-                show(done)
+                show(before + sum(t["patients"] for t in timings))
     except BaseException:
         # an interrupt or a lost worker: stop the workers (a chunk half done is not
         # written: each chunk file is written whole, atomically, or not at all)
@@ -480,7 +481,6 @@ def _pool_pass(spec, folder, todo, digest, workers, show, done, timings, retry=F
             process.terminate()
         raise
     pool.shutdown(wait=True)
-    return done
 
 
 def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
