@@ -17,11 +17,10 @@ from __future__ import annotations
 import argparse
 import json
 import platform
-import statistics
-import time
 from pathlib import Path
 
 import numpy as np
+from lumen3d import timed
 
 import fluidrod as fr
 from fluidrod.planning.sensitivity import PERTURBATIONS, tolerance_advice
@@ -32,15 +31,6 @@ MEAN = (
     Path(__file__).resolve().parents[1]
     / "examples/scala-tympani-mean-model/ST_mean_model_2024_MHH_Froehlich.stl"
 )
-
-
-def timed(fn, repeat: int):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times), out
 
 
 def case(name: str, anatomy: fr.Anatomy, kind: str, count: int, repeat: int) -> dict:
