@@ -590,8 +590,29 @@ class Lumen:
         pts[flip] = pts[flip, ::-1]
         return pts
 
-    def _section_points(self, theta: float) -> FloatArray:
-        return self._cut(theta).reshape(-1, 3)
+    def section_ring(self, theta: float) -> FloatArray:
+        """The section at depth ``theta`` (rad) as points (n, 3) mm in the CCS, in order
+        round its middle (for drawing)."""
+        p = self._cut(float(theta))[:, 0, :]
+        a = float(self.alpha(theta))
+        r = p[:, 0] * math.cos(a) + p[:, 1] * math.sin(a)
+        order = np.argsort(np.arctan2(p[:, 2] - p[:, 2].mean(), r - r.mean()))
+        return p[order]
+
+    def guide_lines(self) -> dict[str, FloatArray]:
+        """The lumen drawn as four lines (n, 3) mm in the CCS, one point per degree: the
+        ``modiolar wall`` and the ``lateral wall`` at the centre line's height, and the
+        ``floor`` and the ``roof`` below and above the centre line."""
+        prof = self.profile
+        alpha = self.alpha(prof["theta_rad"])
+        r = prof["r_mm"]
+        lines = {
+            "modiolar wall": self.wall_points("modiolar"),
+            "lateral wall": self.wall_points("lateral"),
+        }
+        for name, key in (("floor", "floor_z_mm"), ("roof", "roof_z_mm")):
+            lines[name] = np.column_stack([r * np.cos(alpha), r * np.sin(alpha), prof[key]])
+        return lines
 
     def section(self, theta: float) -> Section:
         """The cross-section at depth ``theta`` (rad): segments in (r, z), mm."""

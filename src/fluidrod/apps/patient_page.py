@@ -53,21 +53,12 @@ def _lumen_data(anatomy: Anatomy, three_d: PlanClearance3D | None) -> dict | Non
     lumen = anatomy.lumen
     if lumen is None or three_d is None:
         return None
-    prof = lumen.profile
-    alpha = lumen.alpha(prof["theta_rad"])
-    lines = [lumen.wall_points("modiolar"), lumen.wall_points("lateral")]
-    for key in ("floor_z_mm", "roof_z_mm"):
-        r = prof["r_mm"]
-        lines.append(np.column_stack([r * np.cos(alpha), r * np.sin(alpha), prof[key]]))
-    rings = []
+    lines = list(lumen.guide_lines().values())  # modiolar, lateral, floor, roof
     lo, hi = lumen.depth_range
-    for theta in np.arange(lo + math.radians(5.0), hi, math.radians(15.0)):
-        segments = lumen.section(float(theta)).segments
-        a = float(lumen.alpha(theta))
-        rz = segments[:, 0, :]
-        ring = np.column_stack([rz[:, 0] * math.cos(a), rz[:, 0] * math.sin(a), rz[:, 1]])
-        order = np.argsort(np.arctan2(rz[:, 1] - rz[:, 1].mean(), rz[:, 0] - rz[:, 0].mean()))
-        rings.append(_thin(ring[order], 60, 3))
+    rings = [
+        _thin(lumen.section_ring(float(theta)), 60, 3)
+        for theta in np.arange(lo + math.radians(5.0), hi, math.radians(15.0))
+    ]
     scale = three_d.scale
     carriers: list[dict | None] = []
     for st in three_d.steps:
@@ -251,40 +242,12 @@ _SCRIPT = r"""
 """
 
 
-def _rows_html(data: dict) -> str:
-    def cell(v: object, digits: int) -> str:
-        if v is None:
-            return "-"
-        if isinstance(v, float):
-            return f"{v:.{digits}f}"
-        return html.escape(str(v))
-
-    out = []
-    for s in data["steps"]:
-        window = (
-            "none"
-            if s["window_min_bar"] is None
-            else f"{s['window_min_bar']:.2f}-{s['window_max_bar']:.2f}"
-        )
-        out.append(
-            "<tr>"
-            + "".join(
-                f"<td>{c}</td>"
-                for c in (
-                    s["step"],
-                    cell(s["free_length_mm"], 2),
-                    cell(s["depth_deg"], 0),
-                    cell(s["pressure_bar"], 2),
-                    window,
-                    cell(s["clearance_mm"], 3),
-                    cell(s["nearest_wall"], 0),
-                    cell(s["contact_force_mN"], 2),
-                    "-" if s["p_clear"] is None else f"{s['p_clear']:.2f}",
-                )
-            )
-            + "</tr>"
-        )
-    return "\n".join(out)
+def _rows_html(schedule: Schedule) -> str:
+    """The schedule's rows as HTML table rows (the steps' cells, escaped)."""
+    return "\n".join(
+        "<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in s.cells()) + "</tr>"
+        for s in schedule.steps
+    )
 
 
 def patient_page(
@@ -381,7 +344,7 @@ role="img" aria-label="the carrier in the walls, plan view"></svg>{canvas}</div>
 <th>set (bar)</th><th>window (bar)</th><th>clearance (mm)</th><th>nearest wall</th>
 <th>contact force (mN)</th><th>P(clear)</th></tr></thead>
 <tbody>
-{_rows_html(data)}
+{_rows_html(schedule)}
 </tbody></table>
 <p class="small">Required clearance {sched["required_clearance_mm"]:.3g} mm. P(clear): the
 fraction of perturbed insertions (the modulus, the pump's pressure, the stylet's stop, the

@@ -659,21 +659,7 @@ def plot_schedule(
         "contact\nforce (mN)",
         "P(clear)",
     ]
-    cells = []
-    for s in schedule.steps:
-        cells.append(
-            [
-                str(s.step),
-                f"{s.free_length:.2f}",
-                f"{s.depth:.0f}",
-                "-" if s.pressure is None else f"{s.pressure:.2f}",
-                "none" if s.window is None else f"{s.window[0]:.2f}-{s.window[1]:.2f}",
-                "-" if s.clearance is None else f"{s.clearance:.3f}",
-                s.nearest_wall,
-                "-" if s.contact_force is None else f"{s.contact_force:.2f}",
-                "-" if s.p_clear is None else f"{s.p_clear:.2f}",
-            ]
-        )
+    cells = [s.cells() for s in schedule.steps]
     rows = len(cells)
     height = min(0.45, 0.022 * (rows + 1.5))
     table_ax = fig.add_axes((0.06, 0.86 - height, 0.88, height))
@@ -733,22 +719,12 @@ def plot_carrier_in_lumen(
         raise InputError(f"anatomy {anatomy.name!r} has no 3D lumen")
     fig = figure(11, 5)
     ax3 = fig.add_subplot(1, 2, 1, projection="3d")
-    prof = lumen.profile
-    alpha = lumen.alpha(prof["theta_rad"])
-    lines = {
-        "modiolar wall": lumen.wall_points("modiolar"),
-        "lateral wall": lumen.wall_points("lateral"),
-    }
-    for name, key in (("floor", "floor_z_mm"), ("roof", "roof_z_mm")):
-        r = prof["r_mm"]
-        lines[name] = np.column_stack([r * np.cos(alpha), r * np.sin(alpha), prof[key]])
+    lines = lumen.guide_lines()
     for (name, pts), colour in zip(lines.items(), ("0.35", "0.6", "C2", "C3"), strict=True):
         ax3.plot(*pts.T, color=colour, lw=1, label=name)
     lo, hi = lumen.depth_range
     for theta in np.arange(lo + np.radians(5), hi, np.radians(30)):
-        seg = lumen.section(float(theta)).segments[:, 0, :]
-        a = float(lumen.alpha(theta))
-        ax3.plot(seg[:, 0] * np.cos(a), seg[:, 0] * np.sin(a), seg[:, 1], ".", ms=0.5, color="0.8")
+        ax3.plot(*lumen.section_ring(float(theta)).T, ".", ms=0.5, color="0.8")
     cmap = mpl.colormaps["plasma"]
     steps = [s for s in check.steps if s is not None]
     for k, st in enumerate(steps):

@@ -95,6 +95,28 @@ class ScheduleStep:
     contact_force: float | None
     p_clear: float | None
 
+    def cells(self) -> list[str]:
+        """The step as the text a person reads, one per column of :data:`SCHEDULE_COLUMNS`
+        (2 decimals for lengths and pressures, 3 for the clearance, whole degrees; ``-``
+        where there is no value, ``none`` for no window): the printed table, the PDF
+        sheet and the patient page show these."""
+
+        def number(value: float | None, digits: int) -> str:
+            return "-" if value is None else f"{value:.{digits}f}"
+
+        window = "none" if self.window is None else f"{self.window[0]:.2f}-{self.window[1]:.2f}"
+        return [
+            str(self.step),
+            f"{self.free_length:.2f}",
+            f"{self.depth:.0f}",
+            number(self.pressure, 2),
+            window,
+            number(self.clearance, 3),
+            self.nearest_wall,
+            number(self.contact_force, 2),
+            number(self.p_clear, 2),
+        ]
+
     def row(self) -> list[object]:
         """The step as a row of :data:`SCHEDULE_COLUMNS`."""
         return [
@@ -217,7 +239,7 @@ def schedule_plan(
         design,
         anatomy,
         steps=steps,
-        clearance=0.01 * design.length if clearance is None else clearance,
+        clearance=clearance,
         rule=rule,
         contact=contact,
         tables=tables,

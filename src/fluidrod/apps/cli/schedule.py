@@ -107,15 +107,9 @@ def schedule_text(schedule) -> str:
         f"{'step':>4} {'free (mm)':>9} {'depth (°)':>9} {'set (bar)':>9} "
         f"{'window (bar)':>13} {'clear (mm)':>10} {'wall':>5} {'force (mN)':>10} {'P(clear)':>8}"
     )
+    widths = (4, 9, 9, 9, 13, 10, 5, 10, 8)
     for s in schedule.steps:
-        window = "none" if s.window is None else f"{s.window[0]:.2f}-{s.window[1]:.2f}"
-        lines.append(
-            f"{s.step:>4} {s.free_length:>9.2f} {s.depth:>9.0f} "
-            f"{'-' if s.pressure is None else f'{s.pressure:.2f}':>9} {window:>13} "
-            f"{'-' if s.clearance is None else f'{s.clearance:.3f}':>10} {s.nearest_wall:>5} "
-            f"{'-' if s.contact_force is None else f'{s.contact_force:.2f}':>10} "
-            f"{'-' if s.p_clear is None else f'{s.p_clear:.2f}':>8}"
-        )
+        lines.append(" ".join(c.rjust(w) for c, w in zip(s.cells(), widths, strict=True)))
     if schedule.robustness is not None and schedule.robustness.count:
         lo, hi = d["p_clear_ci"]
         lines.append(
