@@ -16,7 +16,7 @@ $(CORE): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e .
 	touch $(CORE)
 
-# the tests, lint, docs and benchmarks need the extras (CAD, FEM, trials, numba, docs)
+# the tests, lint, docs and benchmarks need the extras (CAD, FEM, trials, docs)
 $(STAMP): $(CORE) pyproject.toml
 	@echo "make: installing the extras for tests, lint and docs (a few minutes on a first run)"
 	$(BIN)/python -m pip install --quiet -e ".[dev]"

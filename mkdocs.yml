@@ -22,7 +22,7 @@ nav:
       - The anatomy file: anatomy-file.md
   - Command line: cli.md
   - Python API: api.md
-  - The planner's kernels: kernels.md
+  - The inner loops: kernels.md
   - Benchmarks:
       - Overview: benchmarks/README.md
       - Results: benchmarks/results.md
@@ -34,7 +34,6 @@ nav:
       - Cross-check with PyElastica: benchmarks/crosscheck.md
       - Out of the plane vs PyElastica: benchmarks/out_of_plane_check.md
       - Start-up: benchmarks/startup.md
-      - Fused kernels: benchmarks/kernels.md
 hooks:
   - docs/_hooks/fluidrod_docs.py
 exclude_docs: |

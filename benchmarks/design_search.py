@@ -3,7 +3,6 @@
 Run:  python benchmarks/design_search.py --out benchmarks/design_search.md
       python benchmarks/design_search.py --json cases.json     (the raw rows)
       python benchmarks/design_search.py --baseline old.json   (a column of another run)
-      python benchmarks/design_search.py --kernels numpy        (the command line's kernels)
 
 Cases: Escudé A = 7.9, 9.23 and 10.8 mm (300 degrees, as the trials) and the paper's
 basal turn, both kinds of carrier, at 9.5:1 and 1:1 (16 designs), each designed by
@@ -29,7 +28,6 @@ import numpy as np
 
 import fluidrod as fr
 from fluidrod.design.designer import design_carrier
-from fluidrod.numerics import kernels
 
 ANATOMIES = ("escude-A7.9", "escude-A9.23", "escude-A10.8", "paper-basal-turn")
 
@@ -74,13 +72,13 @@ def run(repeat: int) -> list[dict]:
     return rows
 
 
-def markdown(rows: list[dict], baseline: list[dict] | None, kernel_set: str) -> str:
+def markdown(rows: list[dict], baseline: list[dict] | None) -> str:
     old = {(r["anatomy"], r["kind"], r["scale"]): r for r in baseline or []}
     lines = [
         "# The design search on the reference cases",
         "",
         f"`python benchmarks/design_search.py` on {platform.machine()}, Python "
-        f"{platform.python_version()}, numpy {np.__version__}, the {kernel_set} kernels; "
+        f"{platform.python_version()}, numpy {np.__version__}; "
         "one core; each time the "
         "median of repeated designs after a warm-up. Offsets tolerance 1e-3 L "
         "(0.126 mm at 9.5:1, 0.0133 mm at 1:1).",
@@ -132,16 +130,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", type=Path, help="write the rows as JSON here")
     parser.add_argument("--baseline", type=Path, help="rows of another run (JSON) to compare")
     parser.add_argument("--repeat", type=int, default=3, help="designs timed per case")
-    parser.add_argument(
-        "--kernels", choices=("numba", "numpy"), default="numba", help="the kernel set"
-    )
     args = parser.parse_args(argv)
-    kernels.use_numba(args.kernels == "numba")
     rows = run(args.repeat)
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
     baseline = json.loads(args.baseline.read_text()) if args.baseline else None
-    text = markdown(rows, baseline, args.kernels)
+    text = markdown(rows, baseline)
     if args.out:
         args.out.write_text(text)
     else:

@@ -15,7 +15,7 @@ Workloads
    a 10-step plan each, on 2 processes (throughput, projection to 10,000, peak memory);
    5b. the same with each carrier designed for insertability (fluidrod design);
 6. designing one patient's carrier (the offset search) against one synthesis and plan;
-2b and 6b: the plan and the design on the command line's path (the NumPy kernels);
+(the command line and the Python API run the same code: one path)
 7. one contact equilibrium; 8. a 10-step least-force plan.
 Plus the resolution study of the insertion planner (clearance error against tolerance)
 and the study of its wall-distance table (error bound, cost, identical plans).
@@ -36,7 +36,6 @@ from scipy.integrate import solve_ivp
 
 import fluidrod as fr
 from fluidrod.design.synthesis import exact_radius
-from fluidrod.numerics import kernels
 from fluidrod.numerics.curves import WallDistance
 from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR
@@ -180,29 +179,22 @@ def designed_population(count: int, workers: int) -> dict:
     }
 
 
-def population(count: int, workers: int, numba: bool = True) -> dict:
-    """A population run over ``workers`` processes (Escudé's A-value distribution), with
-    the wall-distance kernels compiled by numba (if installed) or in NumPy; each patient's
-    carrier synthesised with the paper's a = 5.7 mm."""
+def population(count: int, workers: int) -> dict:
+    """A population run over ``workers`` processes (Escudé's A-value distribution); each
+    patient's carrier synthesised with the paper's a = 5.7 mm."""
     import multiprocessing as mp
     import resource
 
-    before = kernels.numba_in_use()
-    compiled = kernels.use_numba(numba)
-    try:
-        work = one_patient
-        work(0)  # compile (or load the compiled kernels) before the workers fork
-        t0 = time.perf_counter()
-        method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
-        initializer = kernels.use_numba if method == "spawn" else None
-        with mp.get_context(method).Pool(workers, initializer, (numba,)) as pool:
-            # chunks of at most 50 patients, so that neither process idles at the end
-            # (with a quarter of a process's share per chunk, one idled for 2.7 s)
-            chunk = max(1, min(50, count // (4 * workers)))
-            out = pool.map(work, range(count), chunksize=chunk)
-        wall = time.perf_counter() - t0
-    finally:  # the kernels in use before (the studies after it run with them)
-        kernels.use_numba(before)
+    work = one_patient
+    work(0)  # the imports and first-call set-up before the workers fork
+    t0 = time.perf_counter()
+    method = "fork" if "fork" in mp.get_all_start_methods() else "spawn"
+    with mp.get_context(method).Pool(workers) as pool:
+        # chunks of at most 50 patients, so that neither process idles at the end
+        # (with a quarter of a process's share per chunk, one idled for 2.7 s)
+        chunk = max(1, min(50, count // (4 * workers)))
+        out = pool.map(work, range(count), chunksize=chunk)
+    wall = time.perf_counter() - t0
     per = [o[0] for o in out]
     peak_mb = (
         resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -212,7 +204,6 @@ def population(count: int, workers: int, numba: bool = True) -> dict:
         "designed": False,
         "count": count,
         "workers": workers,
-        "numba": compiled,
         "wall": wall,
         "median_patient": statistics.median(per),
         "throughput": count / wall,
@@ -258,7 +249,7 @@ def run(quick: bool, repeat: int) -> list[dict]:
             elastica_shape = None
         if elastica_shape is not None:
             el = elastica_shape(paper, p6, elements=40)
-            el = elastica_shape(paper, p6, elements=40)  # after numba's compilation
+            el = elastica_shape(paper, p6, elements=40)  # after PyElastica's compilation
             tol = 1e-2  # fluidrod's coarsest setting is still far more accurate
             t_fr2 = median_time(
                 lambda: fr.shape(paper.geometry, paper.material, [p6], tolerance=tol), repeat
@@ -288,18 +279,8 @@ def run(quick: bool, repeat: int) -> list[dict]:
             fluidrod=t_plan,
             peer=t_direct,
             peer_name="paper procedure only, one pressure at a time, exact distances",
-            note="warm: the wall distance field is built once per anatomy and scale",
-        )
-    )
-    with kernels.numba_kernels(False):
-        t_cli = median_time(lambda: fr.plan_insertion(paper, anatomy, tables=tables), repeat)
-    rows.append(
-        dict(
-            workload="2b. the same plan on the command line's path (NumPy kernels)",
-            fluidrod=t_cli,
-            peer=t_plan,
-            peer_name=f"the same plan with the {kernel_names()} kernels",
-            note=f"warm (target: under 50 ms on this path: {'met' if t_cli < 0.05 else 'NOT met'})",
+            note="warm: the wall distance field is built once per anatomy and scale "
+            f"(target: under 50 ms: {'met' if t_plan < 0.05 else 'NOT met'})",
         )
     )
     # 3. synthesis
@@ -350,20 +331,8 @@ def run(quick: bool, repeat: int) -> list[dict]:
             f"smallest margin {designed.min_margin:.3g} mm",
         )
     )
-    t_design = rows[-1]["fluidrod"]
-    with kernels.numba_kernels(False):
-        t_cli = median_time(
-            lambda: design_carrier(patient, kind="curved", length=patient_length),
-            max(1, repeat // 2),
-        )
-    rows.append(
-        dict(
-            workload="6b. the same design on the command line's path (NumPy kernels)",
-            fluidrod=t_cli,
-            peer=t_design,
-            peer_name=f"the same design with the {kernel_names()} kernels",
-            note=f"target: under 100 ms on this path: {'met' if t_cli < 0.1 else 'NOT met'}",
-        )
+    rows[-1]["note"] += (
+        f" (target: under 100 ms: {'met' if rows[-1]['fluidrod'] < 0.1 else 'NOT met'})"
     )
     # 7. contact: one equilibrium, and a 10-step least-force plan
     from fluidrod.planning.contact import carrier_contact
@@ -492,11 +461,6 @@ def table_study(quick: bool) -> list[tuple[float, float, float, float, bool]]:
     return out
 
 
-def kernel_names() -> str:
-    """Which wall-distance kernels are in use."""
-    return "numba" if kernels.numba_in_use() else "NumPy"
-
-
 def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | None = None) -> str:
     lines = [
         "# fluidrod benchmarks",
@@ -516,28 +480,21 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
     if pop is not None:
         designed_runs = [r for r in pop if r.get("designed")]
         pop = [r for r in pop if not r.get("designed")]
-        main_run, *baseline = pop
-        kernel = "numba kernels" if main_run["numba"] else "NumPy kernels (numba not installed)"
+        (main_run,) = pop
         lines += [
             "",
             f"5. Population run: {main_run['count']} virtual patients (Escudé A-value "
             "N(9.23, 0.53) mm truncated to 7.9-10.8 mm; a curved carrier synthesised at 9.5:1 "
             "with the paper's inputs and a 10-step insertion plan each) on "
-            f"{main_run['workers']} processes, {kernel}: {main_run['wall']:.1f} s, "
+            f"{main_run['workers']} processes: {main_run['wall']:.1f} s, "
             f"{main_run['throughput']:.2f} patients/s, median "
             f"{1e3 * main_run['median_patient']:.0f} ms per patient; projected for 10,000: "
-            f"{main_run['projected_10000']:.0f} s (target 60 s); peak resident memory "
+            f"{main_run['projected_10000']:.0f} s (no single-machine target: a population of "
+            "that size is a scale-out job, `fluidrod trial --executor dask`; the former 60 s "
+            "target was met only with compiled kernels, docs/kernels.md); peak resident memory "
             f"{main_run['peak_mb']:.0f} MB (sum of the processes' maxima); mean feasible "
             f"steps {main_run['feasible_steps_mean']:.1f}/10.",
         ]
-        for b in baseline:
-            lines.append(
-                f"The same run with the NumPy kernels of the wall distance: {b['wall']:.1f} s, "
-                f"median {1e3 * b['median_patient']:.0f} ms per patient, projected "
-                f"{b['projected_10000']:.0f} s: the numba kernels are "
-                f"{b['wall'] / main_run['wall']:.2f} times as fast (same mean feasible steps: "
-                f"{'yes' if b['feasible_steps_mean'] == main_run['feasible_steps_mean'] else 'NO'})."
-            )
         for d in designed_runs:
             low, p5, med, p95, high = d["margin_percentiles_mm"]
             lines.append(
@@ -569,7 +526,7 @@ def markdown(rows: list[dict], study, tables, quick: bool, pop: list[dict] | Non
         "",
         "The wall-distance table the pressure scan reads (paper-curved): its error bound "
         "(twice the largest error measured at cell centres within the band), the time of a "
-        f"first plan, which builds it ({kernel_names()} kernels), and whether the plan (grid "
+        "first plan, which builds it, and whether the plan (grid "
         "pressures and windows) is "
         "identical to the one with the finest table. Values within the error bound of the "
         "required clearance, window edges and reported clearances are computed exactly, "
@@ -609,8 +566,6 @@ def main(argv: list[str] | None = None) -> int:
     rows = run(args.quick, repeat)
     count = args.population or (4 if args.quick else 200)
     pop = [population(count, workers=2)]
-    if pop[0]["numba"]:  # the baseline, measured in the same run
-        pop.append(population(count, workers=2, numba=False))
     designed_count = args.designed or (4 if args.quick else 200)
     pop.append(designed_population(designed_count, workers=2))
     text = markdown(rows, resolution_study(args.quick), table_study(args.quick), args.quick, pop)

@@ -29,9 +29,8 @@ COMMANDS = [
 
 
 def run_once(command: list[str]) -> float:
-    env = {**os.environ, "FLUIDROD_NUMBA": "0"}  # what the command line uses by default
     t0 = time.perf_counter()
-    subprocess.run(command, check=True, stdout=subprocess.DEVNULL, env=env)
+    subprocess.run(command, check=True, stdout=subprocess.DEVNULL)
     return time.perf_counter() - t0
 
 

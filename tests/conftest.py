@@ -27,23 +27,3 @@ def paper_anatomy():
     import fluidrod as fr
 
     return fr.get_anatomy("paper-basal-turn")
-
-
-@pytest.fixture
-def plans_with_either_kernels():
-    """Plans with the numba and with the NumPy kernels, each building its wall tables
-    afresh: ``plan(design, anatomy, **options)`` returns ``[numba plan, NumPy plan]``
-    (both with NumPy's without numba); the numba kernels are in use again after."""
-    import fluidrod as fr
-    from fluidrod.numerics import kernels
-
-    def plan(design, anatomy, **options):
-        plans = []
-        for compiled in (True, False):
-            kernels.use_numba(compiled)
-            plans.append(fr.plan_insertion(design, anatomy, **options))
-        kernels.use_numba(True)
-        return plans
-
-    yield plan
-    kernels.use_numba(True)

@@ -6,8 +6,6 @@ from pathlib import Path
 
 import pytest
 
-from fluidrod.numerics import kernels
-
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -27,11 +25,7 @@ def _bench():
 def test_benchmarks_quick(tmp_path):
     bench = _bench()
     out = tmp_path / "results.md"
-    before = kernels.numba_in_use()
     assert bench.main(["--quick", "--out", str(out)]) == 0
-    # the population run's NumPy baseline leaves the kernels as they were (the studies
-    # after it are timed with them)
-    assert kernels.numba_in_use() == before
     text = out.read_text()
     assert "10-step insertion plan" in text and "Resolution study" in text
     # the resolution study reports a clearance error that shrinks with the tolerance
@@ -52,49 +46,12 @@ def test_calibration_benchmark_quick(tmp_path):
     assert float(row.split("|")[4]) < 1e-6
 
 
-@pytest.mark.parametrize("a_value", [7.9, 9.23, 10.8])
-def test_population_plans_are_the_same_with_either_kernels(a_value, plans_with_either_kernels):
-    """The population benchmark's patients (from the smallest to the largest A-value):
-    the numba kernels' plan, with its pressure scan inferring most rows, is the NumPy
-    kernels' full scan to the last bit."""
-    anatomy, result = _bench().population_patient(a_value)
-    plans = plans_with_either_kernels(result.cone, anatomy, steps=10)
-    assert any(s.window is not None for s in plans[0].steps)
-    for a, b in zip(plans[0].steps, plans[1].steps, strict=True):
-        assert (a.pressure_grid, a.window, a.windows, a.window_reason) == (
-            b.pressure_grid,
-            b.window,
-            b.windows,
-            b.window_reason,
-        )
-        assert (a.inner, a.outer, a.inner_at_grid, a.outer_at_grid) == (
-            b.inner,
-            b.outer,
-            b.inner_at_grid,
-            b.outer_at_grid,
-        )
-
-
 def test_trial_benchmark_quick(tmp_path):
     bench = _load("trial.py", "bench_trial")
     out = tmp_path / "trial.md"
     assert bench.main(["--quick", "--out", str(out)]) == 0
     text = out.read_text()
     assert "the same table: yes" in text and "1,000 perturbations" in text
-
-
-def test_kernels_benchmark_quick(tmp_path):
-    """The fused kernels' savings: every configuration runs and gives the same plans."""
-    bench = _load("kernels.py", "bench_kernels")
-    out = tmp_path / "kernels.md"
-    assert bench.main(["--quick", "--out", str(out)]) == 0
-    text = out.read_text()
-    # the population's plans bit for bit; the designed ones at least to the tolerance
-    assert "The same results in every configuration, bit for bit: yes." in text
-    assert "NO." not in text
-    assert kernels.numba_in_use()  # restored
-    for name in kernels.FUSED_KERNELS:
-        assert f"| without {name} |" in text
 
 
 def test_robust_design_benchmark_quick(tmp_path):

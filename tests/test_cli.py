@@ -170,33 +170,6 @@ def test_cochlea_show(capsys, tmp_path):
     assert run(capsys, "cochlea", "show", "escude-A20")[0] == 2
 
 
-@pytest.mark.parametrize(("setting", "compiled"), [(None, False), ("1", True), ("0", False)])
-def test_command_line_kernels_follow_fluidrod_numba(monkeypatch, capsys, setting, compiled):
-    """A command plans with the NumPy kernels unless FLUIDROD_NUMBA=1 asks for numba's
-    (loading them costs more than one plan saves); the choice before is restored."""
-    pytest.importorskip("numba")
-    from fluidrod.numerics import kernels
-    from fluidrod.planning import insertion
-
-    seen = []
-    plan = insertion.plan_insertion
-
-    def recording(*args, **kwargs):
-        seen.append(kernels.numba_in_use())
-        return plan(*args, **kwargs)
-
-    monkeypatch.setattr(insertion, "plan_insertion", recording)
-    if setting is None:
-        monkeypatch.delenv("FLUIDROD_NUMBA", raising=False)
-    else:
-        monkeypatch.setenv("FLUIDROD_NUMBA", setting)
-    before = kernels.numba_in_use()
-    assert main(["insert", "paper-curved", "--steps", "2", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)["steps"]
-    assert seen == [compiled]
-    assert kernels.numba_in_use() == before
-
-
 def test_friction_defaults_are_the_contact_models():
     """The command line's --friction defaults (literals, so that the parser does not
     import the contact model) are the contact model's DEFAULT_FRICTION."""

@@ -167,20 +167,17 @@ def test_table_error_bounds_the_tabulated_distance(paper_anatomy):
     assert err.max() <= wall.table_error
 
 
-def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(
-    paper_anatomy, plans_with_either_kernels
-):
+def test_an_anatomy_without_outer_wall_is_planned_against_the_inner_one(paper_anatomy):
     design = fr.load_design("paper-curved")
     inner_only = dataclasses.replace(paper_anatomy, outer=None)
-    plans = plans_with_either_kernels(design, inner_only, steps=4)
+    plan = fr.plan_insertion(design, inner_only, steps=4)
     full = fr.plan_insertion(design, paper_anatomy, steps=4)
-    for a, b, c in zip(plans[0].steps, plans[1].steps, full.steps, strict=True):
+    for a, c in zip(plan.steps, full.steps, strict=True):
         assert a.outer is None and a.outer_at_grid is None
-        assert a.window == b.window and a.inner.clearance == b.inner.clearance
         # one wall fewer to keep clear of: every pressure the full plan admits is admitted
         if c.window is not None:
             assert a.window is not None and a.window[0] <= c.window[0] + 1e-9
-    assert any("no outer wall" in w for w in plans[0].warnings)
+    assert any("no outer wall" in w for w in plan.warnings)
 
 
 def test_best_margins_are_the_centred_plans_within_the_tables_error():

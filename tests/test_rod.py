@@ -1,9 +1,8 @@
 import math
-from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
@@ -241,59 +240,6 @@ def test_profile_fibre_equals_the_shape_of_the_carrier_with_that_profile(profile
     )
     sh = fr.shape(geometry, mat, [0.4], intervals=199)
     assert np.array_equal(x, sh.x[0]) and np.array_equal(y, sh.y[0])
-
-
-@settings(max_examples=40, deadline=None)
-@given(
-    seed=st.integers(0, 2**31 - 1),
-    r_tip=st.floats(1.7, 3.0),
-    r_base=st.floats(1.7, 4.0),
-    kappa0=st.floats(-0.03, 0.03),
-    lf_frac=st.floats(0.05, 1.0),
-    intervals=st.integers(2, 80),
-)
-def test_outline_rate_bounds_how_far_outline_points_move(
-    seed, r_tip, r_base, kappa0, lf_frac, intervals
-):
-    # the planner skips scanned pressures by these bounds: no outline point may move
-    # farther than its rate times the change of the load ratio
-    rng = np.random.default_rng(seed)
-    length = 126.0
-    kind = "curved" if seed % 2 else "straight"
-    geo = fr.CarrierGeometry(
-        length,
-        0.95,
-        1.65,
-        fr.ConicalProfile(r_tip, r_base, length),
-        fr.ConstantCurvature(kappa0),
-        kind=kind,
-    )
-    part = FreePart(geo, fr.ConstantModulus(0.826), lf_frac * length, intervals)
-    rates = part.outline_point_rates(5)
-    assert rates.shape == (2 * len(part.s) + 5,)
-    assert part.outline_rate() == pytest.approx(rates.max(), rel=1e-15)
-    pressures = np.sort(rng.uniform(0.0, 1.2, 6))
-    ratio = part.load_ratio(pressures)
-    outline = part(pressures).outline(5)
-    # per point, between every two pressures
-    moved = np.hypot(*(outline[:, None] - outline[None, :]).transpose(3, 0, 1, 2))
-    allowed = rates * np.abs(ratio[:, None] - ratio[None, :])[..., None]
-    assert np.all(moved <= allowed * (1 + 1e-9) + 1e-12)
-    # the base is clamped: its two points do not move at all (rate 0)
-    assert rates[0] == rates[-1] == 0.0
-    assert np.all(outline[:, 0] == outline[0, 0]) and np.all(outline[:, -1] == outline[0, -1])
-    # and not loose by much for a straight rod's tip leaving 0 bar (the steps' motions
-    # align there; the quadrature's stretch term, 0.44 |eta|, is what it overestimates)
-    straight = FreePart(
-        replace(geo, intrinsic_curvature=fr.ZeroCurvature()),
-        part.material,
-        part.free_length,
-        intervals,
-    )
-    near = np.array([0.0, 1e-6])
-    tip = straight(near).outline(5)[:, len(part.s) - 1]
-    speed = np.hypot(*(tip[1] - tip[0])) / abs(np.diff(straight.load_ratio(near))[0])
-    assert speed >= 0.6 * straight.outline_point_rates(5)[len(part.s) - 1]
 
 
 @pytest.mark.parametrize("profile_kind", ["cone", "table"])

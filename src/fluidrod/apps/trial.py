@@ -298,9 +298,6 @@ def _chunk_is_done(path: Path, digest: str, indices: list[int]) -> bool:
 
 def run_chunk(spec: TrialSpec, folder: str, k: int, indices: list[int], digest: str) -> dict:
     """Compute one chunk and write its file (in a worker); returns its timing."""
-    from fluidrod.numerics.kernels import use_numba
-
-    use_numba(os.environ.get("FLUIDROD_NUMBA", "1") != "0")
     start = time.perf_counter()
     rows = [patient_row(spec, i) for i in indices]
     _write_chunk(Path(folder) / "chunks" / _chunk_name(k), rows, digest, indices)

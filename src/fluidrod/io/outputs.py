@@ -248,7 +248,7 @@ def provenance(inputs: Iterable[str | os.PathLike] | None = None) -> dict:
     from fluidrod._version import __version__
 
     versions = {}
-    for name in ("numpy", "scipy", "matplotlib", "pint", "numba"):
+    for name in ("numpy", "scipy", "matplotlib", "pint"):
         try:
             versions[name] = metadata.version(name)
         except metadata.PackageNotFoundError:

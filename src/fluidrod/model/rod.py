@@ -560,40 +560,6 @@ class FreePart:
         self.curvature_per_load = curvature_per_load
         self.radius = radius
 
-    def outline_rate(self) -> float:
-        r"""A bound (mm per unit load ratio) on how fast any point of the outline moves
-        as the load ratio ``σ p/E`` changes: no point moves farther than this times the
-        change of the ratio (the largest of :meth:`outline_point_rates`)."""
-        return float(np.max(self.outline_point_rates(0)))
-
-    def outline_point_rates(self, tip_points: int) -> FloatArray:
-        r"""Per point of the outline (2N + ``tip_points``, in the order of
-        :meth:`Shape.outline`), a bound (mm per unit load ratio) on how fast it moves as
-        the load ratio ``σ p/E`` changes.
-
-        Along the fibre, the quadrature's step from node k to k+1 is
-        :math:`\Delta s_k\,\mathrm{sinc}(h_k)\,e^{i m_k}` with half-difference
-        :math:`h_k` and mean :math:`m_k` of the nodes' angles, which move at
-        :math:`\eta_k`, :math:`\mu_k` (half-difference and mean of
-        ``angle_per_load``) per unit ratio; as :math:`|\mathrm{sinc}| \le 1` and
-        :math:`|\mathrm{sinc}'| < 0.44`, a step turns and stretches at most at
-        :math:`\Delta s_k (0.44 |\eta_k| + |\mu_k|)`, and the fibre's node k moves at
-        most at the sum :math:`B_k` over the steps before it. An outline point at
-        :math:`d` from the fibre along its normal moves at most at
-        :math:`B_k + |d|\,|a_k|`; the tip face's points, between the two sides' last
-        ones, at the larger of theirs. The base's points do not move (rate 0).
-        """
-        a = self.angle_per_load
-        h, sigma = self.geometry.fibre_offset, self.geometry.fibre_side
-        steps = np.diff(self.s) * (0.44 * 0.5 * np.abs(np.diff(a)) + 0.5 * np.abs(a[1:] + a[:-1]))
-        fibre = np.concatenate([[0.0], np.cumsum(steps)])
-        r = self.radius  # per node (mm)
-        left = fibre + np.abs(r - sigma * h) * np.abs(a)
-        right = fibre + np.abs(r + sigma * h) * np.abs(a)
-        tip = np.full(tip_points, max(left[-1], right[-1]))
-        rates: FloatArray = np.concatenate([left, tip, right[::-1]])
-        return rates
-
     def load_ratio(self, pressures: ArrayLike) -> FloatArray:
         """``σ p / E(p)`` (dimensionless) at ``pressures`` (MPa): the tangent angle is
         ``angle0 + ratio · angle_per_load`` (rad), σ the fibre side."""

@@ -18,16 +18,11 @@ if TYPE_CHECKING:
     from scipy.spatial import cKDTree
 
 from fluidrod.numerics.kernels import (
-    LEAF_SIZE,
-    VertexBoxes,
-    WallTable,
     bilinear,
-    fine_table,
     integrate_tangent_arcs,
     nearest_vertex,
     nearest_vertex_on_grid,
     project_on_segments,
-    vertex_boxes,
 )
 
 __all__ = [
@@ -269,9 +264,8 @@ class _Grid:
 class WallDistance:
     """Signed distance from points to a wall polyline, fast and exact to the polyline.
 
-    The nearest vertex is found by a k-d tree (NumPy kernels) or a tree of bounding boxes
-    over runs of vertices (numba kernels); the two segments at it are then projected on
-    exactly. For a smooth wall sampled finely enough (vertex spacing much smaller than
+    The nearest vertex is found by a k-d tree of the vertices; the two segments at it are
+    then projected on exactly. For a smooth wall sampled finely enough (vertex spacing much smaller than
     the radius of curvature and the distances of interest) this is the exact distance
     to the polyline.
 
@@ -291,8 +285,6 @@ class WallDistance:
         self._pts = np.ascontiguousarray(curve.points, dtype=float)
         self._vertex_s = np.ascontiguousarray(curve.s, dtype=float)
         self._tree_built: cKDTree | None = None
-        self._boxes_built: VertexBoxes | None = None
-        self._kernel_table: WallTable | None = None
         d = np.diff(self._pts, axis=0)
         self._seg = d
         self._seg_len2 = np.maximum(np.einsum("ij,ij->i", d, d), 1e-300)
@@ -302,18 +294,12 @@ class WallDistance:
         self._band = math.inf
 
     def _tree(self) -> cKDTree:
-        """k-d tree of the vertices (built on first use: the NumPy kernels use it)."""
+        """k-d tree of the vertices (built on first use)."""
         if self._tree_built is None:
             from scipy.spatial import cKDTree
 
             self._tree_built = cKDTree(self._pts)
         return self._tree_built
-
-    def _boxes(self) -> VertexBoxes:
-        """Box tree of the vertices (built on first use: the numba kernels use it)."""
-        if self._boxes_built is None:
-            self._boxes_built = vertex_boxes(self._pts)
-        return self._boxes_built
 
     def build_field(self, lower: ArrayLike, upper: ArrayLike, spacing: float, band: float) -> None:
         """Tabulate the signed distance for :meth:`signed` (all lengths in mm).
@@ -353,31 +339,10 @@ class WallDistance:
         )
         # beyond the wall's ends the side, and so the signed distance, jumps
         s_lo, s_hi = self.curve.s[0] + spacing, self.curve.s[-1] - spacing
-        fused = fine_table(
-            vertex,
-            fine.origin,
-            spacing,
-            coarse.values,
-            coarse.origin,
-            coarse_step,
-            band,
-            s_lo,
-            s_hi,
-            self._pts,
-            self._longest_segment,
-            self._seg,
-            self._seg_len2,
-            self._vertex_s,
-            self.free_side,
-        )
-        if fused is not None:  # the numba kernels: the same steps, compiled
-            fine.values, largest = fused
-        else:
-            fine.values, largest = self._fine_values(fine, coarse, vertex, reach, band, s_lo, s_hi)
+        fine.values, largest = self._fine_values(fine, coarse, vertex, reach, band, s_lo, s_hi)
         self.table_error = 2.0 * largest + 1e-9 * spacing
         self._band = band
         self._grids = (fine, coarse)
-        self._kernel_table = None  # made from the new tables on first use
 
     def _fine_values(
         self,
@@ -471,38 +436,6 @@ class WallDistance:
         :attr:`table_error` (infinite without a table: everything is exact)."""
         return self._band
 
-    def kernel_table(self) -> WallTable | None:
-        """The tables, polyline and box tree as the fused numba kernels take them (None
-        before :meth:`build_field`); made once per table."""
-        grids = getattr(self, "_grids", None)
-        if grids is None:
-            return None
-        if self._kernel_table is not None:
-            return self._kernel_table
-        fine, coarse = grids
-        boxes = self._boxes()
-        self._kernel_table = WallTable(
-            fine.values,
-            fine.origin,
-            float(fine.spacing),
-            coarse.values,
-            coarse.origin,
-            float(coarse.spacing),
-            float(self.table_error),
-            float(self._band),
-            self._pts,
-            boxes.lower,
-            boxes.upper,
-            int(boxes.depth),
-            LEAF_SIZE,
-            self._seg,
-            self._seg_len2,
-            self._vertex_s,
-            self.free_side,
-            self._longest_segment,
-        )
-        return self._kernel_table
-
     def smallest(self, points: ArrayLike) -> tuple[FloatArray, NDArray[np.intp], FloatArray]:
         """Exact smallest signed distance over each row of ``points`` (R, N, 2).
 
@@ -548,7 +481,7 @@ class WallDistance:
         p = np.asarray(points, dtype=float)
         shape = p.shape[:-1]
         p = p.reshape(-1, 2)
-        k = nearest_vertex(p, self._pts, self._boxes, self._tree)
+        k = nearest_vertex(p, self._tree())
         signed, foot_s = self._project(p, k)
         return signed.reshape(shape), foot_s.reshape(shape)
 

@@ -38,14 +38,6 @@ from fluidrod.errors import InputError
 from fluidrod.model.design import Design
 from fluidrod.model.rod import FreePart, Shape, resolutions
 from fluidrod.numerics.curves import WallDistance
-from fluidrod.numerics.kernels import (
-    OutlineArrays,
-    WallTable,
-    fused_kernel_in_use,
-    outline_clearances,
-    outline_distances,
-    peak_clearances,
-)
 from fluidrod.planning.contact import (
     DEFAULT_FRICTION,
     ContactEquilibrium,
@@ -397,6 +389,7 @@ class _StepModel:
         #: the walls present (the inner one, and the outer one if the anatomy has it)
         self._walls = [w for w in (inner, outer) if w is not None]
         self.tip_points = tip_points
+        #: exact smallest clearances (mm) by (wall's index in ``_walls``, pressure in MPa)
         self._exact: dict[tuple[int, float], float] = {}
         #: :meth:`exact`'s results by pressure (MPa)
         self._records: dict[float, tuple] = {}
@@ -405,82 +398,41 @@ class _StepModel:
                 design, [free_length], origin, direction, tolerance, max_pressure
             )[0]
         self.free_part = free_part
-        g = design.geometry
-        part = self.free_part
-        self._rod = OutlineArrays(
-            part.s,
-            part.angle0,
-            part.angle_per_load,
-            float(origin[0]),
-            float(origin[1]),
-            part.radius,
-            float(g.fibre_offset),
-            float(g.fibre_side),
-            tip_points,
-        )
-        #: the last scan (pressures, required, clearances, exact flags) and its edges
-        #: the last :meth:`peak_rows` scan: (pressures, required, clearances (W, P), which
-        #: rows it computed for every wall)
-        self._peak_scan: tuple[FloatArray, float, FloatArray, NDArray[np.bool_]] | None = None
 
     def shape(self, pressures: FloatArray) -> Shape:
         return self.free_part(pressures)
 
-    def clearances(
-        self,
-        pressures: FloatArray,
-        required: float,
-        infer: bool = True,
-    ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-        """Smallest signed clearance (mm) to the inner and the outer wall per pressure,
-        and where both are computed.
+    def clearances(self, pressures: FloatArray, required: float) -> tuple[FloatArray, FloatArray]:
+        """Smallest signed clearance (mm) to the inner and the outer wall (``inf``
+        without one) per pressure (MPa).
 
         Taken from the tabulated distances, except that every value within the table's
         error of ``required`` (mm) is recomputed exactly, so that no decision against
-        the required clearance depends on the table. With the numba kernels and
-        ``infer``, a wall's value is not computed at a pressure where the outline
-        cannot have moved far enough since the last computed one to bring it to the
-        other side of ``required`` (see :func:`fluidrod.numerics.kernels.outline_clearances`):
-        it holds that one's value, which is on the same side.
+        the required clearance depends on the table.
         """
-        walls = self._walls
-        fused = self._fused(pressures, required, False, walls, infer)
-        c_all: list[FloatArray] = []
-        near_all: list[NDArray[np.bool_]] = []
-        computed: NDArray[np.bool_] = np.ones(len(pressures), dtype=bool)
-        if fused is not None:  # the numba kernel: the same steps, compiled
-            c_all, near_all = list(fused[0]), list(fused[1])
-            computed = _all_walls(fused[2])
-        else:
-            c_all, near_all = self._numpy_rows(pressures, required)
-        # kept: Brent's method starts from these pressures
-        for wall, c, near in zip(walls, c_all, near_all, strict=True):
-            for p, value in zip(pressures[near], c[near], strict=True):
-                self._exact[(id(wall), float(p))] = float(value)
+        rows = self.rows(pressures, required)
         inf = np.full(len(pressures), np.inf)
-        return c_all[0], (c_all[1] if self.outer is not None else inf), computed
+        return rows[0], (rows[1] if self.outer is not None else inf)
 
-    def _tables(self, walls: list[WallDistance]) -> list[WallTable] | None:
-        """The walls' tables as the fused numba kernels take them; ``None`` without them."""
-        tables = [wall.kernel_table() for wall in walls]
-        present = [table for table in tables if table is not None]
-        return present if len(present) == len(tables) else None
+    def rows(self, pressures: FloatArray, required: float) -> FloatArray:
+        """The clearances (mm) of :meth:`clearances`, one row per wall present (W, P);
+        the exact ones are kept (Brent's method starts from them)."""
+        outlines = self.shape(pressures).outline(self.tip_points)
+        rows = []
+        for i, wall in enumerate(self._walls):
+            c = wall.signed(outlines).min(axis=1)
+            near = np.abs(c - required) <= wall.table_error
+            if np.any(near):
+                c[near] = wall.smallest(outlines[near])[0]
+                for p, value in zip(pressures[near], c[near], strict=True):
+                    self._exact[(i, float(p))] = float(value)
+            rows.append(c)
+        return np.array(rows)
 
-    def _fused(
-        self,
-        pressures: FloatArray,
-        required: float,
-        exact_all: bool,
-        walls: list[WallDistance],
-        infer: bool = False,
-    ) -> tuple[FloatArray, NDArray[np.bool_], NDArray[np.bool_]] | None:
-        """The clearances ``(W, P)`` to ``walls`` by the fused numba kernel (outlines and
-        walls in one pass), which are exact and which computed; ``None`` without it."""
-        tables = self._tables(walls)
-        if tables is None:
-            return None
-        ratio = self.free_part.load_ratio(pressures)
-        return outline_clearances(ratio, self._rod, required, exact_all, tables, infer)
+    def smallest(self, pressures: FloatArray, required: float) -> FloatArray:
+        """The smallest clearance (mm) to both walls at ``pressures`` (MPa), from the
+        tables, exact within their error of ``required`` (mm)."""
+        return np.asarray(self.rows(pressures, required).min(axis=0), dtype=float)
 
     def edges(
         self, pressures: FloatArray, wall: WallDistance, required: float, xtol: float
@@ -501,116 +453,20 @@ class _StepModel:
     def tabulated(self, pressures: FloatArray) -> FloatArray:
         """The smallest clearance (mm) to each wall (W, P) at ``pressures`` (MPa) from the
         walls' tables (within their ``table_error``), none recomputed."""
-        fused = self._fused(pressures, -math.inf, False, self._walls)
-        if fused is not None:  # the numba kernel: the same steps, compiled
-            return np.asarray(fused[0], dtype=float)
         outlines = self.shape(pressures).outline(self.tip_points)
         return np.array([wall.signed(outlines).min(axis=1) for wall in self._walls])
 
-    def peak_rows(
-        self, pressures: FloatArray, required: float, known: float | None = None
-    ) -> FloatArray:
-        """The smallest clearance (mm) to both walls at ``pressures`` (MPa), as the full
-        scan gives it (from the tables, exact within their error of ``required``, mm),
-        wherever it could be near its largest: at or above ``R = min(M, 0.9 M + 0.1
-        required)``, M its largest on every tenth pressure, which is no more than the
-        largest on all of them nor than the centred rule's target (the best less a tenth
-        of its margin). Elsewhere the value is below ``R``, not the scan's: with the
-        numba kernels those rows are not computed where a wall's exact clearance is
-        proved below ``R`` less the tables' error (:func:`fluidrod.numerics.kernels.
-        peak_clearances`; within the tables' band, where their values are within their
-        error of the exact ones). What the centred rule and the least force read: the
-        largest, and every pressure within 10 % of it with its neighbours. ``known``
-        (mm): the smallest clearance as the full scan gives it at one of ``pressures``,
-        if known; then M is that value (no pressure computed to find it)."""
-        walls = self._walls
-        tables = self._tables(walls)
-        if tables is not None and fused_kernel_in_use("peak_clearances"):
-            ratio = self.free_part.load_ratio(pressures)
-            top = known
-            if top is None:
-                coarse = outline_clearances(ratio[::10], self._rod, required, False, tables)
-                top = None if coarse is None else float(coarse[0].min(axis=0).max())
-            if top is not None:
-                side = min(top, 0.9 * top + 0.1 * required) if math.isfinite(required) else top
-                error = max(wall.table_error for wall in walls)
-                band = min(wall.band for wall in walls)
-                if math.isfinite(side) and abs(side) + error < band:
-                    fused = peak_clearances(ratio, self._rod, required, side - error, tables)
-                    if fused is not None:
-                        self._peak_scan = (pressures, required, fused[0], _all_walls(fused[2]))
-                        return np.asarray(fused[0].min(axis=0), dtype=float)
-        fused = self._fused(pressures, required, False, walls)
-        if fused is not None:  # every row, compiled
-            self._peak_scan = (pressures, required, fused[0], _all_walls(fused[2]))
-            return np.asarray(fused[0].min(axis=0), dtype=float)
-        rows = np.array(self._numpy_rows(pressures, required)[0])
-        self._peak_scan = (pressures, required, rows, np.ones(len(pressures), dtype=bool))
-        return np.min(rows, axis=0)
-
-    def peak_row(
-        self, pressures: FloatArray, required: float, k: int
-    ) -> tuple[float, float | None] | None:
-        """The clearances (mm) to the inner and the outer wall (None without it) at
-        ``pressures[k]`` as the full scan gives them (exact within the tables' error of
-        ``required``, mm), if the last :meth:`peak_rows` of these pressures computed
-        that row; else None."""
-        scan = self._peak_scan
-        if scan is None or scan[0] is not pressures or scan[1] != required or not scan[3][k]:
-            return None
-        rows = scan[2]
-        return float(rows[0, k]), (float(rows[1, k]) if self.outer is not None else None)
-
-    def _numpy_rows(
-        self, pressures: FloatArray, required: float
-    ) -> tuple[list[FloatArray], list[NDArray[np.bool_]]]:
-        """Every row's clearance (mm) to each wall from the tables, exact within their
-        error of ``required`` (mm), and which are exact: the NumPy steps."""
-        outlines = self.shape(pressures).outline(self.tip_points)
-        c_all, near_all = [], []
-        for wall in self._walls:
-            c = wall.signed(outlines).min(axis=1)
-            near = np.abs(c - required) <= wall.table_error
-            if np.any(near):
-                c[near] = wall.smallest(outlines[near])[0]
-            c_all.append(c)
-            near_all.append(near)
-        return c_all, near_all
-
     def smallest_exact(self, pressure: float) -> float:
         """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
-        p = float(pressure)
-        keys = [(id(wall), p) for wall in self._walls]
-        if (
-            any(key not in self._exact for key in keys)
-            and fused_kernel_in_use("outline_clearances")
-            and fused_kernel_in_use("outline_distances")
-            and self._tables(self._walls) is not None
-        ):
-            # the compiled outline distances (the same values as the clearances' kernel
-            # with every point exact, bit for bit), kept for the step's record there
-            _, _, inner, outer = self.exact(p)
-            for key, near in zip(keys, (inner, outer), strict=False):
-                self._exact[key] = float(near.clearance)  # type: ignore[union-attr]
-        if any(key not in self._exact for key in keys):
-            fused = self._fused(np.array([p]), 0.0, True, self._walls)
-            if fused is None:
-                return min(self.clearance(p, wall) for wall in self._walls)
-            for key, value in zip(keys, fused[0][:, 0], strict=True):
-                self._exact[key] = float(value)
-        return min(self._exact[key] for key in keys)
+        return min(self.clearance(pressure, wall) for wall in self._walls)
 
     def clearance(self, pressure: float, wall: WallDistance) -> float:
-        """Smallest exact signed clearance (mm) to one wall at one pressure."""
-        key = (id(wall), float(pressure))
+        """Smallest exact signed clearance (mm) to one of the walls at one pressure (MPa)."""
+        index = next(i for i, w in enumerate(self._walls) if w is wall)
+        key = (index, float(pressure))
         if key not in self._exact:
-            p = np.array([pressure])
-            fused = self._fused(p, 0.0, True, [wall])
-            if fused is not None:  # the numba kernel: the same steps, compiled
-                self._exact[key] = float(fused[0][0, 0])
-            else:
-                outline = self.shape(p).outline(self.tip_points)
-                self._exact[key] = float(wall.smallest(outline)[0][0])
+            outline = self.shape(np.array([pressure])).outline(self.tip_points)
+            self._exact[key] = float(wall.smallest(outline)[0][0])
         return self._exact[key]
 
     def exact(
@@ -622,21 +478,10 @@ class _StepModel:
         key = float(pressure)
         if key in self._records:
             return self._records[key]
-        walls = self._walls
-        tables = self._tables(walls)
-        fused = None
-        if tables is not None:
-            ratio = float(self.free_part.load_ratio(pressure)[0])
-            fused = outline_distances(ratio, self._rod, tables)
-        if fused is not None:  # the numba kernel: the same steps, compiled
-            x, y, outline, signed, foot = fused
-            fibre = np.column_stack([x, y])
-            distances = list(zip(signed, foot, strict=True))
-        else:
-            sh = self.shape(np.array([pressure]))
-            outline = sh.outline(self.tip_points)[0]
-            fibre = sh.fibre(0)
-            distances = [wall(outline) for wall in walls]
+        sh = self.shape(np.array([pressure]))
+        outline = sh.outline(self.tip_points)[0]
+        fibre = sh.fibre(0)
+        distances = [wall(outline) for wall in self._walls]
         inner = self._nearest(outline, *distances[0])
         outer = None if self.outer is None else self._nearest(outline, *distances[1])
         self._records[key] = (fibre, outline, inner, outer)
@@ -1011,9 +856,7 @@ def plan_insertion(
         ``"centred"`` (the pressure with the largest smallest margin to both walls:
         every clearance as far above the required one as the window allows; where there
         is no window, the step's ``margin`` is the largest negative one and
-        ``margin_pressure`` where it is reached). Its scan computes every grid
-        pressure where the smallest clearance could be near its largest (the same
-        values as computing them all; ``_StepModel.peak_rows``).
+        ``margin_pressure`` where it is reached).
     contact
         Also the contact forces (:mod:`fluidrod.planning.contact`): a step with an admissible
         window has none (0 N); a step without one gets the pressure with the smallest
@@ -1093,10 +936,7 @@ def _plan_step(
     model = _StepModel(
         design, lf, setup.origin, setup.direction, inner, outer, setup.tolerance, top, 5, part
     )
-    # (the windows need only each wall's side of the required clearance: the rows that
-    # cannot change it are inferred; the centred rule reads the smallest clearance near
-    # its largest, :meth:`_StepModel.peak_rows`)
-    c_in, c_out, computed = model.clearances(grid_exact, req, infer=True)
+    c_in, c_out = model.clearances(grid_exact, req)
     ok_grid = ((c_in >= req) & (c_out >= req))[: len(grid)]
     k_grid = _paper_rule(ok_grid, design.kind)
     p_grid = None if k_grid is None else float(grid[k_grid])
@@ -1105,9 +945,7 @@ def _plan_step(
     at = p_exact if p_exact is not None else 0.0
     best_margin = None
     if rule == "centred":
-        # (the inferring scan's rows computed for both walls are the full scan's)
-        both = np.minimum(c_in, c_out)[computed]
-        m = model.peak_rows(grid_exact, req, float(both.max()) if both.size else None)
+        m = np.minimum(c_in, c_out)
         at, best, peak = _centred_pressure(model, grid_exact, m, windows, req)
         best_margin = peak - req
         if windows and best >= req:
@@ -1132,7 +970,7 @@ def _plan_step(
     # centred rule at the least bad one)
     fibre_e, outline_e, inner_c, outer_c = model.exact(at)
     margin = min(inner_c.clearance, math.inf if outer_c is None else outer_c.clearance) - req
-    inner_g, outer_g = _grid_clearances(model, setup, k_grid, c_in, c_out, computed)
+    inner_g, outer_g = _grid_clearances(setup, k_grid, c_in, c_out)
     for wc, wall in ((inner_c, setup.facing.inner), (outer_c, setup.facing.outer)):
         if wc is not None and wall is not None and wc.wall_s >= wall.s[-1] - 1e-9:
             warnings.append(
@@ -1226,31 +1064,13 @@ def _chosen_window(
 
 
 def _grid_clearances(
-    model: _StepModel,
-    setup: _PlanSetup,
-    k_grid: int | None,
-    c_in: FloatArray,
-    c_out: FloatArray,
-    computed: NDArray[np.bool_],
+    setup: _PlanSetup, k_grid: int | None, c_in: FloatArray, c_out: FloatArray
 ) -> tuple[float | None, float | None]:
-    """The tabulated clearances (mm) to the inner and the outer wall at the grid pressure
-    ``k_grid`` (None without one): the scan's where it computed that row, else the
-    centred rule's peak scan's or a scan of that row alone."""
+    """The scan's clearances (mm) to the inner and the outer wall at the grid pressure
+    ``k_grid`` (None without one)."""
     if k_grid is None:
         return None, None
-    row = None if computed[k_grid] else model.peak_row(setup.grid_exact, setup.required, k_grid)
-    if row is not None:
-        return row
-    g_in_k, g_out_k = (
-        (c_in[k_grid], c_out[k_grid])
-        if computed[k_grid]
-        else model.clearances(setup.grid_exact[k_grid : k_grid + 1], setup.required, infer=False)[
-            :2
-        ]
-    )
-    inner_g = float(np.asarray(g_in_k).ravel()[0])
-    outer_g = None if setup.outer is None else float(np.asarray(g_out_k).ravel()[0])
-    return inner_g, outer_g
+    return float(c_in[k_grid]), (None if setup.outer is None else float(c_out[k_grid]))
 
 
 def best_margins(
@@ -1309,7 +1129,7 @@ def best_margins(
             5,
             part,
         )
-        m = model.peak_rows(setup.grid_exact, -math.inf)
+        m = model.smallest(setup.grid_exact, -math.inf)
         # refined twice on 9 pressures (a quarter of a grid step apart, then a 16th)
         peak = _tabulated_peak(model, setup.grid_exact, m)[1]
         margins[i] = peak - setup.required
@@ -1359,7 +1179,7 @@ def _least_force(
     where the best is an end of the grid)."""
     from scipy.optimize import minimize_scalar
 
-    m = model.peak_rows(pressures, required)
+    m = model.smallest(pressures, required)
     at, smallest, _ = _centred_pressure(model, pressures, m, [], required)
     if smallest >= 0.0:
         return at, None
@@ -1444,7 +1264,7 @@ def _centred_pressure(
     best pressure the tables show).
 
     Searched on the walls' tables (the smallest clearance ``m`` on ``pressures``, as
-    :meth:`_StepModel.peak_rows` gives it, then twice 9 pressures between the best
+    :meth:`_StepModel.smallest` gives it, then twice 9 pressures between the best
     one's neighbours: a quarter, then a 16th of a grid step apart); where the
     smallest clearance stays within 10 % of its best margin over ``required`` (mm) on a
     range of scanned pressures (it is often flat: a point near the clamp, which
@@ -1485,8 +1305,3 @@ def _centred_pressure(
         if exact[best] > value:
             return middles[best], exact[best], max(peak, exact[best])
     return chosen, value, peak
-
-
-def _all_walls(computed: NDArray[np.bool_]) -> NDArray[np.bool_]:
-    """The rows (pressures) a scan computed for every wall, from its flags ``(W, P)``."""
-    return np.asarray(computed.all(axis=0), dtype=bool)

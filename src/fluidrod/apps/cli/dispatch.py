@@ -161,19 +161,11 @@ def _run(argv: Sequence[str] | None) -> int:
     if backend is not None:
         _error(backend)
         return 2
-    # one command is one plan or a few: loading the compiled kernels (about half a
-    # second) costs more than they save, so the command line uses the NumPy kernels
-    # unless FLUIDROD_NUMBA=1 asks for them (the Python API uses them when installed)
     from fluidrod.io.outputs import recorded_command
-    from fluidrod.numerics.kernels import numba_kernels
 
     command = ["fluidrod", *(sys.argv[1:] if argv is None else argv)]
     try:
-        with (
-            warnings.catch_warnings(),
-            recorded_command(command),
-            numba_kernels(os.environ.get("FLUIDROD_NUMBA") == "1"),
-        ):
+        with warnings.catch_warnings(), recorded_command(command):
             # numpy's RuntimeWarnings (overflow in a trial step, ...) are not for users
             warnings.simplefilter("ignore", RuntimeWarning)
             check_outputs(args)
