@@ -425,10 +425,14 @@ def _angle(points: FloatArray, centre: FloatArray) -> FloatArray:
 def _wall_shift(weights: FloatArray, angle: FloatArray) -> FloatArray:
     """The walls' displacement (K, P) mm at directions ``angle`` (K, P) from the centre:
     ``weights`` (K, 2 M) of cos(k phi) and sin(k phi), k = 0..M-1."""
+    # cos(k phi) + i sin(k phi) = (e^{i phi})^k, by repeated multiplication
+    unit = np.exp(1j * angle)
+    power = np.ones_like(unit)
     out = np.zeros_like(angle)
     for mode in range(WALL_MODES):
-        out += weights[:, mode, None] * np.cos(mode * angle)
-        out += weights[:, WALL_MODES + mode, None] * np.sin(mode * angle)
+        out += weights[:, mode, None] * power.real
+        out += weights[:, WALL_MODES + mode, None] * power.imag
+        power = power * unit
     return out
 
 
@@ -481,7 +485,8 @@ def _step_margins(
         clearance = signed - shift
         # exact: every row the tables leave within their error of the required clearance
         # or below it (a penetration deeper than the tables' band is not tabulated
-        # accurately), or beyond their band
+        # accurately), or beyond their band (beyond a wall's end the tabulated side
+        # can be wrong)
         low = clearance.min(axis=1)
         near = (low <= required + 2.0 * wall.table_error) | (np.abs(low) >= wall.band)
         if np.any(near):
