@@ -216,6 +216,7 @@ def test_trial_cli_and_its_bad_input(tmp_path, capsys):
     assert main([*args, "--json", "-q"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["patients"] == 2 and summary["feasible_fraction"] == 1.0
+    assert summary["scale"] == 9.5  # the margins' scale
     # another trial into the same folder: refused, or replaced with --overwrite
     other = ["trial", "--patients", "3", "--perturbations", "5", "--seed", "1", "--out", str(out)]
     assert main([*other, "-q"]) == 2

@@ -594,6 +594,8 @@ def _summary(spec, rows, timings, wall, executor, workers, digest) -> dict:
         "designed": len(valid),
         "errors": len(rows) - len(valid),
         "feasible_fraction": len(feasible) / len(rows) if rows else None,
+        # (the margins are at the model's scale, spec.scale : 1)
+        "scale": spec.scale,
         "min_margin_mm": {
             "p05": pct(margins, 5),
             "median": pct(margins, 50),
