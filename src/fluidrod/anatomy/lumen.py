@@ -828,11 +828,16 @@ class Lumen:
         q: FloatArray,
         face: IntArray,
         b: FloatArray,
+        within: FloatArray | None = None,
     ) -> None:
         """Make the first guesses ``d, q, face, b`` of points ``p`` exact in place: every
-        ordinary triangle whose centroid lies within ``d`` + reach (one vectorised pass)."""
+        ordinary triangle whose centroid lies within ``d`` + reach (one vectorised pass).
+        With ``within`` (mm, per point, at most ``d``): only the triangles that could be
+        nearer than it; a point with none keeps its guess (then its distance is at least
+        ``within``)."""
         tree, small, reach, *_ = self._tree
-        lists = tree.query_ball_point(p, d + reach, return_sorted=False)
+        radius = d if within is None else np.minimum(d, within)
+        lists = tree.query_ball_point(p, radius + reach, return_sorted=False)
         counts = np.fromiter(map(len, lists), dtype=np.intp, count=len(lists))
         total = int(counts.sum())
         if total == 0:
@@ -843,9 +848,13 @@ class Lumen:
             p[owner][:, None, :], self.vertices[self.faces[cand]][:, None]
         )
         dist, foot, bary = dist[:, 0], foot[:, 0], bary[:, 0]
-        order = np.lexsort((dist, owner))  # by point, nearest first
-        first = order[np.r_[True, owner[order][1:] != owner[order][:-1]]]
-        who = owner[first]
+        # per point (``owner`` is sorted), the first of its nearest candidates
+        starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+        segment = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, total]))
+        hit = np.flatnonzero(dist == np.minimum.reduceat(dist, starts)[segment])
+        first = np.empty(len(starts), dtype=np.intp)
+        first[segment[hit[::-1]]] = hit[::-1]
+        who = owner[starts]
         better = dist[first] < d[who]
         who, first = who[better], first[better]
         d[who], q[who], face[who], b[who] = dist[first], foot[first], cand[first], bary[first]
@@ -904,10 +913,17 @@ class Lumen:
         group_of = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(p)]))
         open_ = np.flatnonzero(~proven & (lower <= best[group_of]))
         if open_.size and exact:
-            du, qu, fu, bu = d[open_], q[open_], face[open_], b[open_]
-            self._refine(p[open_], du, qu, fu, bu)
-            q[open_], face[open_], b[open_] = qu, fu, bu
-            upper[open_] = self._sign(p[open_], qu, fu, bu) * du - r[open_]
+            # first each group's point of the smallest upper bound: exact, it bounds the
+            # group's smallest clearance from above; then the others only where they
+            # could beat that, searched within the distance that could
+            leads = open_[upper[open_] == best[group_of[open_]]]
+            self._make_exact(p, r, d, q, face, b, upper, leads)
+            best = np.minimum.reduceat(upper, starts)
+            rest = np.setdiff1d(open_, leads)
+            rest = rest[lower[rest] <= best[group_of[rest]]]
+            inside = sign[rest] > 0  # (outside: the way out is searched in full)
+            within = np.where(inside, best[group_of[rest]] + r[rest], d[rest])
+            self._make_exact(p, r, d, q, face, b, upper, rest, within)
         depth = np.einsum("ij,ij->i", self.depth[self.faces[face]], b)
         best = np.minimum.reduceat(upper, starts)
         # each group's first point that reaches its minimum
@@ -917,6 +933,27 @@ class Lumen:
         if groups is None:
             return TubeClearance(int(first[0]), float(best[0]), upper, q, depth)
         return TubeClearance(first, best, upper, q, depth)
+
+    def _make_exact(
+        self,
+        p: FloatArray,
+        r: FloatArray,
+        d: FloatArray,
+        q: FloatArray,
+        face: IntArray,
+        b: FloatArray,
+        upper: FloatArray,
+        which: IntArray,
+        within: FloatArray | None = None,
+    ) -> None:
+        """:meth:`_refine` of the points ``which`` (``within`` as there), their nearest
+        points and clearances ``upper`` (mm, less the radii ``r``) updated in place."""
+        if not which.size:
+            return
+        du, qu, fu, bu = d[which], q[which], face[which], b[which]
+        self._refine(p[which], du, qu, fu, bu, within)
+        d[which], q[which], face[which], b[which] = du, qu, fu, bu
+        upper[which] = self._sign(p[which], qu, fu, bu) * du - r[which]
 
     def _sign(self, p: FloatArray, q: FloatArray, face: IntArray, b: FloatArray) -> FloatArray:
         """+1 inside, -1 outside: the pseudonormal of the feature (face, edge, vertex) of
