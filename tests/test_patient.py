@@ -245,7 +245,13 @@ def test_curvature_sign_and_unreachable_target_are_refused(tmp_path, capsys):
         'name = "s-bend"\n[inner]\npolynomial_per_mm = [0.1, -0.03]\nlength = "12 mm"\n'
         '[outer]\nwidth = "1.8 mm"\n'
     )
-    anatomy = fr.get_anatomy(str(wall))
+    # (an anatomy file refuses such a wall when it is read; the API's anatomy is built here)
+    with pytest.raises(fr.AnatomyError, match="turns clockwise"):
+        fr.get_anatomy(str(wall))
+    from fluidrod.anatomy.cochlea import polynomial_wall
+
+    inner = polynomial_wall([0.1, -0.03], 12.0)
+    anatomy = fr.Anatomy("s-bend", inner, inner.offset(-1.8), 1.0, valid_length=12.0)
     inputs = dict(
         pressure=0.6,
         cavity_radius=0.95,
@@ -264,7 +270,7 @@ def test_curvature_sign_and_unreachable_target_are_refused(tmp_path, capsys):
     args += ["--modulus", "0.826MPa", "--length", "100mm", "--scale", "9.5"]
     assert main(args) == 2
     err = capsys.readouterr().err
-    assert "not positive" in err and "Traceback" not in err and len(err.splitlines()) == 1
+    assert "turns clockwise" in err and "Traceback" not in err and len(err.splitlines()) == 1
     # a target Eq. 6 cannot reach: the fibre would lie outside the wall
     with pytest.raises(fr.UnreachableTargetError, match="largest reachable curvature"):
         fr.synthesize(

@@ -18,9 +18,11 @@ from fluidrod.errors import InputError
 
 __all__ = [
     "BAR",
+    "MAX_PRESSURE",
     "MAX_PRESSURES",
     "as_internal",
     "as_length",
+    "check_pressure_range",
     "format_pressure",
     "parse_angle",
     "parse_fraction_or_length",
@@ -33,6 +35,28 @@ BAR = 0.1
 
 #: Most pressures a list or range on the command line may hold.
 MAX_PRESSURES = 10_000
+
+#: The largest pressure (MPa) fluidrod takes: 100 bar, far above what a silicone carrier
+#: holds (the paper's pump gives 6 bar); larger values are typing errors (a unit, a
+#: digit) and would only make the work grow.
+MAX_PRESSURE = 10.0
+
+
+def check_pressure_range(value: Any, field: str) -> None:
+    """Refuse a pressure (MPa; a number or an array) above :data:`MAX_PRESSURE`."""
+    import numpy as np
+
+    try:
+        array = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        return  # not numbers: the caller's own checks say what is wrong
+    if array.size and np.nanmax(np.abs(array)) > MAX_PRESSURE:
+        largest = float(np.nanmax(np.abs(array)))
+        raise InputError(
+            f"{field}: {largest / BAR:.4g} bar; fluidrod takes pressures up to "
+            f"{MAX_PRESSURE / BAR:g} bar (far above what a silicone carrier holds)"
+        )
+
 
 #: Dimension name -> (internal unit, example for error messages)
 _KINDS = {
@@ -181,6 +205,13 @@ def as_internal(value: object, kind: str, field: str) -> Any:
     unit; a string is parsed as by :func:`parse_quantity`. Returns a float, or an
     ndarray for an array.
     """
+    result = _as_internal(value, kind, field)
+    if kind == "pressure":
+        check_pressure_range(result, field)
+    return result
+
+
+def _as_internal(value: object, kind: str, field: str) -> Any:
     if _is_quantity(value):
         unit, example = _KINDS[kind]
         try:
@@ -277,7 +308,9 @@ def parse_pressure_list(value: str, field: str) -> list[float]:
             raise InputError(f"{field}: {value!r} has {count} pressures; at most {MAX_PRESSURES}")
         factor = parse_quantity(f"1 {unit}", "pressure", field)
         # to 12 digits, so that 0:6:0.1bar gives 0.3 bar and not 0.30000000000000004
-        return [float(f"{(start + i * step) * factor:.12g}") for i in range(count)]
+        values = [float(f"{(start + i * step) * factor:.12g}") for i in range(count)]
+        check_pressure_range(values, field)
+        return values
     items = [p.strip() for p in text.split(",")]
     if not text or any(not item for item in items):
         raise InputError(
@@ -292,6 +325,7 @@ def parse_pressure_list(value: str, field: str) -> list[float]:
             raise InputError(f"{field}: {item!r} in {value!r} is not a number with a unit")
         has_unit = any(c.isalpha() for c in item)
         out.append(parse_quantity(item if has_unit else f"{item} {unit}", "pressure", field))
+    check_pressure_range(out, field)
     return out
 
 

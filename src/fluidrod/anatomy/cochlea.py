@@ -193,6 +193,43 @@ class Anatomy:
         target = self.fibre_target(offset)
         return TabulatedCurvature(target.s, target.curvature)
 
+    def width_at_start(self) -> float | None:
+        """Width of the scala (mm) at the inner wall's start: the distance to the outer
+        wall's first quarter turn (a wall drawn over a whole turn passes the start
+        again); None without an outer wall."""
+        outer = self.outer
+        if outer is None:
+            return None
+        near = outer.theta <= outer.theta[0] + math.pi / 2
+        points = outer.points[near]
+        if len(points) < 2:
+            points = outer.points[:2]
+        wall = WallDistance(PlanarCurve.from_points(*points.T).extended(self.inner.length), 1.0)
+        x0, y0, _ = self.inner.at(0.0)
+        return float(wall(np.array([[x0, y0]]))[0][0])
+
+    def check_offset(self, offset: float, field: str = "offset") -> None:
+        """Refuse a fibre-to-inner-wall offset (mm) that is not positive or that puts the
+        fibre beyond the outer wall at the start."""
+        if not (math.isfinite(offset) and offset > 0):
+            raise InputError(f"{field}: {offset!r} mm; expected a positive offset")
+        width = self.width_at_start()
+        if width is not None and offset >= width:
+            raise InputError(
+                f"{field}: {offset:.4g} mm puts the fibre beyond the outer wall (the scala "
+                f"of {self.name} is {width:.4g} mm wide at its start)"
+            )
+
+    def check_clearance(self, clearance: float) -> None:
+        """Refuse a required clearance (mm) that no carrier can keep: not less than half
+        the scala's width at its start."""
+        width = self.width_at_start()
+        if width is not None and not width > 2 * clearance:
+            raise InputError(
+                f"anatomy {self.name}: the scala is {width:.4g} mm wide at the stylet tip, "
+                f"not more than twice the clearance ({2 * clearance:.4g} mm)"
+            )
+
     def inner_distance(self, extension: float) -> WallDistance:
         """Signed distance to the inner wall (positive on the lumen side), extended straight back."""
         return WallDistance(

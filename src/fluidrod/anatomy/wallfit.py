@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
-from fluidrod.anatomy.cochlea import Anatomy, polynomial_wall
+from fluidrod.anatomy.cochlea import Anatomy, polynomial_wall, scala_tympani_width
 from fluidrod.errors import AnatomyError, InputError
 from fluidrod.numerics.curves import PlanarCurve, WallDistance, first_crossing, integrate_tangent
 
@@ -590,6 +590,13 @@ def outer_wall_from_points(
     return outer, notes
 
 
+#: the note of an anatomy whose outer wall stands in for one not given
+OUTER_STAND_IN = (
+    "no outer wall given: the inner wall offset by the published scala tympani width "
+    "stands in for it (give the outer wall's points for the patient's own)"
+)
+
+
 def anatomy_from_points(
     inner_points: ArrayLike,
     outer_points: ArrayLike | None = None,
@@ -601,22 +608,28 @@ def anatomy_from_points(
     sources: dict | None = None,
 ) -> Anatomy:
     """An anatomy from segmented wall points (mm): the inner wall fitted
-    (:func:`fit_wall`), the outer smoothed and resampled in the inner wall's frame.
+    (:func:`fit_wall`), the outer smoothed and resampled in the inner wall's frame;
+    without outer points, the inner wall offset by the published scala tympani width
+    (:func:`fluidrod.anatomy.cochlea.scala_tympani_width`, at ``scale``), as an anatomy
+    file without ``[outer]`` takes it (said in the anatomy's notes).
 
     ``sources`` (e.g. the files' names and SHA-256) is kept in the anatomy's record.
     """
     fit = fit_wall(inner_points, tolerance, max_degree=max_degree, what="inner wall")
-    outer = None
     notes = list(fit.notes)
+    inner = polynomial_wall(fit.coefficients, fit.curve.length)
     if outer_points is not None:
         outer, outer_notes = outer_wall_from_points(np.asarray(outer_points, dtype=float), fit)
         notes += outer_notes
+    else:
+        outer = inner.offset(-scala_tympani_width(inner.theta) * scale)
+        notes.append(OUTER_STAND_IN)
     entry = f" after a straight entry of {fit.entry_length:.3g} mm" if fit.entry_length else ""
     # the inner wall as its polynomial draws it, so that the anatomy file (which keeps
     # the polynomial) reads back to the same wall
     return Anatomy(
         name=name,
-        inner=polynomial_wall(fit.coefficients, fit.curve.length),
+        inner=inner,
         outer=outer,
         scale=scale,
         valid_length=fit.curve.length,

@@ -370,6 +370,7 @@ def run_trial(
     if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= 1024:
         raise InputError(f"--workers: {workers!r}; expected 1-1024")
     _pyarrow()
+    new_folder = not Path(out).exists()
     folder = ensure_folder(out)
     digest = spec.digest()
     marker = folder / "trial.json"
@@ -415,7 +416,14 @@ def run_trial(
         if executor == "processes":
             timings = _run_processes(spec, folder, todo, digest, workers, show, done_patients)
         else:
-            timings = _run_dask(spec, folder, todo, digest, workers, scheduler, show, done_patients)
+            try:
+                timings = _run_dask(
+                    spec, folder, todo, digest, workers, scheduler, show, done_patients
+                )
+            except InputError:  # (refused before any chunk: a new folder goes again)
+                if new_folder and not any(chunks.iterdir()):
+                    shutil.rmtree(folder, ignore_errors=True)
+                raise
     wall = time.perf_counter() - start
     return _finish(spec, folder, plan, digest, timings, wall, executor, workers)
 

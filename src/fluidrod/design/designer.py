@@ -47,7 +47,6 @@ from fluidrod.design.synthesis import SynthesisResult, exact_radius, synthesize
 from fluidrod.errors import InputError, UnreachableTargetError
 from fluidrod.model.design import Design
 from fluidrod.model.material import ConstantModulus, Material
-from fluidrod.numerics.curves import PlanarCurve, WallDistance
 from fluidrod.planning.insertion import InsertionPlan, InsertionStep, best_margins, plan_insertion
 from fluidrod.planning.walls import WallTables
 from fluidrod.units import BAR, as_internal, as_length
@@ -174,20 +173,6 @@ class DesignResult:
         }
 
 
-def _base_width(anatomy: Anatomy) -> float | None:
-    """Width of the scala (mm) at the origin: the distance to the outer wall's first
-    quarter turn (a wall drawn over a whole turn passes the origin again)."""
-    outer = anatomy.outer
-    if outer is None:
-        return None
-    near = outer.theta <= outer.theta[0] + math.pi / 2
-    points = outer.points[near]
-    if len(points) < 2:
-        points = outer.points[:2]
-    wall = WallDistance(PlanarCurve.from_points(*points.T).extended(anatomy.inner.length), 1.0)
-    return float(wall(np.zeros((1, 2)))[0][0])
-
-
 def design_carrier(
     anatomy: Anatomy,
     *,
@@ -263,11 +248,15 @@ def design_carrier(
     anat = anatomy.at_scale(scale)
     pressure = float(as_internal(pressure, "pressure", "pressure"))
     if not (math.isfinite(pressure) and pressure > 0):
-        raise InputError(f"pressure: {pressure!r} MPa; expected a positive pressure")
+        raise InputError(f"pressure: {pressure / BAR:.4g} bar; expected a positive pressure")
     ri = PAPER_INPUTS["cavity_radius"] * factor if cavity_radius is None else cavity_radius
     h = PAPER_INPUTS["fibre_offset"] * factor if fibre_offset is None else fibre_offset
     ri = float(as_internal(ri, "length", "cavity_radius"))
     h = float(as_internal(h, "length", "fibre_offset"))
+    if not (math.isfinite(ri) and ri > 0):
+        raise InputError(f"cavity_radius: {ri!r} mm; expected a positive length")
+    if not (math.isfinite(h) and h > ri):
+        raise InputError(f"fibre_offset: {h:g} mm must exceed cavity_radius {ri:g} mm")
     wall_length = anat.inner.length
     if length is None:
         length = min(PAPER_INPUTS["length"] * factor, wall_length)
@@ -287,12 +276,14 @@ def design_carrier(
     xatol = 1e-3 * length if offset_tolerance is None else float(offset_tolerance)
     name = name or f"designed-{kind}"
     sigma = -1.0 if kind == "curved" else 1.0  # the axis lies at a + sigma h from the wall
-    width = _base_width(anat)
-    if width is not None and not width > 2 * req:
+    width = anat.width_at_start()
+    if width is None:
         raise InputError(
-            f"anatomy {anat.name}: the scala is {width:.4g} mm wide at the stylet tip, "
-            f"not more than twice the clearance ({2 * req:.4g} mm)"
+            f"anatomy {anat.name}: no outer wall, so nothing bounds the offset; give the "
+            "outer wall (fr.anatomy_from_points and anatomy files without one take the "
+            "published scala tympani width)"
         )
+    anat.check_clearance(req)
 
     kappa_wall = float(anat.inner.curvature[0])
 
@@ -307,13 +298,12 @@ def design_carrier(
         return a + sigma * h - base_radius(a) - req
 
     def outer_gap(a: float) -> float:
-        assert width is not None
         return width - (a + sigma * h + base_radius(a)) - req
 
     lowest = max(h * 1.001 if kind == "curved" else 1e-6 * length, 1e-9)
-    highest = (width if width is not None else 4.0 * length) + h
+    highest = width + h
     a_lo = _root_or_end(inner_gap, lowest, highest)
-    a_hi = highest if width is None else _root_or_end(outer_gap, lowest, highest)
+    a_hi = _root_or_end(outer_gap, lowest, highest)
     inputs = {
         "kind": kind,
         "scale": scale,

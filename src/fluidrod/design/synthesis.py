@@ -329,6 +329,8 @@ def synthesize(
         raise InputError(f"offset: {offset!r} mm; expected a non-negative length")
     scale = anatomy.scale if scale is None else scale
     anatomy = anatomy.at_scale(scale)
+    if offset > 0:  # (0: the inner wall itself, a target for tests)
+        anatomy.check_offset(offset)
     target = _clamp_frame(anatomy.fibre_target(offset))
     if target.length < length * (1 - 1e-9):
         raise InputError(

@@ -57,8 +57,9 @@ from fluidrod.anatomy.cochlea import (
 )
 from fluidrod.anatomy.wallfit import PlaneFit, anatomy_from_points
 from fluidrod.errors import AnatomyError, FluidrodError, InputError
-from fluidrod.io.fields import Field, positive_number, read_fields
+from fluidrod.io.fields import Field, read_fields, scale_number
 from fluidrod.io.outputs import atomic_write, provenance
+from fluidrod.io.tables import file_in_folder
 from fluidrod.numerics.curves import PlanarCurve
 from fluidrod.schema import check_keys, check_table
 from fluidrod.units import parse_quantity
@@ -187,7 +188,7 @@ def load_anatomy_file(path: str | Path) -> Anatomy:
     """Read an anatomy file; errors name the file and the key."""
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # (a BOM is no error)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a valid TOML file ({exc})") from None
     try:
@@ -225,7 +226,7 @@ def _polyline(table: dict, where: str) -> PlanarCurve:
 #: the top-level keys of an anatomy file that are single values
 _TOP_FIELDS = (
     Field("name", "text"),
-    Field("scale", default=1.0, check=positive_number()),
+    Field("scale", default=1.0, check=scale_number()),
     Field("description", "text", default=""),
 )
 #: the top-level keys of an anatomy file that names a parametric model
@@ -246,6 +247,7 @@ def _from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
     """An anatomy from a file's table (:func:`_planar_from_dict`), with its 3D lumen
     where the file has a ``[lumen]`` table."""
     anat = _planar_from_dict(d, base, default_name)
+    check_walls(anat)
     if "lumen" not in d:
         return anat
     return _with_lumen(anat, check_table(d["lumen"], "[lumen]", AnatomyError), base)
@@ -261,7 +263,7 @@ def _with_lumen(anat: Anatomy, table: dict, base: Path) -> Anatomy:
     for key in ("file", "sha256", "planar_pose"):
         if key not in table:
             raise AnatomyError(f"lumen.{key}: missing")
-    path = base / str(table["file"])
+    path = file_in_folder(base, table["file"], "lumen.file")
     if not path.is_file():
         raise AnatomyError(f"lumen.file: {path} does not exist (the lumen's sidecar)")
     if file_sha256(path) != str(table["sha256"]):
@@ -302,6 +304,75 @@ def _with_lumen(anat: Anatomy, table: dict, base: Path) -> Anatomy:
     )
 
 
+#: the walls a human scala tympani can have, at 1:1 (mm): the inner wall's length, the
+#: scala's width at the stylet tip, and the turns the inner wall may make
+WALL_LENGTH_RANGE = (0.5, 100.0)
+WIDTH_RANGE = (0.05, 10.0)
+MAX_TURNS = 3.0
+
+
+def check_walls(anat: Anatomy) -> None:
+    """Refuse walls no human scala tympani has (AnatomyError, with the numbers): an inner
+    wall shorter or longer than :data:`WALL_LENGTH_RANGE` at 1:1, with repeated points,
+    wound clockwise, turning more than :data:`MAX_TURNS`, or (a curvature polynomial)
+    whose curvature changes sign; an outer wall on the modiolar side of the inner one or
+    farther from it at the stylet tip than :data:`WIDTH_RANGE` allows."""
+    scale = anat.scale
+    inner = anat.inner
+    if not (np.all(np.isfinite(inner.points)) and np.all(np.isfinite(inner.theta))):
+        raise AnatomyError(
+            "inner wall: its curve is not finite (a curvature polynomial that overflows "
+            "over the length given?)"
+        )
+    length = inner.length / scale
+    low, high = WALL_LENGTH_RANGE
+    if not low <= length <= high:
+        raise AnatomyError(
+            f"inner wall: {length:.4g} mm long at 1:1; a scala tympani's inner wall is "
+            f"{low:g}-{high:g} mm (is the file in another unit, or at another scale?)"
+        )
+    turn = float(inner.theta[-1] - inner.theta[0])
+    if turn < 0.0:
+        raise AnatomyError(
+            f"inner wall: turns clockwise ({math.degrees(turn):.4g}°); the walls wind "
+            "counter-clockwise seen from the base (mirror a right ear's walls)"
+        )
+    if turn > MAX_TURNS * 2.0 * math.pi:
+        raise AnatomyError(
+            f"inner wall: turns {math.degrees(turn):.4g}°; a cochlea makes at most "
+            f"{MAX_TURNS:g} turns"
+        )
+    steps = np.hypot(np.diff(inner.x), np.diff(inner.y))
+    if np.any(steps <= 0.0):
+        k = int(np.argmin(steps))
+        raise AnatomyError(f"inner wall: points {k} and {k + 1} coincide")
+    if anat.inner_polynomial is not None:
+        bad = np.flatnonzero(inner.curvature <= 0.0)
+        if bad.size:
+            raise AnatomyError(
+                f"inner wall: the curvature polynomial is {inner.curvature[bad[0]]:.3g} 1/mm "
+                f"at s = {inner.s[bad[0]]:.4g} mm; expected positive along the wall (it "
+                "winds one way)"
+            )
+    if anat.outer is None:
+        return
+    outer = anat.outer
+    side = anat.inner_distance(0.0)(outer.points)[0]
+    if not np.median(side) > 0.0:
+        raise AnatomyError(
+            "outer wall: lies on the modiolar side of the inner wall (or on it); expected "
+            "it lateral, across the scala"
+        )
+    x0, y0, _ = inner.at(0.0)
+    width = float(np.hypot(outer.x - x0, outer.y - y0).min()) / scale
+    low, high = WIDTH_RANGE
+    if not low <= width <= high:
+        raise AnatomyError(
+            f"outer wall: {width:.4g} mm from the inner wall at its start at 1:1; a scala "
+            f"tympani is {low:g}-{high:g} mm wide"
+        )
+
+
 def _planar_from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
     """An anatomy from a file's table: a parametric model, wall points to fit, or the
     inner wall's curve (a polynomial or a polyline) with an outer wall or width."""
@@ -320,9 +391,8 @@ def _planar_from_dict(d: dict, base: Path, default_name: str) -> Anatomy:
     if "points" in inner:
         return _from_points(inner, outer, base, top)
     anat = _from_curve(d, inner, outer, top)
-    if outer or "outer" not in d:
-        anat = replace(anat, outer=_outer(anat, outer))
-    return anat
+    # (no outer wall given, or an empty [outer]: the published width)
+    return replace(anat, outer=_outer(anat, outer))
 
 
 def _from_model(d: dict, top: dict) -> Anatomy:
@@ -354,12 +424,12 @@ def _from_points(inner: dict, outer: dict, base: Path, top: dict) -> Anatomy:
     max_degree = inner.get("max_degree", 8)
     if isinstance(max_degree, bool) or not isinstance(max_degree, int):
         raise AnatomyError(f"inner.max_degree: {max_degree!r}; expected a whole number")
-    inner_file = base / str(inner["points"])
+    inner_file = file_in_folder(base, inner["points"], "inner.points")
     sources = {"inner": {"file": str(inner["points"]), "sha256": file_sha256(inner_file)}}
     pts = read_wall_points(inner_file)
     opts = None
     if "points" in outer:
-        outer_file = base / str(outer["points"])
+        outer_file = file_in_folder(base, outer["points"], "outer.points")
         opts = read_wall_points(outer_file)
         sources["outer"] = {"file": str(outer["points"]), "sha256": file_sha256(outer_file)}
     anat = anatomy_from_points(
@@ -373,7 +443,7 @@ def _from_points(inner: dict, outer: dict, base: Path, top: dict) -> Anatomy:
     )
     if top["description"]:
         anat = replace(anat, description=top["description"])
-    if opts is None and outer:
+    if opts is None and outer:  # a width or a polyline (without: the published width)
         anat = replace(anat, outer=_outer(anat, outer))
     return anat
 

@@ -13,7 +13,7 @@ import os
 from collections.abc import Iterator, MutableMapping
 from pathlib import Path
 
-from fluidrod.errors import InputError
+from fluidrod.errors import InputError, OutputError
 from fluidrod.io.tables import write_json
 
 __all__ = ["JsonCache"]
@@ -25,6 +25,8 @@ class JsonCache(MutableMapping[str, dict]):
     def __init__(self, folder: str | os.PathLike, prefix: str = "calibration") -> None:
         self.folder = Path(folder)
         self.prefix = prefix
+        if self.folder.exists() and not self.folder.is_dir():
+            raise OutputError(f"cache {self.folder}: exists and is not a folder")
 
     def _path(self, key: str) -> Path:
         return self.folder / f"{self.prefix}-{key}.json"

@@ -45,9 +45,9 @@ import numpy as np
 from fluidrod.anatomy.cochlea import is_builtin_anatomy
 from fluidrod.errors import DesignError, FluidrodError, InputError
 from fluidrod.io.anatomy_file import get_anatomy
-from fluidrod.io.fields import Field, choice, positive_number, read_fields
+from fluidrod.io.fields import Field, choice, read_fields, scale_number, within_pressure_range
 from fluidrod.io.outputs import provenance
-from fluidrod.io.tables import atomic_write_text, read_columns
+from fluidrod.io.tables import atomic_write_text, file_in_folder, read_columns
 from fluidrod.model.design import Design
 from fluidrod.model.geometry import (
     CarrierGeometry,
@@ -157,8 +157,8 @@ _DESIGN_FIELDS = (
     Field("cavity_radius", "length", required=True),
     Field("fibre_offset", "length", required=True),
     Field("min_wall_thickness", "length", default="0 mm"),
-    Field("scale", default=1.0, check=positive_number(" (e.g. 9.5 for 9.5:1)")),
-    Field("design_pressure", "pressure"),
+    Field("scale", default=1.0, check=scale_number(" (e.g. 9.5 for 9.5:1)")),
+    Field("design_pressure", "pressure", check=within_pressure_range),
     Field("target_offset", "length"),
     Field("description", "text", default=""),
 )
@@ -281,7 +281,7 @@ def _material(value: Any, base_dir: Path) -> ConstantModulus | TabulatedModulus:
             name,
         )
     if "table_file" in mat:
-        path = base_dir / str(mat["table_file"])
+        path = file_in_folder(base_dir, mat["table_file"], "material.table_file")
         cols = read_columns(path, ["pressure", "modulus"])
         return TabulatedModulus(cols["pressure"] * BAR, cols["modulus"], name or path.stem)
     raise DesignError("material: expected modulus = '0.826 MPa', a [material.table] or table_file")
@@ -533,7 +533,7 @@ def load_design(name_or_path: str | Path) -> Design:
             "nor an existing file"
         )
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))  # (a BOM is no error)
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise InputError(f"{path}: not a valid TOML file ({exc})") from None
     return design_from_dict(data, str(path), path.parent)

@@ -13,9 +13,20 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from fluidrod.units import parse_quantity
+from fluidrod.units import BAR, MAX_PRESSURE, parse_quantity
 
-__all__ = ["Field", "choice", "positive_number", "read_fields"]
+__all__ = [
+    "SCALE_RANGE",
+    "Field",
+    "choice",
+    "positive_number",
+    "read_fields",
+    "scale_number",
+    "within_pressure_range",
+]
+
+#: the scales (model : 1:1) fluidrod takes: 1:1 to demonstrators at 9.5:1 and well beyond
+SCALE_RANGE = (0.1, 100.0)
 
 
 @dataclass(frozen=True)
@@ -58,13 +69,14 @@ def read_fields(
                 out[field.name] = None
                 continue
         if field.dimension == "text":
-            value = str(value)
+            if not isinstance(value, str):
+                raise error(f"{key}: {value!r}; expected text in quotes")
         elif field.dimension is not None:
             value = parse_quantity(value, field.dimension, key)
         if field.check is not None:
             expected = field.check(value)
-            if expected is not None:
-                raise error(f"{key}: {value!r}; {expected}")
+            if expected is not None:  # (the value as written, not as parsed)
+                raise error(f"{key}: {table.get(field.name, value)!r}; {expected}")
         out[field.name] = value
     return out
 
@@ -89,3 +101,24 @@ def positive_number(hint: str = "") -> Callable[[Any], str | None]:
         return None
 
     return check
+
+
+def scale_number(hint: str = "") -> Callable[[Any], str | None]:
+    """A check that the value is a scale within :data:`SCALE_RANGE`."""
+    positive = positive_number(hint)
+
+    def check(value: Any) -> str | None:
+        expected = positive(value)
+        if expected is not None:
+            return expected
+        low, high = SCALE_RANGE
+        return None if low <= value <= high else f"expected a scale of {low:g}-{high:g}{hint}"
+
+    return check
+
+
+def within_pressure_range(value: Any) -> str | None:
+    """A check that a pressure (MPa) is at most :data:`fluidrod.units.MAX_PRESSURE`."""
+    if value > MAX_PRESSURE:
+        return f"expected at most {MAX_PRESSURE / BAR:g} bar"
+    return None

@@ -69,9 +69,15 @@ def read_surface(
         import trimesh
 
         try:
-            mesh = trimesh.load(p, force="mesh", process=True, validate=False)
+            mesh = trimesh.load(p, force="mesh", process=False, validate=False)
         except Exception as exc:  # trimesh raises many types on a malformed file
             raise InputError(f"{p}: not a readable {p.suffix} surface ({exc})") from None
+        raw = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
+        if not np.all(np.isfinite(raw)):
+            bad = int(np.sum(~np.isfinite(raw).all(axis=1)))
+            raise AnatomyError(f"{p}: {bad} vertices are not finite (NaN or inf coordinates)")
+        if hasattr(mesh, "merge_vertices"):
+            mesh.merge_vertices()  # (an STL repeats each triangle's corners)
         vertices = np.asarray(getattr(mesh, "vertices", np.zeros((0, 3))), dtype=float)
         faces = np.asarray(getattr(mesh, "faces", np.zeros((0, 3))), dtype=np.intp)
     if len(faces) == 0:

@@ -104,11 +104,20 @@ def _read_markups(path: Path) -> np.ndarray:
     return _UNITS[unit] * np.array(points, dtype=float).reshape(-1, 3)
 
 
+#: the suffixes of the surfaces ``fluidrod cochlea import`` reads
+_SURFACES = {".stl", ".ply", ".obj", ".off", ".step", ".stp"}
+
+
 def read_point_list(path: str | Path) -> np.ndarray:
     """The points ``(N, 3)`` (mm) of a CSV, ``.fcsv`` or ``.mrk.json`` file (module
     docstring)."""
     p = Path(path)
     name = p.name.lower()
+    if p.suffix.lower() in _SURFACES:
+        raise InputError(
+            f"{p}: a surface ({p.suffix}), not a list of wall points; import it with "
+            "`fluidrod cochlea import` (fr.import_cochlea)"
+        )
     if name.endswith(".fcsv"):
         points = _read_fcsv(p)
     elif name.endswith(".json"):

@@ -21,6 +21,7 @@ from fluidrod.io.outputs import atomic_write, provenance
 
 __all__ = [
     "atomic_write_text",
+    "file_in_folder",
     "meaningful",
     "read_columns",
     "with_provenance",
@@ -141,8 +142,11 @@ def read_columns(
     names = [h[0] for h in header]
     missing = [w for w in wanted if w not in names]
     if missing:
+        found = ", ".join(names) or "none"
+        if len(found) > 80:  # (a file that is no table: say so, do not echo it)
+            found = found[:77] + "..."
         raise InputError(
-            f"{path}: missing column(s) {', '.join(missing)}; found {', '.join(names) or 'none'}; "
+            f"{path}: missing column(s) {', '.join(missing)}; found {found}; "
             f"expected a header with {', '.join(wanted)}"
         )
     out: dict[str, np.ndarray] = {}
@@ -171,3 +175,19 @@ def read_columns(
             array = array * factor
         out[w] = array
     return out
+
+
+def file_in_folder(folder: Path, name: object, field: str) -> Path:
+    """The file ``name`` (a path in a design or anatomy file) resolved in ``folder`` (the
+    file's own); refused where it leaves that folder (an absolute path, ``..``): files
+    travel between labs, and a path in one must not reach elsewhere on the machine."""
+    text = str(name)
+    path = (folder / text).resolve()
+    try:
+        path.relative_to(folder.resolve())
+    except ValueError:
+        raise InputError(
+            f"{field}: {text!r} leaves the folder of the file that names it; put the file "
+            "next to it (or in a folder below) and name it relative to it"
+        ) from None
+    return path

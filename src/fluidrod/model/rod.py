@@ -386,8 +386,10 @@ def shape(
             f"free_length: {lf:g} mm; expected 0 < free length <= carrier length {length:g} mm"
         )
     lf = min(lf, length)
-    if not tolerance > 0:
-        raise InputError(f"tolerance: {tolerance!r}; expected > 0")
+    if not 0 < tolerance <= 0.1:
+        raise InputError(
+            f"tolerance: {tolerance!r}; expected > 0 and at most 0.1 (of the free length)"
+        )
     n = intervals or resolution(geometry, material, p, lf, tolerance)
     return FreePart(geometry, material, lf, n, origin, direction, refine=intervals is None)(p)
 

@@ -53,7 +53,7 @@ from fluidrod.model.geometry import second_moment_of_area
 from fluidrod.model.rod import FreePart
 from fluidrod.numerics.curves import WallDistance
 from fluidrod.planning.walls import WallTables, walls_key
-from fluidrod.units import as_internal
+from fluidrod.units import BAR, as_internal
 
 __all__ = [
     "DEFAULT_FRICTION",
@@ -75,6 +75,15 @@ TRUST_ANGLE = 0.2
 #: Appl. Sci. 11 (2021) 5162, measured mu = 0.24-0.59 on tissue-mimicking lining
 #: depending on the speed; 0.3 within that range, towards slow insertion.
 DEFAULT_FRICTION = 0.3
+#: the largest Coulomb coefficient taken (rubber on rough steel stays below 2)
+MAX_FRICTION = 2.0
+
+
+def check_friction(friction: float, field: str = "friction") -> None:
+    """Refuse a Coulomb coefficient that is not finite, negative or above
+    :data:`MAX_FRICTION`."""
+    if not (math.isfinite(friction) and 0.0 <= friction <= MAX_FRICTION):
+        raise InputError(f"{field}: {friction!r}; expected a coefficient of 0-{MAX_FRICTION:g}")
 
 
 @dataclass(frozen=True)
@@ -292,6 +301,7 @@ def carrier_contact(
     a = design.target_offset if offset is None else float(as_internal(offset, "length", "offset"))
     if a is None:
         raise InputError(f"design {design.name!r} has no target_offset; give the offset")
+    anat.check_offset(a)
     origin, direction = stylet_tip(anat, a, stylet_position)
     tables = WallTables() if tables is None else tables
     facing, _ = facing_walls(anat, a, stylet_position, length, tables)
@@ -477,9 +487,8 @@ def contact_equilibrium(
         (the message says how far it got).
     """
     if not (math.isfinite(pressure) and pressure >= 0):
-        raise InputError(f"pressure: {pressure!r} MPa; expected >= 0")
-    if not (math.isfinite(friction) and friction >= 0):
-        raise InputError(f"friction: {friction!r}; expected a coefficient >= 0")
+        raise InputError(f"pressure: {pressure / BAR:.4g} bar; expected >= 0")
+    check_friction(friction)
     tol = 1e-6 * part.free_length if penetration_tolerance is None else penetration_tolerance
     if not (math.isfinite(tol) and tol > 0):
         raise InputError(f"penetration_tolerance: {tol!r} mm; expected > 0")

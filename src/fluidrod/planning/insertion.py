@@ -42,6 +42,7 @@ from fluidrod.planning.contact import (
     DEFAULT_FRICTION,
     ContactEquilibrium,
     ContactWall,
+    check_friction,
     contact_equilibrium,
     forces_at_scale,
 )
@@ -733,6 +734,8 @@ def _plan_setup(
             f"pressure_step: {pressure_step / BAR:g} bar up to {top / BAR:g} bar is "
             f"{top / pressure_step:.3g} pressures; at most {MAX_GRID}"
         )
+    anat.check_offset(a)
+    anat.check_clearance(req)
     origin, direction, facing, target_length, inner, outer = _design_walls(
         design,
         anat,
@@ -875,6 +878,7 @@ def plan_insertion(
     """
     if rule not in ("paper", "centred"):
         raise InputError(f"rule: {rule!r}; expected 'paper' or 'centred'")
+    check_friction(friction)
     setup = _plan_setup(
         design,
         anatomy,

@@ -11,7 +11,8 @@ distribution of its smallest margin. The perturbations, each Gaussian and indepe
 * the stylet's stop along the inner wall (mm): the stylet tip moved along the wall
   (straight back before the origin), the free part clamped there, tangent to it;
 * the moulded outer radius (mm): ``r + d`` along the whole carrier (its outline and its
-  stiffness: a thicker rod bends less);
+  stiffness: a thicker rod bends less), ``d`` not below nine tenths of the thinnest wall
+  over the fibre and the cavity (a mould that thin makes no carrier);
 * the walls (mm): each displaced along its normal (towards the lumen for ``w > 0``) by a
   smooth random field of the direction seen from the cochlea's centre (the mean of the
   inner wall's points), ``w(phi) = sd * (sum of cos/sin of k phi,
@@ -37,7 +38,7 @@ error of first order in ``w' d / R``). Units: mm, MPa.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,6 +61,16 @@ FloatArray = NDArray[np.float64]
 WALL_MODES = 4
 #: Most perturbations one evaluation takes.
 MAX_PERTURBATIONS = 1_000_000
+
+
+#: the largest SD of each tolerance (internal units, lengths at 1:1): beyond them the
+#: number is no tolerance but a typing error (name, SD, unit shown, why)
+_LARGEST_SD = (
+    ("pressure", 1.0, "bar", "a pump's error, not its range"),
+    ("stylet", 5.0, "mm", "the scala tympani is about 30 mm long"),
+    ("radius", 0.5, "mm", "the carrier is about 1 mm across at 1:1"),
+    ("walls", 0.5, "mm", "the scala is 0.9-1.9 mm wide"),
+)
 
 
 @dataclass(frozen=True)
@@ -101,6 +112,14 @@ class Uncertainty:
                 f"uncertainty modulus: {self.modulus:g}; a relative SD of 50 % or more "
                 "would give negative moduli"
             )
+        for name, largest, unit, why in _LARGEST_SD:
+            value = getattr(self, name)
+            if value > largest:
+                shown = value / BAR if unit == "bar" else value
+                raise InputError(
+                    f"uncertainty {name}: SD {shown:.4g} {unit}; at most {largest if unit != 'bar' else largest / BAR:g} "
+                    f"{unit} ({why})"
+                )
 
     def to_dict(self) -> dict:
         return {
@@ -303,6 +322,11 @@ def plan_robustness(
     if perturbations is None:
         generator = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
         perturbations = Perturbations.sample(uncertainty, count, generator, scale)
+    g = design.geometry
+    thinnest = float(np.min(g.radius(np.linspace(0.0, g.length, 257)))) - max(
+        g.fibre_offset, g.cavity_radius
+    )
+    perturbations = replace(perturbations, radius=np.maximum(perturbations.radius, -0.9 * thinnest))
     walls, parts, origin, direction = plan_walls(design, anatomy, plan, tables)
     anat = anatomy.at_scale(scale)
     centre = np.mean(anat.inner.points, axis=0)

@@ -33,6 +33,10 @@ def json_default(value: object) -> object:
     raise TypeError(type(value))
 
 
+#: the scales and scale factors the command line takes
+FACTOR_RANGE = (0.01, 100.0)
+
+
 def parse_factor(text: str) -> float:
     try:
         if "/" in text:
@@ -49,6 +53,9 @@ def parse_factor(text: str) -> float:
         ) from None
     if not (value > 0 and math.isfinite(value)):
         raise InputError(f"--factor: {text!r}; expected a positive number")
+    low, high = FACTOR_RANGE
+    if not low <= value <= high:
+        raise InputError(f"--factor: {text!r}; expected a factor of {low:g}-{high:g}")
     return value
 
 
@@ -90,6 +97,18 @@ def load_design_argument(name: str):
     for warning in design.validity_warnings():
         print(f"warning: {warning}", file=sys.stderr)
     return design
+
+
+def load_anatomy_argument(name: str, quiet: bool = False):
+    """An anatomy by name or file; where an outer wall stands in for one not given (a
+    CSV of inner-wall points), said on stderr (unless ``quiet``)."""
+    from fluidrod.anatomy.wallfit import OUTER_STAND_IN
+    from fluidrod.io.anatomy_file import get_anatomy
+
+    anatomy = get_anatomy(name)
+    if not quiet and OUTER_STAND_IN in anatomy.extra.get("notes", []):
+        print(f"warning: {anatomy.name}: {OUTER_STAND_IN}", file=sys.stderr)
+    return anatomy
 
 
 def length_range(text: str | None, field: str) -> tuple[float, float] | None:

@@ -172,6 +172,20 @@ def run(args: argparse.Namespace) -> int:
         fibre_offset=parse_quantity(args.fibre_offset, "length", "--fibre-offset"),
     )
     pressures = [p for p in parse_pressure_list(args.pressures, "--pressures") if p > 0]
+    # (every option read before the first line of progress: a refusal is one line)
+    max_step = parse_quantity(args.max_step, "pressure", "--max-step")
+    fibre_stiffness = (
+        None
+        if args.fibre_stiffness is None
+        else parse_quantity(args.fibre_stiffness, "force", "--fibre-stiffness")
+    )
+    if not (math.isfinite(args.tolerance) and args.tolerance > 0):
+        raise InputError(f"--tolerance: {args.tolerance!r}; expected > 0")
+    cache = None if args.cache is None else JsonCache(args.cache)
+    if not (math.isfinite(mu) and mu > 0):
+        raise InputError(f"--shear-modulus: {mu:.4g} MPa; expected > 0")
+    if fibre_stiffness is not None and not fibre_stiffness > 0:
+        raise InputError(f"--fibre-stiffness: {args.fibre_stiffness!r}; expected > 0")
     say = None if args.quiet else (lambda m: print(m, file=sys.stderr, flush=True))
     if say:
         what = "Neo-Hooke" if law is None else law[0]
@@ -185,15 +199,11 @@ def run(args: argparse.Namespace) -> int:
             load=args.load,
             law=law,
             quadrature=args.quadrature,
-            max_step=parse_quantity(args.max_step, "pressure", "--max-step"),
-            cache=None if args.cache is None else JsonCache(args.cache),
+            max_step=max_step,
+            cache=cache,
             progress=say,
             fibre=args.fibre,
-            fibre_stiffness=(
-                None
-                if args.fibre_stiffness is None
-                else parse_quantity(args.fibre_stiffness, "force", "--fibre-stiffness")
-            ),
+            fibre_stiffness=fibre_stiffness,
             strip_stiffness=args.strip_stiffness,
             tolerance=args.tolerance,
             symmetry=not args.whole,

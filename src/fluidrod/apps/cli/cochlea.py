@@ -87,6 +87,8 @@ def run_show(args: argparse.Namespace) -> int:
     if args.scale is not None:
         anatomy = anatomy.at_scale(parse_factor(args.scale))
     offset = None if args.offset is None else parse_quantity(args.offset, "length", "--offset")
+    if offset is not None:
+        anatomy.check_offset(offset, "--offset")
     if args.plot:
         from fluidrod.apps.plots import plot_cochlea
 

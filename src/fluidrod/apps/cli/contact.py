@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 
 from fluidrod.apps.cli._common import load_design_argument, print_json
 from fluidrod.apps.cli.insert import add_plane_args
@@ -45,17 +44,16 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fluidrod.io.anatomy_file import get_anatomy
-    from fluidrod.planning.contact import carrier_contact
+    from fluidrod.apps.cli._common import load_anatomy_argument
+    from fluidrod.planning.contact import carrier_contact, check_friction
 
     design = load_design_argument(args.design)
-    anatomy = get_anatomy(args.anatomy or design.anatomy or "paper-basal-turn")
+    anatomy = load_anatomy_argument(args.anatomy or design.anatomy or "paper-basal-turn")
     free_length = parse_fraction_or_length(
         args.free_length, "--free-length", design.length, bare_fraction=True
     )
     pressure = parse_quantity(args.pressure, "pressure", "--pressure")
-    if not args.friction >= 0 or not math.isfinite(args.friction):
-        raise InputError(f"--friction: {args.friction!r}; expected a coefficient >= 0")
+    check_friction(args.friction, "--friction")
     eq = carrier_contact(
         design,
         anatomy,

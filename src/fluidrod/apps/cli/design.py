@@ -71,7 +71,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
         "with the tolerance advice",
     )
     p.add_argument(
-        "--target", default="95%", help="with --robust or --advice: the P(clear) to reach"
+        "--target", help="with --robust or --advice: the P(clear) to reach (default 95%%)"
     )
     p.add_argument(
         "--advice",
@@ -97,12 +97,12 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fluidrod.apps.cli._common import load_anatomy_argument
     from fluidrod.design.designer import design_carrier
-    from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.model.material import ConstantModulus
     from fluidrod.planning.walls import WallTables
 
-    anatomy = get_anatomy(args.anatomy)
+    anatomy = load_anatomy_argument(args.anatomy)
     scale = parse_factor(args.scale)
     if args.depth is not None and args.length is not None:
         raise InputError("design: give --depth or --length, not both")
@@ -135,7 +135,13 @@ def run(args: argparse.Namespace) -> int:
         tables=tables,
     )
     uncertainty = tolerances_from(args)
-    target = parse_probability(args.target, "--target")
+    if args.target is not None and not (args.robust or args.advice):
+        raise InputError("--target: needs --robust or --advice (the P(clear) they aim at)")
+    if args.planar_offset and anatomy.lumen is None:
+        raise InputError(
+            f"--planar-offset: anatomy {anatomy.name} has no 3D lumen (its design is planar)"
+        )
+    target = parse_probability("95%" if args.target is None else args.target, "--target")
     if args.robust and args.perturbations < 10:
         raise InputError("--robust: needs --perturbations of at least 10")
     depth_note = None

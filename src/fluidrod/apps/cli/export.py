@@ -71,8 +71,10 @@ def run(args: argparse.Namespace) -> int:
     process = PROCESSES[args.process or default_process(design)]
     if args.smallest_feature is not None:
         smallest = parse_quantity(args.smallest_feature, "length", "--smallest-feature")
-        if not smallest > 0:
-            raise InputError(f"--smallest-feature: {args.smallest_feature!r}; expected > 0")
+        if not 0 < smallest <= 10.0:
+            raise InputError(
+                f"--smallest-feature: {args.smallest_feature!r}; expected > 0 and at most 10 mm"
+            )
         process = MouldingProcess(process.name, smallest, process.description + " (given limit)")
     manifest = export(
         design,

@@ -101,13 +101,13 @@ def _progress(args: argparse.Namespace):
 
 
 def run(args: argparse.Namespace) -> int:
-    from fluidrod.io.anatomy_file import get_anatomy
+    from fluidrod.apps.cli._common import load_anatomy_argument
     from fluidrod.io.tables import write_csv
     from fluidrod.planning.insertion import plan_insertion
 
     design = load_design_argument(args.design)
     anatomy_name = args.anatomy or design.anatomy or "paper-basal-turn"
-    anatomy = get_anatomy(anatomy_name)
+    anatomy = load_anatomy_argument(anatomy_name)
     clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
     plan = plan_insertion(
         design,

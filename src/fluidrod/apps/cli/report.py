@@ -41,8 +41,8 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fluidrod.apps.cli._common import load_anatomy_argument
     from fluidrod.apps.report import write_patient_files
-    from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.io.outputs import ensure_folder, write_manifest
     from fluidrod.planning.schedule import operating_schedule, schedule_plan
     from fluidrod.planning.uncertainty import plan_robustness
@@ -50,7 +50,7 @@ def run(args: argparse.Namespace) -> int:
 
     design = load_design_argument(args.design)
     anatomy_ref = args.anatomy or design.anatomy or "paper-basal-turn"
-    anatomy = get_anatomy(anatomy_ref)
+    anatomy = load_anatomy_argument(anatomy_ref)
     clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
     uncertainty = tolerances_from(args)
     target = parse_probability(args.target, "--target")

@@ -49,7 +49,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fluidrod.io.anatomy_file import get_anatomy
+    from fluidrod.apps.cli._common import load_anatomy_argument
     from fluidrod.io.outputs import check_output
     from fluidrod.io.tables import write_csv, write_json
     from fluidrod.planning.schedule import operating_schedule
@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(f"--out {out}: expected a file ending in {', '.join(FORMATS)}")
         check_output(str(out), FORMATS)
     design = load_design_argument(args.design)
-    anatomy = get_anatomy(args.anatomy or design.anatomy or "paper-basal-turn")
+    anatomy = load_anatomy_argument(args.anatomy or design.anatomy or "paper-basal-turn")
     clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
     schedule = operating_schedule(
         design,

@@ -46,12 +46,12 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from fluidrod.apps.cli._common import load_anatomy_argument
     from fluidrod.design.synthesis import synthesize
-    from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.io.designfile import save_design
     from fluidrod.model.material import ConstantModulus
 
-    anatomy = get_anatomy(args.anatomy)
+    anatomy = load_anatomy_argument(args.anatomy)
     radius_range = length_range(args.radius_range, "--radius-range")
     result = synthesize(
         anatomy,

@@ -49,11 +49,11 @@ def _template_insertion(args: argparse.Namespace, design) -> int:
     the walls, in the stylet's frame (clamp at the origin along +x)."""
     import datetime
 
+    from fluidrod.apps.cli._common import load_anatomy_argument
     from fluidrod.apps.experiment import make_template
-    from fluidrod.io.anatomy_file import get_anatomy
     from fluidrod.planning.schedule import RULES, schedule_plan
 
-    anatomy = get_anatomy(args.anatomy or design.anatomy or "paper-basal-turn")
+    anatomy = load_anatomy_argument(args.anatomy or design.anatomy or "paper-basal-turn")
     clearance = parse_fraction_or_length(args.clearance, "--clearance", design.length)
     plan = schedule_plan(design, anatomy, steps=args.steps, clearance=clearance, rule=args.rule)
     shift = plan.steps[0].fibre[0]
