@@ -707,6 +707,10 @@ CASES = [
     # --- trial
     ("trial --patients 2 --perturbations 5 --seed 1 --robust --wall-sd=-1mm --out t", "SD >= 0"),
     # --- round 4: every command's quantities, files, bounds and 3D inputs
+    # (a 3D point list given where planar walls are read, and a 2D one for a surface)
+    ("design {in}/p-z.csv", "the points' z varies by"),
+    ("insert paper-curved --anatomy {in}/p-z.csv", "walls are read in a plane"),
+    ("cochlea import {in}/p-z.csv --out a.toml", "expected a surface"),
     ("shape paper-curved --pressure 6bar,", "--pressure: '6bar,'; expected pressures separated by"),
     ("shape paper-curved --pressure 1;2bar", "--pressure: '1;2bar' is not one number with a unit"),
     ("shape paper-curved --pressure 6kg", "--pressure: '6kg' is not a pressure (its unit is"),

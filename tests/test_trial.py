@@ -221,8 +221,37 @@ def test_trial_cli_and_its_bad_input(tmp_path, capsys):
     other = ["trial", "--patients", "3", "--perturbations", "5", "--seed", "1", "--out", str(out)]
     assert main([*other, "-q"]) == 2
     assert "another trial" in capsys.readouterr().err
+    # --overwrite clears the trial's own chunk files only: a file of the user's stays
+    mine = out / "chunks" / "notes.txt"
+    mine.write_text("the lab's notes")
     assert main([*other, "--overwrite", "-q"]) == 0
     capsys.readouterr()
+    assert mine.read_text() == "the lab's notes"
+    # a chunks folder that is a link elsewhere is refused, not followed
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    (linked / "chunks").symlink_to(elsewhere)
+    assert (
+        main(
+            [
+                "trial",
+                "--patients",
+                "2",
+                "--perturbations",
+                "5",
+                "--seed",
+                "1",
+                "--out",
+                str(linked),
+                "-q",
+            ]
+        )
+        == 2
+    )
+    assert "symbolic link" in capsys.readouterr().err
+    assert not any(elsewhere.iterdir())
     bad = [
         (["--a-value", "gamma(1,2)"], "cannot read"),
         (["--a-value", "normal(9,-1)"], "negative SD"),

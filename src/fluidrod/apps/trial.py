@@ -14,7 +14,9 @@ as a Parquet file under ``DIR/chunks/`` (with the patients it holds in its metad
 An interrupted trial leaves only complete chunks; the same command again skips them
 (a chunk file cut short or of another trial is computed anew) and ends with the same
 table as an uninterrupted run. The trial's inputs are in ``DIR/trial.json``: a folder
-holding another trial's chunks is refused (or cleared with ``overwrite``). The end:
+holding another trial's chunks is refused (or cleared with ``overwrite``: the chunk files
+a trial writes, by name, and nothing else there; a ``chunks`` that is a symbolic link is
+refused, never followed). The end:
 ``DIR/patients.parquet``, ``DIR/summary.json``, two figures and, last,
 ``DIR/manifest.json``.
 
@@ -254,6 +256,26 @@ def _chunk_name(k: int) -> str:
     return f"chunk-{k:06d}.parquet"
 
 
+_CHUNK_FILE = re.compile(r"chunk-\d{6}\.parquet")
+
+
+def _own_chunks(chunks: Path) -> list[Path]:
+    """The chunk files a trial writes in ``chunks`` (by their names; regular files, not
+    links): what ``overwrite`` removes, and nothing else there."""
+    if not chunks.is_dir():
+        return []
+    return [
+        p
+        for p in chunks.iterdir()
+        if _CHUNK_FILE.fullmatch(p.name) and p.is_file() and not p.is_symlink()
+    ]
+
+
+def _clear_chunks(chunks: Path) -> None:
+    for path in _own_chunks(chunks):
+        path.unlink(missing_ok=True)
+
+
 def _pyarrow():
     try:
         import pyarrow
@@ -375,6 +397,11 @@ def run_trial(
     digest = spec.digest()
     marker = folder / "trial.json"
     chunks = folder / "chunks"
+    if chunks.is_symlink():
+        raise OutputError(
+            f"{chunks}: a symbolic link; a trial writes its chunks in its own folder "
+            "(remove the link)"
+        )
     if marker.exists():
         try:
             previous = json.loads(marker.read_text(encoding="utf-8")).get("digest")
@@ -386,13 +413,13 @@ def run_trial(
                     f"{folder}: holds another trial (different inputs); use another folder "
                     "or --overwrite"
                 )
-            shutil.rmtree(chunks, ignore_errors=True)
+            _clear_chunks(chunks)
             for name in ("patients.parquet", "summary.json", "manifest.json"):
                 (folder / name).unlink(missing_ok=True)
-    elif chunks.exists() and any(chunks.iterdir()):
+    elif _own_chunks(chunks):
         if not overwrite:
             raise InputError(f"{folder}: holds chunks of an unknown trial; use --overwrite")
-        shutil.rmtree(chunks, ignore_errors=True)
+        _clear_chunks(chunks)
     # (the spec's numbers for people, without float noise; the digest is of the spec itself)
     record = meaningful({"digest": digest, "spec": spec.to_dict()})
     atomic_write(marker, json.dumps(record, indent=2))
@@ -421,7 +448,7 @@ def run_trial(
                     spec, folder, todo, digest, workers, scheduler, show, done_patients
                 )
             except InputError:  # (refused before any chunk: a new folder goes again)
-                if new_folder and not any(chunks.iterdir()):
+                if new_folder and not _own_chunks(chunks):
                     shutil.rmtree(folder, ignore_errors=True)
                 raise
     wall = time.perf_counter() - start
