@@ -14,7 +14,8 @@ one, each offset's plane chosen for its largest 3D clearance; by the same bounde
 as the planar design's (:func:`fluidrod.design.designer.bounded_maximum`), the planar
 design's offset a candidate too (so the result is never worse by ``J``). Each offset
 costs a synthesis, a plan and a plane search started from the planar design's best plane
-(the chosen offset's plane is then searched afresh, from the grid, and the better kept).
+on every eighth axis point (the chosen offset's plane is then searched afresh, from the
+grid on every other point, and the better kept; its 3D clearance is exact).
 Lengths in mm.
 """
 
@@ -120,9 +121,11 @@ def design_in_lumen(
                 )
             except (InputError, UnreachableTargetError):
                 return -math.inf
-            # (the plane searched from the planar design's: a nearby carrier's best one)
+            # (the plane searched from the planar design's, a nearby carrier's best one, on
+            # every eighth axis point, 0.8 mm apart at 1:1: the mean model's designs come
+            # out within 0.0001 mm of J searched on every other one, in 60 % of the time)
             check = best_insertion_plane(
-                result.design, anatomy, result.plan, start=planar_check.plane
+                result.design, anatomy, result.plan, start=planar_check.plane, stride=8
             )
             found[a] = (result, check)
         return _objective(*found[a])

@@ -375,13 +375,15 @@ def best_insertion_plane(
     anatomy: Anatomy,
     plan: InsertionPlan,
     start: InsertionPlane | None = None,
+    stride: int = 2,
 ) -> PlanClearance3D:
     """The insertion plane (height within ±0.6 mm of the default, roll within ±20°) with
     the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid, then
     Nelder-Mead from its best node, on every other axis point and each point's nearest
     of its 16 nearest triangles (an upper bound, exact on almost every point: tests);
     then the plan's exact 3D clearance in the plane found, on all points. ``start``: a
-    plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one)."""
+    plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one);
+    ``stride``: the search reads every ``stride``-th axis point (0.1 mm apart at 1:1)."""
     from scipy.optimize import minimize
 
     lumen, pose = lumen_of(anatomy)
@@ -395,7 +397,7 @@ def best_insertion_plane(
 
     def smallest(params: FloatArray) -> float:
         plane = InsertionPlane(default.height + params[0], math.radians(params[1]))
-        steps = _step_clearances(placed, lumen, pose, plane, stride=2, exact=False)
+        steps = _step_clearances(placed, lumen, pose, plane, stride=stride, exact=False)
         done = [c for c in steps if c is not None]
         return -min(c.clearance for c in done)
 
