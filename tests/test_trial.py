@@ -192,14 +192,17 @@ def test_resume_after_an_interrupt_and_a_truncated_chunk(tmp_path):
         preexec_fn=sigint_default,
     )
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((folder / "chunks").glob("*.parquet"))) < 2:
+    # (finished chunks only: a chunk being written is a hidden .chunk-...tmp.parquet)
+    while (
+        time.monotonic() < deadline and len(list((folder / "chunks").glob("chunk-*.parquet"))) < 2
+    ):
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, err
     assert "interrupted" in err and "Traceback" not in err
     assert not (folder / "manifest.json").exists()
-    done = sorted((folder / "chunks").glob("*.parquet"))
+    done = sorted((folder / "chunks").glob("chunk-*.parquet"))
     assert 2 <= len(done) < 6
     assert not [p for p in (folder / "chunks").iterdir() if p.name.startswith(".")]
     # a chunk file cut short is recomputed
