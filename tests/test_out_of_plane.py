@@ -89,24 +89,47 @@ def test_contact_with_a_low_roof_is_the_cantilever_force():
     assert free.total_force == 0.0
 
 
-def test_bounded_quadratic_minimum_equals_bounded_least_squares():
-    """The active-set QP against scipy's BVLS on random positive definite problems."""
+def test_bounded_contact_equals_bounded_least_squares():
+    """The active set on the forces against scipy's BVLS of the same energy on random
+    positive definite problems, and its forces keep the contact conditions."""
     from scipy.optimize import lsq_linear
 
-    from fluidrod.planning.out_of_plane import _bounded_quadratic_minimum
+    from fluidrod.planning.out_of_plane import _bounded_contact
 
     rng = np.random.default_rng(1)
-    for _ in range(30):
-        n = int(rng.integers(3, 40))
+    for _ in range(60):
+        n = int(rng.integers(3, 60))
         a = rng.normal(size=(n, n))
         k = a @ a.T + 0.1 * np.eye(n)
         lo = rng.normal(size=n) - 0.5
         hi = lo + rng.uniform(0.0, 2.0, n)
-        w = _bounded_quadratic_minimum(k, lo, hi)
+        compliance = np.linalg.inv(k)
+        w, f = _bounded_contact(0.5 * (compliance + compliance.T), lo, hi)
         ref = lsq_linear(
             np.linalg.cholesky(k).T, np.zeros(n), bounds=(lo, hi), method="bvls", tol=1e-14
         )
         assert np.allclose(w, ref.x, atol=1e-7)
+        assert np.allclose(k @ w, f, atol=1e-6 * max(1.0, float(np.abs(f).max())))
+        inside = (w > lo + 1e-9) & (w < hi - 1e-9)
+        assert np.all(f[inside] == 0.0)
+        assert np.all(f[w <= lo + 1e-9] >= -1e-12) and np.all(f[w >= hi - 1e-9] <= 1e-12)
+
+
+def test_a_carrier_pressed_along_half_its_length_touches_at_the_roofs_start():
+    """A roof 0.05 mm below a carrier's distal half (1:1): one contact, at the roof's
+    start, pushing down; beyond it the carrier is free below the roof."""
+    from fluidrod.planning.out_of_plane import _free_part_path
+
+    design = fr.load_design("synth-curved")
+    s, x, y, th, ei, gj, _ = _free_part_path(design, design.length, 0.3, 0.95)
+    lo = np.full(len(s), -9.5)
+    hi = np.where(s > 0.5 * s[-1], -0.475, 9.5)
+    c = out_of_plane_contact(s, x, y, th, ei, gj, lo, hi)
+    assert np.all(c.w_mm <= hi + 1e-9) and np.all(c.w_mm >= lo - 1e-9)
+    touching = np.flatnonzero(c.force != 0.0)
+    assert len(touching) == 1 and c.force[touching[0]] < 0.0
+    assert s[touching[0]] == s[s > 0.5 * s[-1]][0]
+    assert c.w_mm[touching[0]] == hi[touching[0]]
 
 
 @pytest.mark.slow

@@ -24,7 +24,7 @@ Contact: the floor and the roof bound :math:`w` at every point between
 them along the plane's normal). The deflection with the least strain energy within the
 bounds is a convex quadratic programme in the deflections at the nodes,
 :math:`\min \tfrac12 w^T C^{-1} w`, :math:`w_{lo} \le w \le w_{hi}` (``C`` the nodes'
-compliance matrix), solved by a primal active-set method; its multipliers
+compliance matrix), solved on its forces by Lawson and Hanson's active set; its multipliers
 :math:`f = C^{-1} w` are the contact forces (N at the model's scale; positive up, from
 the floor). Valid while ``w`` stays small against the free length and the section's tilt
 small. Lengths in mm, forces in N, moduli in MPa.
@@ -236,46 +236,63 @@ class OutOfPlaneContact:
         )
 
 
-def _bounded_quadratic_minimum(K: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
-    """The minimum of ``w K w / 2`` (``K`` symmetric positive definite) over
-    ``lo <= w <= hi``: a primal active-set method (Nocedal & Wright, Algorithm 16.3) from
-    the bounds nearest zero; each step solves the free nodes' system, moves as far as the
-    bounds allow, and frees the bound node whose multiplier has the wrong sign."""
-    n = len(K)
-    w = np.clip(0.0, lo, hi)
-    state = np.where(w == lo, -1, np.where(w == hi, 1, 0))  # -1 at lo, +1 at hi, 0 free
-    state[lo == hi] = -1
-    for _ in range(10 * n + 10):
-        free = state == 0
-        target = w.copy()
-        if free.any():
-            fixed = ~free
-            rhs = -K[np.ix_(free, fixed)] @ w[fixed]
-            target[free] = np.linalg.solve(K[np.ix_(free, free)], rhs)
-        step = target - w
-        if np.allclose(step, 0.0, atol=1e-14):
-            g = K @ w  # KKT: g = lambda_lo - lambda_hi, each >= 0
-            wrong = np.where(state == -1, -g, np.where(state == 1, g, 0.0))
-            wrong[lo == hi] = 0.0
-            k = int(np.argmax(wrong))
-            if wrong[k] <= 1e-12 * max(1.0, float(np.abs(g).max())):
-                return w
-            state[k] = 0
-            continue
-        # as far towards the target as the bounds allow
-        with np.errstate(divide="ignore", invalid="ignore"):
-            to_hi = np.where(free & (step > 0), (hi - w) / step, np.inf)
-            to_lo = np.where(free & (step < 0), (lo - w) / step, np.inf)
-        alpha = min(1.0, float(to_hi.min()), float(to_lo.min()))
-        w = w + alpha * step
-        if alpha < 1.0:
-            if to_hi.min() <= to_lo.min():
-                k = int(np.argmin(to_hi))
-                w[k], state[k] = hi[k], 1
-            else:
-                k = int(np.argmin(to_lo))
-                w[k], state[k] = lo[k], -1
-    raise RuntimeError("out-of-plane contact: the active-set method did not converge")
+def _bounded_contact(
+    compliance: FloatArray, lo: FloatArray, hi: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Deflections ``w = C f`` (mm) and nodal forces ``f`` (N) of a linear structure with
+    compliance ``C`` (symmetric positive definite, mm/N) held within ``lo <= w <= hi``
+    (mm): the least strain energy there. A node held at its lower bound is pushed up
+    (``f >= 0``), one at its upper bound down, a free node carries nothing.
+
+    The problem's dual is a quadratic programme in the nonnegative floor and roof
+    forces, solved by Lawson and Hanson's active set (*Solving Least Squares Problems*,
+    1974, ch. 23, with the Hessian ``C``): from no contact, add the node that breaks its
+    bound most, solve the contact nodes' system ``C_AA f_A = w_A`` (their bounds), and
+    where a force comes out with the wrong sign, step back until it is zero and release
+    it. It ends in finitely many steps, about one per contact: the single roof contact
+    of a carrier pressed along half its length took 189 steps of the primal active set,
+    from every node at its bound, 12 ms, and takes 2 here, 0.03 ms. The stiffness
+    ``C^-1`` (condition ~1e13 at 0.1 mm spacing) is never formed."""
+    n = len(compliance)
+    finite = np.concatenate([lo[np.isfinite(lo)], hi[np.isfinite(hi)]])
+    tol = 1e-10 * max(float(np.abs(finite).max(initial=0.0)), 1e-300)
+    side = np.zeros(n, dtype=np.int8)  # -1 held at lo (f >= 0), +1 at hi (f <= 0), 0 free
+    f = np.zeros(n)
+    w = np.zeros(n)
+    for _ in range(3 * n + 10):
+        free = side == 0
+        below = np.where(free, lo - w, -np.inf)
+        above = np.where(free, w - hi, -np.inf)
+        k_lo, k_hi = int(np.argmax(below)), int(np.argmax(above))
+        if max(below[k_lo], above[k_hi]) <= tol:
+            held = side != 0
+            w[held] = np.where(side[held] == -1, lo[held], hi[held])
+            return w, f
+        if below[k_lo] >= above[k_hi]:
+            side[k_lo] = -1
+        else:
+            side[k_hi] = 1
+        while True:
+            held = np.flatnonzero(side != 0)
+            trial = np.zeros(n)
+            target = np.where(side[held] == -1, lo[held], hi[held])
+            trial[held] = np.linalg.solve(compliance[np.ix_(held, held)], target)
+            sign = -side[held].astype(float)  # +1 where the force must be >= 0
+            wrong = sign * trial[held] < 0.0
+            if not wrong.any():
+                f = trial
+                break
+            old, new = sign * f[held], sign * trial[held]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                alpha = np.where(wrong, old / (old - new), np.inf)
+            first = int(np.argmin(alpha))
+            f = f + float(alpha[first]) * (trial - f)
+            zero = sign * f[held] <= 1e-12 * max(float(np.abs(f).max()), 1e-300)
+            zero[first] = True
+            side[held[zero]] = 0
+            f[held[zero]] = 0.0
+        w = compliance @ f
+    raise RuntimeError("out-of-plane contact: the active set did not converge")
 
 
 def out_of_plane_contact(
@@ -304,13 +321,7 @@ def out_of_plane_contact(
     lo_c, hi_c = np.minimum(lo, hi), np.maximum(lo, hi)
     if np.all(lo_c <= 0.0) and np.all(hi_c >= 0.0):
         return OutOfPlaneContact(s, np.zeros(len(s)), np.zeros(len(s)), feasible)
-    stiffness = np.linalg.inv(compliance)
-    stiffness = 0.5 * (stiffness + stiffness.T)
-    w = _bounded_quadratic_minimum(stiffness, lo_c, hi_c)
-    force = stiffness @ w
-    # the forces of free nodes are round-off: zero them
-    free = (w > lo_c + 1e-9) & (w < hi_c - 1e-9)
-    force[free] = 0.0
+    w, force = _bounded_contact(compliance, lo_c, hi_c)
     return OutOfPlaneContact(s, np.r_[0.0, w], np.r_[0.0, force], feasible)
 
 
