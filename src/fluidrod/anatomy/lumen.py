@@ -762,6 +762,21 @@ class Lumen:
         )
 
     @cached_property
+    def _face_frames(self) -> FloatArray:
+        """Each face's first corner, its two edges from it and their products (M, 12)
+        (mm, mm²): what a point-triangle distance reads (:func:`_point_face`), in one
+        row, so that the candidates are gathered at once."""
+        tri = self.vertices[self.faces]
+        a = tri[:, 0, :]
+        ab, ac = tri[:, 1, :] - a, tri[:, 2, :] - a
+        return np.ascontiguousarray(np.hstack([a, ab, ac, _gram(ab, ac)]))
+
+    def _faces_of(self, cand: IntArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The frames of the faces ``cand`` (any shape): corner, edges, products."""
+        rows = self._face_frames[cand]
+        return rows[..., 0:3], rows[..., 3:6], rows[..., 6:9], rows[..., 9:12]
+
+    @cached_property
     def _pseudonormals(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Unit face normals (M, 3); edge pseudonormals per face and local edge (M, 3, 3)
         (edge k from vertex k to k+1); angle-weighted vertex normals (N, 3)."""
@@ -806,7 +821,8 @@ class Lumen:
         dc, idx = tree.query(p, k=k)
         dc = np.asarray(dc).reshape(len(p), k)
         cand = small[np.asarray(idx).reshape(len(p), k)]
-        dist, foot, bary = _point_triangle(p[:, None, :], self.vertices[self.faces[cand]])
+        a, ab, ac, gram = self._faces_of(cand)
+        dist, foot, bary = _point_face(p[:, None, :], a, ab, ac, gram)
         best = np.argmin(dist, axis=1)
         rows = np.arange(len(p))
         d, q, face, b = dist[rows, best], foot[rows, best], cand[rows, best], bary[rows, best]
@@ -847,10 +863,8 @@ class Lumen:
             return
         owner = np.repeat(np.arange(len(p)), counts)
         cand = small[np.fromiter(itertools.chain.from_iterable(lists), dtype=np.intp, count=total)]
-        dist, foot, bary = _point_triangle(
-            p[owner][:, None, :], self.vertices[self.faces[cand]][:, None]
-        )
-        dist, foot, bary = dist[:, 0], foot[:, 0], bary[:, 0]
+        a, ab, ac, gram = self._faces_of(cand)
+        dist, foot, bary = _point_face(p[owner], a, ab, ac, gram)
         # per point (``owner`` is sorted), the first of its nearest candidates
         starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
         segment = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, total]))
@@ -1009,19 +1023,38 @@ class Lumen:
 
 def _point_triangle(p: FloatArray, tri: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Distance (mm), nearest point and its barycentric coordinates of points ``p``
-    (N, 1, 3) to triangles ``tri`` (N, K, 3, 3): Ericson, *Real-Time Collision Detection*
-    (2005), 5.1.5, vectorised."""
-    a, b, c = tri[..., 0, :], tri[..., 1, :], tri[..., 2, :]
-    ab, ac, ap = b - a, c - a, p - a
+    (N, 1, 3) to triangles ``tri`` (N, K, 3, 3) (:func:`_point_face`)."""
+    a = tri[..., 0, :]
+    ab, ac = tri[..., 1, :] - a, tri[..., 2, :] - a
+    return _point_face(p, a, ab, ac, _gram(ab, ac))
 
-    def dot(u: FloatArray, w: FloatArray) -> FloatArray:
-        return np.einsum("...i,...i->...", u, w)
 
-    d1, d2 = dot(ab, ap), dot(ac, ap)
-    bp = p - b
-    d3, d4 = dot(ab, bp), dot(ac, bp)
-    cp = p - c
-    d5, d6 = dot(ab, cp), dot(ac, cp)
+def _gram(ab: FloatArray, ac: FloatArray) -> FloatArray:
+    """The edge vectors' products ``(ab.ab, ab.ac, ac.ac)`` (..., 3) (mm²)."""
+    return np.stack(
+        [
+            np.einsum("...i,...i->...", ab, ab),
+            np.einsum("...i,...i->...", ab, ac),
+            np.einsum("...i,...i->...", ac, ac),
+        ],
+        axis=-1,
+    )
+
+
+def _point_face(
+    p: FloatArray, a: FloatArray, ab: FloatArray, ac: FloatArray, gram: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Distance (mm), nearest point and its barycentric coordinates of points ``p`` to
+    triangles given by a corner ``a``, the edges ``ab``, ``ac`` and their products
+    ``gram`` (:func:`_gram`; all broadcast together, mm): Ericson, *Real-Time Collision
+    Detection* (2005), 5.1.5, vectorised, its six dot products from two (``bp = ap - ab``,
+    ``cp = ap - ac``)."""
+    ap = p - a
+    d1 = np.einsum("...i,...i->...", ab, ap)
+    d2 = np.einsum("...i,...i->...", ac, ap)
+    aa, bc, cc = gram[..., 0], gram[..., 1], gram[..., 2]
+    d3, d4 = d1 - aa, d2 - bc
+    d5, d6 = d1 - bc, d2 - cc
     va = d3 * d6 - d5 * d4
     vb = d5 * d2 - d1 * d6
     vc = d1 * d4 - d3 * d2
@@ -1049,7 +1082,7 @@ def _point_triangle(p: FloatArray, tri: FloatArray) -> tuple[FloatArray, FloatAr
     bary = np.where(at_b[..., None], np.stack([zero, one, zero], axis=-1), bary)
     at_a = (d1 <= 0) & (d2 <= 0)
     bary = np.where(at_a[..., None], np.stack([one, zero, zero], axis=-1), bary)
-    foot = bary[..., 0:1] * a + bary[..., 1:2] * b + bary[..., 2:3] * c
+    foot = a + bary[..., 1:2] * ab + bary[..., 2:3] * ac
     dist = np.linalg.norm(p - foot, axis=-1)
     return dist, foot, bary
 
