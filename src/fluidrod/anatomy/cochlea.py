@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -37,7 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from fluidrod.errors import AnatomyError, InputError
 from fluidrod.model.geometry import TabulatedCurvature
-from fluidrod.numerics.curves import PlanarCurve, WallDistance
+from fluidrod.numerics.curves import PlanarCurve, WallDistance, point_to_polyline_distance
 
 if TYPE_CHECKING:
     from fluidrod.anatomy.lumen import Lumen, PlanarPose
@@ -196,7 +197,12 @@ class Anatomy:
     def width_at_start(self) -> float | None:
         """Width of the scala (mm) at the inner wall's start: the distance to the outer
         wall's first quarter turn (a wall drawn over a whole turn passes the start
-        again); None without an outer wall."""
+        again); None without an outer wall. (Computed once per anatomy: a design asks
+        for it at every offset.)"""
+        return self._width_at_start
+
+    @cached_property
+    def _width_at_start(self) -> float | None:
         outer = self.outer
         if outer is None:
             return None
@@ -204,9 +210,11 @@ class Anatomy:
         points = outer.points[near]
         if len(points) < 2:
             points = outer.points[:2]
-        wall = WallDistance(PlanarCurve.from_points(*points.T).extended(self.inner.length), 1.0)
+        wall = PlanarCurve.from_points(*points.T).extended(self.inner.length)
         x0, y0, _ = self.inner.at(0.0)
-        return float(wall(np.array([[x0, y0]]))[0][0])
+        # (brute force over its segments: one point, a few hundred segments)
+        distance, side, _ = point_to_polyline_distance([[x0, y0]], wall.points)
+        return float(side[0] * distance[0])
 
     def check_offset(self, offset: float, field: str = "offset") -> None:
         """Refuse a fibre-to-inner-wall offset (mm) that is not positive or that puts the

@@ -298,7 +298,7 @@ class WallDistance:
         if self._tree_built is None:
             from scipy.spatial import cKDTree
 
-            self._tree_built = cKDTree(self._pts)
+            self._tree_built = cKDTree(self._pts, leafsize=64)
         return self._tree_built
 
     def build_field(self, lower: ArrayLike, upper: ArrayLike, spacing: float, band: float) -> None:
