@@ -236,23 +236,7 @@ def test_trial_cli_and_its_bad_input(tmp_path, capsys):
     linked = tmp_path / "linked"
     linked.mkdir()
     (linked / "chunks").symlink_to(elsewhere)
-    assert (
-        main(
-            [
-                "trial",
-                "--patients",
-                "2",
-                "--perturbations",
-                "5",
-                "--seed",
-                "1",
-                "--out",
-                str(linked),
-                "-q",
-            ]
-        )
-        == 2
-    )
+    assert main([*args[:-1], str(linked), "-q"]) == 2  # (args: the first trial's, its --out)
     assert "symbolic link" in capsys.readouterr().err
     assert not any(elsewhere.iterdir())
     bad = [
