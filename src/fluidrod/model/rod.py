@@ -54,7 +54,11 @@ FloatArray = NDArray[np.float64]
 
 
 def conical_pressure_angle(
-    s: ArrayLike, profile: ConicalProfile, cavity_radius: float, fibre_offset: float
+    s: ArrayLike,
+    profile: ConicalProfile,
+    cavity_radius: float,
+    fibre_offset: float,
+    shift: ArrayLike | None = None,
 ) -> FloatArray:
     r"""Closed-form :math:`G(S) = \int_0^S c(r(S'))\,dS'` for a conical rod (1, per p/E).
 
@@ -67,7 +71,8 @@ def conical_pressure_angle(
         \ln\frac{r - r_i}{r + r_i} - \frac{1}{b}\arctan\frac{r}{b}\right]
 
     (the paper's Eq. 11 integrated; ``tests/test_rod.py`` checks it against quadrature).
-    The pressure part of the angle is :math:`\sigma\,(p/E)\,G`.
+    The pressure part of the angle is :math:`\sigma\,(p/E)\,G`. With ``shift`` (K,) mm,
+    ``G`` (K, N) of the cones moved out by each (a moulded radius ``r + d``), in one pass.
     """
     s = np.asarray(s, dtype=float)
     ri, h = cavity_radius, fibre_offset
@@ -78,12 +83,13 @@ def conical_pressure_angle(
         return pre * (np.log((r - ri) / (r + ri)) / (2.0 * ri) - np.arctan(r / b) / b)
 
     slope = profile.slope
-    r0 = profile.base_radius
-    r = profile.radius(s)
-    if abs(slope) * profile.length < 1e-6 * r0:
+    d = 0.0 if shift is None else np.asarray(shift, dtype=float)[:, None]
+    r0 = profile.base_radius + d
+    r = profile.radius(s) + d
+    if abs(slope) * profile.length < 1e-6 * profile.base_radius:
         # A (nearly) uniform rod: the divided difference would cancel; use Simpson,
         # which for c(r) smooth over a tiny radius change is exact to rounding.
-        mid = profile.radius(0.5 * s)
+        mid = profile.radius(0.5 * s) + d
         return (
             s
             / 6.0
@@ -97,14 +103,18 @@ def conical_pressure_angle(
 
 
 def pressure_angle(
-    geometry: CarrierGeometry, s: ArrayLike, profile: RadiusProfile | None = None
+    geometry: CarrierGeometry,
+    s: ArrayLike,
+    profile: RadiusProfile | None = None,
+    shift: ArrayLike | None = None,
 ) -> FloatArray:
     r"""``G(S)``: integral of the pressure curvature per unit ``p/E`` from the base (rad·MPa/MPa).
 
     Closed form for a conical profile, composite Simpson on the given points otherwise
     (then ``s`` must be increasing and start at 0). Rigid segments contribute nothing.
     ``profile`` (mm over mm) replaces the geometry's outer radius if given; it is not
-    validated (it must keep ``r > h``).
+    validated (it must keep ``r > h``). ``shift`` (K,) mm, for a conical profile: ``G``
+    (K, N) of the profile moved out by each (:func:`conical_pressure_angle`).
     """
     s = np.asarray(s, dtype=float)
     ri, h = geometry.cavity_radius, geometry.fibre_offset
@@ -113,7 +123,9 @@ def pressure_angle(
         cone = outer
 
         def integral(u: FloatArray) -> FloatArray:
-            return conical_pressure_angle(u, cone, ri, h)
+            return conical_pressure_angle(u, cone, ri, h, shift)
+    elif shift is not None:
+        raise ValueError("pressure_angle: shift needs a conical profile")
     else:
         rigid_ends = [np.array(segment) for segment in geometry.rigid_segments]
         samples = np.linspace(0.0, geometry.length, 2049)

@@ -424,6 +424,9 @@ def _pressure_angles(part: FreePart, shifts: FloatArray) -> FloatArray:
 
     g = part.geometry
     profile = g.outer_radius
+    if isinstance(profile, ConicalProfile):  # (every shift in one pass)
+        angles = pressure_angle(g, part.material_s, shift=shifts)
+        return np.asarray(angles - angles[:, :1], dtype=float)
     out = np.empty((len(shifts), len(part.s)))
     for k, shift in enumerate(shifts):
         moved: ConicalProfile | TabulatedProfile
