@@ -46,6 +46,34 @@ def test_curved_carrier_pressure_straightens():
 @given(
     r_tip=st.floats(1.8, 3.0),
     r_base=st.floats(1.8, 4.0),
+    length=st.floats(10.0, 200.0),
+    shifts=st.lists(st.floats(-0.1, 0.5), min_size=1, max_size=6),
+    rigid=st.booleans(),
+)
+def test_shifted_cones_angles_in_one_pass_equal_each_cone(r_tip, r_base, length, shifts, rigid):
+    """The robustness's moulded radius: G of the cones moved out by each shift, in one
+    pass, equals G of each moved cone built on its own (with a rigid segment too)."""
+    from fluidrod.model.rod import pressure_angle
+
+    segments = ((0.2 * length, 0.3 * length),) if rigid else ()
+    geo = fr.CarrierGeometry(
+        length,
+        0.95,
+        1.65,
+        fr.ConicalProfile(r_tip, r_base, length),
+        fr.ZeroCurvature(),
+        rigid_segments=segments,
+    )
+    s = np.linspace(0.0, length, 57)
+    together = pressure_angle(geo, s, shift=np.array(shifts))
+    for k, d in enumerate(shifts):
+        alone = pressure_angle(geo, s, fr.ConicalProfile(r_tip + d, r_base + d, length))
+        np.testing.assert_allclose(together[k], alone, rtol=1e-12, atol=1e-12)
+
+
+@given(
+    r_tip=st.floats(1.8, 3.0),
+    r_base=st.floats(1.8, 4.0),
     ri=st.floats(0.3, 0.9),
     h_frac=st.floats(0.1, 0.9),
     length=st.floats(10.0, 200.0),
