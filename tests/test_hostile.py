@@ -707,6 +707,11 @@ CASES = [
     # --- trial
     ("trial --patients 2 --perturbations 5 --seed 1 --robust --wall-sd=-1mm --out t", "SD >= 0"),
     # --- round 4: every command's quantities, files, bounds and 3D inputs
+    ("trial --patients 2 --perturbations 5 --seed 1 --a-value 50 --out t", "lie in 7.9-10.8 mm"),
+    (
+        "trial --patients 2 --perturbations 5 --seed 1 --a-value uniform(5,12) --out t",
+        "lie in 7.9-10.8 mm",
+    ),
     # (a 3D point list given where planar walls are read, and a 2D one for a surface)
     ("design {in}/p-z.csv", "the points' z varies by"),
     ("insert paper-curved --anatomy {in}/p-z.csv", "walls are read in a plane"),

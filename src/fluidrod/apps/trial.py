@@ -86,6 +86,16 @@ MAX_PATIENTS = 10_000_000
 MAX_PERTURBATIONS = 100_000
 
 
+def _within_escude(text: str, *values: float) -> None:
+    """Refuse A-values (a mean, a range's ends, a constant; mm) outside Escudé's range,
+    to which the draws are clipped: 50 would silently be 10.8 mm."""
+    low, high = ESCUDE_A_RANGE
+    if any(not low <= v <= high for v in values):
+        raise InputError(
+            f"--a-value: {text!r}; Escudé's A-values (and the draws) lie in {low:g}-{high:g} mm"
+        )
+
+
 def parse_distribution(text: str) -> tuple[str, tuple[float, ...]]:
     """``normal(MEAN,SD)``, ``uniform(LOW,HIGH)`` or a constant, in mm, for A-values."""
     t = text.strip().replace(" ", "")
@@ -98,13 +108,16 @@ def parse_distribution(text: str) -> tuple[str, tuple[float, ...]]:
             if m.group(1) == "normal":
                 if b < 0:
                     raise InputError(f"--a-value: {text!r}; a negative SD")
+                _within_escude(text, a)
                 return "normal", (a, b)
             if not a < b:
                 raise InputError(f"--a-value: {text!r}; expected LOW < HIGH")
+            _within_escude(text, a, b)
             return "uniform", (a, b)
         value = float(t)
         if not math.isfinite(value):
             raise ValueError
+        _within_escude(text, value)
         return "constant", (value,)
     except InputError:
         raise
