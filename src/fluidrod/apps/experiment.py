@@ -28,7 +28,7 @@ from scipy.optimize import brentq
 
 from fluidrod.errors import InputError
 from fluidrod.io.outputs import atomic_write, write_manifest
-from fluidrod.io.tables import atomic_write_text, read_columns
+from fluidrod.io.tables import atomic_write_text, read_columns, read_text
 from fluidrod.model.design import Design
 from fluidrod.model.material import ConstantModulus
 from fluidrod.model.rod import shape
@@ -663,12 +663,7 @@ def read_measurements(path: str | Path, model_pressures: Sequence[float] | None 
     import csv
 
     path = Path(path)
-    if not path.is_file():
-        raise InputError(f"{path}: no such file")
-    try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InputError(f"{path}: not a text (UTF-8) CSV file") from None
+    text = read_text(path, "CSV file", "a measurement table")
     rows = [
         r
         for r in csv.reader(ln for ln in text.splitlines() if ln.strip() and not ln.startswith("#"))

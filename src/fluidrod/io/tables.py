@@ -109,14 +109,17 @@ def _split_header(name: str) -> tuple[str, str | None]:
     return base, unit.strip() if unit else None
 
 
-def read_text(path: str | os.PathLike, kind: str = "file", what: str = "a file") -> str:
+def read_text(
+    path: str | os.PathLike, kind: str = "file", what: str = "a file", encoding: str = "utf-8"
+) -> str:
     """A text file's contents, refused with one line where it is missing, not UTF-8 (``a
-    text (UTF-8) <kind>``) or longer than :data:`MAX_BYTES` characters (``in <what>``)."""
+    text (UTF-8) <kind>``) or longer than :data:`MAX_BYTES` characters (``in <what>``);
+    ``encoding`` ``"utf-8-sig"`` drops a byte-order mark."""
     path = Path(path)
     if not path.is_file():
         raise InputError(f"{path}: no such file")
     try:
-        text = path.read_text(encoding="utf-8")
+        text = path.read_text(encoding=encoding)
     except UnicodeDecodeError:
         raise InputError(f"{path}: not a text (UTF-8) {kind}") from None
     if len(text) > MAX_BYTES:

@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fluidrod.errors import InputError
+from fluidrod.io.tables import read_text
 from fluidrod.units import parse_quantity
 
 __all__ = ["TestData", "read_test_data"]
@@ -79,12 +80,7 @@ def read_test_data(path: str | Path, test: str = "uniaxial") -> TestData:
     if test not in TESTS:
         raise InputError(f"test: {test!r}; expected {', '.join(TESTS)}")
     p = Path(path)
-    if not p.is_file():
-        raise InputError(f"{p}: no such file")
-    try:
-        text = p.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError:
-        raise InputError(f"{p}: not a text (UTF-8) CSV file") from None
+    text = read_text(p, "CSV file", "a test file", encoding="utf-8-sig")
     lines = [ln for ln in text.splitlines() if ln.strip() and not ln.lstrip().startswith("#")]
     if not lines:
         raise InputError(f"{p}: empty file")

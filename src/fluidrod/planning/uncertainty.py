@@ -115,10 +115,10 @@ class Uncertainty:
         for name, largest, unit, why in _LARGEST_SD:
             value = getattr(self, name)
             if value > largest:
-                shown = value / BAR if unit == "bar" else value
+                per = 1.0 / BAR if unit == "bar" else 1.0  # (the internal unit shown)
                 raise InputError(
-                    f"uncertainty {name}: SD {shown:.4g} {unit}; at most {largest if unit != 'bar' else largest / BAR:g} "
-                    f"{unit} ({why})"
+                    f"uncertainty {name}: SD {value * per:.4g} {unit}; at most "
+                    f"{largest * per:g} {unit} ({why})"
                 )
 
     def to_dict(self) -> dict:
