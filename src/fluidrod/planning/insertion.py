@@ -453,9 +453,9 @@ class _StepModel:
 
     def tabulated(self, pressures: FloatArray) -> FloatArray:
         """The smallest clearance (mm) to each wall (W, P) at ``pressures`` (MPa) from the
-        walls' tables (within their ``table_error``), none recomputed."""
-        outlines = self.shape(pressures).outline(self.tip_points)
-        return np.array([wall.signed(outlines).min(axis=1) for wall in self._walls])
+        walls' tables (within their ``table_error``), none recomputed (no value is near
+        a required clearance of -inf)."""
+        return self.rows(pressures, -math.inf)
 
     def smallest_exact(self, pressure: float) -> float:
         """Smallest exact clearance (mm) to both walls at one pressure (MPa)."""
