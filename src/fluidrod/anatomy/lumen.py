@@ -766,10 +766,7 @@ class Lumen:
         """Each face's first corner, its two edges from it and their products (M, 12)
         (mm, mm²): what a point-triangle distance reads (:func:`_point_face`), in one
         row, so that the candidates are gathered at once."""
-        tri = self.vertices[self.faces]
-        a = tri[:, 0, :]
-        ab, ac = tri[:, 1, :] - a, tri[:, 2, :] - a
-        return np.ascontiguousarray(np.hstack([a, ab, ac, _gram(ab, ac)]))
+        return np.ascontiguousarray(np.hstack(_frames(self.vertices[self.faces])))
 
     def _faces_of(self, cand: IntArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """The frames of the faces ``cand`` (any shape): corner, edges, products."""
@@ -831,9 +828,7 @@ class Lumen:
             gap = np.linalg.norm(p[:, None, :] - large_centre[None], axis=2) - large_reach
             who, which = np.nonzero(gap < d[:, None])
             if who.size:
-                tri = self.vertices[self.faces[large[which]]][:, None]
-                dl, fl, bl = _point_triangle(p[who][:, None, :], tri)
-                dl, fl, bl = dl[:, 0], fl[:, 0], bl[:, 0]
+                dl, fl, bl = _point_face(p[who], *self._faces_of(large[which]))
                 for j in np.argsort(-dl):  # nearest last, so it wins
                     i = who[j]
                     if dl[j] < d[i]:
@@ -1024,9 +1019,16 @@ class Lumen:
 def _point_triangle(p: FloatArray, tri: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Distance (mm), nearest point and its barycentric coordinates of points ``p``
     (N, 1, 3) to triangles ``tri`` (N, K, 3, 3) (:func:`_point_face`)."""
+    return _point_face(p, *_frames(tri))
+
+
+def _frames(tri: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Of triangles ``tri`` (..., 3, 3) (mm): the first corner, the edges ``ab``, ``ac``
+    from it and their products ``(ab.ab, ab.ac, ac.ac)`` (mm²): what
+    :func:`_point_face` reads."""
     a = tri[..., 0, :]
     ab, ac = tri[..., 1, :] - a, tri[..., 2, :] - a
-    return _point_face(p, a, ab, ac, _gram(ab, ac))
+    return a, ab, ac, _gram(ab, ac)
 
 
 def _gram(ab: FloatArray, ac: FloatArray) -> FloatArray:
