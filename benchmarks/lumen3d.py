@@ -94,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
         ),
     ]
     anat.lumen._pseudonormals  # noqa: B018  (built once, as a command does)
-    anat.lumen._tree  # noqa: B018
+    anat.lumen._patches  # noqa: B018
     results = {}
     for kind in ("curved", "straight"):
         res = fr.design_carrier(anat, kind=kind, scale=1.0)

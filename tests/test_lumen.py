@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import fluidrod as fr
@@ -19,6 +19,7 @@ from fluidrod.anatomy.lumen import (
     Lumen,
     PlanarPose,
     _point_triangle,
+    _within_disks,
     check_surface,
     find_frame,
     place_in_plane,
@@ -94,6 +95,46 @@ def test_signed_distance_equals_brute_force_over_all_triangles(mean_lumen):
         assert np.linalg.norm(q[i] - p) == pytest.approx(abs(d[i]), abs=1e-12)
 
 
+_coordinate = st.floats(-1.0, 1.0, allow_nan=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(_coordinate, min_size=12, max_size=12))
+def test_a_triangles_disk_is_never_farther_than_the_triangle(xs):
+    """The pruning bound of the exact distance: a point's distance to the disk about a
+    triangle's centroid in its plane (radius: the farthest corner) is at most its
+    distance to the triangle (a surface's triangles have an area: check_surface)."""
+    tri = np.array(xs[:9]).reshape(1, 3, 3)
+    assume(np.linalg.norm(np.cross(tri[0, 1] - tri[0, 0], tri[0, 2] - tri[0, 0])) > 1e-6)
+    p = np.array(xs[9:]) * 3.0
+    true, _, _ = _point_triangle(p[None, None, :], tri[None])
+    centre = tri[0].mean(axis=0)
+    normal = np.cross(tri[0, 1] - tri[0, 0], tri[0, 2] - tri[0, 0])
+    normal /= np.linalg.norm(normal)
+    reach = np.linalg.norm(tri[0] - centre, axis=1).max()
+    assert _within_disks((p - centre)[None], normal[None], 0.0, np.array([reach]), true[0])[0]
+
+
+def test_every_patch_lies_in_its_sphere_and_its_cylinder(mean_lumen):
+    """The patches of the exact distance (the mean model's ordinary triangles in about
+    13,000 patches): for points about the surface, each patch's sphere and flat cylinder
+    are no farther than the nearest of its triangles, so that pruning by them never
+    drops the nearest one."""
+    rng = np.random.default_rng(11)
+    pt = mean_lumen._patches
+    assert 8 <= np.diff(pt.first).mean() <= 20
+    v = mean_lumen.vertices
+    pick = rng.integers(0, len(v), 4)
+    points = v[pick] + mean_lumen._pseudonormals[2][pick] * rng.uniform(-0.5, 0.5, (4, 1))
+    tri = v[mean_lumen.faces[pt.faces]]
+    for p in points:
+        dist, _, _ = _point_triangle(p[None, None, :], tri[None])
+        nearest = np.minimum.reduceat(dist[0], pt.first[:-1])
+        sphere = np.linalg.norm(p - pt.centre, axis=1) - pt.reach
+        assert np.all(sphere <= nearest + 1e-12)
+        assert _within_disks(p - pt.centre, pt.normal, pt.half_height, pt.radius, nearest).all()
+
+
 def test_smallest_clearance_is_the_exact_minimum_per_group(mean_lumen):
     line = mean_lumen.wall_points("centre")[5:400:3]
     radius = np.full(len(line), 0.2)
@@ -108,6 +149,11 @@ def test_smallest_clearance_is_the_exact_minimum_per_group(mean_lumen):
         )
         # elsewhere an upper bound
         assert np.all(tube.along[groups == g] >= exact - 1e-12)
+    # the search's upper bounds (the plane search ranks by them): at least the exact
+    # values, equal to them on almost every point of the centre line
+    rough = mean_lumen.smallest_clearance(line, radius, groups, exact=False).along
+    assert np.all(rough >= d - 0.2 - 1e-12)
+    assert np.mean(np.abs(rough - (d - 0.2)) < 1e-12) >= 0.95
 
 
 # --------------------------------------------------------------------------- the frame

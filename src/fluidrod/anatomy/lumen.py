@@ -21,8 +21,10 @@ What is computed (docs/model3d.md):
 - the centre line (the sections' centroids), its rise ``z(theta)``, the duct length along
   the centre line and the lateral wall;
 - the **signed distance** (:meth:`Lumen.signed_distance`, mm, positive inside): exact to
-  the triangulation: the nearest of the triangles near a point (a k-d tree of their
-  centroids, widened until the answer is proven nearest), its sign from the angle-weighted
+  the triangulation: the nearest of the triangles near a point (the triangles in patches
+  of about a dozen, a k-d tree of the patches' centres, each patch and each triangle
+  bounded by a flat cylinder so that only those that could be nearer are measured;
+  widened until the answer is proven nearest), its sign from the angle-weighted
   pseudonormal of the nearest feature (face, edge or vertex; Bærentzen & Aanæs, IEEE TVCG
   11 (2005) 243-253).
 
@@ -65,8 +67,8 @@ IntArray = NDArray[np.intp]
 MAX_TRIANGLES = 4_000_000
 #: Sections per degree of the centre line.
 _SECTIONS_PER_DEGREE = 1.0
-#: Triangle centroids first asked for each point of a signed-distance query.
-_NEAREST = 16
+#: Patches whose triangles give each point of a signed-distance query its first guess.
+_NEAREST_PATCHES = 2
 
 
 # --------------------------------------------------------------------------- checks
@@ -736,37 +738,72 @@ class Lumen:
 
     # ---------------------------------------------------------------- distance
     @cached_property
-    def _tree(self) -> tuple[cKDTree, IntArray, float, IntArray, FloatArray, FloatArray]:
-        """A k-d tree of the centroids of the ordinary triangles, their indices, their
-        reach (the largest distance of a triangle's point from its centroid, mm), and the
-        few large triangles (e.g. an end cap's fan) with their centroids and reaches,
-        which a query checks where their bounding spheres come near enough."""
-        from scipy.spatial import cKDTree
-
-        tri = self.vertices[self.faces]
-        centre = tri.mean(axis=1)
-        reach = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
-        limit = max(4.0 * float(np.median(reach)), float(np.quantile(reach, 0.999)))
-        small = np.flatnonzero(reach <= limit)
-        large = np.flatnonzero(reach > limit)
-        return (
-            # (64 centroids a leaf: the queries come from inside the tube, 0.3-0.5 mm from
-            # a surface of 0.05 mm triangles, and visit hundreds of them; 15-25 % faster
-            # than 16, the same results)
-            cKDTree(centre[small], leafsize=64),
-            small,
-            float(reach[small].max()),
-            large,
-            centre[large],
-            reach[large],
-        )
-
-    @cached_property
     def _face_frames(self) -> FloatArray:
         """Each face's first corner, its two edges from it and their products (M, 12)
         (mm, mm²): what a point-triangle distance reads (:func:`_point_face`), in one
         row, so that the candidates are gathered at once."""
         return np.ascontiguousarray(np.hstack(_frames(self.vertices[self.faces])))
+
+    @cached_property
+    def _patches(self) -> _Patches:
+        """The ordinary triangles gathered into patches, those whose centroids share a
+        cube twice their median reach on a side (about 12 triangles a patch on the mean
+        model), each patch bounded by a sphere and by a flat cylinder about its plane
+        (:class:`_Patches`). :meth:`_refine` finds the patches within reach of a point,
+        not the triangles (a tenth of the tree's hits), and keeps those whose cylinders
+        come near enough (one in six); :meth:`_first_guess` reads the two nearest
+        patches."""
+        from scipy.spatial import cKDTree
+
+        reach = self._face_disks[:, 6]
+        # the few large triangles (e.g. an end cap's fan) apart: every query checks those
+        # whose spheres come near enough
+        limit = max(4.0 * float(np.median(reach)), float(np.quantile(reach, 0.999)))
+        small = np.flatnonzero(reach <= limit)
+        large = np.flatnonzero(reach > limit)
+        centroid, reach = self._face_disks[small, 0:3], reach[small]
+        cube = np.floor((centroid - centroid.min(axis=0)) / (2.0 * float(np.median(reach)))).astype(
+            np.int64
+        )
+        _, patch = np.unique(cube, axis=0, return_inverse=True)
+        order = np.argsort(patch.ravel(), kind="stable")
+        starts = np.flatnonzero(np.r_[True, np.diff(patch.ravel()[order]) != 0])
+        size = np.diff(np.r_[starts, len(order)])
+        centre = np.add.reduceat(centroid[order], starts) / size[:, None]
+        member = np.repeat(np.arange(len(starts)), size)
+        # each patch's corners from its centre; its plane: their principal axes' least
+        corner = self.vertices[self.faces[small[order]]] - centre[member][:, None, :]
+        spread = np.zeros((len(starts), 3, 3))
+        np.add.at(spread, member, np.einsum("fki,fkj->fij", corner, corner))
+        normal = np.linalg.eigh(spread)[1][:, :, 0]
+        height = np.einsum("fki,fi->fk", corner, normal[member])
+        square = np.einsum("fki,fki->fk", corner, corner)
+        in_plane = np.sqrt(np.maximum(square - height**2, 0.0))
+        return _Patches(
+            cKDTree(centre, leafsize=16),
+            small[order],
+            np.r_[starts, len(order)],
+            centre,
+            np.maximum.reduceat(np.sqrt(square).max(axis=1), starts),
+            normal,
+            np.maximum.reduceat(np.abs(height).max(axis=1), starts),
+            np.maximum.reduceat(in_plane.max(axis=1), starts),
+            large,
+        )
+
+    @cached_property
+    def _face_disks(self) -> FloatArray:
+        """Each face's centroid, unit normal (zero for a degenerate face) and reach, the
+        largest distance of its corners from the centroid (M, 7) (mm): the disk in the
+        face's plane that holds it, whose distance bounds the face's from below."""
+        tri = self.vertices[self.faces]
+        centre = tri.mean(axis=1)
+        reach = np.linalg.norm(tri - centre[:, None, :], axis=2).max(axis=1)
+        normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        length = np.linalg.norm(normal, axis=1, keepdims=True)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            normal = np.where(length > 0.0, normal / length, 0.0)
+        return np.ascontiguousarray(np.hstack([centre, normal, reach[:, None]]))
 
     def _faces_of(self, cand: IntArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """The frames of the faces ``cand`` (any shape): corner, edges, products."""
@@ -810,30 +847,30 @@ class Lumen:
     def _first_guess(
         self, p: FloatArray
     ) -> tuple[FloatArray, FloatArray, IntArray, FloatArray, FloatArray]:
-        """The nearest point of each point among its 16 nearest ordinary triangles and
-        every large one: distance (mm), point, face, barycentric coordinates, and a lower
-        bound (mm) of the distance to every triangle not examined."""
-        tree, small, reach, large, large_centre, large_reach = self._tree
-        k = min(_NEAREST, len(small))
-        dc, idx = tree.query(p, k=k)
+        """The nearest point of each point among the triangles of its two nearest patches
+        (:attr:`_patches`) and every large triangle near enough: distance (mm), point,
+        face, barycentric coordinates, and a lower bound (mm) of the distance to every
+        triangle not examined."""
+        pt = self._patches
+        k = min(_NEAREST_PATCHES, len(pt.centre))
+        dc, idx = pt.tree.query(p, k=k)
         dc = np.asarray(dc).reshape(len(p), k)
-        cand = small[np.asarray(idx).reshape(len(p), k)]
-        a, ab, ac, gram = self._faces_of(cand)
-        dist, foot, bary = _point_face(p[:, None, :], a, ab, ac, gram)
-        best = np.argmin(dist, axis=1)
-        rows = np.arange(len(p))
-        d, q, face, b = dist[rows, best], foot[rows, best], cand[rows, best], bary[rows, best]
-        if large.size:
-            # the large triangles whose bounding spheres reach within d of a point
-            gap = np.linalg.norm(p[:, None, :] - large_centre[None], axis=2) - large_reach
+        owner, cand = pt.triangles(np.repeat(np.arange(len(p)), k), np.ravel(idx))
+        dist, foot, bary = _point_face(p[owner], *self._faces_of(cand))
+        who, first = _first_nearest(owner, dist)
+        d, q, face, b = dist[first], foot[first], cand[first], bary[first]
+        if pt.large.size:
+            # the large triangles whose spheres reach within d of a point
+            disk = self._face_disks[pt.large]
+            gap = np.linalg.norm(p[:, None, :] - disk[None, :, 0:3], axis=2) - disk[:, 6]
             who, which = np.nonzero(gap < d[:, None])
             if who.size:
-                dl, fl, bl = _point_face(p[who], *self._faces_of(large[which]))
+                dl, fl, bl = _point_face(p[who], *self._faces_of(pt.large[which]))
                 for j in np.argsort(-dl):  # nearest last, so it wins
                     i = who[j]
                     if dl[j] < d[i]:
-                        d[i], q[i], face[i], b[i] = dl[j], fl[j], large[which[j]], bl[j]
-        return d, q, face, b, dc[:, -1] - reach
+                        d[i], q[i], face[i], b[i] = dl[j], fl[j], pt.large[which[j]], bl[j]
+        return d, q, face, b, dc[:, -1] - pt.largest_reach
 
     def _refine(
         self,
@@ -845,28 +882,36 @@ class Lumen:
         within: FloatArray | None = None,
     ) -> None:
         """Make the first guesses ``d, q, face, b`` of points ``p`` exact in place: every
-        ordinary triangle whose centroid lies within ``d`` + reach (one vectorised pass).
-        With ``within`` (mm, per point, at most ``d``): only the triangles that could be
-        nearer than it; a point with none keeps its guess (then its distance is at least
-        ``within``)."""
-        tree, small, reach, *_ = self._tree
+        ordinary triangle that could be nearer than ``d`` (one vectorised pass): those of
+        the patches (:attr:`_patches`) whose spheres and cylinders come within ``d``, and
+        of those the ones whose disks (:attr:`_face_disks`) do. With ``within`` (mm, per point, at
+        most ``d``): only the triangles that could be nearer than it; a point with none
+        keeps its guess (then its distance is at least ``within``)."""
+        pt = self._patches
         radius = d if within is None else np.minimum(d, within)
-        lists = tree.query_ball_point(p, radius + reach, return_sorted=False)
+        lists = pt.tree.query_ball_point(p, radius + pt.largest_reach, return_sorted=False)
         counts = np.fromiter(map(len, lists), dtype=np.intp, count=len(lists))
-        total = int(counts.sum())
-        if total == 0:
+        if not counts.any():
             return
         owner = np.repeat(np.arange(len(p)), counts)
-        cand = small[np.fromiter(itertools.chain.from_iterable(lists), dtype=np.intp, count=total)]
-        a, ab, ac, gram = self._faces_of(cand)
-        dist, foot, bary = _point_face(p[owner], a, ab, ac, gram)
-        # per point (``owner`` is sorted), the first of its nearest candidates
-        starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
-        segment = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, total]))
-        hit = np.flatnonzero(dist == np.minimum.reduceat(dist, starts)[segment])
-        first = np.empty(len(starts), dtype=np.intp)
-        first[segment[hit[::-1]]] = hit[::-1]
-        who = owner[starts]
+        patch = np.fromiter(itertools.chain.from_iterable(lists), dtype=np.intp, count=owner.size)
+        close = _within_disks(
+            p[owner] - pt.centre[patch],
+            pt.normal[patch],
+            pt.half_height[patch],
+            pt.radius[patch],
+            radius[owner],
+        )
+        owner, cand = pt.triangles(owner[close], patch[close])
+        # of their triangles, only those whose disks come near enough (about one in six;
+        # the distance to a disk costs a tenth of the distance to a triangle)
+        disk = self._face_disks[cand]
+        near = _within_disks(p[owner] - disk[:, 0:3], disk[:, 3:6], 0.0, disk[:, 6], radius[owner])
+        if not near.any():
+            return
+        owner, cand = owner[near], cand[near]
+        dist, foot, bary = _point_face(p[owner], *self._faces_of(cand))
+        who, first = _first_nearest(owner, dist)
         better = dist[first] < d[who]
         who, first = who[better], first[better]
         d[who], q[who], face[who], b[who] = dist[first], foot[first], cand[first], bary[first]
@@ -905,9 +950,9 @@ class Lumen:
         with ``groups`` (n,) (sorted group numbers 0, 1, ..., e.g. the steps of a plan),
         the smallest of each group (``point`` and ``clearance`` then per group).
 
-        Each point's distance to the nearest of its 16 nearest triangles is an upper bound
-        of its distance, the 16th centroid's distance less the triangles' reach a lower
-        one; only the points whose lower bound could beat their group's smallest upper
+        Each point's distance to the nearest triangle of its two nearest patches is an
+        upper bound of its distance, the second patch's distance less the patches' reach
+        a lower one; only the points whose lower bound could beat their group's smallest upper
         bound are made exact (``exact=False``: none, the upper bounds are returned, for
         a search that ranks many placements and checks its choice exactly). The sign is
         the nearest feature's pseudonormal.
@@ -1014,6 +1059,71 @@ class Lumen:
             "width_mm": [float(np.nanmin(prof["width_mm"])), float(np.nanmax(prof["width_mm"]))],
             "frame": self.frame.to_dict(),
         }
+
+
+class _Patches(NamedTuple):
+    """A lumen's ordinary triangles in patches (:attr:`Lumen._patches`; mm): a k-d tree
+    of the patches' centres (P, 3), the triangles in patch order and each patch's first
+    one (P + 1,), each patch's reach from its centre (the sphere that holds it), and the
+    flat cylinder that holds it: the unit normal of its plane, its half height and its
+    radius in the plane."""
+
+    tree: cKDTree
+    faces: IntArray
+    first: IntArray
+    centre: FloatArray
+    reach: FloatArray
+    normal: FloatArray
+    half_height: FloatArray
+    radius: FloatArray
+
+    large: IntArray
+
+    @property
+    def largest_reach(self) -> float:
+        """The largest patch's reach (mm)."""
+        return float(self.reach.max())
+
+    def triangles(self, owner: IntArray, patch: IntArray) -> tuple[IntArray, IntArray]:
+        """The triangles of patches ``patch`` (n,) each with its ``owner`` (n,), in the
+        patches' order: (owners, triangles)."""
+        size = self.first[patch + 1] - self.first[patch]
+        total = int(size.sum())
+        if total == 0:
+            return np.empty(0, dtype=np.intp), np.empty(0, dtype=np.intp)
+        # each patch's run of triangle numbers: ones, with a jump at each run's start
+        step = np.ones(total, dtype=np.intp)
+        head = np.r_[0, np.cumsum(size)[:-1]]
+        step[head] = self.first[patch] - np.r_[0, self.first[patch[:-1]] + size[:-1] - 1]
+        return np.repeat(owner, size), self.faces[np.cumsum(step)]
+
+
+def _first_nearest(owner: IntArray, dist: FloatArray) -> tuple[IntArray, IntArray]:
+    """Per owner (``owner`` sorted, each owner's candidates together), the first of its
+    nearest candidates: (owners, candidate indices)."""
+    starts = np.flatnonzero(np.r_[True, owner[1:] != owner[:-1]])
+    segment = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, len(owner)]))
+    hit = np.flatnonzero(dist == np.minimum.reduceat(dist, starts)[segment])
+    first = np.empty(len(starts), dtype=np.intp)
+    first[segment[hit[::-1]]] = hit[::-1]
+    return owner[starts], first
+
+
+def _within_disks(
+    v: FloatArray,
+    normal: FloatArray,
+    half_height: FloatArray | float,
+    radius: FloatArray,
+    limit: FloatArray,
+) -> NDArray[np.bool_]:
+    """Whether points at ``v`` (n, 3) from the centres of flat cylinders (unit normals
+    ``normal`` (n, 3), half heights and radii (n,), mm) come within ``limit`` (n,) (mm)
+    of them: the distance to the cylinder, a lower bound of the distance to anything it
+    holds (a triangle in its disk, a patch of them), with a relative slack of 1e-9."""
+    h = np.einsum("ij,ij->i", v, normal)
+    rim = np.sqrt(np.maximum(np.einsum("ij,ij->i", v, v) - h * h, 0.0)) - radius
+    gap = np.maximum(np.abs(h) - half_height, 0.0) ** 2 + np.maximum(rim, 0.0) ** 2
+    return gap <= (limit * (1.0 + 1e-9)) ** 2 + 1e-18
 
 
 def _point_triangle(p: FloatArray, tri: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -380,7 +380,8 @@ def best_insertion_plane(
     """The insertion plane (height within ±0.6 mm of the default, roll within ±20°) with
     the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid, then
     Nelder-Mead from its best node, on every other axis point and each point's nearest
-    of its 16 nearest triangles (an upper bound, exact on almost every point: tests);
+    triangle of its two nearest patches of the surface (an upper bound, exact on almost
+    every point: tests);
     then the plan's exact 3D clearance in the plane found, on all points. ``start``: a
     plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one);
     ``stride``: the search reads every ``stride``-th axis point (0.1 mm apart at 1:1)."""
