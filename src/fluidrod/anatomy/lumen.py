@@ -860,9 +860,11 @@ class Lumen:
         who, first = _first_nearest(owner, dist)
         d, q, face, b = dist[first], foot[first], cand[first], bary[first]
         if pt.large.size:
+            from scipy.spatial.distance import cdist
+
             # the large triangles whose spheres reach within d of a point
             disk = self._face_disks[pt.large]
-            gap = np.linalg.norm(p[:, None, :] - disk[None, :, 0:3], axis=2) - disk[:, 6]
+            gap = cdist(p, disk[:, 0:3]) - disk[:, 6]
             who, which = np.nonzero(gap < d[:, None])
             if who.size:
                 dl, fl, bl = _point_face(p[who], *self._faces_of(pt.large[which]))
@@ -1180,23 +1182,28 @@ def _point_face(
         t_ac = d2 / (d2 - d6)
         t_bc = (d4 - d3) / ((d4 - d3) + (d5 - d6))
     bary = np.stack([u, v, w], axis=-1)
+    # each region's points overwritten, the most specific (vertices) last, so that it wins
     edge_bc = (va <= 0) & (d4 - d3 >= 0) & (d5 - d6 >= 0)
-    bary = np.where(edge_bc[..., None], np.stack([0 * t_bc, 1 - t_bc, t_bc], axis=-1), bary)
+    bary[edge_bc] = _on_edge(t_bc[edge_bc], 1, 2)
     edge_ac = (vb <= 0) & (d2 >= 0) & (d6 <= 0)
-    bary = np.where(edge_ac[..., None], np.stack([1 - t_ac, 0 * t_ac, t_ac], axis=-1), bary)
+    bary[edge_ac] = _on_edge(t_ac[edge_ac], 0, 2)
     edge_ab = (vc <= 0) & (d1 >= 0) & (d3 <= 0)
-    bary = np.where(edge_ab[..., None], np.stack([1 - t_ab, t_ab, 0 * t_ab], axis=-1), bary)
-    one = np.ones_like(d1)
-    zero = np.zeros_like(d1)
-    at_c = (d6 >= 0) & (d5 <= d6)
-    bary = np.where(at_c[..., None], np.stack([zero, zero, one], axis=-1), bary)
-    at_b = (d3 >= 0) & (d4 <= d3)
-    bary = np.where(at_b[..., None], np.stack([zero, one, zero], axis=-1), bary)
-    at_a = (d1 <= 0) & (d2 <= 0)
-    bary = np.where(at_a[..., None], np.stack([one, zero, zero], axis=-1), bary)
+    bary[edge_ab] = _on_edge(t_ab[edge_ab], 0, 1)
+    bary[(d6 >= 0) & (d5 <= d6)] = (0.0, 0.0, 1.0)
+    bary[(d3 >= 0) & (d4 <= d3)] = (0.0, 1.0, 0.0)
+    bary[(d1 <= 0) & (d2 <= 0)] = (1.0, 0.0, 0.0)
     foot = a + bary[..., 1:2] * ab + bary[..., 2:3] * ac
     dist = np.linalg.norm(p - foot, axis=-1)
     return dist, foot, bary
+
+
+def _on_edge(t: FloatArray, start: int, end: int) -> FloatArray:
+    """Barycentric coordinates (n, 3) of the points a fraction ``t`` (n,) along the edge
+    from corner ``start`` to corner ``end``."""
+    out = np.zeros((len(t), 3))
+    out[:, start] = 1.0 - t
+    out[:, end] = t
+    return out
 
 
 @dataclass(frozen=True)

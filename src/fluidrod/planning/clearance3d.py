@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -46,6 +46,7 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.intp]
 
 #: Largest spacing (mm, 1:1) of the points checked along a free part's axis.
 _AXIS_SPACING = 0.1
@@ -274,16 +275,21 @@ def _placed(design: Design, anatomy: Anatomy, plan: InsertionPlan) -> _Placed:
     return _Placed(tuple(steps), (tip[0] / scale, tip[1] / scale), direction, scale)
 
 
-def _step_clearances(
-    placed: _Placed,
-    lumen: Lumen,
-    pose: PlanarPose,
-    plane: InsertionPlane,
-    stride: int = 1,
-    exact: bool = True,
-) -> list[StepClearance3D | None]:
-    """Every step's 3D clearance, all steps' points in one query of the lumen (every
-    ``stride``-th point; ``exact=False``: upper bounds, for a search)."""
+class _Points(NamedTuple):
+    """A plan's placed steps' axis points stacked for one query of the lumen: the steps
+    kept (index, pressure, axis, radius, s), their axis points (n, 2) and radii (n,) at
+    1:1 (mm), each point's step (n,) and each step's first point."""
+
+    done: list[tuple[int, float, FloatArray, FloatArray, FloatArray]]
+    axis: FloatArray
+    radius: FloatArray
+    groups: IntArray
+    bounds: IntArray
+
+
+def _stacked(placed: _Placed, stride: int = 1) -> _Points | None:
+    """The placed steps' axis points (every ``stride``-th and each step's last) in one
+    stack (:class:`_Points`), or None where no step has a pressure."""
     done = []
     for item in placed.steps:
         if item is None:
@@ -294,13 +300,30 @@ def _step_clearances(
             axis, radius, s = axis[keep], radius[keep], s[keep]
         done.append((index, p, axis, radius, s))
     if not done:
+        return None
+    sizes = [len(d[4]) for d in done]
+    return _Points(
+        done,
+        np.vstack([d[2] for d in done]),
+        np.concatenate([d[3] for d in done]),
+        np.repeat(np.arange(len(done)), sizes),
+        np.r_[0, np.cumsum(sizes)],
+    )
+
+
+def _step_clearances(
+    placed: _Placed,
+    lumen: Lumen,
+    pose: PlanarPose,
+    plane: InsertionPlane,
+) -> list[StepClearance3D | None]:
+    """Every step's exact 3D clearance, all steps' points in one query of the lumen."""
+    points = _stacked(placed)
+    if points is None:
         return [None] * len(placed.steps)
-    axis = np.vstack([d[2] for d in done])
-    radius = np.concatenate([d[3] for d in done])
-    groups = np.repeat(np.arange(len(done)), [len(d[4]) for d in done])
-    centre = place_in_plane(axis, pose, placed.tip, placed.direction, plane)
-    tube = lumen.smallest_clearance(centre, radius, groups, exact=exact)
-    bounds = np.r_[0, np.cumsum([len(d[4]) for d in done])]
+    done, bounds = points.done, points.bounds
+    centre = place_in_plane(points.axis, pose, placed.tip, placed.direction, plane)
+    tube = lumen.smallest_clearance(centre, points.radius, points.groups)
     results = {}
     for g, (index, p, _, rad, s) in enumerate(done):
         lo, hi = bounds[g], bounds[g + 1]
@@ -390,17 +413,19 @@ def best_insertion_plane(
     lumen, pose = lumen_of(anatomy)
     placed = _placed(design, anatomy, plan)
     default = _plane_at_tip(lumen, pose, placed)
-    if all(item is None for item in placed.steps):
+    points = _stacked(placed, stride)
+    if points is None:  # (no step has a pressure)
         steps = _step_clearances(placed, lumen, pose, default)
         return PlanClearance3D(
             default, plan.required_clearance, placed.scale, tuple(steps), default
         )
 
     def smallest(params: FloatArray) -> float:
+        # less the steps' smallest upper bound (mm, at the plan's scale)
         plane = InsertionPlane(default.height + params[0], math.radians(params[1]))
-        steps = _step_clearances(placed, lumen, pose, plane, stride=stride, exact=False)
-        done = [c for c in steps if c is not None]
-        return -min(c.clearance for c in done)
+        centre = place_in_plane(points.axis, pose, placed.tip, placed.direction, plane)
+        tube = lumen.smallest_clearance(centre, points.radius, points.groups, exact=False)
+        return -float(np.min(tube.clearance)) * placed.scale
 
     if start is not None:
         first = np.array([start.height - default.height, math.degrees(start.roll)])
