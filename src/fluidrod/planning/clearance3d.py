@@ -53,6 +53,9 @@ _AXIS_SPACING = 0.1
 #: The insertion plane's search: heights (mm, 1:1) about the default and rolls (deg).
 _HEIGHT_SPAN = 0.6
 _ROLL_SPAN_DEG = 20.0
+#: The plane search's grid ranks its nodes on every eighth axis point (0.8 mm apart at
+#: 1:1), a quarter of the search's points: on the mean model it leads to the same planes.
+_GRID_STRIDE = 8
 
 
 @dataclass(frozen=True, repr=False)
@@ -401,10 +404,10 @@ def best_insertion_plane(
     stride: int = 2,
 ) -> PlanClearance3D:
     """The insertion plane (height within ±0.6 mm of the default, roll within ±20°) with
-    the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid, then
-    Nelder-Mead from its best node, on every other axis point and each point's nearest
-    triangle of its two nearest patches of the surface (an upper bound, exact on almost
-    every point: tests);
+    the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid (on every
+    eighth axis point), then Nelder-Mead from its best node on every other axis point,
+    each point's distance to the nearest triangle of its two nearest patches of the
+    surface (an upper bound, exact on almost every point: tests);
     then the plan's exact 3D clearance in the plane found, on all points. ``start``: a
     plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one);
     ``stride``: the search reads every ``stride``-th axis point (0.1 mm apart at 1:1)."""
@@ -420,7 +423,7 @@ def best_insertion_plane(
             default, plan.required_clearance, placed.scale, tuple(steps), default
         )
 
-    def smallest(params: FloatArray) -> float:
+    def smallest(params: FloatArray, points: _Points = points) -> float:
         # less the steps' smallest upper bound (mm, at the plan's scale)
         plane = InsertionPlane(default.height + params[0], math.radians(params[1]))
         centre = place_in_plane(points.axis, pose, placed.tip, placed.direction, plane)
@@ -430,9 +433,10 @@ def best_insertion_plane(
     if start is not None:
         first = np.array([start.height - default.height, math.degrees(start.roll)])
     else:
+        coarse = _stacked(placed, max(stride, _GRID_STRIDE)) or points  # (never None here)
         heights = np.linspace(-_HEIGHT_SPAN, _HEIGHT_SPAN, 9)
         rolls = np.linspace(-_ROLL_SPAN_DEG, _ROLL_SPAN_DEG, 9)
-        values = np.array([[smallest(np.array([h, r])) for r in rolls] for h in heights])
+        values = np.array([[smallest(np.array([h, r]), coarse) for r in rolls] for h in heights])
         i, j = np.unravel_index(int(np.argmin(values)), values.shape)
         first = np.array([heights[i], rolls[j]])
     res = minimize(
