@@ -123,7 +123,7 @@ def design_in_lumen(
                 return -math.inf
             # (the plane searched from the planar design's, a nearby carrier's best one, on
             # every eighth axis point, 0.8 mm apart at 1:1: the mean model's designs come
-            # out within 0.0001 mm of J searched on every other one, in 60 % of the time)
+            # out within 0.0002 mm of J searched on every other one, in 60 % of the time)
             check = best_insertion_plane(
                 result.design, anatomy, result.plan, start=planar_check.plane, stride=8
             )

@@ -405,8 +405,9 @@ def best_insertion_plane(
 ) -> PlanClearance3D:
     """The insertion plane (height within ±0.6 mm of the default, roll within ±20°) with
     the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid (on every
-    eighth axis point), then Nelder-Mead from its best node on every other axis point,
-    each point's distance to the nearest triangle of its two nearest patches of the
+    eighth axis point), then Nelder-Mead from its best node (to 0.005 mm in the height
+    and in the arc the roll moves the axis point farthest from the trajectory, 1:1) on
+    every other axis point, each point's distance to the nearest triangle of its two nearest patches of the
     surface (an upper bound, exact on almost every point: tests);
     then the plan's exact 3D clearance in the plane found, on all points. ``start``: a
     plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one);
@@ -423,22 +424,32 @@ def best_insertion_plane(
             default, plan.required_clearance, placed.scale, tuple(steps), default
         )
 
+    # the search's coordinates, both mm at 1:1: the height about the default and the
+    # roll as the arc it moves the axis point farthest from the trajectory (its
+    # tolerance then the height's)
+    tip, u = np.asarray(placed.tip), (math.cos(placed.direction), math.sin(placed.direction))
+    lever = max(float(np.max(np.abs((points.axis - tip) @ (-u[1], u[0])))), 1e-3)
+
+    def plane_at(params: FloatArray) -> InsertionPlane:
+        return InsertionPlane(default.height + float(params[0]), float(params[1]) / lever)
+
     def smallest(params: FloatArray, points: _Points = points) -> float:
         # less the steps' smallest upper bound (mm, at the plan's scale)
-        plane = InsertionPlane(default.height + params[0], math.radians(params[1]))
-        centre = place_in_plane(points.axis, pose, placed.tip, placed.direction, plane)
+        centre = place_in_plane(points.axis, pose, placed.tip, placed.direction, plane_at(params))
         tube = lumen.smallest_clearance(centre, points.radius, points.groups, exact=False)
         return -float(np.min(tube.clearance)) * placed.scale
 
+    span = np.array([_HEIGHT_SPAN, lever * math.radians(_ROLL_SPAN_DEG)])
     if start is not None:
-        first = np.array([start.height - default.height, math.degrees(start.roll)])
+        first = np.array([start.height - default.height, lever * start.roll])
     else:
         coarse = _stacked(placed, max(stride, _GRID_STRIDE)) or points  # (never None here)
-        heights = np.linspace(-_HEIGHT_SPAN, _HEIGHT_SPAN, 9)
-        rolls = np.linspace(-_ROLL_SPAN_DEG, _ROLL_SPAN_DEG, 9)
-        values = np.array([[smallest(np.array([h, r]), coarse) for r in rolls] for h in heights])
+        nodes = np.linspace(-span, span, 9)
+        values = np.array(
+            [[smallest(np.array([h, r]), coarse) for r in nodes[:, 1]] for h in nodes[:, 0]]
+        )
         i, j = np.unravel_index(int(np.argmin(values)), values.shape)
-        first = np.array([heights[i], rolls[j]])
+        first = nodes[[i, j], [0, 1]]
     res = minimize(
         smallest,
         first,
@@ -446,12 +457,10 @@ def best_insertion_plane(
         options={
             "xatol": 0.005,
             "fatol": 1e-4,
-            "initial_simplex": [first, first + [0.075, 0], first + [0, 2.5]],
+            "initial_simplex": [first, first + [0.075, 0], first + [0, span[1] / 8]],
         },
     )
-    h = float(np.clip(res.x[0], -_HEIGHT_SPAN, _HEIGHT_SPAN))
-    r = float(np.clip(res.x[1], -_ROLL_SPAN_DEG, _ROLL_SPAN_DEG))
-    plane = InsertionPlane(default.height + h, math.radians(r))
+    plane = plane_at(np.clip(res.x, -span, span))
     return _result(placed, lumen, pose, plane, plan, default)
 
 
