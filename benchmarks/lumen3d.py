@@ -14,7 +14,9 @@ once, before the timed 3D checks, as a command builds them once):
   the floor/roof contact of all ten steps with their bounds (``plan_out_of_plane_contact``,
   in a plane 0.25 mm above the default so that every step touches);
 - a 3D design: the planar design plus the insertion plane's search (``design_carrier`` +
-  ``best_insertion_plane``).
+  ``best_insertion_plane``), and the offset and the plane chosen together for the
+  largest smallest 3D margin (``design_in_lumen``, what ``fluidrod design`` runs for an
+  anatomy with a lumen).
 
 The results' numbers (3D clearances of the designs in the default and the chosen plane)
 are printed with the times: they are the worked example of docs/model3d.md.
@@ -103,10 +105,16 @@ def main(argv: list[str] | None = None) -> int:
         )
         t_best, best = timed(lambda res=res: best_insertion_plane(res.design, anat, res.plan), 3)
         t_design, _ = timed(partial(design_3d, anat, kind), 3)
+        t_joint, joint = timed(partial(fr.design_in_lumen, anat, kind=kind, scale=1.0), 3)
         rows += [
             (f"3D clearance of the 10-step plan ({kind}, 1:1)", t_plan, "target 20 ms"),
             (f"insertion plane search ({kind})", t_best, ""),
             (f"3D design ({kind}): planar design + plane", t_design, "target 2 s"),
+            (
+                f"3D design ({kind}): offset and plane together (design_in_lumen)",
+                t_joint,
+                f"target 2 s; {len(joint.evaluations)} offsets",
+            ),
         ]
         results[kind] = {
             "offset_mm": res.offset,
@@ -127,6 +135,7 @@ def main(argv: list[str] | None = None) -> int:
             "binding_best": None
             if best.binding is None
             else [best.binding.step, best.binding.binding, float(np.degrees(best.binding.depth))],
+            "joint_design": joint.to_dict(),
             "tip_depth_at_full_insertion_deg": float(
                 np.degrees(anat.lumen.point_depth(check.steps[-1].centreline_ccs[-1:])[0])
             ),
