@@ -423,7 +423,9 @@ def test_parse_angle():
 @pytest.fixture(scope="module")
 def imported(tmp_path_factory):
     out = tmp_path_factory.mktemp("mean3d")
-    assert main(["cochlea", "import", str(MEAN), "--out", str(out / "mean.toml"), "--json"]) == 0
+    # (--frame scanner: the file in the scanner's frame, the CCS found, as by default)
+    args = ["cochlea", "import", str(MEAN), "--frame", "scanner", "--out", str(out / "mean.toml")]
+    assert main([*args, "--json"]) == 0
     return out
 
 
@@ -456,7 +458,9 @@ def test_cli_import_and_3d_insert(imported, capsys):
     assert step["clearance_3d_mm"] >= out["clearance_3d_mm"]
     # the exported carrier lies in the lumen, in the source's frame: its surface's
     # smallest signed distance is the step's 3D clearance (to the mesh's chords)
-    lumen = load_anatomy_file(folder / "mean.toml").lumen
+    anatomy = load_anatomy_file(folder / "mean.toml")
+    assert anatomy.extra["lumen_source"]["frame"]["mode"] == "found"
+    lumen = anatomy.lumen
     v, _, _ = read_surface(folder / "stl" / "step-10.stl")
     d, _, _ = lumen.signed_distance(lumen.frame.to_ccs(v))
     assert d.min() == pytest.approx(step["clearance_3d_mm"], abs=0.01)

@@ -152,8 +152,9 @@ def import_cochlea(
     depth: float | None = None,
 ) -> Anatomy:
     """A 3D anatomy from a segmented surface file: read (:func:`read_surface`), checked,
-    placed in the CCS (found, or ``frame="ccs"``: the file's own axes, its z the
-    modiolar axis through its origin), and its planar walls taken from the lumen
+    placed in the CCS (found: ``frame="found"`` or ``"scanner"``, the file in the
+    scanner's frame; or ``frame="ccs"``: the file's own axes, its z the modiolar axis
+    through its origin), and its planar walls taken from the lumen
     (:func:`fluidrod.anatomy.lumen_anatomy.anatomy_from_lumen`; ``tolerance`` mm,
     ``depth`` rad). The source's name, SHA-256, unit and frame are recorded."""
     from fluidrod.anatomy.lumen import lumen_from_surface
@@ -163,8 +164,9 @@ def import_cochlea(
     p = Path(path)
     vertices, faces, mm = read_surface(p, units)
     what = p.name
-    if frame not in ("found", "ccs"):
-        raise InputError(f"--frame: {frame!r}; expected 'found' or 'ccs'")
+    if frame not in ("found", "scanner", "ccs"):
+        raise InputError(f"--frame: {frame!r}; expected 'found' (or 'scanner') or 'ccs'")
+    frame = "found" if frame == "scanner" else frame
     given = CochlearFrame(np.eye(3), np.zeros(3), mm) if frame == "ccs" else None
     try:
         lumen = lumen_from_surface(vertices, faces, mm_per_unit=mm, frame=given, what=what)

@@ -56,10 +56,11 @@ def add_args(sub: argparse._SubParsersAction) -> None:
     q.add_argument("surface", help="closed triangulated surface of the scala tympani")
     q.add_argument(
         "--frame",
-        choices=["found", "ccs"],
+        choices=["found", "scanner", "ccs"],
         default="found",
-        help="found: find the modiolar axis (default); ccs: the file is in the cochlear "
-        "coordinate system (z the modiolar axis through the origin)",
+        help="found (or scanner): the file is in the scanner's frame, find the modiolar "
+        "axis (default); ccs: the file is in the cochlear coordinate system (z the "
+        "modiolar axis through the origin)",
     )
     q.add_argument("--units", choices=["mm", "m", "um"], help="the file's length unit (default mm)")
     q.add_argument("--tolerance", default="0.1mm", help="the planar inner wall's fit tolerance")
@@ -258,7 +259,7 @@ def run_import(args: argparse.Namespace) -> int:
         f"{summary['depth_deg']:.0f}° deep ({summary['depth_deg'] / 360:.2f} turns, "
         f"{summary['winding']} seen from the apex)"
     )
-    if args.frame == "found":
+    if args.frame != "ccs":
         print(
             f"modiolar axis found: {frame['axis_tilt_from_source_z_deg']:.2f}° from the file's z, "
             "through (" + ", ".join(f"{v:.3f}" for v in frame["origin_in_source_mm"]) + ") mm"
