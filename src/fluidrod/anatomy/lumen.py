@@ -1068,7 +1068,7 @@ class _Patches(NamedTuple):
     of the patches' centres (P, 3), the triangles in patch order and each patch's first
     one (P + 1,), each patch's reach from its centre (the sphere that holds it), and the
     flat cylinder that holds it: the unit normal of its plane, its half height and its
-    radius in the plane."""
+    radius in the plane; and the large triangles, in no patch (each query checks them)."""
 
     tree: cKDTree
     faces: IntArray
@@ -1078,7 +1078,6 @@ class _Patches(NamedTuple):
     normal: FloatArray
     half_height: FloatArray
     radius: FloatArray
-
     large: IntArray
 
     @property
