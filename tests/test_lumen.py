@@ -28,7 +28,9 @@ from fluidrod.anatomy.wallfit import anatomy_from_points
 from fluidrod.apps.cli import main
 from fluidrod.errors import AnatomyError
 from fluidrod.io.anatomy_file import load_anatomy_file, save_anatomy
-from fluidrod.io.lumen_file import import_cochlea, read_surface
+from fluidrod.io.export import export_plan_3d
+from fluidrod.io.lumen_file import coordinate_space, import_cochlea, read_surface
+from fluidrod.io.point_lists import read_point_list
 from fluidrod.numerics.curves import crossings, first_crossing
 from fluidrod.planning.clearance3d import plan_clearance_3d
 from fluidrod.units import parse_angle
@@ -400,6 +402,48 @@ def test_a_low_roof_binds_and_the_plane_search_centres_the_carrier(escude_extrud
     assert best.clearance == pytest.approx(0.075, abs=0.01)
 
 
+def test_coordinate_space_is_read_from_a_mesh_files_header(tmp_path):
+    """3D Slicer's SPACE= tag in a binary STL's header, an ASCII STL's first line and a
+    PLY's comment; none where the file names none."""
+    files = {
+        "binary.stl": b"3D Slicer output. SPACE=RAS".ljust(80, b" ") + bytes(4),
+        "ascii.stl": b"solid 3D Slicer output. SPACE=LPS\nendsolid\n",
+        "mesh.ply": b"ply\nformat ascii 1.0\ncomment SPACE=RAS\nend_header\n",
+        "plain.stl": bytes(84),
+    }
+    for name, data in files.items():
+        (tmp_path / name).write_bytes(data)
+    assert [coordinate_space(tmp_path / n) for n in files] == ["RAS", "LPS", "RAS", None]
+
+
+def test_a_ras_segmentation_exports_ras_files(tmp_path, escude_extruded, escude_design):
+    """A surface whose header says SPACE=RAS: the import records it, and the exported
+    carrier and centre line name it, in the source's frame (the curve read back and
+    taken to the CCS is the step's centre line)."""
+    anat0, _ = escude_extruded
+    lumen = anat0.lumen
+    import trimesh
+
+    mesh = trimesh.Trimesh(lumen.frame.from_ccs(lumen.vertices), lumen.faces, process=False)
+    stl = bytes(mesh.export(file_type="stl"))
+    source = tmp_path / "ras.stl"
+    source.write_bytes(b"segmentation SPACE=RAS".ljust(80, b" ") + stl[80:])
+    anat = import_cochlea(source)
+    assert anat.extra["lumen_source"]["source"]["coordinate_space"] == "RAS"
+    design = escude_design.design
+    plan = fr.plan_insertion(design, anat, rule="centred")
+    check = plan_clearance_3d(design, anat, plan)
+    manifest = export_plan_3d(check, anat, tmp_path / "out")
+    last = max(st.step for st in check.steps if st is not None)
+    assert f"step-{last:02d}.mrk.json" in manifest["files"]
+    assert b"SPACE=RAS" in (tmp_path / "out" / f"step-{last:02d}.stl").read_bytes()[:80]
+    path = tmp_path / "out" / f"step-{last:02d}.mrk.json"
+    assert json.loads(path.read_text())["markups"][0]["coordinateSystem"] == "RAS"
+    step = check.steps[last - 1]
+    back = anat.lumen.frame.to_ccs(read_point_list(path))
+    assert np.allclose(back, step.centreline_ccs, atol=1e-9)
+
+
 def test_place_in_plane_is_rigid():
     pose = PlanarPose(0.7, (1.0, -2.0), True)
     rng = np.random.default_rng(3)
@@ -465,7 +509,15 @@ def test_cli_import_and_3d_insert(imported, capsys):
     d, _, _ = lumen.signed_distance(lumen.frame.to_ccs(v))
     assert d.min() == pytest.approx(step["clearance_3d_mm"], abs=0.01)
     manifest = json.loads((folder / "stl" / "manifest.json").read_text())
-    assert "step-10.stl" in manifest["files"]
+    assert "step-10.stl" in manifest["files"] and "step-10.mrk.json" in manifest["files"]
+    # the centre line as a 3D Slicer curve, in the source's frame: read back, it is the
+    # step's centre line; the mean model's STL names no coordinate system, so the curve
+    # says LPS (as 3D Slicer takes such a mesh) and the STL's header names none
+    curve = json.loads((folder / "stl" / "step-10.mrk.json").read_text())["markups"][0]
+    assert curve["type"] == "Curve" and curve["coordinateSystem"] == "LPS"
+    points = lumen.frame.to_ccs(read_point_list(folder / "stl" / "step-10.mrk.json"))
+    assert np.allclose(points, step["centreline_ccs_mm"], atol=1e-9)
+    assert b"SPACE=" not in (folder / "stl" / "step-10.stl").read_bytes()[:80]
 
 
 def test_cli_planar_insert_has_null_3d_keys(capsys):

@@ -649,15 +649,29 @@ def export(
     return {**written, "files": files}
 
 
+#: The schema 3D Slicer's markups files name.
+_MARKUPS_SCHEMA = (
+    "https://raw.githubusercontent.com/slicer/slicer/master/Modules/Loadable/Markups/"
+    "Resources/Schema/markups-schema-v1.0.3.json#"
+)
+
+
 def export_plan_3d(check: PlanClearance3D, anatomy: Anatomy, out: str | Path) -> dict:
-    """Each step's free part as a closed STL tube (``step-NN.stl``) at 1:1 in the frame
-    and unit of the lumen's source file, so that it overlays the segmentation (e.g. in
-    3D Slicer), with a ``manifest.json``; returns the manifest."""
+    """Each step's free part as a closed STL tube (``step-NN.stl``) and its centre line as
+    a 3D Slicer markups curve (``step-NN.mrk.json``), at 1:1 in the frame and unit of the
+    lumen's source file, so that they overlay the segmentation (e.g. in 3D Slicer), with
+    a ``manifest.json``; returns the manifest. Both name the source's coordinate system
+    (3D Slicer's ``SPACE=`` tag in the STL's header; the curve's ``coordinateSystem``)
+    where it named one, else the STL names none and the curve says LPS, as Slicer then
+    takes both."""
     lumen = anatomy.lumen
     if lumen is None:
         raise InputError(f"anatomy {anatomy.name!r} has no 3D lumen")
     folder = ensure_folder(out)
     normal = check.plane_normal
+    source = anatomy.extra.get("lumen_source", {}).get("source") or {}
+    space = source.get("coordinate_space")
+    units = str(source.get("units", "mm"))
     files = {}
     for st in check.steps:
         if st is None:
@@ -677,16 +691,40 @@ def export_plan_3d(check: PlanClearance3D, anatomy: Anatomy, out: str | Path) ->
         )
         mesh = _loft(rings)
         mesh.vertices = lumen.frame.from_ccs(np.asarray(mesh.vertices))
+        what = f"step {st.step}: the free part at {10 * st.pressure:.3f} bar, 1:1"
         name = f"step-{st.step:02d}.stl"
-        _export_mesh(mesh, "stl", folder / name)
-        files[name] = (
-            f"step {st.step}: the free part at {10 * st.pressure:.3f} bar, 1:1, in the "
-            "source file's frame and unit"
-        )
+        header = f"fluidrod {what}" + ("" if space is None else f" SPACE={space}")
+        stl = bytes(mesh.export(file_type="stl"))
+        atomic_write(folder / name, header.encode("ascii")[:80].ljust(80, b" ") + stl[80:])
+        files[name] = f"{what}, in the source file's frame and unit"
+        name = f"step-{st.step:02d}.mrk.json"
+        points = lumen.frame.from_ccs(centre)
+        s_mm = st.s / check.scale
+        curve = {
+            "@schema": _MARKUPS_SCHEMA,
+            "markups": [
+                {
+                    "type": "Curve",
+                    "name": f"fluidrod step {st.step}",
+                    "coordinateSystem": space or "LPS",
+                    "coordinateUnits": units,
+                    "controlPoints": [
+                        {
+                            "id": str(i + 1),
+                            "label": f"s = {s_mm[i]:.2f} mm",
+                            "position": [float(v) for v in points[i]],
+                        }
+                        for i in range(len(points))
+                    ],
+                }
+            ],
+        }
+        atomic_write_text(folder / name, json.dumps(curve, indent=1) + "\n")
+        files[name] = f"{what}: its centre line (s from the stylet tip), a 3D Slicer curve"
     extra = {
         "plane": check.plane.to_dict(),
         "frame": lumen.frame.to_dict(),
-        "source": anatomy.extra.get("lumen_source", {}).get("source"),
+        "source": source or None,
     }
     write_manifest(folder, files, extra=extra)
     return {"files": files, **extra}

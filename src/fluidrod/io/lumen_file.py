@@ -8,6 +8,11 @@ wrong). The unit is stated (``mm``, ``m``, ``um``) or taken as mm; a surface who
 is not that of a human scala tympani in the unit given (5-20 mm across) is refused with
 the unit it looks like.
 
+A mesh file's coordinate system, where its header or comments name it as 3D Slicer
+writes it (``SPACE=LPS`` or ``SPACE=RAS``; Slicer assumes LPS where a mesh names none),
+is recorded (:func:`coordinate_space`) so that what is written back in the source's
+frame names the same one.
+
 The lumen's sidecar (:func:`save_lumen`, :func:`load_lumen`): a NumPy ``.npz`` beside the
 anatomy file with the surface in the CCS (``vertices_mm`` (N, 3), ``faces`` (M, 3)) and
 the frame (``rotation`` (3, 3), ``origin_mm`` (3,), ``mm_per_unit``), so that results
@@ -19,6 +24,7 @@ from __future__ import annotations
 
 import io
 import math
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -32,6 +38,7 @@ from fluidrod.io.outputs import atomic_write
 __all__ = [
     "SURFACE_SUFFIXES",
     "UNITS_MM",
+    "coordinate_space",
     "import_cochlea",
     "load_lumen",
     "read_surface",
@@ -46,6 +53,20 @@ STEP_SUFFIXES = (".step", ".stp")
 UNITS_MM = {"mm": 1.0, "m": 1000.0, "um": 1e-3, "µm": 1e-3}
 #: The size (largest extent, mm) of a human scala tympani that a surface must have.
 _SIZE_MM = (4.0, 25.0)
+
+
+#: 3D Slicer's tag of a mesh file's coordinate system (in an STL's header or first line,
+#: a PLY's or an OBJ's comments).
+_SPACE_TAG = re.compile(rb"SPACE=(RAS|LPS)\b")
+
+
+def coordinate_space(path: str | Path) -> str | None:
+    """The coordinate system (``"LPS"`` or ``"RAS"``) that a mesh file's header names as
+    3D Slicer writes it (``SPACE=LPS``), in its first 4 kB; None where it names none."""
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    match = _SPACE_TAG.search(head)
+    return None if match is None else match.group(1).decode("ascii")
 
 
 def read_surface(
@@ -156,7 +177,8 @@ def import_cochlea(
     scanner's frame; or ``frame="ccs"``: the file's own axes, its z the modiolar axis
     through its origin), and its planar walls taken from the lumen
     (:func:`fluidrod.anatomy.lumen_anatomy.anatomy_from_lumen`; ``tolerance`` mm,
-    ``depth`` rad). The source's name, SHA-256, unit and frame are recorded."""
+    ``depth`` rad). The source's name, SHA-256, unit, coordinate system (where its header
+    names one: :func:`coordinate_space`) and frame are recorded."""
     from fluidrod.anatomy.lumen import lumen_from_surface
     from fluidrod.anatomy.lumen_anatomy import anatomy_from_lumen
     from fluidrod.io.anatomy_file import file_sha256
@@ -183,6 +205,9 @@ def import_cochlea(
         "sha256": file_sha256(p),
         "units": next((u for u, f in UNITS_MM.items() if f == mm), f"{mm:g} mm"),
     }
+    space = None if p.suffix.lower() in STEP_SUFFIXES else coordinate_space(p)
+    if space is not None:
+        source["coordinate_space"] = space
     anat = anatomy_from_lumen(
         lumen,
         name=name or p.stem,
