@@ -19,6 +19,7 @@ from fluidrod.anatomy.lumen import (
     Lumen,
     PlanarPose,
     _point_triangle,
+    _runs,
     _within_disks,
     check_surface,
     find_frame,
@@ -115,6 +116,28 @@ def test_a_triangles_disk_is_never_farther_than_the_triangle(xs):
     normal /= np.linalg.norm(normal)
     reach = np.linalg.norm(tri[0] - centre, axis=1).max()
     assert _within_disks((p - centre)[None], normal[None], 0.0, np.array([reach]), true[0])[0]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 50), st.integers(0, 5)), max_size=12))
+def test_runs_are_the_concatenated_ranges(runs):
+    start = np.array([a for a, _ in runs], dtype=np.intp)
+    size = np.array([n for _, n in runs], dtype=np.intp)
+    expected = [i for a, n in runs for i in range(a, a + n)]
+    assert _runs(start, size).tolist() == expected
+
+
+def test_sections_cut_at_once_are_the_sections_one_by_one(mean_lumen):
+    """The batched cut of many depths gives each depth's section as cut alone, and a
+    depth outside the lumen is refused."""
+    theta = np.linspace(0.1, mean_lumen.depth_range[1] - 0.1, 7)
+    together = mean_lumen.sections(theta)
+    for th, sec in zip(theta, together, strict=True):
+        alone = mean_lumen.section(float(th))
+        assert np.array_equal(alone.segments, sec.segments) and sec.theta == th
+        assert sec.area > 0.1
+    with pytest.raises(AnatomyError, match="the lumen reaches"):
+        mean_lumen.sections([0.5, mean_lumen.depth_range[1] + 0.1])
 
 
 def test_every_patch_lies_in_its_sphere_and_its_cylinder(mean_lumen):

@@ -69,6 +69,8 @@ MAX_TRIANGLES = 4_000_000
 _SECTIONS_PER_DEGREE = 1.0
 #: Patches whose triangles give each point of a signed-distance query its first guess.
 _NEAREST_PATCHES = 2
+#: The bins of depth (rad) that index the faces for the sections' cuts: one degree.
+_DEPTH_BIN = math.radians(1.0)
 
 
 # --------------------------------------------------------------------------- checks
@@ -554,48 +556,66 @@ class Lumen:
         return float(np.arctan2(p[:, 1], p[:, 0]).mean())
 
     @cached_property
-    def _face_depth_range(self) -> tuple[FloatArray, FloatArray, IntArray]:
+    def _faces_by_depth(self) -> tuple[FloatArray, FloatArray, IntArray, IntArray, IntArray]:
+        """The faces' depth intervals (rad), their ranks by the intervals' lower ends and,
+        per bin of :data:`_DEPTH_BIN` of depth, the faces whose intervals reach into it
+        (CSR: each bin's first entry, the entries' faces). A face near the modiolar axis
+        spans tens of degrees; the bins keep a cut's candidates to its neighbourhood."""
         d = self.depth[self.faces]
         lo, hi = d.min(axis=1), d.max(axis=1)
-        order = np.argsort(lo, kind="stable")
-        return lo[order], hi[order], order
+        first = np.floor(lo / _DEPTH_BIN).astype(np.intp)
+        count = np.floor(hi / _DEPTH_BIN).astype(np.intp) - first + 1
+        bins = _runs(first, count)
+        face = np.repeat(np.arange(len(lo)), count)
+        order = np.argsort(bins, kind="stable")
+        starts = np.searchsorted(bins[order], np.arange(int(bins.max()) + 2))
+        rank = np.empty(len(lo), dtype=np.intp)
+        rank[np.argsort(lo, kind="stable")] = np.arange(len(lo))
+        return lo, hi, rank, starts, face[order]
 
-    def _cut(self, theta: float) -> FloatArray:
-        """The segments (K, 2, 3) where the half-plane at depth ``theta`` cuts the surface,
-        oriented by the faces' normals (mm, CCS)."""
-        lo, hi, order = self._face_depth_range
-        span = float((hi - lo).max())
-        start = int(np.searchsorted(lo, theta - span, side="left"))
-        stop = int(np.searchsorted(lo, theta, side="right"))
-        cand = order[start:stop][hi[start:stop] >= theta]
+    def _cuts(self, theta: FloatArray) -> tuple[FloatArray, IntArray]:
+        """The segments (K, 2, 3) where the half-planes at depths ``theta`` (n,) (rad) cut
+        the surface, oriented by the faces' normals (mm, CCS), and each segment's half-plane
+        (K,): all at once, in the order of ``theta`` and within each in that of the faces'
+        lower depths."""
+        lo, hi, rank, starts, entries = self._faces_by_depth
+        t = np.asarray(theta, dtype=float)
+        b = np.clip((t // _DEPTH_BIN).astype(np.intp), 0, len(starts) - 2)
+        size = starts[b + 1] - starts[b]
+        which = np.repeat(np.arange(len(t)), size)
+        cand = entries[_runs(starts[b], size)]
+        keep = (lo[cand] <= t[which]) & (hi[cand] >= t[which])
+        which, cand = which[keep], cand[keep]
+        order = np.lexsort((rank[cand], which))
+        which, cand = which[order], cand[order]
         tri = self.vertices[self.faces[cand]]  # (K, 3, 3)
-        a = float(self.alpha(theta))
-        normal = np.array([-math.sin(a), math.cos(a), 0.0])
-        dist = tri @ normal  # (K, 3)
+        a = self.alpha(t)[which]
+        normal = np.column_stack([-np.sin(a), np.cos(a), np.zeros_like(a)])
+        dist = np.einsum("kij,kj->ki", tri, normal)  # (K, 3)
         above = dist > 0
         # the two edges whose ends lie on opposite sides
         pts = np.zeros((len(cand), 2, 3))
         count = np.zeros(len(cand), dtype=np.intp)
         for i, j in ((0, 1), (1, 2), (2, 0)):
             cross = above[:, i] != above[:, j]
-            t = dist[cross, i] / (dist[cross, i] - dist[cross, j])
-            pt = tri[cross, i] + t[:, None] * (tri[cross, j] - tri[cross, i])
+            t_edge = dist[cross, i] / (dist[cross, i] - dist[cross, j])
+            pt = tri[cross, i] + t_edge[:, None] * (tri[cross, j] - tri[cross, i])
             rows = np.flatnonzero(cross)
             pts[rows, count[rows]] = pt
             count[rows] += 1
         ok = count == 2
-        pts, tri = pts[ok], tri[ok]
+        pts, tri, normal, which = pts[ok], tri[ok], normal[ok], which[ok]
         # orient each segment along the face normal x plane normal
         n_face = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         direction = np.cross(n_face, normal)
         flip = np.einsum("ij,ij->i", pts[:, 1] - pts[:, 0], direction) < 0
         pts[flip] = pts[flip, ::-1]
-        return pts
+        return pts, which
 
     def section_ring(self, theta: float) -> FloatArray:
         """The section at depth ``theta`` (rad) as points (n, 3) mm in the CCS, in order
         round its middle (for drawing)."""
-        p = self._cut(float(theta))[:, 0, :]
+        p = self._cuts(np.array([float(theta)]))[0][:, 0, :]
         a = float(self.alpha(theta))
         r = p[:, 0] * math.cos(a) + p[:, 1] * math.sin(a)
         order = np.argsort(np.arctan2(p[:, 2] - p[:, 2].mean(), r - r.mean()))
@@ -618,28 +638,34 @@ class Lumen:
 
     def section(self, theta: float) -> Section:
         """The cross-section at depth ``theta`` (rad): segments in (r, z), mm."""
+        return self.sections([theta])[0]
+
+    def sections(self, theta: ArrayLike) -> list[Section]:
+        """The cross-sections at depths ``theta`` (rad), cut all at once (:meth:`section`)."""
+        t = np.atleast_1d(np.asarray(theta, dtype=float))
         lo, hi = self.depth_range
-        if not lo <= theta <= hi:
+        outside = np.flatnonzero(~((t >= lo) & (t <= hi)))
+        if outside.size:
             raise AnatomyError(
-                f"theta: {math.degrees(theta):.4g}°; the lumen reaches {math.degrees(hi):.4g}°"
+                f"theta: {math.degrees(t[outside[0]]):.4g}°; the lumen reaches "
+                f"{math.degrees(hi):.4g}°"
             )
-        seg = self._cut(float(theta))
-        a = float(self.alpha(theta))
-        r = seg[..., 0] * math.cos(a) + seg[..., 1] * math.sin(a)
+        seg, which = self._cuts(t)
+        a = self.alpha(t)[which]
+        r = seg[..., 0] * np.cos(a)[:, None] + seg[..., 1] * np.sin(a)[:, None]
         rz = np.stack([r, seg[..., 2]], axis=-1)
         if self.winding < 0:  # keep the (r, z) polygons counter-clockwise
             rz = rz[:, ::-1]
-        return Section(float(theta), rz)
+        bounds = np.searchsorted(which, np.arange(len(t) + 1))
+        return [Section(float(th), rz[bounds[k] : bounds[k + 1]]) for k, th in enumerate(t)]
 
     def centre_line(self, theta: ArrayLike) -> FloatArray:
         """The centroids of the sections at depths ``theta`` (rad), (n, 3) mm in the CCS."""
         t = np.atleast_1d(np.asarray(theta, dtype=float))
-        out = np.empty((len(t), 3))
-        for k, th in enumerate(t):
-            rc, zc = self.section(float(th)).centroid
-            a = float(self.alpha(th))
-            out[k] = (rc * math.cos(a), rc * math.sin(a), zc)
-        return out
+        centroid = np.array([sec.centroid for sec in self.sections(t)]).reshape(-1, 2)
+        a = self.alpha(t)
+        r = centroid[:, 0]
+        return np.column_stack([r * np.cos(a), r * np.sin(a), centroid[:, 1]])
 
     @cached_property
     def profile(self) -> dict[str, FloatArray]:
@@ -650,8 +676,7 @@ class Lumen:
         (``floor_z_mm``, ``roof_z_mm``)."""
         theta = self.theta_grid()
         rows = np.empty((len(theta), 9))
-        for k, th in enumerate(theta):
-            sec = self.section(float(th))
+        for k, sec in enumerate(self.sections(theta)):
             rc, zc = sec.centroid
             walls = sec.walls_at_height(zc)
             mod, lat = walls if walls is not None else (np.nan, np.nan)
@@ -721,10 +746,9 @@ class Lumen:
         floor = np.full(len(p), np.nan)
         roof = np.full(len(p), np.nan)
         lo, hi = self.depth_range
-        for k, (theta, radius) in enumerate(zip(depth, r, strict=True)):
-            if not lo < theta < hi:
-                continue
-            bounds = self.section(float(theta)).floor_roof_at_radius(float(radius))
+        inside = np.flatnonzero((depth > lo) & (depth < hi))
+        for k, sec in zip(inside, self.sections(depth[inside]), strict=True):
+            bounds = sec.floor_roof_at_radius(float(r[k]))
             if bounds is not None:
                 floor[k], roof[k] = bounds
         return depth, floor, roof
@@ -1089,14 +1113,20 @@ class _Patches(NamedTuple):
         """The triangles of patches ``patch`` (n,) each with its ``owner`` (n,), in the
         patches' order: (owners, triangles)."""
         size = self.first[patch + 1] - self.first[patch]
-        total = int(size.sum())
-        if total == 0:
-            return np.empty(0, dtype=np.intp), np.empty(0, dtype=np.intp)
-        # each patch's run of triangle numbers: ones, with a jump at each run's start
-        step = np.ones(total, dtype=np.intp)
-        head = np.r_[0, np.cumsum(size)[:-1]]
-        step[head] = self.first[patch] - np.r_[0, self.first[patch[:-1]] + size[:-1] - 1]
-        return np.repeat(owner, size), self.faces[np.cumsum(step)]
+        return np.repeat(owner, size), self.faces[_runs(self.first[patch], size)]
+
+
+def _runs(start: IntArray, size: IntArray) -> IntArray:
+    """The runs ``start[i], start[i] + 1, ..., start[i] + size[i] - 1`` one after another
+    (an empty run where ``size[i]`` is 0): ones, with a jump at each run's head."""
+    keep = size > 0
+    start, size = start[keep], size[keep]
+    total = int(size.sum())
+    if total == 0:
+        return np.empty(0, dtype=np.intp)
+    step = np.ones(total, dtype=np.intp)
+    step[np.cumsum(size) - size] = start - np.r_[0, start[:-1] + size[:-1] - 1]
+    return np.cumsum(step)
 
 
 def _first_nearest(owner: IntArray, dist: FloatArray) -> tuple[IntArray, IntArray]:
