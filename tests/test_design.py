@@ -69,6 +69,10 @@ def test_section_properties():
         ("kind", "wiggly", "kind"),
         ("material.modulus", "5 mm", "material.modulus"),
         ("bogus", 1, "unknown key"),
+        ("insertion_plane", {"height": "0.1 mm"}, "insertion_plane.roll: missing"),
+        ("insertion_plane", {"height": "0.1", "roll": "1 deg"}, "insertion_plane.height"),
+        ("insertion_plane", {"height": "0.1 mm", "roll": "1"}, "insertion_plane.roll"),
+        ("insertion_plane", {"height": "0.1 mm", "roll": "1 deg", "z": 1}, "unknown key"),
     ],
 )
 def test_invalid_designs_name_the_field(path, value, message):
@@ -94,6 +98,33 @@ def test_design_file_round_trip(tmp_path, name):
     a = fr.shape(design.geometry, design.material, [0.0, 0.45])
     b = fr.shape(again.geometry, again.material, [0.0, 0.45])
     assert np.allclose(a.tip, b.tip, atol=1e-9)
+
+
+def test_the_insertion_plane_round_trips_through_the_design_file(tmp_path):
+    """The bending plane a 3D design chose (height at 1:1, roll) is written and read
+    back, and scaling the design keeps it (it is the anatomy's, at 1:1)."""
+    from dataclasses import replace
+
+    design = replace(load_design("synth-curved-exact"), insertion_plane=(-0.1989, 0.00845))
+    again = load_design(save_design(design, tmp_path / "planed.toml"))
+    assert again.insertion_plane == pytest.approx((-0.1989, 0.00845), abs=1e-12)
+    assert design.scaled(3.0).insertion_plane == design.insertion_plane
+    assert load_design("synth-curved-exact").insertion_plane is None
+
+
+def test_a_designs_plane_is_used_only_in_its_own_anatomy(tmp_path, monkeypatch):
+    from dataclasses import replace
+
+    from fluidrod.apps.cli._common import in_its_own_anatomy
+
+    (tmp_path / "mine.toml").write_text("x")
+    (tmp_path / "other.toml").write_text("x")
+    design = replace(load_design("synth-curved-exact"), anatomy=str(tmp_path / "mine.toml"))
+    monkeypatch.chdir(tmp_path)
+    assert in_its_own_anatomy(design, None)
+    assert in_its_own_anatomy(design, "mine.toml")  # the same file by another path
+    assert not in_its_own_anatomy(design, "other.toml")
+    assert not in_its_own_anatomy(replace(design, anatomy=None), "mine.toml")
 
 
 def test_design_file_with_target_and_table_modulus(tmp_path):

@@ -503,6 +503,11 @@ def test_cli_import_and_3d_insert(imported, capsys):
         main(["design", str(folder / "mean.toml"), "--scale", "1", "--out", str(folder / "d")]) == 0
     )
     capsys.readouterr()
+    # the design file records the plane its 3D design chose; insert plans in it by default
+    designed = fr.load_design(folder / "d" / "design.toml")
+    planned = json.loads((folder / "d" / "plan.json").read_text())
+    assert designed.insertion_plane is not None
+    assert designed.insertion_plane[0] == pytest.approx(planned["plane"]["height_mm"], abs=1e-9)
     code = main(
         [
             "insert",
@@ -517,7 +522,11 @@ def test_cli_import_and_3d_insert(imported, capsys):
         ]
     )
     assert code == 0
-    out = json.loads(capsys.readouterr().out)
+    captured = capsys.readouterr()
+    out = json.loads(captured.out)
+    assert "the design's insertion plane" in captured.err
+    assert out["plane"]["height_mm"] == pytest.approx(planned["plane"]["height_mm"], abs=1e-9)
+    assert out["clearance_3d_mm"] == pytest.approx(planned["clearance_3d_mm"], abs=1e-9)
     assert out["clearance_3d_mm"] is not None and out["feasible_3d"] in (True, False)
     assert out["binding_3d"]["part"] in ("modiolar", "lateral", "floor", "roof")
     step = out["steps"][-1]

@@ -61,7 +61,7 @@ from fluidrod.model.geometry import (
 )
 from fluidrod.model.material import ConstantModulus, TabulatedModulus
 from fluidrod.schema import check_keys, check_table
-from fluidrod.units import BAR, parse_quantity
+from fluidrod.units import BAR, parse_angle, parse_quantity
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -100,6 +100,7 @@ _TOP_KEYS = {
     "intrinsic_curvature",
     "material",
     "rigid_segments",
+    "insertion_plane",
     "provenance",
 }
 
@@ -198,7 +199,22 @@ def _design_from_dict(d: dict, where: str, base_dir: Path) -> Design:
         target_offset=v["target_offset"],
         anatomy=None if anatomy is None else str(anatomy),
         description=v["description"],
+        insertion_plane=_insertion_plane(d.get("insertion_plane")),
     )
+
+
+def _insertion_plane(value: Any) -> tuple[float, float] | None:
+    """The ``[insertion_plane]`` table (``height``, a length at 1:1; ``roll``, an angle):
+    the bending plane the design's 3D search chose, or None."""
+    if value is None:
+        return None
+    plane = check_table(value, "[insertion_plane]", DesignError)
+    check_keys(plane, {"height", "roll"}, "[insertion_plane]", DesignError)
+    height = parse_quantity(
+        _need(plane, "height", "insertion_plane."), "length", "insertion_plane.height"
+    )
+    roll = parse_angle(_need(plane, "roll", "insertion_plane."), "insertion_plane.roll")
+    return float(height), float(roll)
 
 
 def _outer_radius(value: Any, length: float) -> ConicalProfile | TabulatedProfile:

@@ -35,6 +35,11 @@ class Design:
     anatomy : str or None
         Name or path of the anatomy it was designed for.
     description : str
+    insertion_plane : (float, float) or None
+        The bending plane its 3D design chose in the lumen of ``anatomy``: the plane's
+        height (mm, 1:1, along the lumen's CCS z at the stylet tip) and its roll about
+        the trajectory (rad); None: none chosen (the default plane through the stylet
+        tip at the lumen's centre line).
     """
 
     name: str
@@ -45,6 +50,7 @@ class Design:
     target_offset: float | None = None
     anatomy: str | None = None
     description: str = ""
+    insertion_plane: tuple[float, float] | None = None
 
     def __post_init__(self) -> None:
         if not (self.scale > 0 and math.isfinite(self.scale)):
@@ -53,6 +59,8 @@ class Design:
             raise DesignError(f"design_pressure: {self.design_pressure * 10:g} bar; expected > 0")
         if self.target_offset is not None and not self.target_offset >= 0:
             raise DesignError(f"target_offset: {self.target_offset:g} mm; expected >= 0")
+        if self.insertion_plane is not None and not all(map(math.isfinite, self.insertion_plane)):
+            raise DesignError(f"insertion_plane: {self.insertion_plane!r}; expected finite numbers")
 
     def validity_warnings(self) -> list[str]:
         """Where the design lies outside what the model is meant for (each a sentence):
@@ -127,6 +135,12 @@ class Design:
         out["outer_radius"] = g.outer_radius.to_dict()
         out["intrinsic_curvature"] = g.intrinsic_curvature.to_dict()
         out["material"] = self.material.to_dict()
+        if self.insertion_plane is not None:
+            height, roll = self.insertion_plane
+            out["insertion_plane"] = {
+                "height": f"{height:.12g} mm",
+                "roll": f"{math.degrees(roll):.12g} deg",
+            }
         if g.rigid_segments:
             out["rigid_segments"] = [
                 {"start": f"{a:.12g} mm", "end": f"{b:.12g} mm"} for a, b in g.rigid_segments

@@ -7,9 +7,13 @@ import json
 import math
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from fluidrod.errors import InputError, OutputError
 from fluidrod.units import parse_quantity
+
+if TYPE_CHECKING:
+    from fluidrod.model.design import Design
 
 
 def print_json(data: object) -> None:
@@ -182,3 +186,14 @@ def parse_probability(text: str, field: str) -> float:
     if not 0.0 < value < 1.0:
         raise InputError(f"{field}: {text!r}; expected a probability between 0 and 100 %")
     return value
+
+
+def in_its_own_anatomy(design: Design, anatomy: str | None) -> bool:
+    """Whether the anatomy named on the command line (None: the design's) is the one
+    the design was made for (the same name, or the same file)."""
+    if anatomy is None or anatomy == design.anatomy:
+        return True
+    if design.anatomy is None:
+        return False
+    here, there = Path(anatomy), Path(design.anatomy)
+    return here.is_file() and there.is_file() and here.resolve() == there.resolve()

@@ -243,6 +243,11 @@ def run(args: argparse.Namespace) -> int:
         from fluidrod.planning.clearance3d import best_insertion_plane
 
         three_d = best_insertion_plane(result.design, anatomy, result.plan)
+    if three_d is not None:  # the design file records the plane its plan was checked in
+        from dataclasses import replace
+
+        plane = (three_d.plane.height, three_d.plane.roll)
+        result = replace(result, design=replace(result.design, insertion_plane=plane))
     from fluidrod.planning.clearance3d import plan_3d_keys
 
     summary.update(plan_3d_keys(three_d))

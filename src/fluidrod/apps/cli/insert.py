@@ -8,7 +8,13 @@ import sys
 from dataclasses import replace
 from typing import TYPE_CHECKING
 
-from fluidrod.apps.cli._common import count_in, is_terminal, load_design_argument, print_json
+from fluidrod.apps.cli._common import (
+    count_in,
+    in_its_own_anatomy,
+    is_terminal,
+    load_design_argument,
+    print_json,
+)
 from fluidrod.errors import InputError
 
 if TYPE_CHECKING:
@@ -199,7 +205,9 @@ def three_d(
     args: argparse.Namespace, design: Design, anatomy: Anatomy, plan: InsertionPlan
 ) -> PlanClearance3D | None:
     """The plan's 3D clearance where the anatomy has a lumen (None otherwise; the 3D
-    options are refused without one), and its STL files with ``--export-3d``."""
+    options are refused without one), and its STL files with ``--export-3d``: in the
+    plane given, or searched (``--best-plane``), or else the plane the design's 3D search
+    chose where the plan is in the design's own anatomy, or else the default one."""
     roll = parse_angle(args.plane_roll, "--plane-roll")
     export = getattr(args, "export_3d", None)
     asked = args.plane_height is not None or args.best_plane or export or roll != 0.0
@@ -222,6 +230,21 @@ def three_d(
         if args.plane_height is not None:
             height = parse_quantity(args.plane_height, "length", "--plane-height")
             plane = InsertionPlane(height, roll)
+        elif roll == 0.0 and design.insertion_plane is not None:
+            if in_its_own_anatomy(design, args.anatomy):
+                plane = InsertionPlane(*design.insertion_plane)
+                print(
+                    f"note: in the design's insertion plane (z = {plane.height:.3f} mm at 1:1, "
+                    f"roll {math.degrees(plane.roll):.2f}°; --plane-height or --best-plane "
+                    "for another)",
+                    file=sys.stderr,
+                )
+            else:
+                print(
+                    f"note: the design's insertion plane is that of its anatomy "
+                    f"({design.anatomy}); this plan is in the default plane",
+                    file=sys.stderr,
+                )
         check = plan_clearance_3d(design, anatomy, plan, plane, roll=roll)
     if export:
         from fluidrod.io.export import export_plan_3d

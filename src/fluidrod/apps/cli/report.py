@@ -41,7 +41,7 @@ def add_args(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from fluidrod.apps.cli._common import load_anatomy_argument
+    from fluidrod.apps.cli._common import in_its_own_anatomy, load_anatomy_argument
     from fluidrod.apps.report import write_patient_files
     from fluidrod.io.outputs import ensure_folder, write_manifest
     from fluidrod.planning.schedule import operating_schedule, schedule_plan
@@ -85,10 +85,15 @@ def run(args: argparse.Namespace) -> int:
             tables=tables,
         )
     three_d = None
-    if anatomy.lumen is not None:
-        from fluidrod.planning.clearance3d import best_insertion_plane
+    if anatomy.lumen is not None:  # in the design's plane, else the best one
+        from fluidrod.anatomy.lumen import InsertionPlane
+        from fluidrod.planning.clearance3d import best_insertion_plane, plan_clearance_3d
 
-        three_d = best_insertion_plane(design, anatomy, plan)
+        if design.insertion_plane is not None and in_its_own_anatomy(design, args.anatomy):
+            plane = InsertionPlane(*design.insertion_plane)
+            three_d = plan_clearance_3d(design, anatomy, plan, plane)
+        else:
+            three_d = best_insertion_plane(design, anatomy, plan)
     folder = ensure_folder(args.out)
     files = write_patient_files(folder, design, anatomy, schedule, advice=advice, three_d=three_d)
     inputs = [p for p in (args.design, anatomy_ref) if Path(p).is_file()]
