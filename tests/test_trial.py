@@ -348,8 +348,17 @@ def test_a_design_reports_how_likely_it_stays_clear(capsys):
 
 def test_quiet_dask_trial_prints_nothing_but_its_result(tmp_path):
     """``-q`` silences Dask's logging too (a LocalCluster logs its start and stop), in a
-    fresh process as a user runs it."""
+    fresh process as a user runs it, also while another program holds Dask's default
+    port 8787 (as another cluster or a parallel test does)."""
+    import socket
+
     out = tmp_path / "q"
+    holder = socket.socket()
+    try:
+        holder.bind(("", 8787))
+        holder.listen()
+    except OSError:  # (held already: the case itself)
+        pass
     args = [
         sys.executable,
         "-m",
@@ -369,7 +378,10 @@ def test_quiet_dask_trial_prints_nothing_but_its_result(tmp_path):
         "--out",
         str(out),
     ]
-    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    try:
+        done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    finally:
+        holder.close()
     assert done.returncode == 0, done.stderr
     assert done.stderr.strip() == "", done.stderr
     assert (out / "patients.parquet").is_file()

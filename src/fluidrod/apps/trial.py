@@ -554,6 +554,10 @@ def _run_dask(spec, folder, todo, digest, workers, scheduler, show, done):
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=None,
+                # no dashboard, and the scheduler's HTTP routes (which it serves without
+                # one, by default on 8787) on a free port: two trials at once, or any
+                # other Dask cluster, would otherwise warn that the port is taken
+                scheduler_kwargs={"dashboard_address": ":0"},
                 silence_logs=logging.ERROR if quiet else logging.WARNING,
             )
             client = Client(cluster)
