@@ -525,6 +525,7 @@ def test_cli_import_and_3d_insert(imported, capsys):
     captured = capsys.readouterr()
     out = json.loads(captured.out)
     assert "the design's insertion plane" in captured.err
+    assert "pressures follow" not in captured.err  # (centred, as the design's plan)
     assert out["plane"]["height_mm"] == pytest.approx(planned["plane"]["height_mm"], abs=1e-9)
     assert out["clearance_3d_mm"] == pytest.approx(planned["clearance_3d_mm"], abs=1e-9)
     assert out["clearance_3d_mm"] is not None and out["feasible_3d"] in (True, False)
@@ -542,6 +543,10 @@ def test_cli_import_and_3d_insert(imported, capsys):
     assert d.min() == pytest.approx(step["clearance_3d_mm"], abs=0.01)
     manifest = json.loads((folder / "stl" / "manifest.json").read_text())
     assert "step-10.stl" in manifest["files"] and "step-10.mrk.json" in manifest["files"]
+    # the paper's rule (the default) is not the design's: a note says so
+    args = ["insert", str(folder / "d" / "design.toml"), "--anatomy", str(folder / "mean.toml")]
+    assert main([*args, "--json"]) == 0
+    assert "this plan's pressures follow --rule paper" in capsys.readouterr().err
     # the centre line as a 3D Slicer curve, in the source's frame: read back, it is the
     # step's centre line; the mean model's STL names no coordinate system, so the curve
     # says LPS (as 3D Slicer takes such a mesh) and the STL's header names none

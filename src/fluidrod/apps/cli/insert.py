@@ -146,6 +146,13 @@ def run(args: argparse.Namespace) -> int:
     for w in plan.warnings:
         print(f"warning: {w}", file=sys.stderr)
     check = three_d(args, design, anatomy, plan)
+    if check is not None and design.insertion_plane is not None and args.rule != "centred":
+        # (a design's own plan and its 3D check are centred: fluidrod design)
+        print(
+            "note: the design's plan and its 3D clearance are with --rule centred; this "
+            f"plan's pressures follow --rule {args.rule} (the window's edge)",
+            file=sys.stderr,
+        )
     if args.json:
         from fluidrod.planning.clearance3d import add_3d_keys
 
