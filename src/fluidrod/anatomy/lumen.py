@@ -881,7 +881,7 @@ class Lumen:
         dc = np.asarray(dc).reshape(len(p), k)
         owner, cand = pt.triangles(np.repeat(np.arange(len(p)), k), np.ravel(idx))
         dist, foot, bary = _point_face(p[owner], *self._faces_of(cand))
-        who, first = _first_nearest(owner, dist)
+        _, first = _first_nearest(owner, dist)
         d, q, face, b = dist[first], foot[first], cand[first], bary[first]
         if pt.large.size:
             from scipy.spatial.distance import cdist

@@ -407,7 +407,7 @@ def best_insertion_plane(
     the largest smallest 3D clearance over the plan's steps: a 9 x 9 grid (on every
     eighth axis point), then Nelder-Mead from its best node (to 0.005 mm in the height
     and in the arc the roll moves the axis point farthest from the trajectory, 1:1) on
-    every other axis point, each point's distance that to the nearest triangle of its two
+    every other axis point, each point's distance to the nearest triangle of its two
     nearest patches of the surface (an upper bound, exact on almost every point: tests);
     then the plan's exact 3D clearance in the plane found, on all points. ``start``: a
     plane to start Nelder-Mead from instead of the grid (a nearby carrier's best one);
